@@ -1,0 +1,254 @@
+"""Instruction sets: servo horn angles lambda_j(t) [rad] for each muscle, versus time [s].
+
+CSV format (``docs/instruction-sets.md``)::
+
+    # optional comment lines
+    t [s],DELT1 [rad],DELT2 [rad],...
+    0.0,1.2,0.8,...
+
+One time column, then one column per muscle, named as in the muscle file, with the
+unit in brackets. Time strictly increasing; values finite and inside each servo's range.
+Between samples the command is interpolated (``linear`` by default, ``previous`` holds
+each value, ``pchip`` is a shape-preserving cubic that never overshoots the samples).
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .errors import InstructionSetError
+
+INTERPOLATIONS = ("linear", "previous", "pchip")
+
+
+@dataclass(frozen=True)
+class InstructionSet:
+    """Sampled servo commands.
+
+    Attributes:
+        t: sample times [s], strictly increasing, shape (N,).
+        names: muscle names, one per column.
+        values: horn angles lambda [rad], shape (N, len(names)).
+        interpolation: how commands vary between samples: 'linear', 'previous', 'pchip'.
+        source: file the set was read from, if any.
+    """
+
+    t: np.ndarray
+    names: tuple[str, ...]
+    values: np.ndarray
+    interpolation: str = "linear"
+    source: str | None = None
+
+    def __post_init__(self):
+        t = np.array(self.t, dtype=float)
+        values = np.array(self.values, dtype=float)
+        where = self.source or "instruction set"
+        if t.ndim != 1 or t.size < 1:
+            raise InstructionSetError(f"{where}: t must be a 1-D array of at least one time")
+        if values.shape != (t.size, len(self.names)):
+            raise InstructionSetError(
+                f"{where}: values has shape {values.shape}, expected ({t.size}, {len(self.names)})"
+            )
+        if len(set(self.names)) != len(self.names):
+            raise InstructionSetError(f"{where}: a muscle name appears twice in {self.names}")
+        if not np.all(np.isfinite(t)):
+            raise InstructionSetError(f"{where}: a time is not finite (row {_first_bad(t) + 1})")
+        bad = np.nonzero(np.diff(t) <= 0)[0]
+        if bad.size:
+            i = bad[0] + 1
+            raise InstructionSetError(
+                f"{where}: time is not strictly increasing at sample {i + 1} "
+                f"(t = {t[i]} s after {t[i - 1]} s); sort the rows or remove the duplicate"
+            )
+        if not np.all(np.isfinite(values)):
+            row, col = np.argwhere(~np.isfinite(values))[0]
+            raise InstructionSetError(
+                f"{where}: sample {row + 1}, column '{self.names[col]}' is not a finite number"
+            )
+        if self.interpolation not in INTERPOLATIONS:
+            raise InstructionSetError(
+                f"{where}: interpolation '{self.interpolation}' unknown; choose from {INTERPOLATIONS}"
+            )
+        t.setflags(write=False)
+        values.setflags(write=False)
+        object.__setattr__(self, "t", t)
+        object.__setattr__(self, "values", values)
+        object.__setattr__(self, "names", tuple(self.names))
+        if self.interpolation == "pchip" and t.size > 1:
+            from scipy.interpolate import PchipInterpolator
+
+            object.__setattr__(self, "_pchip", PchipInterpolator(t, values, axis=0))
+
+    # ------------------------------------------------------------------ building
+    @classmethod
+    def from_csv(cls, path: str | Path, interpolation: str = "linear") -> InstructionSet:
+        """Read a CSV instruction set; errors name the file, row and column."""
+        path = Path(path)
+        try:
+            lines = path.read_text(encoding="utf-8").splitlines()
+        except OSError as e:
+            raise InstructionSetError(f"{path}: cannot read the instruction set ({e.strerror})") from e
+        rows = [(n + 1, line) for n, line in enumerate(lines) if line.strip() and not line.startswith("#")]
+        if not rows:
+            raise InstructionSetError(f"{path}: empty; expected a header 't [s],NAME [rad],...'")
+        header_line, header = rows[0]
+        columns = [c.strip() for c in next(csv.reader([header]))]
+        names = []
+        for k, col in enumerate(columns):
+            label, unit = _split_unit(col)
+            expected = "s" if k == 0 else "rad"
+            if k == 0 and label != "t":
+                raise InstructionSetError(
+                    f"{path}, line {header_line}: first column is '{col}'; it must be 't [s]'"
+                )
+            if unit != expected:
+                raise InstructionSetError(
+                    f"{path}, line {header_line}, column {k + 1} '{col}': unit must be [{expected}]"
+                    + (" (convert degrees with radians = degrees * pi / 180)" if unit in ("deg", "degree", "degrees") else "")
+                )
+            if k:
+                names.append(label)
+        data = []
+        for line_no, line in rows[1:]:
+            cells = next(csv.reader([line]))
+            if len(cells) != len(columns):
+                raise InstructionSetError(
+                    f"{path}, line {line_no}: {len(cells)} values, the header has {len(columns)} columns"
+                )
+            row = []
+            for k, cell in enumerate(cells):
+                try:
+                    value = float(cell)
+                except ValueError:
+                    raise InstructionSetError(
+                        f"{path}, line {line_no}, column '{columns[k]}': '{cell.strip()}' is not a number"
+                    ) from None
+                if not math.isfinite(value):
+                    raise InstructionSetError(
+                        f"{path}, line {line_no}, column '{columns[k]}': {cell.strip()} is not finite"
+                    )
+                row.append(value)
+            if data and row[0] <= data[-1][0]:
+                raise InstructionSetError(
+                    f"{path}, line {line_no}: time {row[0]} s is not after the previous row's "
+                    f"{data[-1][0]} s; times must strictly increase"
+                )
+            data.append(row)
+        if not data:
+            raise InstructionSetError(f"{path}: a header but no data rows")
+        array = np.array(data)
+        return cls(array[:, 0], tuple(names), array[:, 1:], interpolation, source=str(path))
+
+    @classmethod
+    def from_function(
+        cls,
+        names: Sequence[str],
+        function: Callable[[float], Sequence[float]],
+        t: Sequence[float],
+        interpolation: str = "linear",
+    ) -> InstructionSet:
+        """Sample ``function(t) -> lambdas [rad]`` at the times ``t`` [s]."""
+        t = np.asarray(t, dtype=float)
+        values = np.array([np.asarray(function(ti), dtype=float) for ti in t])
+        return cls(t, tuple(names), values.reshape(t.size, len(names)), interpolation)
+
+    @classmethod
+    def constant(cls, names: Sequence[str], values: Sequence[float], duration: float) -> InstructionSet:
+        """Hold ``values`` [rad] from 0 to ``duration`` [s]."""
+        v = np.asarray(values, dtype=float)
+        return cls(np.array([0.0, float(duration)]), tuple(names), np.vstack([v, v]))
+
+    # ------------------------------------------------------------------ using
+    @property
+    def duration(self) -> float:
+        """Time of the last sample [s]."""
+        return float(self.t[-1])
+
+    @property
+    def breakpoints(self) -> np.ndarray:
+        """Times [s] where the command's slope may jump (integration restarts there)."""
+        return self.t if self.interpolation in ("linear", "previous") else self.t[[0, -1]]
+
+    def __call__(self, time: float) -> np.ndarray:
+        """Commanded horn angles [rad] at ``time`` [s] (held constant outside the samples)."""
+        return self.value_and_rate(time)[0]
+
+    def value_and_rate(self, time: float) -> tuple[np.ndarray, np.ndarray]:
+        """Commanded angles [rad] and their time derivative [rad/s] at ``time`` [s].
+
+        At a sample time the slope of the interval that starts there is returned, so
+        that an integrator restarting at a breakpoint sees the coming segment.
+        """
+        t, v = self.t, self.values
+        if t.size == 1 or time <= t[0]:
+            if self.interpolation == "pchip" and t.size > 1 and time == t[0]:
+                return self._pchip(time), self._pchip(time, 1)
+            return v[0].copy(), np.zeros(v.shape[1])
+        if time >= t[-1]:
+            return v[-1].copy(), np.zeros(v.shape[1])
+        if self.interpolation == "pchip":
+            return self._pchip(time), self._pchip(time, 1)
+        i = int(np.searchsorted(t, time, side="right")) - 1
+        if self.interpolation == "previous":
+            return v[i].copy(), np.zeros(v.shape[1])
+        dt = t[i + 1] - t[i]
+        rate = (v[i + 1] - v[i]) / dt
+        return v[i] + rate * (time - t[i]), rate
+
+    def reorder(self, names: Sequence[str]) -> InstructionSet:
+        """Columns in the order ``names``; every muscle must be present, no extras."""
+        missing = [n for n in names if n not in self.names]
+        extra = [n for n in self.names if n not in names]
+        where = self.source or "instruction set"
+        if extra:
+            raise InstructionSetError(
+                f"{where}: unknown muscle column(s) {extra}; the model's muscles are {list(names)}"
+            )
+        if missing:
+            raise InstructionSetError(
+                f"{where}: no column for muscle(s) {missing}; add a column per muscle"
+            )
+        index = [self.names.index(n) for n in names]
+        return InstructionSet(self.t, tuple(names), self.values[:, index], self.interpolation, self.source)
+
+    def check_range(self, ranges: Sequence[tuple[float, float]]) -> None:
+        """Raise if a value lies outside its servo's (min, max) range [rad]."""
+        where = self.source or "instruction set"
+        for col, (lo, hi) in enumerate(ranges):
+            column = self.values[:, col]
+            bad = np.nonzero((column < lo - 1e-12) | (column > hi + 1e-12))[0]
+            if bad.size:
+                row = bad[0]
+                raise InstructionSetError(
+                    f"{where}: sample {row + 1} (t = {self.t[row]} s), column '{self.names[col]}': "
+                    f"lambda = {column[row]:.6g} rad is outside the servo range [{lo}, {hi}] rad"
+                )
+
+    def to_csv(self, path: str | Path, comment: str = "") -> Path:
+        """Write the set as CSV (with unit header) atomically; returns the path."""
+        path = Path(path)
+        lines = [f"# {line}" for line in comment.splitlines()]
+        lines.append(",".join(["t [s]"] + [f"{n} [rad]" for n in self.names]))
+        for ti, row in zip(self.t, self.values):
+            lines.append(",".join([repr(float(ti))] + [f"{x:.10g}" for x in row]))
+        tmp = path.with_suffix(path.suffix + ".tmp")
+        tmp.write_text("\n".join(lines) + "\n", encoding="utf-8")
+        tmp.replace(path)
+        return path
+
+
+def _split_unit(column: str) -> tuple[str, str | None]:
+    if "[" in column and column.endswith("]"):
+        label, unit = column[:-1].split("[", 1)
+        return label.strip(), unit.strip()
+    return column.strip(), None
+
+
+def _first_bad(x: np.ndarray) -> int:
+    return int(np.argmax(~np.isfinite(x)))
