@@ -1,0 +1,118 @@
+"""Moment arms, actuation checks and the servo angles that hold a pose still.
+
+With tension-only muscles, generalised torque is ``tau = A f`` with the moment-arm
+matrix ``A = -dL/dq^T`` (nv x muscles) [m] and tensions f >= 0 [N]. The muscle set can
+drive every degree of freedom both ways at a pose when the columns of A positively span
+R^nv: rank nv and a strictly positive f with A f = 0 (then any torque is a non-negative
+combination).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+from scipy.optimize import linprog, minimize
+
+from .errors import StaticsError
+from .gravity import as_gravity
+
+
+def moment_arms(arm, q: np.ndarray) -> np.ndarray:
+    """Moment-arm matrix A = -dL/dq^T (nv x muscles) [m]: torque per newton of tension."""
+    pin.forwardKinematics(arm.model, arm.data, q)
+    pin.computeJointJacobians(arm.model, arm.data, q)
+    return -arm.muscles.length_jacobian(arm.data).T
+
+
+def spanning_margin(A: np.ndarray) -> float:
+    """Largest t such that some f with A f = 0 has every f_j >= t and sum f = 1.
+
+    Positive iff the columns of A positively span R^nv (given full row rank); 0 otherwise.
+    """
+    nv, m = A.shape
+    if np.linalg.matrix_rank(A, tol=1e-9) < nv:
+        return 0.0
+    # variables (f, t): maximise t  s.t.  A f = 0, sum f = 1, f_j - t >= 0
+    c = np.zeros(m + 1)
+    c[-1] = -1.0
+    A_eq = np.zeros((nv + 1, m + 1))
+    A_eq[:nv, :m] = A
+    A_eq[nv, :m] = 1.0
+    b_eq = np.zeros(nv + 1)
+    b_eq[-1] = 1.0
+    A_ub = np.hstack([-np.eye(m), np.ones((m, 1))])
+    res = linprog(c, A_ub=A_ub, b_ub=np.zeros(m), A_eq=A_eq, b_eq=b_eq, bounds=[(0, None)] * m + [(None, None)])
+    return float(max(0.0, -res.fun)) if res.status == 0 else 0.0
+
+
+@dataclass(frozen=True)
+class Holding:
+    """Servo angles that hold a pose in static equilibrium.
+
+    Attributes:
+        lam: horn angles [rad] per muscle. tension: tensions [N]. stretch: [m].
+        residual: largest torque imbalance [N m] (rounding level when solved).
+    """
+
+    lam: np.ndarray
+    tension: np.ndarray
+    stretch: np.ndarray
+    residual: float
+
+
+def gravity_torque(arm, q: np.ndarray, gravity) -> np.ndarray:
+    """Generalised gravity torque g(q) [N m] (tau needed to hold q) for a gravity setting."""
+    g = as_gravity(gravity)(0.0)
+    saved = arm.model.gravity.linear.copy()
+    arm.model.gravity.linear = g
+    try:
+        return pin.computeGeneralizedGravity(arm.model, arm.data, q).copy()
+    finally:
+        arm.model.gravity.linear = saved
+
+
+def holding_angles(arm, q: np.ndarray, gravity=9.81, pretension: float = 5.0) -> Holding:
+    """Servo angles holding ``q`` still under ``gravity``, tensions >= ``pretension`` [N].
+
+    The tensions solve min sum f^2 subject to A f = g(q), f >= pretension (least squares
+    distribution). Raises :class:`StaticsError` when no such tensions exist or when the
+    angles they need lie outside a servo's range.
+    """
+    A = moment_arms(arm, q)
+    b = gravity_torque(arm, q, gravity)
+    m = A.shape[1]
+    lp = linprog(np.ones(m), A_eq=A, b_eq=b, bounds=[(pretension, None)] * m)
+    if lp.status != 0:
+        raise StaticsError(
+            f"no muscle tensions >= {pretension} N hold this pose (gravity {gravity!r}): "
+            f"the muscles cannot produce the torque {np.round(b, 4)} N m here; "
+            "lower the pretension or move attachment points"
+        )
+    res = minimize(
+        lambda f: 0.5 * f @ f,
+        lp.x,
+        jac=lambda f: f,
+        constraints=[{"type": "eq", "fun": lambda f: A @ f - b, "jac": lambda f: A}],
+        bounds=[(pretension, None)] * m,
+        method="SLSQP",
+        options={"ftol": 1e-14, "maxiter": 500},
+    )
+    f = res.x if res.success and np.max(np.abs(A @ res.x - b)) < 1e-9 else lp.x
+    f = np.maximum(f, pretension)
+    residual = float(np.max(np.abs(A @ f - b)))
+    layer = arm.muscles
+    pin.forwardKinematics(arm.model, arm.data, q, np.zeros(arm.nv))
+    state, _, _ = layer.state(arm.data, np.zeros(m), np.zeros(m))
+    stretch = f / layer.stiffness
+    # stretch = L - slack + r lambda  ->  lambda = (stretch - L + slack) / r
+    lam = (stretch - state.length + layer.slack_length) / layer.horn_radius
+    lo, hi = layer.servo_range.T
+    bad = np.nonzero((lam < lo) | (lam > hi))[0]
+    if bad.size:
+        details = ", ".join(
+            f"{layer.names[j]} needs {lam[j]:.3f} rad (range [{lo[j]:.3f}, {hi[j]:.3f}])" for j in bad
+        )
+        raise StaticsError(f"the holding tensions need servo angles outside their range: {details}")
+    return Holding(lam, f, stretch, residual)
