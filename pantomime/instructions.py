@@ -179,13 +179,23 @@ class InstructionSet:
         """Commanded horn angles [rad] at ``time`` [s] (held constant outside the samples)."""
         return self.value_and_rate(time)[0]
 
-    def value_and_rate(self, time: float) -> tuple[np.ndarray, np.ndarray]:
+    def value_and_rate(self, time: float, segment_time: float | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Commanded angles [rad] and their time derivative [rad/s] at ``time`` [s].
 
-        At a sample time the slope of the interval that starts there is returned, so
-        that an integrator restarting at a breakpoint sees the coming segment.
+        ``segment_time`` picks the interval between samples whose formula is used (an
+        integrator stepping inside one interval passes a time inside it, so the ends of
+        its steps see one smooth function); by default the interval containing ``time``,
+        the one that starts there at a sample time.
         """
         t, v = self.t, self.values
+        if segment_time is not None and self.interpolation != "pchip" and t.size > 1:
+            if segment_time < t[0] or segment_time > t[-1]:
+                return self.value_and_rate(segment_time)[0], np.zeros(v.shape[1])
+            i = min(int(np.searchsorted(t, segment_time, side="right")) - 1, t.size - 2)
+            if self.interpolation == "previous":
+                return v[i].copy(), np.zeros(v.shape[1])
+            rate = (v[i + 1] - v[i]) / (t[i + 1] - t[i])
+            return v[i] + rate * (time - t[i]), rate
         if t.size == 1 or time <= t[0]:
             if self.interpolation == "pchip" and t.size > 1 and time == t[0]:
                 return self._pchip(time), self._pchip(time, 1)
