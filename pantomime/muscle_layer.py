@@ -26,6 +26,17 @@ from .errors import ModelFileError
 from .muscles import Muscle
 
 
+def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Row-wise cross product of (..., 3) arrays (numpy.cross is ~20x slower on small arrays)."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
+    out[..., 0] = a1 * b2 - a2 * b1
+    out[..., 1] = a2 * b0 - a0 * b2
+    out[..., 2] = a0 * b1 - a1 * b0
+    return out
+
+
 @dataclass(frozen=True)
 class MuscleState:
     """Muscle quantities at one instant (arrays over muscles, SI units).
@@ -96,7 +107,7 @@ class MuscleLayer:
         vel = np.zeros_like(self.point_local)
         for jid, idx in zip(self.joints, self._joint_points):
             v = data.v[jid]
-            local = v.linear + np.cross(v.angular, self.point_local[idx])
+            local = v.linear + cross(v.angular, self.point_local[idx])
             vel[idx] = local @ data.oMi[jid].rotation.T
         return vel
 
@@ -143,7 +154,7 @@ class MuscleLayer:
         wrenches = {}
         for jid, idx in zip(self.joints, self._joint_points):
             f_local = forces_world[idx] @ data.oMi[jid].rotation
-            m_local = np.cross(self.point_local[idx], f_local)
+            m_local = cross(self.point_local[idx], f_local)
             wrenches[int(jid)] = np.concatenate([f_local.sum(axis=0), m_local.sum(axis=0)])
         return wrenches
 
@@ -155,6 +166,6 @@ class MuscleLayer:
         for jid, idx in zip(self.joints, self._joint_points):
             J = pin.getJointJacobian(self.model, data, jid, pin.LOCAL_WORLD_ALIGNED)
             r = x[idx] - data.oMi[jid].translation
-            J_points[idx] = J[None, :3, :] - np.cross(r[:, None, :], J[None, 3:, :].transpose(0, 2, 1)).transpose(0, 2, 1)
+            J_points[idx] = J[None, :3, :] - cross(r[:, None, :], J[None, 3:, :].transpose(0, 2, 1)).transpose(0, 2, 1)
         seg_J = np.einsum("sk,skn->sn", unit, J_points[self.seg_b] - J_points[self.seg_a])
         return np.add.reduceat(seg_J, self.seg_start, axis=0)
