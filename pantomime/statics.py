@@ -116,3 +116,25 @@ def holding_angles(arm, q: np.ndarray, gravity=9.81, pretension: float = 5.0) ->
         )
         raise StaticsError(f"the holding tensions need servo angles outside their range: {details}")
     return Holding(lam, f, stretch, residual)
+
+
+def cord_lengths_holding(arm, q: np.ndarray, lam: np.ndarray, gravity=9.81, pretension: float = 5.0) -> np.ndarray:
+    """Cord lengths [m] that make ``lam`` [rad] hold ``q`` still with the least-squares tensions.
+
+    A rigging aid: after moving attachment points, pick the horn angles the rest pose
+    should need (e.g. the middle of each servo's range) and solve for the cords.
+    """
+    A = moment_arms(arm, q)
+    b = gravity_torque(arm, q, gravity)
+    m = A.shape[1]
+    lp = linprog(np.ones(m), A_eq=A, b_eq=b, bounds=[(pretension, None)] * m)
+    if lp.status != 0:
+        raise StaticsError(f"no tensions >= {pretension} N hold this pose")
+    res = minimize(
+        lambda f: 0.5 * f @ f, lp.x, jac=lambda f: f, method="SLSQP", bounds=[(pretension, None)] * m,
+        constraints=[{"type": "eq", "fun": lambda f: A @ f - b, "jac": lambda f: A}], options={"ftol": 1e-14},
+    )
+    layer = arm.muscles
+    pin.forwardKinematics(arm.model, arm.data, q, np.zeros(arm.nv))
+    state, _, _ = layer.state(arm.data, np.zeros(m), np.zeros(m))
+    return state.length + layer.horn_radius * np.asarray(lam) - res.x / layer.stiffness - layer.tubing_rest_length
