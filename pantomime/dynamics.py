@@ -17,6 +17,7 @@ import pinocchio as pin
 from .gravity import GravityProfile, as_gravity
 from .instructions import InstructionSet
 from .servo import SERVO_MODELS, servo_rate
+from .kernels import stops_pass
 from .stops import Stops
 
 MAX_SPEED = 200.0  # [rad/s] a joint turning faster than this has blown up (~32 rev/s)
@@ -47,9 +48,11 @@ class ArmDynamics:
         instructions: commands, columns in any order (reordered to the arm's muscles).
         gravity: any gravity setting (:func:`pantomime.gravity.as_gravity`).
         servo: 'ideal' or 'servo' (:mod:`pantomime.servo`).
+        reference: use the plain numpy muscle layer and stops instead of the compiled
+            kernels (slower; the kernels are tested equal to it).
     """
 
-    def __init__(self, arm, instructions: InstructionSet, gravity=9.81, servo: str = "ideal"):
+    def __init__(self, arm, instructions: InstructionSet, gravity=9.81, servo: str = "ideal", reference: bool = False):
         if servo not in SERVO_MODELS:
             raise ValueError(f"servo model '{servo}' unknown; choose from {SERVO_MODELS}")
         self.arm = arm
@@ -76,6 +79,11 @@ class ArmDynamics:
             self.fext.append(pin.Force.Zero())
         self.y_size = self.nv + (self.m if servo == "servo" else 0) + 2
         self.last_stretch = np.zeros(self.m)
+        self.reference = reference
+        st = self.stops
+        self._stop_params = np.array([st.k, st.c, st.cone_half_angle, st.twist_lo, st.twist_hi, st.elbow_lo, st.elbow_hi])
+        self._stop_out = np.zeros(9)
+        self._zero6 = np.zeros(6)
 
     # ------------------------------------------------------------------ state layout
     def initial_y(self, v0: np.ndarray, lam0: np.ndarray) -> np.ndarray:
@@ -101,52 +109,66 @@ class ArmDynamics:
 
     # ------------------------------------------------------------------ physics
     def _forces(self, t, q, v, y, segment_time):
+        """Muscle state, horn angles and rates, joint torque; fills ``self.fext``."""
         model, data, layer = self.model, self.data, self.layer
         pin.forwardKinematics(model, data, q, v)
         lam, lam_rate, command = self.horn_angles(t, y, segment_time)
-        if lam_rate is None:  # servo model: rate depends on the tension, iterate once
-            state0, _, _ = layer.state(data, lam, np.zeros(self.m))
+        if lam_rate is None:  # servo model: the slew rate depends on the tension
+            muscle, _ = layer.evaluate(data, lam, np.zeros(self.m))
             lam_rate = servo_rate(
-                command, lam, state0.tension, layer.horn_radius, self.servo_gain, self.servo_speed, self.stall_torque
+                command, lam, muscle[4], layer.horn_radius, self.servo_gain, self.servo_speed, self.stall_torque
             )
-        state, x_world, unit = layer.state(data, lam, lam_rate)
-        point_forces = layer.point_forces(state.tension, unit)
-        wrenches = layer.joint_wrenches(data, point_forces)
-        # stops and bursa friction on the upper arm, as a torque in its joint frame
+        if self.reference:
+            state, _, unit = layer.state(data, lam, lam_rate)
+            wrench_by_joint = layer.joint_wrenches(data, layer.point_forces(state.tension, unit))
+            muscle = np.vstack([state.length, state.length_rate, state.stretch, state.stretch_rate, state.tension])
+        else:
+            muscle, wrench = layer.evaluate(data, lam, lam_rate)
+            wrench_by_joint = {jid: wrench[k] for k, jid in enumerate(layer.joints)}
+        # bone stops and bursa friction act on the upper arm as a torque
         oMs = data.oMi[self.shoulder]
-        R_i_u = oMs.rotation @ self.upper_arm_rotation
-        omega_world = oMs.rotation @ data.v[self.shoulder].angular
-        stops = self.stops.evaluate(R_i_u, omega_world, float(q[-1]), float(v[-1]))
-        shoulder_torque = oMs.rotation.T @ (stops.shoulder_torque_world - self.shoulder_damping * omega_world)
+        R_s = oMs.rotation
+        R_i_u = R_s @ self.upper_arm_rotation
+        omega_world = R_s @ data.v[self.shoulder].angular
+        if self.reference:
+            stops = self.stops.evaluate(R_i_u, omega_world, float(q[-1]), float(v[-1]))
+            stop_out = np.concatenate([stops.shoulder_torque_world, [stops.elbow_torque], stops.penetration,
+                                       [stops.energy, stops.dissipation]])
+        else:
+            stop_out = self._stop_out
+            stops_pass(R_i_u, omega_world, float(q[-1]), float(v[-1]), self.stops.R_rest,
+                       self.stops.cone_axis, self._stop_params, stop_out)
+        shoulder_torque = R_s.T @ (stop_out[:3] - self.shoulder_damping * omega_world)
         for jid in range(1, model.njoints):
-            w = wrenches.get(jid)
-            force = np.zeros(6) if w is None else w.copy()
+            force = self._zero6.copy() if jid not in wrench_by_joint else wrench_by_joint[jid].copy()
             if jid == self.shoulder:
                 force[3:] += shoulder_torque
             self.fext[jid] = pin.Force(force)
         tau = np.zeros(self.nv)
-        tau[-1] = stops.elbow_torque - self.elbow_damping * v[-1]
-        self.last_stretch = state.stretch
-        return state, lam, lam_rate, tau, stops
+        tau[-1] = stop_out[3] - self.elbow_damping * v[-1]
+        self.last_stretch = muscle[2].copy()
+        return muscle, lam, lam_rate, tau, stop_out
 
     def derivative(self, t: float, q: np.ndarray, y: np.ndarray, segment_time: float | None = None):
         """Time derivative of (q as a tangent vector, y) at time t [s]."""
         v = y[: self.nv]
         self.model.gravity.linear = self.gravity(t)
-        state, lam, lam_rate, tau, stops = self._forces(t, q, v, y, segment_time)
+        muscle, lam, lam_rate, tau, stop_out = self._forces(t, q, v, y, segment_time)
         a = pin.aba(self.model, self.data, q, v, tau, self.fext)
         layer = self.layer
-        servo_power = float(np.sum(state.tension * layer.horn_radius * lam_rate))
-        elastic_force = layer.stiffness * np.maximum(state.stretch, 0.0)
-        muscle_loss = float(np.sum((state.tension - np.where(state.stretch > 0, elastic_force, 0.0)) * state.stretch_rate))
-        friction_loss = self.elbow_damping * v[-1] ** 2
+        stretch, stretch_rate, tension = muscle[2], muscle[3], muscle[4]
+        servo_power = float(np.dot(tension * layer.horn_radius, lam_rate))
+        # damper share of the tension (the elastic share k*stretch is stored, not lost)
+        muscle_loss = float(np.dot(tension - layer.stiffness * np.maximum(stretch, 0.0), stretch_rate))
         omega = self.data.v[self.shoulder].angular
-        friction_loss += self.shoulder_damping * float(omega @ omega)
-        parts = [a]
+        friction_loss = self.elbow_damping * v[-1] ** 2 + self.shoulder_damping * float(omega @ omega)
+        ydot = np.empty(self.y_size)
+        ydot[: self.nv] = a
         if self.servo == "servo":
-            parts.append(lam_rate)
-        parts.append([servo_power, muscle_loss + friction_loss + stops.dissipation])
-        return v, np.concatenate(parts)
+            ydot[self.nv : self.nv + self.m] = lam_rate
+        ydot[-2] = servo_power
+        ydot[-1] = muscle_loss + friction_loss + stop_out[8]
+        return v, ydot
 
     def check(self, t: float, q: np.ndarray, y: np.ndarray) -> str | None:
         """A message if the state is not physical (after an accepted step), else None."""
@@ -175,16 +197,16 @@ class ArmDynamics:
         v = y[: self.nv]
         g = self.gravity(t)
         model.gravity.linear = g
-        state, lam, lam_rate, tau, stops = self._forces(t, q, v, y, None)
+        muscle, lam, lam_rate, tau, stop_out = self._forces(t, q, v, y, None)
         pin.updateFramePlacements(model, data)
         hand = data.oMf[self.arm.hand_frame].translation.copy()
         kinetic = pin.computeKineticEnergy(model, data, q, v)
         com = pin.centerOfMass(model, data, q)
         mass = sum(model.inertias[i].mass for i in range(1, model.njoints))
         gravitational = -mass * float(g @ com)
-        elastic = 0.5 * float(np.sum(self.layer.stiffness * np.maximum(state.stretch, 0.0) ** 2))
-        stalled = state.tension * self.layer.horn_radius >= self.stall_torque
+        elastic = 0.5 * float(np.sum(self.layer.stiffness * np.maximum(muscle[2], 0.0) ** 2))
+        stalled = muscle[4] * self.layer.horn_radius >= self.stall_torque
         return Sample(
-            hand, lam.copy(), state.tension.copy(), state.stretch.copy(), state.length.copy(),
-            kinetic, gravitational, elastic, stops.energy, stops.penetration.copy(), stalled,
+            hand, lam.copy(), muscle[4].copy(), muscle[2].copy(), muscle[0].copy(),
+            kinetic, gravitational, elastic, float(stop_out[7]), stop_out[4:7].copy(), stalled,
         )
