@@ -5,6 +5,12 @@ State: configuration q (Pinocchio form), velocity v, and the extra variables
 The two energies are integrated alongside so that the energy balance
 ``T + U_gravity + U_elastic + U_stops = E0 + W_servo - E_dissipated`` can be checked
 (constant gravity).
+
+Two implementations of the same equations: the fast path (default) does everything but
+ABA in one compiled kernel (:func:`pantomime.kernels.arm_forces`) and hands ABA the
+generalised forces ``tau``; ``reference=True`` is the plain numpy/Pinocchio version
+(muscle layer, stops, external wrenches ``fext``), kept readable and tested equal to the
+fast path (``tests/test_kernels.py``).
 """
 
 from __future__ import annotations
@@ -14,10 +20,10 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
+from . import kernels
 from .gravity import GravityProfile, as_gravity
 from .instructions import InstructionSet
 from .servo import SERVO_MODELS, servo_rate
-from .kernels import stops_pass
 from .stops import Stops
 
 MAX_SPEED = 200.0  # [rad/s] a joint turning faster than this has blown up (~32 rev/s)
@@ -78,12 +84,34 @@ class ArmDynamics:
         for _ in range(arm.model.njoints):
             self.fext.append(pin.Force.Zero())
         self.y_size = self.nv + (self.m if servo == "servo" else 0) + 2
-        self.last_stretch = np.zeros(self.m)
         self.reference = reference
         st = self.stops
         self._stop_params = np.array([st.k, st.c, st.cone_half_angle, st.twist_lo, st.twist_hi, st.elbow_lo, st.elbow_hi])
-        self._stop_out = np.zeros(9)
         self._zero6 = np.zeros(6)
+        # compiled-kernel inputs (pantomime.kernels.arm_forces), built once
+        self._tree = kernels.kinematic_tree(self.model)
+        layer = self.layer
+        self._muscle_params = np.array([layer.slack_length, layer.horn_radius, layer.stiffness, layer.damping,
+                                        self.servo_gain, self.servo_speed, self.stall_torque])
+        ins = self.instructions
+        self._command_mode = {"linear": kernels.LINEAR, "previous": kernels.PREVIOUS}.get(ins.interpolation, kernels.PCHIP)
+        self._damping = np.array([self.shoulder_damping, self.elbow_damping])
+        self._tau = np.zeros(self.nv)
+        self._muscle = np.zeros((9, self.m))  # see arm_forces: muscle rows, lambda, rate, command, rate
+        self._stop_out = np.zeros(9)
+        self._g = np.zeros(3)
+        self._last_muscle = self._muscle
+        frame = self.model.frames[arm.hand_frame]
+        self._hand = (int(frame.parentJoint), np.array(frame.placement.translation))
+        inertias = [self.model.inertias[j] for j in range(self.model.njoints)]
+        self._mass = np.array([i.mass for i in inertias])
+        self._com = np.array([i.lever for i in inertias])
+        self._inertia = np.array([i.inertia for i in inertias])
+
+    @property
+    def last_stretch(self) -> np.ndarray:
+        """Muscle stretch [m] at the most recent evaluation (what :meth:`check` tests)."""
+        return self._last_muscle[2]
 
     # ------------------------------------------------------------------ state layout
     def initial_y(self, v0: np.ndarray, lam0: np.ndarray) -> np.ndarray:
@@ -108,50 +136,61 @@ class ArmDynamics:
         return w
 
     # ------------------------------------------------------------------ physics
+    def _kernel(self, t, q, y, segment_time, ydot):
+        """Fast path: fill ``self._tau``, ``self._muscle``, ``self._stop_out``, ``self._g`` and ydot[nv:]."""
+        if self._command_mode == kernels.PCHIP:
+            self._muscle[7], self._muscle[8] = self.instructions.value_and_rate(t, segment_time)
+        layer, st = self.layer, self.stops
+        kernels.arm_forces(
+            t, np.nan if segment_time is None else segment_time, q, y, *self._tree,
+            layer.point_local, layer.point_joint, layer.seg_a, layer.seg_b, layer.seg_muscle, self._muscle_params,
+            self.instructions.t, self.instructions.values, self._command_mode, self.servo == "servo",
+            self.gravity.t, self.gravity.g, st.R_rest, st.cone_axis, self._stop_params,
+            self.upper_arm_rotation, self.shoulder, self._damping,
+            self._tau, ydot, self._muscle, self._stop_out, self._g,
+        )
+
     def _forces(self, t, q, v, y, segment_time):
-        """Muscle state, horn angles and rates, joint torque; fills ``self.fext``."""
+        """Reference path: muscle state, horn angles and rates, joint torque; fills ``self.fext``."""
         model, data, layer = self.model, self.data, self.layer
         pin.forwardKinematics(model, data, q, v)
         lam, lam_rate, command = self.horn_angles(t, y, segment_time)
         if lam_rate is None:  # servo model: the slew rate depends on the tension
-            muscle, _ = layer.evaluate(data, lam, np.zeros(self.m))
+            state0, _, _ = layer.state(data, lam, np.zeros(self.m))
             lam_rate = servo_rate(
-                command, lam, muscle[4], layer.horn_radius, self.servo_gain, self.servo_speed, self.stall_torque
+                command, lam, state0.tension, layer.horn_radius, self.servo_gain, self.servo_speed, self.stall_torque
             )
-        if self.reference:
-            state, _, unit = layer.state(data, lam, lam_rate)
-            wrench_by_joint = layer.joint_wrenches(data, layer.point_forces(state.tension, unit))
-            muscle = np.vstack([state.length, state.length_rate, state.stretch, state.stretch_rate, state.tension])
-        else:
-            muscle, wrench = layer.evaluate(data, lam, lam_rate)
-            wrench_by_joint = {jid: wrench[k] for k, jid in enumerate(layer.joints)}
+        state, _, unit = layer.state(data, lam, lam_rate)
+        wrench_by_joint = layer.joint_wrenches(data, layer.point_forces(state.tension, unit))
+        muscle = np.vstack([state.length, state.length_rate, state.stretch, state.stretch_rate, state.tension])
         # bone stops and bursa friction act on the upper arm as a torque
         oMs = data.oMi[self.shoulder]
         R_s = oMs.rotation
         R_i_u = R_s @ self.upper_arm_rotation
         omega_world = R_s @ data.v[self.shoulder].angular
-        if self.reference:
-            stops = self.stops.evaluate(R_i_u, omega_world, float(q[-1]), float(v[-1]))
-            stop_out = np.concatenate([stops.shoulder_torque_world, [stops.elbow_torque], stops.penetration,
-                                       [stops.energy, stops.dissipation]])
-        else:
-            stop_out = self._stop_out
-            stops_pass(R_i_u, omega_world, float(q[-1]), float(v[-1]), self.stops.R_rest,
-                       self.stops.cone_axis, self._stop_params, stop_out)
+        stops = self.stops.evaluate(R_i_u, omega_world, float(q[-1]), float(v[-1]))
+        stop_out = np.concatenate([stops.shoulder_torque_world, [stops.elbow_torque], stops.penetration,
+                                   [stops.energy, stops.dissipation]])
         shoulder_torque = R_s.T @ (stop_out[:3] - self.shoulder_damping * omega_world)
         for jid in range(1, model.njoints):
-            force = self._zero6.copy() if jid not in wrench_by_joint else wrench_by_joint[jid].copy()
+            force = wrench_by_joint.get(jid, self._zero6).copy()
             if jid == self.shoulder:
                 force[3:] += shoulder_torque
             self.fext[jid] = pin.Force(force)
         tau = np.zeros(self.nv)
         tau[-1] = stop_out[3] - self.elbow_damping * v[-1]
-        self.last_stretch = muscle[2].copy()
+        self._last_muscle = muscle
         return muscle, lam, lam_rate, tau, stop_out
 
     def derivative(self, t: float, q: np.ndarray, y: np.ndarray, segment_time: float | None = None):
         """Time derivative of (q as a tangent vector, y) at time t [s]."""
         v = y[: self.nv]
+        ydot = np.empty(self.y_size)
+        if not self.reference:
+            self._kernel(t, q, y, segment_time, ydot)
+            self.model.gravity.linear = self._g
+            ydot[: self.nv] = pin.aba(self.model, self.data, q, v, self._tau)
+            return v, ydot
         self.model.gravity.linear = self.gravity(t)
         muscle, lam, lam_rate, tau, stop_out = self._forces(t, q, v, y, segment_time)
         a = pin.aba(self.model, self.data, q, v, tau, self.fext)
@@ -162,7 +201,6 @@ class ArmDynamics:
         muscle_loss = float(np.dot(tension - layer.stiffness * np.maximum(stretch, 0.0), stretch_rate))
         omega = self.data.v[self.shoulder].angular
         friction_loss = self.elbow_damping * v[-1] ** 2 + self.shoulder_damping * float(omega @ omega)
-        ydot = np.empty(self.y_size)
         ydot[: self.nv] = a
         if self.servo == "servo":
             ydot[self.nv : self.nv + self.m] = lam_rate
@@ -193,6 +231,11 @@ class ArmDynamics:
 
     def observe(self, t: float, q: np.ndarray, y: np.ndarray) -> Sample:
         """Observable quantities at one state (hand, muscles, energies)."""
+        if not self.reference:
+            s = self.observe_many(np.array([t]), np.asarray(q)[None, :], np.asarray(y)[None, :])
+            return Sample(s.hand[0], s.lam[0], s.tension[0], s.stretch[0], s.length[0], float(s.kinetic[0]),
+                          float(s.gravitational[0]), float(s.elastic[0]), float(s.stop_energy[0]),
+                          s.stop_penetration[0], s.servo_stalled[0])
         model, data = self.model, self.data
         v = y[: self.nv]
         g = self.gravity(t)
@@ -210,3 +253,30 @@ class ArmDynamics:
             hand, lam.copy(), muscle[4].copy(), muscle[2].copy(), muscle[0].copy(),
             kinetic, gravitational, elastic, float(stop_out[7]), stop_out[4:7].copy(), stalled,
         )
+
+    def observe_many(self, t: np.ndarray, q: np.ndarray, y: np.ndarray) -> Sample:
+        """:meth:`observe` at N states at once: a :class:`Sample` whose fields gain a leading axis N.
+
+        Args:
+            t: (N,) times [s]; q: (N, nq) configurations; y: (N, y_size) extra states.
+        """
+        if self.reference:
+            obs = [self.observe(ti, qi, yi) for ti, qi, yi in zip(t, q, y)]
+            return Sample(*(np.array([getattr(o, f) for o in obs]) for f in Sample.__dataclass_fields__))
+        n, m = len(t), self.m
+        muscle = np.empty((n, 4, m))  # lambda, tension, stretch, length
+        stops = np.empty((n, 9))
+        body = np.empty((n, 5))  # hand (3), kinetic, gravitational
+        ydot = np.empty(self.y_size)
+        hand_joint, hand_local = self._hand
+        for i in range(n):
+            self._kernel(float(t[i]), q[i], y[i], None, ydot)
+            kernels.body_observables(q[i], y[i, : self.nv], *self._tree, self._mass, self._com, self._inertia,
+                                     self._g, hand_joint, hand_local, body[i])
+            muscle[i] = self._muscle[[5, 4, 2, 0]]
+            stops[i] = self._stop_out
+        tension, stretch = muscle[:, 1], muscle[:, 2]
+        elastic = 0.5 * np.sum(self.layer.stiffness * np.maximum(stretch, 0.0) ** 2, axis=1)
+        stalled = tension * self.layer.horn_radius >= self.stall_torque
+        return Sample(body[:, :3], muscle[:, 0], tension, stretch, muscle[:, 3], body[:, 3], body[:, 4],
+                      elastic, stops[:, 7], stops[:, 4:7], stalled)

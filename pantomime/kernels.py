@@ -1,9 +1,26 @@
-"""Compiled (numba) kernels of the hot path: muscle forces and bone stops in one pass.
+"""Compiled (numba) kernels of the hot path: one call evaluates the arm's forces.
 
-These compute exactly what :class:`~pantomime.muscle_layer.MuscleLayer` and
-:class:`~pantomime.stops.Stops` compute with numpy (the readable reference, tested equal
-to 1e-12 in ``tests/test_kernels.py``); a numpy expression on 3-vectors costs about a
-microsecond of interpreter overhead, and one evaluation needs about a hundred of them.
+These compute exactly what the readable numpy reference computes
+(:meth:`~pantomime.muscle_layer.MuscleLayer.state`, ``point_forces``, ``joint_wrenches``,
+:meth:`~pantomime.stops.Stops.evaluate`, the external wrenches ``fext`` of
+:class:`~pantomime.dynamics.ArmDynamics` with ``reference=True``), tested equal to
+1e-12 in ``tests/test_kernels.py``. Why compiled: a numpy expression on 3-vectors costs
+about 2 us of interpreter overhead on the target machine and one evaluation of the
+equations of motion needs about a hundred of them; the whole pass below takes ~2 us.
+
+Layout shared by the kernels (all SI units):
+
+- ``tree`` (njoints, 4) int64: joint kind (:data:`REVOLUTE`, :data:`SPHERICAL`), parent
+  joint, idx_q, idx_v; row 0 is the fixed torso (the universe).
+- ``axes`` (njoints, 3): revolute axis in the joint frame; ``lp_R``/``lp_p``: the joint
+  placement in its parent's frame (Pinocchio's ``model.jointPlacements``).
+- ``R``, ``p``: world orientation and position of every joint frame (``data.oMi``);
+  ``w``, ``vl``: angular and linear velocity of every joint frame in its own frame
+  (``data.v``, Pinocchio's LOCAL convention).
+
+The equations of motion then need only ``pin.aba(model, data, q, v, tau)``: the external
+wrenches are turned into generalised forces here, ``tau = sum_j J_j^T f_j`` (the same
+identity ABA applies to ``fext``).
 """
 
 from __future__ import annotations
@@ -13,44 +30,115 @@ import math
 import numpy as np
 from numba import njit
 
+REVOLUTE, SPHERICAL = 0, 1
+LINEAR, PREVIOUS = 0, 1  # command interpolation (pchip is evaluated in Python)
+
+
+# ---------------------------------------------------------------------- kinematics
+@njit(cache=True)
+def forward_kinematics(q, v, tree, axes, lp_R, lp_p, R, p, w, vl):
+    """Fill R, p (world placement) and w, vl (LOCAL velocity) of every joint from q, v."""
+    Rj = np.empty((3, 3))
+    Rli = np.empty((3, 3))
+    for j in range(1, tree.shape[0]):
+        kind, parent, iq, iv = tree[j, 0], tree[j, 1], tree[j, 2], tree[j, 3]
+        if kind == REVOLUTE:  # Rodrigues' formula about the unit axis
+            e0, e1, e2 = axes[j, 0], axes[j, 1], axes[j, 2]
+            c, s = math.cos(q[iq]), math.sin(q[iq])
+            t = 1.0 - c
+            Rj[0, 0], Rj[0, 1], Rj[0, 2] = c + t * e0 * e0, t * e0 * e1 - s * e2, t * e0 * e2 + s * e1
+            Rj[1, 0], Rj[1, 1], Rj[1, 2] = t * e0 * e1 + s * e2, c + t * e1 * e1, t * e1 * e2 - s * e0
+            Rj[2, 0], Rj[2, 1], Rj[2, 2] = t * e0 * e2 - s * e1, t * e1 * e2 + s * e0, c + t * e2 * e2
+        else:  # unit quaternion (x, y, z, w), Pinocchio's order
+            x, y, z, qw = q[iq], q[iq + 1], q[iq + 2], q[iq + 3]
+            Rj[0, 0], Rj[0, 1], Rj[0, 2] = 1 - 2 * (y * y + z * z), 2 * (x * y - z * qw), 2 * (x * z + y * qw)
+            Rj[1, 0], Rj[1, 1], Rj[1, 2] = 2 * (x * y + z * qw), 1 - 2 * (x * x + z * z), 2 * (y * z - x * qw)
+            Rj[2, 0], Rj[2, 1], Rj[2, 2] = 2 * (x * z - y * qw), 2 * (y * z + x * qw), 1 - 2 * (x * x + y * y)
+        # parent -> joint: (lp_R Rj, lp_p); the joint's motion is a pure rotation
+        for r in range(3):
+            for c_ in range(3):
+                Rli[r, c_] = lp_R[j, r, 0] * Rj[0, c_] + lp_R[j, r, 1] * Rj[1, c_] + lp_R[j, r, 2] * Rj[2, c_]
+        for r in range(3):
+            p[j, r] = p[parent, r] + R[parent, r, 0] * lp_p[j, 0] + R[parent, r, 1] * lp_p[j, 1] + R[parent, r, 2] * lp_p[j, 2]
+            for c_ in range(3):
+                R[j, r, c_] = R[parent, r, 0] * Rli[0, c_] + R[parent, r, 1] * Rli[1, c_] + R[parent, r, 2] * Rli[2, c_]
+        # velocity: the parent's, carried to the joint frame, plus the joint's own motion
+        pw0, pw1, pw2 = w[parent, 0], w[parent, 1], w[parent, 2]
+        o = lp_p[j]
+        a0 = vl[parent, 0] + pw1 * o[2] - pw2 * o[1]
+        a1 = vl[parent, 1] + pw2 * o[0] - pw0 * o[2]
+        a2 = vl[parent, 2] + pw0 * o[1] - pw1 * o[0]
+        for c_ in range(3):
+            w[j, c_] = Rli[0, c_] * pw0 + Rli[1, c_] * pw1 + Rli[2, c_] * pw2
+            vl[j, c_] = Rli[0, c_] * a0 + Rli[1, c_] * a1 + Rli[2, c_] * a2
+        if kind == REVOLUTE:
+            for c_ in range(3):
+                w[j, c_] += axes[j, c_] * v[iv]
+        else:
+            for c_ in range(3):
+                w[j, c_] += v[iv + c_]
+
 
 @njit(cache=True)
-def muscle_pass(H, V, point_local, point_joint, seg_a, seg_b, seg_muscle,
-                slack, horn, stiffness, damping, lam, lam_rate, out_muscle, out_wrench):
-    """Muscle state and joint wrenches.
+def add_generalized_force(j, f_local, m_local, tree, axes, R, p, tau):
+    """tau += J_j^T (f, m): a wrench on joint j's link (LOCAL frame, about its origin)."""
+    f0 = R[j, 0, 0] * f_local[0] + R[j, 0, 1] * f_local[1] + R[j, 0, 2] * f_local[2]
+    f1 = R[j, 1, 0] * f_local[0] + R[j, 1, 1] * f_local[1] + R[j, 1, 2] * f_local[2]
+    f2 = R[j, 2, 0] * f_local[0] + R[j, 2, 1] * f_local[1] + R[j, 2, 2] * f_local[2]
+    m0 = R[j, 0, 0] * m_local[0] + R[j, 0, 1] * m_local[1] + R[j, 0, 2] * m_local[2]
+    m1 = R[j, 1, 0] * m_local[0] + R[j, 1, 1] * m_local[1] + R[j, 1, 2] * m_local[2]
+    m2 = R[j, 2, 0] * m_local[0] + R[j, 2, 1] * m_local[1] + R[j, 2, 2] * m_local[2]
+    a = j
+    while a > 0:  # every joint between the link and the torso feels the wrench
+        d0, d1, d2 = p[j, 0] - p[a, 0], p[j, 1] - p[a, 1], p[j, 2] - p[a, 2]
+        n0 = m0 + d1 * f2 - d2 * f1  # moment about joint a's origin, world frame
+        n1 = m1 + d2 * f0 - d0 * f2
+        n2 = m2 + d0 * f1 - d1 * f0
+        iv = tree[a, 3]
+        if tree[a, 0] == REVOLUTE:
+            e0 = R[a, 0, 0] * axes[a, 0] + R[a, 0, 1] * axes[a, 1] + R[a, 0, 2] * axes[a, 2]
+            e1 = R[a, 1, 0] * axes[a, 0] + R[a, 1, 1] * axes[a, 1] + R[a, 1, 2] * axes[a, 2]
+            e2 = R[a, 2, 0] * axes[a, 0] + R[a, 2, 1] * axes[a, 1] + R[a, 2, 2] * axes[a, 2]
+            tau[iv] += e0 * n0 + e1 * n1 + e2 * n2
+        else:  # spherical: v is the angular velocity in the joint frame
+            for c_ in range(3):
+                tau[iv + c_] += R[a, 0, c_] * n0 + R[a, 1, c_] * n1 + R[a, 2, c_] * n2
+        a = tree[a, 1]
+
+
+# ---------------------------------------------------------------------- muscles
+@njit(cache=True)
+def muscle_forces(R, p, w, vl, point_local, point_joint, seg_a, seg_b, seg_muscle,
+                  slack, horn, stiffness, damping, lam, lam_rate, out_muscle, out_wrench):
+    """Muscle state and the wrench of the cords on every joint's link.
 
     Args:
-        H: (nj, 4, 4) homogeneous joint placements in the inertial frame.
-        V: (nj, 6) joint spatial velocities (linear, angular) in their LOCAL frames.
-        point_local: (P, 3) path points in their joint's frame [m]; point_joint (P,) index
-            into the joint arrays, -1 for the fixed torso.
+        R, p, w, vl: joint kinematics (module docstring); joint 0 is the fixed torso.
+        point_local: (P, 3) path points in their joint's frame [m]; point_joint (P,).
         seg_a, seg_b, seg_muscle: segment endpoints and muscle index.
         slack, horn, stiffness, damping, lam, lam_rate: per-muscle arrays (SI).
-        out_muscle: (5, m) filled with length, length_rate, stretch, stretch_rate, tension.
-        out_wrench: (nj, 6) filled with (force, moment) per joint, LOCAL frame, about
+        out_muscle: (>= 5, m); rows 0-4 filled with length [m], length rate [m/s],
+            stretch [m], stretch rate [m/s], tension [N].
+        out_wrench: (njoints, 6) filled with (force, moment) per joint, LOCAL frame, about
             the joint origin [N, N m].
     """
-    R = H[:, :3, :3]
     n_points = point_local.shape[0]
-    x = np.empty((n_points, 3))
-    xd = np.zeros((n_points, 3))
-    for i in range(n_points):
+    x = np.empty((n_points, 3))  # world positions [m]
+    xd = np.zeros((n_points, 3))  # world velocities [m/s]
+    for i in range(n_points):  # (a helper call with array arguments costs ~0.25 us: inlined)
         j = point_joint[i]
-        pl = point_local[i]
-        if j < 0:
-            x[i] = pl
+        pl0, pl1, pl2 = point_local[i, 0], point_local[i, 1], point_local[i, 2]
+        if j == 0:  # on the fixed torso
+            x[i, 0], x[i, 1], x[i, 2] = pl0, pl1, pl2
             continue
-        w0, w1, w2 = V[j, 3], V[j, 4], V[j, 5]
-        lv0 = V[j, 0] + w1 * pl[2] - w2 * pl[1]
-        lv1 = V[j, 1] + w2 * pl[0] - w0 * pl[2]
-        lv2 = V[j, 2] + w0 * pl[1] - w1 * pl[0]
+        lv0 = vl[j, 0] + w[j, 1] * pl2 - w[j, 2] * pl1  # point velocity, joint frame
+        lv1 = vl[j, 1] + w[j, 2] * pl0 - w[j, 0] * pl2
+        lv2 = vl[j, 2] + w[j, 0] * pl1 - w[j, 1] * pl0
         for r in range(3):
-            x[i, r] = R[j, r, 0] * pl[0] + R[j, r, 1] * pl[1] + R[j, r, 2] * pl[2] + H[j, r, 3]
+            x[i, r] = R[j, r, 0] * pl0 + R[j, r, 1] * pl1 + R[j, r, 2] * pl2 + p[j, r]
             xd[i, r] = R[j, r, 0] * lv0 + R[j, r, 1] * lv1 + R[j, r, 2] * lv2
-    m = slack.shape[0]
-    for k in range(5):
-        for j in range(m):
-            out_muscle[k, j] = 0.0
+    for r in range(5):
+        out_muscle[r, :] = 0.0
     n_seg = seg_a.shape[0]
     unit = np.empty((n_seg, 3))
     for s in range(n_seg):
@@ -59,45 +147,101 @@ def muscle_pass(H, V, point_local, point_joint, seg_a, seg_b, seg_muscle,
         length = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
         u0, u1, u2 = d0 / length, d1 / length, d2 / length
         unit[s, 0], unit[s, 1], unit[s, 2] = u0, u1, u2
-        rate = u0 * (xd[b, 0] - xd[a, 0]) + u1 * (xd[b, 1] - xd[a, 1]) + u2 * (xd[b, 2] - xd[a, 2])
         out_muscle[0, seg_muscle[s]] += length
-        out_muscle[1, seg_muscle[s]] += rate
-    for j in range(m):
+        out_muscle[1, seg_muscle[s]] += u0 * (xd[b, 0] - xd[a, 0]) + u1 * (xd[b, 1] - xd[a, 1]) + u2 * (xd[b, 2] - xd[a, 2])
+    for j in range(slack.shape[0]):
         stretch = out_muscle[0, j] - slack[j] + horn[j] * lam[j]
         stretch_rate = out_muscle[1, j] + horn[j] * lam_rate[j]
         out_muscle[2, j] = stretch
         out_muscle[3, j] = stretch_rate
-        tension = 0.0
-        if stretch > 0.0:
-            tension = stiffness[j] * stretch + damping[j] * stretch_rate
-            if tension < 0.0:
-                tension = 0.0
-        out_muscle[4, j] = tension
-    force = np.zeros((n_points, 3))
+        out_muscle[4, j] = tension_of(stretch, stretch_rate, stiffness[j], damping[j])
+    force = np.zeros((n_points, 3))  # world force of the cords on each point [N]
     for s in range(n_seg):
         f = out_muscle[4, seg_muscle[s]]
         for r in range(3):
             force[seg_a[s], r] += f * unit[s, r]
             force[seg_b[s], r] -= f * unit[s, r]
-    for j in range(out_wrench.shape[0]):
-        for r in range(6):
-            out_wrench[j, r] = 0.0
+    out_wrench[:, :] = 0.0
     for i in range(n_points):
         j = point_joint[i]
-        if j < 0:
+        if j == 0:
             continue
         f0 = R[j, 0, 0] * force[i, 0] + R[j, 1, 0] * force[i, 1] + R[j, 2, 0] * force[i, 2]
         f1 = R[j, 0, 1] * force[i, 0] + R[j, 1, 1] * force[i, 1] + R[j, 2, 1] * force[i, 2]
         f2 = R[j, 0, 2] * force[i, 0] + R[j, 1, 2] * force[i, 1] + R[j, 2, 2] * force[i, 2]
-        pl = point_local[i]
+        pl0, pl1, pl2 = point_local[i, 0], point_local[i, 1], point_local[i, 2]
         out_wrench[j, 0] += f0
         out_wrench[j, 1] += f1
         out_wrench[j, 2] += f2
-        out_wrench[j, 3] += pl[1] * f2 - pl[2] * f1
-        out_wrench[j, 4] += pl[2] * f0 - pl[0] * f2
-        out_wrench[j, 5] += pl[0] * f1 - pl[1] * f0
+        out_wrench[j, 3] += pl1 * f2 - pl2 * f1
+        out_wrench[j, 4] += pl2 * f0 - pl0 * f2
+        out_wrench[j, 5] += pl0 * f1 - pl1 * f0
 
 
+@njit(cache=True)
+def tension_of(stretch, stretch_rate, k, c):
+    """Cord tension [N]: tension only, and nothing while slack."""
+    if stretch <= 0.0:
+        return 0.0
+    return max(0.0, k * stretch + c * stretch_rate)
+
+
+@njit(cache=True)
+def servo_rates(command, lam, tension, horn, gain, speed, stall_torque, out):
+    """Horn rates [rad/s] of the 'servo' model (same formula as :func:`pantomime.servo.servo_rate`)."""
+    for j in range(lam.shape[0]):
+        rate = min(speed[j], max(-speed[j], gain[j] * (command[j] - lam[j])))
+        if rate > 0.0:
+            rate *= min(1.0, max(0.0, 1.0 - tension[j] * horn[j] / stall_torque[j]))
+        out[j] = rate
+
+
+# ---------------------------------------------------------------------- commands, gravity
+@njit(cache=True)
+def commands(time, segment_time, t, values, mode, out_lam, out_rate):
+    """Commanded horn angles [rad] and rates [rad/s]; same rules as InstructionSet.value_and_rate.
+
+    ``segment_time`` NaN means "the interval containing ``time``"; mode LINEAR or PREVIOUS.
+    """
+    n = t.shape[0]
+    out_rate[:] = 0.0
+    if not math.isnan(segment_time) and n > 1:
+        if segment_time < t[0] or segment_time > t[n - 1]:
+            out_lam[:] = values[0] if segment_time <= t[0] else values[n - 1]
+            return
+        i = min(np.searchsorted(t, segment_time, side="right") - 1, n - 2)
+    else:
+        if n == 1 or time <= t[0]:
+            out_lam[:] = values[0]
+            return
+        if time >= t[n - 1]:
+            out_lam[:] = values[n - 1]
+            return
+        i = np.searchsorted(t, time, side="right") - 1
+    if mode == PREVIOUS:
+        out_lam[:] = values[i]
+        return
+    dt = t[i + 1] - t[i]
+    for j in range(values.shape[1]):
+        rate = (values[i + 1, j] - values[i, j]) / dt
+        out_rate[j] = rate
+        out_lam[j] = values[i, j] + rate * (time - t[i])
+
+
+@njit(cache=True)
+def gravity_at(time, t, g, out):
+    """Gravity [m/s^2] at ``time``; same rule as GravityProfile.__call__ (piecewise linear)."""
+    n = t.shape[0]
+    if n == 1:
+        out[:] = g[0]
+        return
+    i = min(max(np.searchsorted(t, time, side="right") - 1, 0), n - 2)
+    s = min(1.0, max(0.0, (time - t[i]) / (t[i + 1] - t[i])))
+    for r in range(3):
+        out[r] = (1.0 - s) * g[i, r] + s * g[i + 1, r]
+
+
+# ---------------------------------------------------------------------- stops
 @njit(cache=True)
 def _one_sided(k, c, penetration, rate):
     magnitude = k * penetration + c * rate
@@ -149,7 +293,10 @@ def stops_pass(R_i_u, omega_world, theta2, theta2_dot, R_rest, cone_axis, params
         out[7] += e
         out[8] += d
     # twist: quaternion of R_rest^T R_i_u (Shepperd's method)
-    Rr = R_rest.T @ R_i_u
+    Rr = np.empty((3, 3))
+    for r in range(3):
+        for c_ in range(3):
+            Rr[r, c_] = R_rest[0, r] * R_i_u[0, c_] + R_rest[1, r] * R_i_u[1, c_] + R_rest[2, r] * R_i_u[2, c_]
     tr = Rr[0, 0] + Rr[1, 1] + Rr[2, 2]
     if tr > 0.0:
         s = math.sqrt(tr + 1.0) * 2.0
@@ -183,3 +330,173 @@ def stops_pass(R_i_u, omega_world, theta2, theta2_dot, R_rest, cone_axis, params
             out[6] = pen
             out[7] += e
             out[8] += d
+
+
+# ---------------------------------------------------------------------- the whole pass
+PCHIP = 2  # command mode: the caller filled the command rows itself
+
+
+@njit(cache=True)
+def arm_forces(time, segment_time, q, y, tree, axes, lp_R, lp_p,
+               point_local, point_joint, seg_a, seg_b, seg_muscle, muscle_params,
+               command_t, command_values, command_mode, servo_model, gravity_t, gravity_g,
+               stop_R_rest, stop_cone_axis, stop_params, upper_arm_R, shoulder, damping,
+               out_tau, out_ydot, out_muscle, out_stops, out_g):
+    """Everything of one evaluation of the equations of motion except ABA itself.
+
+    Same physics as ``ArmDynamics(reference=True)``: commands -> horn angles (and, for the
+    servo model, their slew rate) -> muscle state and cord wrenches -> bone stops and
+    bursa friction -> generalised forces ``tau`` and the energy-quadrature rates.
+
+    Args:
+        time, segment_time: [s]; segment_time NaN = the interval containing ``time``.
+        q, y: configuration and extra state (``y[:nv]`` = v).
+        tree, axes, lp_R, lp_p: the kinematic tree (module docstring).
+        point_local, point_joint, seg_a, seg_b, seg_muscle: muscle paths.
+        muscle_params: (7, m) cord slack length [m], horn radius [m], stiffness [N/m],
+            damping [N s/m], servo gain [1/s], speed [rad/s], stall torque [N m].
+        command_t, command_values, command_mode: the instruction set (LINEAR, PREVIOUS
+            or PCHIP: then rows 7 and 8 of ``out_muscle`` are already filled).
+        servo_model: False = ideal (lambda = command), True = servo (lambda in y).
+        gravity_t, gravity_g: gravity profile samples [s], [m/s^2].
+        stop_R_rest, stop_cone_axis, stop_params: bone stops (:func:`stops_pass`).
+        upper_arm_R: upper-arm body frame in the shoulder joint frame; shoulder: its joint.
+        damping: (shoulder bursa, elbow) friction [N m s/rad].
+        out_tau: (nv,) generalised forces [N m]. out_ydot: entries from nv on are filled.
+        out_muscle: (9, m) rows of :func:`muscle_forces`, then lambda [rad], its rate
+            [rad/s], command [rad], command rate [rad/s].
+        out_stops: (9,) as :func:`stops_pass`. out_g: (3,) gravity [m/s^2].
+    """
+    nj = tree.shape[0]
+    nv = out_tau.shape[0]
+    m = muscle_params.shape[1]
+    v = y[:nv]
+    R = np.zeros((nj, 3, 3))
+    for r in range(3):
+        R[0, r, r] = 1.0
+    p = np.zeros((nj, 3))
+    w = np.zeros((nj, 3))
+    vl = np.zeros((nj, 3))
+    forward_kinematics(q, v, tree, axes, lp_R, lp_p, R, p, w, vl)
+    gravity_at(time, gravity_t, gravity_g, out_g)
+    if command_mode != PCHIP:
+        commands(time, segment_time, command_t, command_values, command_mode, out_muscle[7], out_muscle[8])
+    slack, horn, k, c = muscle_params[0], muscle_params[1], muscle_params[2], muscle_params[3]
+    wrench = np.empty((nj, 6))
+    lam, lam_rate = out_muscle[5], out_muscle[6]
+    if servo_model:  # the slew rate depends on the tension (taken at zero horn rate)
+        lam[:] = y[nv:nv + m]
+        lam_rate[:] = 0.0
+        muscle_forces(R, p, w, vl, point_local, point_joint, seg_a, seg_b, seg_muscle,
+                      slack, horn, k, c, lam, lam_rate, out_muscle, wrench)
+        servo_rates(out_muscle[7], lam, out_muscle[4], horn, muscle_params[4], muscle_params[5],
+                    muscle_params[6], lam_rate)
+    else:
+        lam[:] = out_muscle[7]
+        lam_rate[:] = out_muscle[8]
+    muscle_forces(R, p, w, vl, point_local, point_joint, seg_a, seg_b, seg_muscle,
+                  slack, horn, k, c, lam, lam_rate, out_muscle, wrench)
+    # bone stops and bursa friction act on the upper arm as a torque
+    Rs = R[shoulder]
+    R_i_u = np.empty((3, 3))  # upper-arm body frame in the world (explicit: BLAS calls cost ~1 us)
+    omega_world = np.empty(3)
+    for r in range(3):
+        omega_world[r] = Rs[r, 0] * w[shoulder, 0] + Rs[r, 1] * w[shoulder, 1] + Rs[r, 2] * w[shoulder, 2]
+        for c_ in range(3):
+            R_i_u[r, c_] = Rs[r, 0] * upper_arm_R[0, c_] + Rs[r, 1] * upper_arm_R[1, c_] + Rs[r, 2] * upper_arm_R[2, c_]
+    stops_pass(R_i_u, omega_world, q[q.shape[0] - 1], v[nv - 1], stop_R_rest, stop_cone_axis,
+               stop_params, out_stops)
+    for r in range(3):
+        torque = out_stops[r] - damping[0] * omega_world[r]
+        wrench[shoulder, 3] += Rs[r, 0] * torque
+        wrench[shoulder, 4] += Rs[r, 1] * torque
+        wrench[shoulder, 5] += Rs[r, 2] * torque
+    out_tau[:] = 0.0
+    for j in range(1, nj):
+        add_generalized_force(j, wrench[j, :3], wrench[j, 3:], tree, axes, R, p, out_tau)
+    out_tau[nv - 1] += out_stops[3] - damping[1] * v[nv - 1]
+    # energy quadratures: servo work, and the damper share of the tension (the elastic
+    # share k*stretch is stored, not lost), bursa and elbow friction, stop dampers
+    servo_power = 0.0
+    muscle_loss = 0.0
+    for j in range(m):
+        tension = out_muscle[4, j]
+        servo_power += tension * horn[j] * lam_rate[j]
+        muscle_loss += (tension - k[j] * max(out_muscle[2, j], 0.0)) * out_muscle[3, j]
+    ws = w[shoulder]
+    friction_loss = damping[1] * v[nv - 1] ** 2 + damping[0] * (ws[0] ** 2 + ws[1] ** 2 + ws[2] ** 2)
+    if servo_model:
+        out_ydot[nv:nv + m] = lam_rate
+    n = out_ydot.shape[0]
+    out_ydot[n - 2] = servo_power
+    out_ydot[n - 1] = muscle_loss + friction_loss + out_stops[8]
+
+
+@njit(cache=True)
+def body_observables(q, v, tree, axes, lp_R, lp_p, mass, com, inertia, gravity, hand_joint, hand_local, out):
+    """Hand position [m] (world), kinetic energy [J] and gravitational energy [J] into out (5,).
+
+    mass (nj,) [kg], com (nj, 3) [m] in the joint frame, inertia (nj, 3, 3) [kg m^2] about
+    the centre of mass in the joint frame (Pinocchio's ``model.inertias``).
+    """
+    nj = tree.shape[0]
+    R = np.zeros((nj, 3, 3))
+    for r in range(3):
+        R[0, r, r] = 1.0
+    p = np.zeros((nj, 3))
+    w = np.zeros((nj, 3))
+    vl = np.zeros((nj, 3))
+    forward_kinematics(q, v, tree, axes, lp_R, lp_p, R, p, w, vl)
+    for r in range(3):
+        out[r] = R[hand_joint, r, 0] * hand_local[0] + R[hand_joint, r, 1] * hand_local[1] + \
+            R[hand_joint, r, 2] * hand_local[2] + p[hand_joint, r]
+    kinetic = 0.0
+    gravitational = 0.0
+    for j in range(1, nj):
+        c = com[j]
+        wj = w[j]
+        vc0 = vl[j, 0] + wj[1] * c[2] - wj[2] * c[1]
+        vc1 = vl[j, 1] + wj[2] * c[0] - wj[0] * c[2]
+        vc2 = vl[j, 2] + wj[0] * c[1] - wj[1] * c[0]
+        rotational = 0.0
+        for r in range(3):
+            rotational += wj[r] * (inertia[j, r, 0] * wj[0] + inertia[j, r, 1] * wj[1] + inertia[j, r, 2] * wj[2])
+        kinetic += 0.5 * (mass[j] * (vc0 * vc0 + vc1 * vc1 + vc2 * vc2) + rotational)
+        for r in range(3):
+            gravitational -= mass[j] * gravity[r] * (p[j, r] + R[j, r, 0] * c[0] + R[j, r, 1] * c[1] + R[j, r, 2] * c[2])
+    out[3] = kinetic
+    out[4] = gravitational
+
+
+def kinematic_tree(model):
+    """(tree, axes, lp_R, lp_p) arrays of a Pinocchio model, for the kernels.
+
+    Raises:
+        NotImplementedError: a joint other than revolute (RX, RY, RZ, unaligned) or
+            spherical; use ``ArmDynamics(reference=True)`` for such a model.
+    """
+    nj = model.njoints
+    tree = np.zeros((nj, 4), dtype=np.int64)
+    axes = np.zeros((nj, 3))
+    lp_R = np.zeros((nj, 3, 3))
+    lp_p = np.zeros((nj, 3))
+    lp_R[0] = np.eye(3)
+    fixed_axes = {"JointModelRX": (1.0, 0.0, 0.0), "JointModelRY": (0.0, 1.0, 0.0), "JointModelRZ": (0.0, 0.0, 1.0)}
+    for j in range(1, nj):
+        joint = model.joints[j]
+        name = joint.shortname()
+        if name in fixed_axes:
+            tree[j, 0], axes[j] = REVOLUTE, fixed_axes[name]
+        elif name == "JointModelRevoluteUnaligned":
+            tree[j, 0], axes[j] = REVOLUTE, np.asarray(joint.extract().axis, dtype=float)
+        elif name == "JointModelSpherical":
+            tree[j, 0] = SPHERICAL
+        else:
+            raise NotImplementedError(
+                f"joint {j} ({model.names[j]}) is a {name}; the compiled kernels handle revolute and "
+                "spherical joints (use reference=True for other models)"
+            )
+        tree[j, 1:] = model.parents[j], joint.idx_q, joint.idx_v
+        lp_R[j] = model.jointPlacements[j].rotation
+        lp_p[j] = model.jointPlacements[j].translation
+    return tree, axes, lp_R, lp_p

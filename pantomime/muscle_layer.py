@@ -23,7 +23,7 @@ import numpy as np
 import pinocchio as pin
 
 from .errors import ModelFileError
-from .kernels import muscle_pass
+from .kernels import muscle_forces
 from .muscles import Muscle
 
 
@@ -93,17 +93,20 @@ class MuscleLayer:
         self.slack_length = np.array([m.cord_length + m.tubing_rest_length for m in muscles])  # [m]
         self.tubing_rest_length = np.array([m.tubing_rest_length for m in muscles])  # [m]
         self.servo_range = np.array([m.servo.range for m in muscles])  # [rad]
-        # compiled-kernel layout: joints renumbered 0..nj-1, torso points -1
-        index = {jid: k for k, jid in enumerate(self.joints)}
-        self.kernel_point_joint = np.array([index.get(j, -1) for j in points_joint], dtype=np.int64)
-        self.kernel_seg_muscle = np.array(seg_muscle, dtype=np.int64)
+        # compiled-kernel layout (pantomime.kernels): int64 indices, one row per model joint
+        self.point_joint = self.point_joint.astype(np.int64)
+        self.seg_muscle = np.array(seg_muscle, dtype=np.int64)
         self.seg_a = self.seg_a.astype(np.int64)
         self.seg_b = self.seg_b.astype(np.int64)
-        nj = len(self.joints)
-        self._H = np.zeros((nj, 4, 4))
-        self._V = np.zeros((nj, 6))
+        nj = model.njoints
+        self._R = np.zeros((nj, 3, 3))
+        self._R[0] = np.eye(3)
+        self._p = np.zeros((nj, 3))
+        self._w = np.zeros((nj, 3))
+        self._vl = np.zeros((nj, 3))
         self._out_muscle = np.zeros((5, len(muscles)))
         self._out_wrench = np.zeros((nj, 6))
+        self._rows = np.array(self.joints, dtype=np.int64)
 
     # ------------------------------------------------------------------ kinematics
     def points_world(self, data: pin.Data) -> np.ndarray:
@@ -155,21 +158,24 @@ class MuscleLayer:
         """Fast path (compiled kernel): muscle state and joint wrenches.
 
         Returns ``(muscle, wrench)``: muscle is (5, m) = length [m], length rate [m/s],
-        stretch [m], stretch rate [m/s], tension [N]; wrench is (nj, 6) per joint of
-        ``self.joints``, LOCAL frame. Both arrays are reused by the next call. Equal to
+        stretch [m], stretch rate [m/s], tension [N] (reused by the next call); wrench is
+        (len(self.joints), 6) per joint of ``self.joints``, LOCAL frame. Equal to
         :meth:`state` + :meth:`point_forces` + :meth:`joint_wrenches` (tests).
         """
         oMi, vel = data.oMi, data.v
-        for k, jid in enumerate(self.joints):
-            self._H[k] = oMi[jid].homogeneous
-            self._V[k] = vel[jid].vector
-        muscle_pass(
-            self._H, self._V, self.point_local, self.kernel_point_joint,
-            self.seg_a, self.seg_b, self.kernel_seg_muscle, self.slack_length, self.horn_radius,
+        for jid in self.joints:
+            placement, motion = oMi[jid], vel[jid]
+            self._R[jid] = placement.rotation
+            self._p[jid] = placement.translation
+            self._w[jid] = motion.angular
+            self._vl[jid] = motion.linear
+        muscle_forces(
+            self._R, self._p, self._w, self._vl, self.point_local, self.point_joint,
+            self.seg_a, self.seg_b, self.seg_muscle, self.slack_length, self.horn_radius,
             self.stiffness, self.damping, np.asarray(lam, dtype=float), np.asarray(lam_rate, dtype=float),
             self._out_muscle, self._out_wrench,
         )
-        return self._out_muscle, self._out_wrench
+        return self._out_muscle, self._out_wrench[self._rows]
 
     # ------------------------------------------------------------------ forces
     def point_forces(self, tension: np.ndarray, unit: np.ndarray) -> np.ndarray:
