@@ -15,6 +15,7 @@ fast path (``tests/test_kernels.py``).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -102,6 +103,15 @@ class ArmDynamics:
         self._g = np.zeros(3)
         self._last_muscle = self._muscle
         frame = self.model.frames[arm.hand_frame]
+        layer, st = self.layer, self.stops
+        self._kernel_args = (  # everything but (t, segment_time, q, y, ydot): see arm_forces
+            *self._tree, layer.point_local, layer.point_joint, layer.seg_a, layer.seg_b, layer.seg_muscle,
+            self._muscle_params, self.instructions.t, self.instructions.values, self._command_mode,
+            self.servo == "servo", self.gravity.t, self.gravity.g, st.R_rest, st.cone_axis, self._stop_params,
+            np.ascontiguousarray(self.upper_arm_rotation), self.shoulder, self._damping,
+            self._tau, self._muscle, self._stop_out, self._g,
+        )
+        self._inv_tubing = 1.0 / self.layer.tubing_rest_length
         self._hand = (int(frame.parentJoint), np.array(frame.placement.translation))
         inertias = [self.model.inertias[j] for j in range(self.model.njoints)]
         self._mass = np.array([i.mass for i in inertias])
@@ -140,15 +150,7 @@ class ArmDynamics:
         """Fast path: fill ``self._tau``, ``self._muscle``, ``self._stop_out``, ``self._g`` and ydot[nv:]."""
         if self._command_mode == kernels.PCHIP:
             self._muscle[7], self._muscle[8] = self.instructions.value_and_rate(t, segment_time)
-        layer, st = self.layer, self.stops
-        kernels.arm_forces(
-            t, np.nan if segment_time is None else segment_time, q, y, *self._tree,
-            layer.point_local, layer.point_joint, layer.seg_a, layer.seg_b, layer.seg_muscle, self._muscle_params,
-            self.instructions.t, self.instructions.values, self._command_mode, self.servo == "servo",
-            self.gravity.t, self.gravity.g, st.R_rest, st.cone_axis, self._stop_params,
-            self.upper_arm_rotation, self.shoulder, self._damping,
-            self._tau, ydot, self._muscle, self._stop_out, self._g,
-        )
+        kernels.arm_forces(t, np.nan if segment_time is None else segment_time, q, y, ydot, *self._kernel_args)
 
     def _forces(self, t, q, v, y, segment_time):
         """Reference path: muscle state, horn angles and rates, joint torque; fills ``self.fext``."""
@@ -211,17 +213,18 @@ class ArmDynamics:
     def check(self, t: float, q: np.ndarray, y: np.ndarray) -> str | None:
         """A message if the state is not physical (after an accepted step), else None."""
         v = y[: self.nv]
-        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(y))):
+        # cheap tests first (this runs after every step); the messages are built on failure
+        if not math.isfinite(float(q.sum()) + float(y.sum())):
             return f"t = {t:.6f} s: the state is not finite (NaN or inf); the integration blew up"
-        if np.max(np.abs(v)) > MAX_SPEED:
+        if float(np.abs(v).max()) > MAX_SPEED:
             k = int(np.argmax(np.abs(v)))
             return (
                 f"t = {t:.6f} s: velocity component {k} is {v[k]:.4g} rad/s, beyond {MAX_SPEED} rad/s; "
                 "the motion ran away (check stiffnesses, damping and the instruction set)"
             )
-        elongation = self.last_stretch / self.layer.tubing_rest_length
-        j = int(np.argmax(elongation))
-        if elongation[j] > 2.5:
+        elongation = self.last_stretch * self._inv_tubing
+        if float(elongation.max()) > 2.5:
+            j = int(np.argmax(elongation))
             return (
                 f"t = {t:.6f} s: muscle '{self.layer.names[j]}' is stretched {100 * elongation[j]:.0f} % "
                 f"(stretch {self.last_stretch[j]:.4f} m on {self.layer.tubing_rest_length[j]:.3f} m of tubing), "

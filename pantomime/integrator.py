@@ -9,6 +9,15 @@ no renormalisation. For an all-revolute model (the seed's Euler form) the chart 
 identity and this is the classical method. Coefficients are SciPy's ``RK45`` tableau
 (Dormand & Prince 1980, with Shampine's dense output).
 
+The chart maps (``chart_point``, ``chart_rate``) are compiled (numba) for models made of
+revolute and spherical joints (the arm), with Pinocchio's ``integrate``/``dIntegrate``
+as the fallback for any other model.
+
+Step-size control: the standard controller ``h_new = h * 0.9 * err^(-1/5)`` proposes a
+step; inside each interval between breakpoints the steps are then made equal
+(``ceil(remaining / proposal)`` of them), so no interval ends with a sliver of a step
+and the proposal survives the restart at the next breakpoint.
+
 The integration restarts at every breakpoint (command samples, gravity samples), where
 the right-hand side's slope may jump, and evaluates each interval's own formula up to
 its ends.
@@ -16,14 +25,21 @@ its ends.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
+from numba import njit
 from scipy.integrate import RK45
 
+from .kernels import REVOLUTE, kinematic_tree
+
 A, B, C, E, P = RK45.A, RK45.B, RK45.C, RK45.E, RK45.P
+ERROR = np.ascontiguousarray(E, dtype=np.float64)  # the embedded pair's error weights
+STAGE_ROWS = [np.ascontiguousarray(A[s, :s]) for s in range(6)]
+B_ROW = np.ascontiguousarray(B)
 SAFETY, MIN_FACTOR, MAX_FACTOR = 0.9, 0.2, 5.0
 
 
@@ -42,6 +58,123 @@ class Stats:
     evaluations: int = 0
     accepted: int = 0
     rejected: int = 0
+
+
+# ---------------------------------------------------------------------- the chart
+@njit(cache=True)
+def chart_point(q_base, delta, tree, out):
+    """out = integrate(q_base, delta): revolute q + delta, spherical q * exp(delta) (x, y, z, w)."""
+    for j in range(1, tree.shape[0]):
+        iq, iv = tree[j, 2], tree[j, 3]
+        if tree[j, 0] == REVOLUTE:
+            out[iq] = q_base[iq] + delta[iv]
+            continue
+        d0, d1, d2 = delta[iv], delta[iv + 1], delta[iv + 2]
+        theta = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+        s = 0.5 - theta * theta / 48.0 if theta < 1e-4 else math.sin(0.5 * theta) / theta  # sin(t/2)/t
+        ex, ey, ez, ew = s * d0, s * d1, s * d2, math.cos(0.5 * theta)
+        x, y, z, w = q_base[iq], q_base[iq + 1], q_base[iq + 2], q_base[iq + 3]
+        out[iq] = w * ex + x * ew + y * ez - z * ey
+        out[iq + 1] = w * ey - x * ez + y * ew + z * ex
+        out[iq + 2] = w * ez + x * ey - y * ex + z * ew
+        out[iq + 3] = w * ew - x * ex - y * ey - z * ez
+
+
+@njit(cache=True)
+def chart_rate(delta, v, tree, out):
+    """out = d(delta)/dt = Jr(delta)^-1 v per spherical joint (Jr: right Jacobian of exp), else v."""
+    out[:] = v
+    for j in range(1, tree.shape[0]):
+        if tree[j, 0] == REVOLUTE:
+            continue
+        iv = tree[j, 3]
+        d0, d1, d2 = delta[iv], delta[iv + 1], delta[iv + 2]
+        theta2 = d0 * d0 + d1 * d1 + d2 * d2
+        if theta2 < 1e-8:
+            c = 1.0 / 12.0 + theta2 / 720.0
+        else:
+            theta = math.sqrt(theta2)
+            c = 1.0 / theta2 - (1.0 + math.cos(theta)) / (2.0 * theta * math.sin(theta))
+        w0, w1, w2 = v[iv], v[iv + 1], v[iv + 2]
+        a0, a1, a2 = d1 * w2 - d2 * w1, d2 * w0 - d0 * w2, d0 * w1 - d1 * w0  # delta x v
+        b0, b1, b2 = d1 * a2 - d2 * a1, d2 * a0 - d0 * a2, d0 * a1 - d1 * a0  # delta x (delta x v)
+        out[iv] = w0 + 0.5 * a0 + c * b0
+        out[iv + 1] = w1 + 0.5 * a1 + c * b1
+        out[iv + 2] = w2 + 0.5 * a2 + c * b2
+
+
+@njit(cache=True)
+def combine(z0, K, coeffs, h, out):
+    """out = z0 + h * sum_k coeffs[k] K[k] (a Runge-Kutta stage or the new state)."""
+    out[:] = z0
+    for k in range(coeffs.shape[0]):
+        a = h * coeffs[k]
+        if a != 0.0:
+            for i in range(out.shape[0]):
+                out[i] += a * K[k, i]
+
+
+@njit(cache=True)
+def error_norm(z0, z_new, K, h, weights):
+    """RMS of the weighted local error estimate h * E.K relative to 1 + |z| (Hairer's norm)."""
+    total = 0.0
+    for i in range(z0.shape[0]):
+        e = 0.0
+        for k in range(K.shape[0]):
+            e += ERROR[k] * K[k, i]
+        e *= h * weights[i] / (1.0 + max(abs(z0[i]), abs(z_new[i])))
+        total += e * e
+    return math.sqrt(total)
+
+
+class Chart:
+    """Local coordinates delta around a base configuration (compiled, or Pinocchio's maps)."""
+
+    def __init__(self, model: pin.Model):
+        self.model = model
+        self.euclidean = model.nq == model.nv
+        try:
+            self.tree = kinematic_tree(model)[0]
+        except NotImplementedError:
+            self.tree = None
+
+    def point(self, q_base: np.ndarray, delta: np.ndarray) -> np.ndarray:
+        """Configuration at chart coordinates delta."""
+        if self.euclidean:
+            return q_base + delta
+        if self.tree is None:
+            return pin.integrate(self.model, q_base, delta)
+        out = np.empty_like(q_base)
+        chart_point(q_base, delta, self.tree, out)
+        return out
+
+    def rate(self, delta: np.ndarray, v: np.ndarray, q_base: np.ndarray, out: np.ndarray) -> None:
+        """out = d(delta)/dt for the velocity v at chart coordinates delta."""
+        if self.euclidean:
+            out[:] = v
+        elif self.tree is None:
+            J = pin.dIntegrate(self.model, q_base, delta, pin.ArgumentPosition.ARG1)
+            out[:] = np.linalg.solve(J, v)
+        else:
+            chart_rate(delta, v, self.tree, out)
+
+
+# ---------------------------------------------------------------------- the method
+def _merge_close(cuts: np.ndarray) -> np.ndarray:
+    """Drop breakpoints within rounding (1e-9 s, relative beyond 1 s) of the previous one.
+
+    Sampled profiles built with ``np.arange`` put a breakpoint at 1.4e-14 s instead of 0;
+    such a sliver of an interval would be a step-size underflow. The last cut stays.
+    """
+    keep = [cuts[0]]
+    for c in cuts[1:-1]:
+        if c - keep[-1] > 1e-9 * max(1.0, abs(c)):
+            keep.append(c)
+    if len(cuts) > 1:
+        if len(keep) > 1 and cuts[-1] - keep[-1] <= 1e-9 * max(1.0, abs(cuts[-1])):
+            keep.pop()
+        keep.append(cuts[-1])
+    return np.array(keep)
 
 
 def integrate(
@@ -75,71 +208,74 @@ def integrate(
     """
     t_eval = np.asarray(t_eval, dtype=float)
     t0, t1 = float(t_eval[0]), float(t_eval[-1])
-    cuts = np.unique(np.concatenate([[t0, t1], breakpoints[(breakpoints > t0) & (breakpoints < t1)]]))
+    cuts = _merge_close(np.unique(np.concatenate([[t0, t1], breakpoints[(breakpoints > t0) & (breakpoints < t1)]])))
     nv = model.nv
-    euclidean = model.nq == model.nv
+    chart = Chart(model)
     n = nv + y0.size
     w_err = np.ones(n)
     if weights is not None:
         w_err[nv:] = weights
     n_err = max(1, int(np.count_nonzero(w_err)))
+    w_err = w_err / (tol * math.sqrt(n_err))  # err = |w_err * e / (1 + |z|)|_2, an RMS
     stats = Stats()
     q, y = np.array(q0, dtype=float), np.array(y0, dtype=float)
-    h = first_step or 1e-3 * tol ** 0.2
+    proposal = first_step or 1e-3 * tol**0.2  # [s]
     next_sample = 0
+    powers = np.arange(1, 5)
+    K = np.empty((7, n))  # stage derivatives of z = (delta, y)
+    z0 = np.zeros(n)
+    raw_v = np.empty(nv)  # the last stage's velocity (the next step's first stage, FSAL)
+    z = np.empty(n)  # stage state
 
-    last_raw = [None]
-
-    def chart_rhs(t, q_base, z, seg):
-        delta, yy = z[:nv], z[nv:]
-        q_here = q_base + delta if euclidean else pin.integrate(model, q_base, delta)
-        v, ydot = rhs(t, q_here, yy, seg)
+    def stage(t, q_base, z, seg, out):
+        v, ydot = rhs(t, chart.point(q_base, z[:nv]), z[nv:], seg)
         stats.evaluations += 1
-        last_raw[0] = np.concatenate([v, ydot])
-        if not euclidean and np.any(delta):
-            v = np.linalg.solve(pin.dIntegrate(model, q_base, delta, pin.ArgumentPosition.ARG1), v)
-        return np.concatenate([v, ydot])
-
-    def to_q(q_base, delta):
-        return q_base + delta if euclidean else pin.integrate(model, q_base, delta)
+        raw_v[:] = v
+        chart.rate(z[:nv], v, q_base, out[:nv])
+        out[nv:] = ydot
 
     if on_sample is not None:
         while next_sample < t_eval.size and t_eval[next_sample] <= t0:
             on_sample(t_eval[next_sample], q.copy(), y.copy())
             next_sample += 1
 
-    K = np.empty((7, n))
-    for seg_start, seg_end in zip(cuts[:-1], cuts[1:]):
+    for seg_start, seg_end in zip(cuts[:-1], cuts[1:], strict=True):
         seg = 0.5 * (seg_start + seg_end)
         t = seg_start
-        z0 = np.concatenate([np.zeros(nv), y])
-        K[0] = chart_rhs(t, q, z0, seg)
+        z0[:nv] = 0.0
+        z0[nv:] = y
+        stage(t, q, z0, seg, K[0])
         rejected_last = False
         while t < seg_end:
-            h = min(h, seg_end - t)
-            last = t + h >= seg_end - 1e-12 * max(1.0, abs(seg_end))
-            if last:
-                h = seg_end - t
-            for s in range(1, 6):
-                K[s] = chart_rhs(t + C[s] * h, q, z0 + h * (K[:s].T @ A[s, :s]), seg)
-            z_new = z0 + h * (K[:6].T @ B)
-            K[6] = chart_rhs(t + h, q, z_new, seg)
-            scale = tol * (1.0 + np.maximum(np.abs(z0), np.abs(z_new)))
-            err = np.sqrt(np.sum((w_err * h * (K.T @ E) / scale) ** 2) / n_err)
-            if not np.isfinite(err):
-                err = 1e10  # a stage blew up: retry with a smaller step
+            # equal steps to the end of the interval, none longer than the proposal
+            remaining = seg_end - t
+            n_left = max(1, math.ceil(remaining / proposal - 1e-9))
+            h = remaining / n_left
+            last = n_left == 1
             if h < 1e-12 * max(1.0, abs(t)):
-                raise StepFailure(f"t = {t:.6f} s: step size underflow (h = {h:.3g} s); the equations are too stiff or singular here", t)
+                raise StepFailure(
+                    f"t = {t:.6f} s: step size underflow (h = {h:.3g} s); the equations are too stiff "
+                    "or singular here", t
+                )
+            for s in range(1, 6):
+                combine(z0, K, STAGE_ROWS[s], h, z)
+                stage(t + C[s] * h, q, z, seg, K[s])
+            z_new = np.empty(n)
+            combine(z0, K, B_ROW, h, z_new)
+            stage(t + h, q, z_new, seg, K[6])
+            err = error_norm(z0, z_new, K, h, w_err)
+            if not math.isfinite(err):
+                err = 1e10  # a stage blew up: retry with a smaller step
             if err <= 1.0:
                 t_new = seg_end if last else t + h
-                q_new = to_q(q, z_new[:nv])
+                q_new = chart.point(q, z_new[:nv])
                 y_new = z_new[nv:]
-                if on_sample is not None:
+                if on_sample is not None and next_sample < t_eval.size and t_eval[next_sample] <= t_new:
                     Q = K.T @ P
                     while next_sample < t_eval.size and t_eval[next_sample] <= t_new:
                         theta = (t_eval[next_sample] - t) / h
-                        z_s = z0 + h * (Q @ (theta ** np.arange(1, 5)))
-                        on_sample(t_eval[next_sample], to_q(q, z_s[:nv]), z_s[nv:])
+                        z_s = z0 + h * (Q @ theta**powers)
+                        on_sample(t_eval[next_sample], chart.point(q, z_s[:nv]), z_s[nv:])
                         next_sample += 1
                 stats.accepted += 1
                 if check is not None:
@@ -151,14 +287,15 @@ def integrate(
                     factor = min(1.0, factor)
                 rejected_last = False
                 t, q, y = t_new, q_new, y_new
-                z0 = np.concatenate([np.zeros(nv), y])
                 # first-same-as-last: in the new chart (delta = 0, Jr = I) the last
                 # stage's raw derivative is the new first stage
-                K[0] = last_raw[0]
-                if not last:
-                    h *= factor
+                z0[:nv] = 0.0
+                z0[nv:] = y
+                K[0, :nv] = raw_v
+                K[0, nv:] = K[6, nv:]
+                proposal = h * factor
             else:
                 stats.rejected += 1
                 rejected_last = True
-                h *= max(MIN_FACTOR, SAFETY * err**-0.2)
+                proposal = h * max(MIN_FACTOR, SAFETY * err**-0.2)
     return stats

@@ -337,11 +337,11 @@ PCHIP = 2  # command mode: the caller filled the command rows itself
 
 
 @njit(cache=True)
-def arm_forces(time, segment_time, q, y, tree, axes, lp_R, lp_p,
+def arm_forces(time, segment_time, q, y, out_ydot, tree, axes, lp_R, lp_p,
                point_local, point_joint, seg_a, seg_b, seg_muscle, muscle_params,
                command_t, command_values, command_mode, servo_model, gravity_t, gravity_g,
                stop_R_rest, stop_cone_axis, stop_params, upper_arm_R, shoulder, damping,
-               out_tau, out_ydot, out_muscle, out_stops, out_g):
+               out_tau, out_muscle, out_stops, out_g):
     """Everything of one evaluation of the equations of motion except ABA itself.
 
     Same physics as ``ArmDynamics(reference=True)``: commands -> horn angles (and, for the
@@ -351,6 +351,7 @@ def arm_forces(time, segment_time, q, y, tree, axes, lp_R, lp_p,
     Args:
         time, segment_time: [s]; segment_time NaN = the interval containing ``time``.
         q, y: configuration and extra state (``y[:nv]`` = v).
+        out_ydot: d(y)/dt; the entries from nv on are filled (ABA gives the first nv).
         tree, axes, lp_R, lp_p: the kinematic tree (module docstring).
         point_local, point_joint, seg_a, seg_b, seg_muscle: muscle paths.
         muscle_params: (7, m) cord slack length [m], horn radius [m], stiffness [N/m],
@@ -362,7 +363,7 @@ def arm_forces(time, segment_time, q, y, tree, axes, lp_R, lp_p,
         stop_R_rest, stop_cone_axis, stop_params: bone stops (:func:`stops_pass`).
         upper_arm_R: upper-arm body frame in the shoulder joint frame; shoulder: its joint.
         damping: (shoulder bursa, elbow) friction [N m s/rad].
-        out_tau: (nv,) generalised forces [N m]. out_ydot: entries from nv on are filled.
+        out_tau: (nv,) generalised forces [N m].
         out_muscle: (9, m) rows of :func:`muscle_forces`, then lambda [rad], its rate
             [rad/s], command [rad], command rate [rad/s].
         out_stops: (9,) as :func:`stops_pass`. out_g: (3,) gravity [m/s^2].

@@ -109,32 +109,49 @@ def simulate(
 
 
 def build_trajectory(dynamics: ArmDynamics, samples, metadata) -> Trajectory:
-    """Evaluate the observables at every sample and assemble a :class:`Trajectory`."""
+    """Evaluate the observables at every sample (one vectorised pass) and assemble a :class:`Trajectory`."""
     arm = dynamics.arm
     m, nv = dynamics.m, dynamics.nv
     n = len(samples)
-    t = np.array([s[0] for s in samples])
-    q = np.array([s[1] for s in samples]).reshape(n, arm.nq)
-    y = np.array([s[2] for s in samples]).reshape(n, dynamics.y_size)
-    obs = [dynamics.observe(ti, qi, yi) for ti, qi, yi in samples]
-    euler = np.array([arm.euler_from_q(qi) for qi in q]).reshape(n, 4)
+    t = np.array([s[0] for s in samples], dtype=float)
+    q = np.array([s[1] for s in samples], dtype=float).reshape(n, arm.nq)
+    y = np.array([s[2] for s in samples], dtype=float).reshape(n, dynamics.y_size)
+    obs = dynamics.observe_many(t, q, y)
+    euler = _euler_many(arm, q)
     if n:
         euler = np.unwrap(euler, axis=0)
-    stack = lambda name, width: np.array([getattr(o, name) for o in obs]).reshape(n, width)  # noqa: E731
-    tension = stack("tension", m)
     energy = {
-        "kinetic": np.array([o.kinetic for o in obs]),
-        "gravitational": np.array([o.gravitational for o in obs]),
-        "elastic": np.array([o.elastic for o in obs]),
-        "stops": np.array([o.stop_energy for o in obs]),
+        "kinetic": np.asarray(obs.kinetic, dtype=float).reshape(n),
+        "gravitational": np.asarray(obs.gravitational, dtype=float).reshape(n),
+        "elastic": np.asarray(obs.elastic, dtype=float).reshape(n),
+        "stops": np.asarray(obs.stop_energy, dtype=float).reshape(n),
         "servo_work": y[:, -2].copy(),
         "dissipated": y[:, -1].copy(),
     }
+    tension = obs.tension.reshape(n, m)
     return Trajectory(
-        t=t, q=q, v=y[:, :nv].copy(), euler=euler, hand=stack("hand", 3),
-        muscle_names=arm.muscle_names, lam=stack("lam", m), tension=tension,
-        stretch=stack("stretch", m), length=stack("length", m),
+        t=t, q=q, v=y[:, :nv].copy(), euler=euler, hand=obs.hand.reshape(n, 3),
+        muscle_names=arm.muscle_names, lam=obs.lam.reshape(n, m), tension=tension,
+        stretch=obs.stretch.reshape(n, m), length=obs.length.reshape(n, m),
         servo_torque=tension * dynamics.layer.horn_radius, energy=energy,
-        stop_penetration=stack("stop_penetration", 3), servo_stalled=stack("servo_stalled", m).astype(bool),
+        stop_penetration=obs.stop_penetration.reshape(n, 3),
+        servo_stalled=obs.servo_stalled.reshape(n, m).astype(bool),
         metadata=dict(metadata),
     )
+
+
+def _euler_many(arm, q: np.ndarray) -> np.ndarray:
+    """``arm.euler_from_q`` for N configurations at once (same formulas, vectorised), (N, 4) [rad]."""
+    n = q.shape[0]
+    if arm.shoulder == "euler" or n == 0:
+        return np.array(q, dtype=float).reshape(n, 4)
+    # frames.rotation_from_quaternion then frames.euler_from_rotation, row by row
+    x, y, z, w = (q[:, :4] / np.linalg.norm(q[:, :4], axis=1, keepdims=True)).T
+    R02, R12 = 2 * (x * z + y * w), 2 * (y * z - x * w)
+    R20, R21, R22 = 2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)
+    R00, R10 = 1 - 2 * (y * y + z * z), 2 * (x * y + z * w)
+    theta1 = np.arccos(np.clip(R22, -1.0, 1.0))
+    regular = np.sin(theta1) > 1e-12
+    phi = np.where(regular, np.arctan2(R02, -R12), np.arctan2(R10, R00))
+    psi = np.where(regular, np.arctan2(R20, R21), 0.0)
+    return np.column_stack([phi, theta1, psi, q[:, 4:]])
