@@ -20,22 +20,20 @@ from .statics import holding_angles, moment_arms
 
 __version__ = "0.1.0"
 
-__all__ = sorted(
-    [
-        "Arm",
-        "GravityError",
-        "GravityProfile",
-        "InstructionSet",
-        "InstructionSetError",
-        "ModelFileError",
-        "PantomimeError",
-        "SimulationError",
-        "StaticsError",
-        "TrajectoryFileError",
-        "bundled_model_dir",
-        "holding_angles",
-        "load_arm",
-        "moment_arms",
-        "parabolic_flight",
-    ]
-)
+__all__ = [
+    "Arm",
+    "GravityError",
+    "GravityProfile",
+    "InstructionSet",
+    "InstructionSetError",
+    "ModelFileError",
+    "PantomimeError",
+    "SimulationError",
+    "StaticsError",
+    "TrajectoryFileError",
+    "bundled_model_dir",
+    "holding_angles",
+    "load_arm",
+    "moment_arms",
+    "parabolic_flight",
+]

@@ -14,9 +14,7 @@ import sys
 from .errors import PantomimeError
 
 #: Modules that contribute subcommands, in the order ``--help`` lists them.
-COMMAND_MODULES = (
-    "pantomime.commands",
-)
+COMMAND_MODULES = ("pantomime.commands",)
 
 
 def build_parser() -> argparse.ArgumentParser:

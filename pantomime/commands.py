@@ -16,11 +16,19 @@ def _model_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--urdf", type=Path, help="arm URDF (default: the bundled arm, urdf/pantomime_arm.urdf)")
     parser.add_argument("--muscles", type=Path, help="muscle file (default: muscles.toml beside the URDF)")
     parser.add_argument("--tol", type=float, default=None, help="integrator tolerance, relative (default 1e-7)")
-    parser.add_argument("--servo", choices=("ideal", "servo"), default="ideal",
-                        help="servo model: ideal (lambda = command) or servo (speed and stall limited)")
+    parser.add_argument(
+        "--servo",
+        choices=("ideal", "servo"),
+        default="ideal",
+        help="servo model: ideal (lambda = command) or servo (speed and stall limited)",
+    )
     parser.add_argument("--rate", type=float, default=100.0, help="output samples per second [Hz] (default 100)")
-    parser.add_argument("--shoulder", choices=("spherical", "euler"), default="spherical",
-                        help="shoulder form of the model (default spherical: no gimbal lock)")
+    parser.add_argument(
+        "--shoulder",
+        choices=("spherical", "euler"),
+        default="spherical",
+        help="shoulder form of the model (default spherical: no gimbal lock)",
+    )
 
 
 class Progress:
@@ -32,12 +40,14 @@ class Progress:
         self.shown = 0.0
 
     def __call__(self, t: float, t_end: float) -> None:
+        """Show simulated time ``t`` of ``t_end`` [s], at most four times a second."""
         now = time.monotonic()
         if now - self.started > 1.0 and now - self.shown > 0.25:
             self.shown = now
             print(f"\r{self.label}: {t:7.2f} / {t_end:.2f} s simulated", end="", file=self.stream, flush=True)
 
     def done(self) -> None:
+        """End the progress line."""
         if self.shown:
             print(file=self.stream)
 
@@ -53,8 +63,14 @@ def _predict(args, gravity, label, out_dir: Path, stem: str):
     partial = out_dir / f"{stem}.partial.csv"
     try:
         traj = simulate(
-            arm, instructions, gravity, tol=args.tol or DEFAULT_TOLERANCE, servo=args.servo,
-            sample_rate=args.rate, progress=progress, partial_csv=partial,
+            arm,
+            instructions,
+            gravity,
+            tol=args.tol or DEFAULT_TOLERANCE,
+            servo=args.servo,
+            sample_rate=args.rate,
+            progress=progress,
+            partial_csv=partial,
         )
     except SimulationError as e:
         progress.done()
@@ -72,14 +88,19 @@ def _summary(traj, label: str) -> str:
     lines = [
         f"{label}: {traj.t[-1] - traj.t[0]:.2f} s, {traj.metadata.get('steps', '?')} steps, "
         f"{traj.metadata.get('wall_time_s', '?')} s wall",
-        f"  hand start {np.round(hand[0], 4).tolist()} m, end {np.round(hand[-1], 4).tolist()} m (x up, y right, z forward)",
-        f"  hand travelled {np.sum(np.linalg.norm(np.diff(hand, axis=0), axis=1)):.3f} m, distance from shoulder {reach.min():.3f}-{reach.max():.3f} m",
+        f"  hand start {np.round(hand[0], 4).tolist()} m, end {np.round(hand[-1], 4).tolist()} m"
+        " (x up, y right, z forward)",
+        f"  hand travelled {np.sum(np.linalg.norm(np.diff(hand, axis=0), axis=1)):.3f} m, "
+        f"distance from shoulder {reach.min():.3f}-{reach.max():.3f} m",
         f"  peak tension {traj.tension.max():.1f} N ({traj.muscle_names[int(np.argmax(traj.tension.max(axis=0)))]}), "
         f"peak servo torque {traj.servo_torque.max():.3f} N m",
     ]
     events = traj.stop_events()
     if events:
-        lines.append("  bone stops hit: " + ", ".join(f"{name} at {t:.2f} s ({np.degrees(p):.1f} deg)" for t, name, p in events[:6]))
+        lines.append(
+            "  bone stops hit: "
+            + ", ".join(f"{name} at {t:.2f} s ({np.degrees(p):.1f} deg)" for t, name, p in events[:6])
+        )
     if traj.servo_stalled.any():
         j = int(np.argmax(traj.servo_stalled.any(axis=0)))
         lines.append(f"  servo stall reached ({traj.muscle_names[j]} first)")
@@ -118,8 +139,11 @@ def run_gravity_compare(args) -> int:
     print(f"Same servo sequence '{stem}', 1 g ({args.g} m/s^2) versus 0 g:")
     print(_summary(one_g, "  1 g"))
     print(_summary(zero_g, "  0 g"))
-    print(f"  hand separation: RMS {1000 * np.sqrt(np.mean(gap**2)):.1f} mm, max {1000 * gap[k]:.1f} mm at t = {one_g.t[k]:.2f} s, "
-          f"final {1000 * gap[-1]:.1f} mm")
+    print(
+        f"  hand separation: RMS {1000 * np.sqrt(np.mean(gap**2)):.1f} mm, "
+        f"max {1000 * gap[k]:.1f} mm at t = {one_g.t[k]:.2f} s, "
+        f"final {1000 * gap[-1]:.1f} mm"
+    )
     print(f"  peak tension 1 g {one_g.tension.max():.1f} N vs 0 g {zero_g.tension.max():.1f} N")
     print("wrote " + ", ".join(str(p) for p in files))
     return 0
@@ -135,26 +159,37 @@ def run_demo(args) -> int:
         sub.set, sub.out, sub.g = set_path(name), out_root / name, 9.81
         print(f"== {name} ==")
         run_gravity_compare(sub)
-    print(f"\nDemo done. Open the PNG files in {out_root.resolve()}/<set>/ (e.g. reach/reach_1g_vs_0g.png);"
-          " the CSV files beside them hold every sample (see docs/trajectory-file.md).")
+    print(
+        f"\nDemo done. Open the PNG files in {out_root.resolve()}/<set>/ (e.g. reach/reach_1g_vs_0g.png);"
+        " the CSV files beside them hold every sample (see docs/trajectory-file.md)."
+    )
     return 0
 
 
 def add_parser(subparsers) -> None:
     """Register ``simulate``, ``gravity-compare`` and ``demo``."""
-    p = subparsers.add_parser("simulate", help="predict the motion for an instruction set",
-                              description="Integrate the equations of motion for SET.csv (servo angles [rad] vs time [s]) "
-                              "and write the trajectory CSV and PNG plots (inertial frame: x up, y right, z forward).")
+    p = subparsers.add_parser(
+        "simulate",
+        help="predict the motion for an instruction set",
+        description="Integrate the equations of motion for SET.csv (servo angles [rad] vs time [s]) "
+        "and write the trajectory CSV and PNG plots (inertial frame: x up, y right, z forward).",
+    )
     p.add_argument("set", type=Path, help="instruction set CSV: 't [s]', then one 'NAME [rad]' column per muscle")
-    p.add_argument("--gravity", default="9.81",
-                   help="gravity: magnitude [m/s^2] along -x_i (9.81, 0, 1.8), 'parabola', or a CSV 't [s],gx,gy,gz [m/s^2]'")
+    p.add_argument(
+        "--gravity",
+        default="9.81",
+        help="gravity: magnitude [m/s^2] along -x_i (9.81, 0, 1.8), 'parabola', or a CSV 't [s],gx,gy,gz [m/s^2]'",
+    )
     p.add_argument("--out", default="pantomime-out", help="output directory (default pantomime-out)")
     _model_options(p)
     p.set_defaults(func=run_simulate)
 
-    p = subparsers.add_parser("gravity-compare", help="the same set in 1 g and in 0 g, and the difference",
-                              description="Run SET.csv in 1 g and in 0 g and plot how differently the arm moves "
-                              "for the exact same servo sequence (the seed's question).")
+    p = subparsers.add_parser(
+        "gravity-compare",
+        help="the same set in 1 g and in 0 g, and the difference",
+        description="Run SET.csv in 1 g and in 0 g and plot how differently the arm moves "
+        "for the exact same servo sequence (the seed's question).",
+    )
     p.add_argument("set", type=Path, help="instruction set CSV")
     p.add_argument("--g", type=float, default=9.81, help="the '1 g' gravity magnitude [m/s^2] (default 9.81)")
     p.add_argument("--out", default="pantomime-out", help="output directory")

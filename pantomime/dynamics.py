@@ -16,8 +16,8 @@ import pinocchio as pin
 
 from .gravity import GravityProfile, as_gravity
 from .instructions import InstructionSet
-from .servo import SERVO_MODELS, servo_rate
 from .kernels import stops_pass
+from .servo import SERVO_MODELS, servo_rate
 from .stops import Stops
 
 MAX_SPEED = 200.0  # [rad/s] a joint turning faster than this has blown up (~32 rev/s)

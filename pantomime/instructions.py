@@ -68,9 +68,7 @@ class InstructionSet:
             )
         if not np.all(np.isfinite(values)):
             row, col = np.argwhere(~np.isfinite(values))[0]
-            raise InstructionSetError(
-                f"{where}: sample {row + 1}, column '{self.names[col]}' is not a finite number"
-            )
+            raise InstructionSetError(f"{where}: sample {row + 1}, column '{self.names[col]}' is not a finite number")
         if self.interpolation not in INTERPOLATIONS:
             raise InstructionSetError(
                 f"{where}: interpolation '{self.interpolation}' unknown; choose from {INTERPOLATIONS}"
@@ -104,13 +102,15 @@ class InstructionSet:
             label, unit = _split_unit(col)
             expected = "s" if k == 0 else "rad"
             if k == 0 and label != "t":
-                raise InstructionSetError(
-                    f"{path}, line {header_line}: first column is '{col}'; it must be 't [s]'"
-                )
+                raise InstructionSetError(f"{path}, line {header_line}: first column is '{col}'; it must be 't [s]'")
             if unit != expected:
                 raise InstructionSetError(
                     f"{path}, line {header_line}, column {k + 1} '{col}': unit must be [{expected}]"
-                    + (" (convert degrees with radians = degrees * pi / 180)" if unit in ("deg", "degree", "degrees") else "")
+                    + (
+                        " (convert degrees with radians = degrees * pi / 180)"
+                        if unit in ("deg", "degree", "degrees")
+                        else ""
+                    )
                 )
             if k:
                 names.append(label)
@@ -221,9 +221,7 @@ class InstructionSet:
                 f"{where}: unknown muscle column(s) {extra}; the model's muscles are {list(names)}"
             )
         if missing:
-            raise InstructionSetError(
-                f"{where}: no column for muscle(s) {missing}; add a column per muscle"
-            )
+            raise InstructionSetError(f"{where}: no column for muscle(s) {missing}; add a column per muscle")
         index = [self.names.index(n) for n in names]
         return InstructionSet(self.t, tuple(names), self.values[:, index], self.interpolation, self.source)
 

@@ -54,7 +54,7 @@ def load_euler_model(urdf: Path) -> pin.Model:
         if joint_id > 1 and not model.jointPlacements[joint_id].isIdentity(1e-12):
             raise ModelFileError(
                 f"{urdf}: joint '{name}' has a non-zero <origin>; the three shoulder joints "
-                "must share one origin (xyz=\"0 0 0\" rpy=\"0 0 0\" after the first)"
+                'must share one origin (xyz="0 0 0" rpy="0 0 0" after the first)'
             )
         if joint_id < 3 and model.inertias[joint_id].mass > 0:
             raise ModelFileError(

@@ -150,9 +150,7 @@ def _vector(table, key, where, path, n=3) -> tuple[float, ...]:
         raise ModelFileError(_where(path, f"{where} is missing field '{key}' (a list of {n})"))
     value = list(table[key])
     if len(value) != n or not all(isinstance(x, (int, float)) for x in value):
-        raise ModelFileError(
-            _where(path, f"{where}.{key} = {value!r} must be a list of {n} numbers")
-        )
+        raise ModelFileError(_where(path, f"{where}.{key} = {value!r} must be a list of {n} numbers"))
     if not all(math.isfinite(float(x)) for x in value):
         raise ModelFileError(_where(path, f"{where}.{key} has a non-finite entry"))
     return tuple(float(x) for x in value)
@@ -175,7 +173,7 @@ def parse_muscle_file(text: str, path: Path | None = None) -> MuscleFile:
         raise ModelFileError(_where(path, f"TOML syntax error at line {e.line}, column {e.col}: {e}")) from e
     if doc.get("format") != FORMAT:
         raise ModelFileError(
-            _where(path, f"format = {doc.get('format')!r}; expected format = \"{FORMAT}\" on the first lines")
+            _where(path, f'format = {doc.get("format")!r}; expected format = "{FORMAT}" on the first lines')
         )
     defaults = doc.get("defaults", {})
     raw = doc.get("muscle", [])
@@ -200,7 +198,7 @@ def parse_muscle_file(text: str, path: Path | None = None) -> MuscleFile:
         for k, point in enumerate(points):
             pwhere = f"{where}.path[{k}]"
             if not isinstance(point.get("link"), str):
-                raise ModelFileError(_where(path, f"{pwhere} needs link = \"LINK_NAME\""))
+                raise ModelFileError(_where(path, f'{pwhere} needs link = "LINK_NAME"'))
             path_points.append(PathPoint(point["link"], _vector(point, "xyz", pwhere, path)))
 
         tubing = _merged(defaults, table, "tubing")
@@ -210,7 +208,7 @@ def parse_muscle_file(text: str, path: Path | None = None) -> MuscleFile:
         if not lo < hi:
             raise ModelFileError(_where(path, f"{swhere}.range = [{lo}, {hi}] must be increasing"))
         if not isinstance(servo.get("link"), str):
-            raise ModelFileError(_where(path, f"{swhere} needs link = \"LINK_NAME\""))
+            raise ModelFileError(_where(path, f'{swhere} needs link = "LINK_NAME"'))
         muscles.append(
             Muscle(
                 name=name,

@@ -54,12 +54,24 @@ class Holding:
     Attributes:
         lam: horn angles [rad] per muscle. tension: tensions [N]. stretch: [m].
         residual: largest torque imbalance [N m] (rounding level when solved).
+        stiffness: symmetric stiffness matrix -dQ/dq [N m/rad] of the restoring
+            generalised force Q (muscles + gravity) about the pose, nv x nv.
     """
 
     lam: np.ndarray
     tension: np.ndarray
     stretch: np.ndarray
     residual: float
+    stiffness: np.ndarray
+
+    @property
+    def stable(self) -> bool:
+        """True when every small displacement is pushed back (stiffness positive definite).
+
+        Pretensioned cords crossing a joint add a destabilising geometric stiffness, so an
+        equilibrium can exist and still not hold the arm still.
+        """
+        return bool(np.linalg.eigvalsh(self.stiffness).min() > 0)
 
 
 def gravity_torque(arm, q: np.ndarray, gravity) -> np.ndarray:
@@ -73,7 +85,31 @@ def gravity_torque(arm, q: np.ndarray, gravity) -> np.ndarray:
         arm.model.gravity.linear = saved
 
 
-def holding_angles(arm, q: np.ndarray, gravity=9.81, pretension: float = 5.0) -> Holding:
+DEFAULT_PRETENSION = 2.0  # [N] keeps cords taut; 5 N already destabilises the rest pose (tests)
+STIFFNESS_STEP = 1e-6  # [rad] central differences for the stiffness matrix
+
+
+def restoring_force(arm, q: np.ndarray, lam: np.ndarray, gravity=9.81) -> np.ndarray:
+    """Generalised force [N m] of the muscles (at rest, no damping) and gravity at ``q``."""
+    m = len(arm.muscle_names)
+    pin.forwardKinematics(arm.model, arm.data, q, np.zeros(arm.nv))
+    tension = arm.muscles.state(arm.data, np.asarray(lam, dtype=float), np.zeros(m))[0].tension
+    return moment_arms(arm, q) @ tension - gravity_torque(arm, q, gravity)
+
+
+def stiffness_matrix(arm, q: np.ndarray, lam: np.ndarray, gravity=9.81) -> np.ndarray:
+    """Symmetrised -dQ/dq [N m/rad] of :func:`restoring_force`, by central differences."""
+    K = np.empty((arm.nv, arm.nv))
+    for k in range(arm.nv):
+        dq = np.zeros(arm.nv)
+        dq[k] = STIFFNESS_STEP
+        plus = restoring_force(arm, pin.integrate(arm.model, q, dq), lam, gravity)
+        minus = restoring_force(arm, pin.integrate(arm.model, q, -dq), lam, gravity)
+        K[:, k] = -(plus - minus) / (2 * STIFFNESS_STEP)
+    return 0.5 * (K + K.T)
+
+
+def holding_angles(arm, q: np.ndarray, gravity=9.81, pretension: float = DEFAULT_PRETENSION) -> Holding:
     """Servo angles holding ``q`` still under ``gravity``, tensions >= ``pretension`` [N].
 
     The tensions solve min sum f^2 subject to A f = g(q), f >= pretension (least squares
@@ -111,14 +147,14 @@ def holding_angles(arm, q: np.ndarray, gravity=9.81, pretension: float = 5.0) ->
     lo, hi = layer.servo_range.T
     bad = np.nonzero((lam < lo) | (lam > hi))[0]
     if bad.size:
-        details = ", ".join(
-            f"{layer.names[j]} needs {lam[j]:.3f} rad (range [{lo[j]:.3f}, {hi[j]:.3f}])" for j in bad
-        )
+        details = ", ".join(f"{layer.names[j]} needs {lam[j]:.3f} rad (range [{lo[j]:.3f}, {hi[j]:.3f}])" for j in bad)
         raise StaticsError(f"the holding tensions need servo angles outside their range: {details}")
-    return Holding(lam, f, stretch, residual)
+    return Holding(lam, f, stretch, residual, stiffness_matrix(arm, q, lam, gravity))
 
 
-def cord_lengths_holding(arm, q: np.ndarray, lam: np.ndarray, gravity=9.81, pretension: float = 5.0) -> np.ndarray:
+def cord_lengths_holding(
+    arm, q: np.ndarray, lam: np.ndarray, gravity=9.81, pretension: float = DEFAULT_PRETENSION
+) -> np.ndarray:
     """Cord lengths [m] that make ``lam`` [rad] hold ``q`` still with the least-squares tensions.
 
     A rigging aid: after moving attachment points, pick the horn angles the rest pose
@@ -131,8 +167,13 @@ def cord_lengths_holding(arm, q: np.ndarray, lam: np.ndarray, gravity=9.81, pret
     if lp.status != 0:
         raise StaticsError(f"no tensions >= {pretension} N hold this pose")
     res = minimize(
-        lambda f: 0.5 * f @ f, lp.x, jac=lambda f: f, method="SLSQP", bounds=[(pretension, None)] * m,
-        constraints=[{"type": "eq", "fun": lambda f: A @ f - b, "jac": lambda f: A}], options={"ftol": 1e-14},
+        lambda f: 0.5 * f @ f,
+        lp.x,
+        jac=lambda f: f,
+        method="SLSQP",
+        bounds=[(pretension, None)] * m,
+        constraints=[{"type": "eq", "fun": lambda f: A @ f - b, "jac": lambda f: A}],
+        options={"ftol": 1e-14},
     )
     layer = arm.muscles
     pin.forwardKinematics(arm.model, arm.data, q, np.zeros(arm.nv))

@@ -88,9 +88,14 @@ class Trajectory:
         cols += [(f"v{k} [rad/s]", self.v[:, k]) for k in range(self.v.shape[1])]
         cols += [(f"{name} [rad]", self.euler[:, k]) for k, name in enumerate(EULER_NAMES)]
         cols += [(f"hand_{axis} [m]", self.hand[:, k]) for k, axis in enumerate("xyz")]
-        per_muscle = (("lambda", "rad", self.lam), ("tension", "N", self.tension), ("stretch", "m", self.stretch),
-                      ("length", "m", self.length), ("servo_torque", "N m", self.servo_torque),
-                      ("stalled", "-", self.servo_stalled.astype(float)))
+        per_muscle = (
+            ("lambda", "rad", self.lam),
+            ("tension", "N", self.tension),
+            ("stretch", "m", self.stretch),
+            ("length", "m", self.length),
+            ("servo_torque", "N m", self.servo_torque),
+            ("stalled", "-", self.servo_stalled.astype(float)),
+        )
         for label, unit, array in per_muscle:
             cols += [(f"{label}_{name} [{unit}]", array[:, j]) for j, name in enumerate(self.muscle_names)]
         cols += [(f"energy_{name} [J]", self.energy[name]) for name in ENERGY_NAMES]
@@ -149,13 +154,15 @@ class Trajectory:
             keys = [h for h in header if h.startswith(prefix) and (unit is None or h.endswith(f"[{unit}]"))]
             return np.column_stack([col[k] for k in keys]) if keys else np.zeros((data.shape[0], 0))
 
-        names = tuple(h[len("tension_"):].split(" [")[0] for h in header if h.startswith("tension_"))
+        names = tuple(h[len("tension_") :].split(" [")[0] for h in header if h.startswith("tension_"))
         del metadata["format"]
         metadata.pop("frame", None)
         return cls(
             t=col["t [s]"],
             q=np.column_stack([col[h] for h in header if h.startswith("q") and h.endswith("[-]")]),
-            v=np.column_stack([col[h] for h in header if h.startswith("v") and h.endswith("[rad/s]") and h[1].isdigit()]),
+            v=np.column_stack(
+                [col[h] for h in header if h.startswith("v") and h.endswith("[rad/s]") and h[1].isdigit()]
+            ),
             euler=np.column_stack([col[f"{n} [rad]"] for n in EULER_NAMES]),
             hand=np.column_stack([col[f"hand_{a} [m]"] for a in "xyz"]),
             muscle_names=names,

@@ -20,22 +20,43 @@ from ..poses import euler_from_anatomical
 from ..statics import holding_angles
 from . import SET_NAMES
 
-PRETENSION = 5.0  # [N] keeps every cord taut (a slack cord cannot be controlled)
+PRETENSION = 2.0  # [N] keeps every cord taut without destabilising the poses
 SAMPLE_INTERVAL = 0.05  # [s] 20 Hz, the BrainStem link's budget is 16 Hz, the Maestro's 50 Hz
 
 REST = (0.0, 0.0, 0.0, 0.3)
 #: name -> [(time [s], elevation, plane, twist, theta2 [rad])]
 KEY_POSES = {
     # reach forward and a little across, elbow opening, then back
-    "reach": [(0.0, *REST), (0.5, *REST), (2.5, 1.0, 0.5, 0.0, 0.6), (3.5, 1.0, 0.5, 0.0, 0.6), (5.5, *REST), (6.0, *REST)],
+    "reach": [
+        (0.0, *REST),
+        (0.5, *REST),
+        (2.5, 1.0, 0.5, 0.0, 0.6),
+        (3.5, 1.0, 0.5, 0.0, 0.6),
+        (5.5, *REST),
+        (6.0, *REST),
+    ],
     # raise the arm sideways, forearm up, wave by rotating the humerus, lower
     "wave": [
-        (0.0, *REST), (0.5, *REST), (2.5, 0.9, 1.2, 0.0, 1.5),
-        (3.1, 0.9, 1.2, 0.35, 1.5), (3.7, 0.9, 1.2, -0.35, 1.5), (4.3, 0.9, 1.2, 0.35, 1.5),
-        (4.9, 0.9, 1.2, -0.35, 1.5), (5.5, 0.9, 1.2, 0.0, 1.5), (7.5, *REST), (8.0, *REST),
+        (0.0, *REST),
+        (0.5, *REST),
+        (2.5, 0.9, 1.2, 0.0, 1.5),
+        (3.1, 0.9, 1.2, 0.35, 1.5),
+        (3.7, 0.9, 1.2, -0.35, 1.5),
+        (4.3, 0.9, 1.2, 0.35, 1.5),
+        (4.9, 0.9, 1.2, -0.35, 1.5),
+        (5.5, 0.9, 1.2, 0.0, 1.5),
+        (7.5, *REST),
+        (8.0, *REST),
     ],
     # hand up to the brow: humerus raised forward-out, elbow well bent, rotated in
-    "salute": [(0.0, *REST), (0.5, *REST), (2.5, 1.2, 1.0, 0.4, 1.9), (4.0, 1.2, 1.0, 0.4, 1.9), (6.0, *REST), (6.5, *REST)],
+    "salute": [
+        (0.0, *REST),
+        (0.5, *REST),
+        (2.5, 1.2, 1.0, 0.4, 1.9),
+        (4.0, 1.2, 1.0, 0.4, 1.9),
+        (6.0, *REST),
+        (6.5, *REST),
+    ],
 }
 
 
@@ -44,7 +65,13 @@ def key_lambdas(arm, poses) -> np.ndarray:
     rows = []
     for _, elevation, plane, twist, theta2 in poses:
         euler = euler_from_anatomical(arm.rest_euler, elevation, plane, twist, theta2)
-        rows.append(holding_angles(arm, arm.q_from_euler(euler), 9.81, PRETENSION).lam)
+        hold = holding_angles(arm, arm.q_from_euler(euler), 9.81, PRETENSION)
+        if not hold.stable:
+            print(
+                f"warning: key pose {(elevation, plane, twist, theta2)} is held but not stably "
+                f"(stiffness eigenvalues {np.round(np.linalg.eigvalsh(hold.stiffness), 3)} N m/rad)"
+            )
+        rows.append(hold.lam)
     return np.array(rows)
 
 
@@ -69,7 +96,10 @@ def main(argv=None) -> int:
     arm = load_arm()
     for name in args.names:
         poses = KEY_POSES[name]
-        table = "\n".join(f"  t = {p[0]:4.1f} s: elevation {p[1]:.2f}, plane {p[2]:.2f}, twist {p[3]:+.2f}, theta2 {p[4]:.2f} rad" for p in poses)
+        table = "\n".join(
+            f"  t = {p[0]:4.1f} s: elevation {p[1]:.2f}, plane {p[2]:.2f}, twist {p[3]:+.2f}, theta2 {p[4]:.2f} rad"
+            for p in poses
+        )
         comment = (
             f"PANTOMIME bundled instruction set '{name}' for the default arm (urdf/).\n"
             "Servo horn angles lambda [rad] versus time [s]; made by python -m pantomime.sets.build\n"

@@ -1,0 +1,91 @@
+"""Instruction-set files: validation, interpolation and error messages."""
+
+import numpy as np
+import pytest
+
+from pantomime import InstructionSet, InstructionSetError
+from pantomime.sets import SET_NAMES, set_path
+from pantomime.simulate import simulate
+
+
+def write(tmp_path, text, name="set.csv"):
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+def header(names):
+    return "t [s]," + ",".join(f"{n} [rad]" for n in names)
+
+
+def test_bundled_sets_load_and_fit_the_servo_ranges(arm):
+    for name in SET_NAMES:
+        ins = InstructionSet.from_csv(set_path(name)).reorder(arm.muscle_names)
+        ins.check_range(arm.muscles.servo_range)
+        assert ins.duration >= 5.0
+
+
+def test_linear_interpolation_and_rates():
+    ins = InstructionSet(np.array([0.0, 1.0, 3.0]), ("A", "B"), np.array([[0.0, 1.0], [1.0, 1.0], [0.0, 3.0]]))
+    value, rate = ins.value_and_rate(2.0)
+    np.testing.assert_allclose(value, [0.5, 2.0])
+    np.testing.assert_allclose(rate, [-0.5, 1.0])
+    # at a sample time the coming interval's slope; with a segment hint, that segment's formula
+    np.testing.assert_allclose(ins.value_and_rate(1.0)[1], [-0.5, 1.0])
+    np.testing.assert_allclose(ins.value_and_rate(1.0, segment_time=0.5)[1], [1.0, 0.0])
+    np.testing.assert_allclose(ins(10.0), [0.0, 3.0])  # held after the end
+
+
+def test_csv_round_trip(tmp_path):
+    ins = InstructionSet(np.array([0.0, 0.5]), ("A", "B"), np.array([[0.1, 0.2], [0.3, 0.4]]))
+    back = InstructionSet.from_csv(ins.to_csv(tmp_path / "x.csv", comment="made by a test"))
+    np.testing.assert_array_equal(back.t, ins.t)
+    np.testing.assert_array_equal(back.values, ins.values)
+
+
+@pytest.mark.parametrize(
+    "body, message",
+    [
+        ("0,1,1\n0,1,1\n", "line 3: time 0.0 s is not after"),
+        ("0,1,1\n1,nan,1\n", "line 3, column 'A \\[rad\\]': nan is not finite"),
+        ("0,1,1\n1,x,1\n", "'x' is not a number"),
+        ("0,1\n", "2 values, the header has 3"),
+    ],
+)
+def test_bad_rows_name_file_line_and_column(tmp_path, body, message):
+    path = write(tmp_path, header(["A", "B"]) + "\n" + body)
+    with pytest.raises(InstructionSetError, match=message) as info:
+        InstructionSet.from_csv(path)
+    assert str(path) in str(info.value)
+
+
+def test_bad_header_units(tmp_path):
+    with pytest.raises(InstructionSetError, match="unit must be \\[rad\\].*degrees"):
+        InstructionSet.from_csv(write(tmp_path, "t [s],A [deg]\n0,1\n"))
+    with pytest.raises(InstructionSetError, match="must be 't \\[s\\]'"):
+        InstructionSet.from_csv(write(tmp_path, "time [s],A [rad]\n0,1\n"))
+
+
+def test_unknown_and_missing_muscles_are_named(arm, tmp_path):
+    names = list(arm.muscle_names)
+    wrong = ["BICshort" if n == "BRA" else n for n in names]
+    path = write(tmp_path, header(wrong) + "\n0," + ",".join(["3.1"] * 12) + "\n1," + ",".join(["3.1"] * 12) + "\n")
+    with pytest.raises(InstructionSetError, match="unknown muscle column.*BICshort"):
+        simulate(arm, InstructionSet.from_csv(path), 9.81)
+    partial = InstructionSet(np.array([0.0, 1.0]), tuple(names[:-1]), np.full((2, 11), 3.1))
+    with pytest.raises(InstructionSetError, match=f"no column for muscle.*{names[-1]}"):
+        partial.reorder(names)
+
+
+def test_out_of_range_command_is_refused_before_integrating(arm, tmp_path):
+    path = write(
+        tmp_path,
+        header(arm.muscle_names) + "\n0," + ",".join(["3.1"] * 12) + "\n1," + ",".join(["7.0"] + ["3.1"] * 11) + "\n",
+    )
+    with pytest.raises(InstructionSetError, match="sample 2 .*DELT1.*outside the servo range"):
+        simulate(arm, InstructionSet.from_csv(path), 9.81)
+
+
+def test_from_function():
+    ins = InstructionSet.from_function(("A",), lambda t: [np.sin(t)], np.linspace(0, 1, 11))
+    np.testing.assert_allclose(ins.values[:, 0], np.sin(np.linspace(0, 1, 11)))
