@@ -1,0 +1,407 @@
+"""Rig configuration: which muscle is on which servo, how to drive it, and the link.
+
+A rig file is TOML (``docs/driver.md``, "Rig file"). Every muscle maps its horn angle
+lambda [rad] to a pulse width [us] linearly, as ``pantomime calibrate servo`` writes it::
+
+    pulse = pulse_at_zero + us_per_rad * lambda          (inverted = false)
+    pulse = pulse_at_zero - us_per_rad * lambda          (inverted = true)
+
+Errors name the file and the field and say how to fix it.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import tomlkit
+
+from .errors import RigFileError
+
+FORMAT = "pantomime-rig/1"
+BACKENDS = ("maestro", "brainstem")
+PROTOCOLS = ("compact", "pololu")
+FAULT_ACTIONS = ("safe_pose", "release")
+#: The rigs shipped with the package, by name (``--rig default_maestro``).
+RIGS_DIR = Path(__file__).parent / "rigs"
+
+
+@dataclass(frozen=True)
+class Channel:
+    """One muscle's servo.
+
+    Attributes:
+        name: muscle name, as in the muscle file and the instruction set's columns.
+        controller: Maestro device number, or BrainStem module address (even, 2-254).
+        channel: servo output on that controller (Maestro 0-11, BrainStem 0-3).
+        pulse_at_zero: pulse width at lambda = 0 [us].
+        us_per_rad: pulse-width change per radian of horn rotation [us/rad], > 0.
+        inverted: the pulse decreases as lambda grows.
+        lambda_min: lowest allowed horn angle [rad].
+        lambda_max: highest allowed horn angle [rad].
+        max_slew: highest allowed horn speed [rad/s].
+        safe: horn angle of the safe pose [rad].
+    """
+
+    name: str
+    controller: int
+    channel: int
+    pulse_at_zero: float
+    us_per_rad: float
+    inverted: bool
+    lambda_min: float
+    lambda_max: float
+    max_slew: float
+    safe: float
+
+    def __post_init__(self):
+        where = f"muscle {self.name}"
+        for key in ("pulse_at_zero", "us_per_rad", "lambda_min", "lambda_max", "max_slew", "safe"):
+            if not math.isfinite(getattr(self, key)):
+                raise RigFileError(f"{where}: {key} is not a finite number")
+        if self.us_per_rad <= 0:
+            raise RigFileError(
+                f"{where}: us_per_rad = {self.us_per_rad} must be > 0 [us/rad]; "
+                "for a servo that turns the other way set inverted = true"
+            )
+        if not self.lambda_min < self.lambda_max:
+            raise RigFileError(f"{where}: range = [{self.lambda_min}, {self.lambda_max}] must be increasing")
+        if self.max_slew <= 0:
+            raise RigFileError(f"{where}: max_slew = {self.max_slew} must be > 0 [rad/s]")
+        if not self.lambda_min <= self.safe <= self.lambda_max:
+            raise RigFileError(
+                f"{where}: safe = {self.safe} rad lies outside range "
+                f"[{self.lambda_min}, {self.lambda_max}] rad; choose a safe pose inside the range"
+            )
+
+    @property
+    def sign(self) -> float:
+        """+1, or -1 for an inverted servo."""
+        return -1.0 if self.inverted else 1.0
+
+    def pulse(self, lam):
+        """Pulse width [us] for horn angle(s) ``lam`` [rad]."""
+        return self.pulse_at_zero + self.sign * self.us_per_rad * lam
+
+    def angle(self, pulse):
+        """Horn angle [rad] for pulse width(s) ``pulse`` [us]."""
+        return (pulse - self.pulse_at_zero) / (self.sign * self.us_per_rad)
+
+
+@dataclass(frozen=True)
+class BrainStemOpcodes:
+    """Command bytes of the BrainStem GP 1.0 servo and heartbeat commands.
+
+    NOT CONFIRMED by any source found: the defaults are placeholders and must be
+    checked against the module (watch its traffic with pyserial's ``spy://``).
+    """
+
+    cmdSRV_ABS: int = 32  # noqa: N815  (Acroname's names)
+    cmdSRV_CFG: int = 30  # noqa: N815
+    cmdSRV_LMT: int = 31  # noqa: N815
+    cmdHB: int = 0  # noqa: N815
+
+    def __post_init__(self):
+        values = {k: getattr(self, k) for k in ("cmdSRV_ABS", "cmdSRV_CFG", "cmdSRV_LMT", "cmdHB")}
+        for key, value in values.items():
+            if not 0 <= value <= 255:
+                raise RigFileError(f"[brainstem.opcodes] {key} = {value} must be a byte 0-255")
+        if len(set(values.values())) != len(values):
+            raise RigFileError(f"[brainstem.opcodes] two commands share one opcode: {values}")
+
+
+@dataclass(frozen=True)
+class Link:
+    """The serial link and the controller behind it.
+
+    Attributes:
+        backend: ``"maestro"`` or ``"brainstem"``.
+        port: serial device (``/dev/ttyACM0``) or pyserial URL; ``--port`` overrides it.
+        baud: bit rate [bit/s]; the link budget counts 10 bits per byte.
+        protocol: Maestro protocol, ``"compact"`` or ``"pololu"``.
+        device: Maestro device number for the Pololu protocol (default 12).
+        channels: outputs of the Maestro (12 for a Mini Maestro 12).
+        reply_timeout: longest wait for a reply [s].
+        write_timeout: longest wait for a write to leave [s].
+        pulse_min: shortest pulse any channel may be sent [us].
+        pulse_max: longest pulse any channel may be sent [us].
+        heartbeat_timeout: BrainStem: longest gap between heartbeats of a module [s].
+        heartbeat_period: BrainStem: expected heartbeat period of a module [s].
+        pulse_at_position_0: BrainStem: pulse at servo position 0 [us].
+        us_per_position: BrainStem: pulse change per position step [us].
+        opcodes: BrainStem command bytes (unconfirmed defaults).
+    """
+
+    backend: str
+    port: str = ""
+    baud: int = 115200
+    protocol: str = "compact"
+    device: int = 12
+    channels: int = 12
+    reply_timeout: float = 0.1
+    write_timeout: float = 0.1
+    pulse_min: float = 500.0
+    pulse_max: float = 2500.0
+    heartbeat_timeout: float = 1.0
+    heartbeat_period: float = 0.25
+    pulse_at_position_0: float = 500.0
+    us_per_position: float = 7.8125
+    opcodes: BrainStemOpcodes = field(default_factory=BrainStemOpcodes)
+
+    def __post_init__(self):
+        if self.backend not in BACKENDS:
+            raise RigFileError(f"[link] backend = {self.backend!r} unknown; choose from {BACKENDS}")
+        if self.protocol not in PROTOCOLS:
+            raise RigFileError(f"[link] protocol = {self.protocol!r} unknown; choose from {PROTOCOLS}")
+        if self.baud <= 0:
+            raise RigFileError(f"[link] baud = {self.baud} must be > 0 [bit/s]")
+        if not 0 <= self.device <= 127:
+            raise RigFileError(f"[link] device = {self.device} must be 0-127 (Maestro default 12)")
+        for key in ("reply_timeout", "write_timeout", "heartbeat_timeout", "heartbeat_period",
+                    "us_per_position"):
+            if not getattr(self, key) > 0:
+                raise RigFileError(f"[link] {key} = {getattr(self, key)} must be > 0")
+        if not 0 < self.pulse_min < self.pulse_max:
+            raise RigFileError(
+                f"[link] pulse_min = {self.pulse_min}, pulse_max = {self.pulse_max}: need 0 < min < max [us]"
+            )
+
+
+@dataclass(frozen=True)
+class Rig:
+    """A whole rig: the link, one channel per muscle, and what to do on a fault.
+
+    Attributes:
+        link: the serial link and controller.
+        channels: one per muscle, in the rig file's order.
+        on_fault: ``"safe_pose"`` (drive to each channel's ``safe`` angle) or ``"release"``.
+        approach_speed: horn speed of the move from the present pose to the first frame [rad/s].
+        safe_speed: horn speed of the move to the safe pose, where the controller can limit it [rad/s].
+        source: file the rig was read from.
+    """
+
+    link: Link
+    channels: tuple[Channel, ...]
+    on_fault: str = "safe_pose"
+    approach_speed: float = 0.5
+    safe_speed: float = 1.0
+    source: str = "rig"
+
+    def __post_init__(self):
+        where = self.source
+        object.__setattr__(self, "channels", tuple(self.channels))
+        if not self.channels:
+            raise RigFileError(f"{where}: no [[muscle]] tables; add one per servo")
+        if self.on_fault not in FAULT_ACTIONS:
+            raise RigFileError(
+                f"{where}: [safety] on_fault = {self.on_fault!r}; choose from {FAULT_ACTIONS}"
+            )
+        for key in ("approach_speed", "safe_speed"):
+            if not getattr(self, key) > 0:
+                raise RigFileError(f"{where}: [safety] {key} = {getattr(self, key)} must be > 0 [rad/s]")
+        names = [c.name for c in self.channels]
+        dup = sorted({n for n in names if names.count(n) > 1})
+        if dup:
+            raise RigFileError(f"{where}: muscle(s) {dup} appear twice; give each muscle one [[muscle]]")
+        slots = [(c.controller, c.channel) for c in self.channels]
+        for c in self.channels:
+            if slots.count((c.controller, c.channel)) > 1:
+                raise RigFileError(
+                    f"{where}: muscle {c.name}: controller {c.controller} channel {c.channel} "
+                    "is used twice; give each muscle its own channel"
+                )
+            self._check_channel(c)
+
+    def _check_channel(self, c: Channel) -> None:
+        where = f"{self.source}: muscle {c.name}"
+        link = self.link
+        if link.backend == "maestro":
+            if c.controller != link.device:
+                raise RigFileError(
+                    f"{where}: controller = {c.controller}, but one Maestro with [link] device = "
+                    f"{link.device} drives the rig; set controller = {link.device} or leave it out"
+                )
+            if not 0 <= c.channel < link.channels:
+                raise RigFileError(
+                    f"{where}: channel = {c.channel} must be 0-{link.channels - 1} on this Maestro"
+                )
+        else:
+            if not (2 <= c.controller <= 254 and c.controller % 2 == 0):
+                raise RigFileError(
+                    f"{where}: controller = {c.controller}; a BrainStem module address is even, 2-254"
+                )
+            if not 0 <= c.channel <= 3:
+                raise RigFileError(f"{where}: channel = {c.channel}; a BrainStem GP 1.0 has servos 0-3")
+        for lam in (c.lambda_min, c.lambda_max):
+            p = float(c.pulse(lam))
+            if not link.pulse_min <= p <= link.pulse_max:
+                raise RigFileError(
+                    f"{where}: lambda = {lam} rad maps to {p:.1f} us, outside [link] pulse_min.."
+                    f"pulse_max = [{link.pulse_min}, {link.pulse_max}] us; fix pulse_at_zero, "
+                    "us_per_rad or range (run `pantomime calibrate servo`)"
+                )
+
+    # ------------------------------------------------------------------ using
+    @property
+    def names(self) -> tuple[str, ...]:
+        """Muscle names in rig order."""
+        return tuple(c.name for c in self.channels)
+
+    @property
+    def safe_pose(self) -> np.ndarray:
+        """Safe-pose horn angles [rad], rig order."""
+        return np.array([c.safe for c in self.channels])
+
+    def pulses(self, lambdas: Sequence[float]) -> np.ndarray:
+        """Pulse widths [us] for horn angles ``lambdas`` [rad] in rig order."""
+        return np.array([c.pulse(float(x)) for c, x in zip(self.channels, lambdas)])
+
+    def angles(self, pulses: Sequence[float]) -> np.ndarray:
+        """Horn angles [rad] for pulse widths [us] in rig order (nan stays nan)."""
+        return np.array([c.angle(float(p)) for c, p in zip(self.channels, pulses)])
+
+    def with_port(self, port: str) -> Rig:
+        """A copy whose link uses ``port``."""
+        from dataclasses import replace
+
+        return replace(self, link=replace(self.link, port=port))
+
+
+# ---------------------------------------------------------------------- reading
+_CHANNEL_KEYS = {"name", "controller", "channel", "pulse_at_zero", "us_per_rad", "inverted",
+                 "range", "max_slew", "safe"}
+_LINK_KEYS = {"backend", "port", "baud", "protocol", "device", "channels", "reply_timeout",
+              "write_timeout", "pulse_min", "pulse_max"}
+_BRAINSTEM_KEYS = {"heartbeat_timeout", "heartbeat_period", "pulse_at_position_0",
+                   "us_per_position", "opcodes"}
+_SAFETY_KEYS = {"on_fault", "approach_speed", "safe_speed"}
+
+
+def resolve_rig_path(name: str | Path) -> Path:
+    """A rig file path; a bare name such as ``default_maestro`` means a bundled rig."""
+    path = Path(name)
+    if path.exists() or path.suffix or len(path.parts) > 1:
+        return path
+    return RIGS_DIR / f"{name}.toml"
+
+
+def load_rig(path: str | Path) -> Rig:
+    """Read and validate a rig file; errors name the file and field."""
+    path = resolve_rig_path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as e:
+        bundled = sorted(p.stem for p in RIGS_DIR.glob("*.toml"))
+        raise RigFileError(
+            f"{path}: cannot read the rig file ({e.strerror}); bundled rigs: {bundled}"
+        ) from e
+    try:
+        doc = tomlkit.parse(text).unwrap()
+    except Exception as e:  # tomlkit raises several parse error types
+        raise RigFileError(f"{path}: not valid TOML: {e}") from e
+    try:
+        return _rig_from_dict(doc, str(path))
+    except RigFileError as e:
+        msg = str(e)
+        raise RigFileError(msg if msg.startswith(str(path)) else f"{path}: {msg}") from None
+
+
+def _rig_from_dict(doc: Mapping, where: str) -> Rig:
+    if doc.get("format") != FORMAT:
+        raise RigFileError(
+            f"format = {doc.get('format')!r}; put format = \"{FORMAT}\" on the first line"
+        )
+    unknown = set(doc) - {"format", "link", "brainstem", "safety", "defaults", "muscle"}
+    if unknown:
+        raise RigFileError(f"unknown top-level key(s) {sorted(unknown)}; remove or fix the spelling")
+    link_table = _table(doc, "link", _LINK_KEYS, required=True)
+    if "backend" not in link_table:
+        raise RigFileError(f"[link] backend is missing; set backend = one of {BACKENDS}")
+    bs = _table(doc, "brainstem", _BRAINSTEM_KEYS)
+    opcodes = bs.pop("opcodes", {})
+    if not isinstance(opcodes, Mapping):
+        raise RigFileError("[brainstem] opcodes must be a table [brainstem.opcodes]")
+    extra = set(opcodes) - {"cmdSRV_ABS", "cmdSRV_CFG", "cmdSRV_LMT", "cmdHB"}
+    if extra:
+        raise RigFileError(
+            f"[brainstem.opcodes] unknown key(s) {sorted(extra)}; "
+            "known: cmdSRV_ABS, cmdSRV_CFG, cmdSRV_LMT, cmdHB"
+        )
+    link = _build(Link, "[link]", {**link_table, **bs,
+                                   "opcodes": _build(BrainStemOpcodes, "[brainstem.opcodes]", opcodes)})
+    defaults = _table(doc, "defaults", _CHANNEL_KEYS - {"name", "channel"})
+    muscles = doc.get("muscle", [])
+    if not isinstance(muscles, list):
+        raise RigFileError("muscle must be an array of tables: write each as [[muscle]]")
+    channels = []
+    for k, table in enumerate(muscles):
+        entry = {**defaults, **table}
+        label = f"[[muscle]] number {k + 1} ({entry.get('name', 'no name')})"
+        extra = set(table) - _CHANNEL_KEYS
+        if extra:
+            raise RigFileError(f"{label}: unknown key(s) {sorted(extra)}; known: {sorted(_CHANNEL_KEYS)}")
+        for key in ("name", "channel", "pulse_at_zero", "us_per_rad", "range", "max_slew"):
+            if key not in entry:
+                raise RigFileError(f"{label}: {key} is missing; set it here or in [defaults]")
+        rng = entry.pop("range")
+        if not (isinstance(rng, list) and len(rng) == 2 and all(_is_number(x) for x in rng)):
+            raise RigFileError(f"{label}: range = {rng!r} must be [min, max] in rad")
+        entry.setdefault("controller", link.device if link.backend == "maestro" else None)
+        if entry["controller"] is None:
+            raise RigFileError(f"{label}: controller (module address) is missing")
+        entry.setdefault("inverted", False)
+        entry.setdefault("safe", float(rng[0]))
+        entry["lambda_min"], entry["lambda_max"] = float(rng[0]), float(rng[1])
+        channels.append(_build(Channel, label, entry))
+    safety = _table(doc, "safety", _SAFETY_KEYS)
+    return _build(Rig, "[safety]", {**safety, "link": link, "channels": channels, "source": where})
+
+
+def _table(doc: Mapping, key: str, allowed: set[str], required: bool = False) -> dict:
+    table = doc.get(key)
+    if table is None:
+        if required:
+            raise RigFileError(f"[{key}] table is missing; see docs/driver.md for the format")
+        return {}
+    if not isinstance(table, Mapping):
+        raise RigFileError(f"{key} must be a table [{key}]")
+    extra = set(table) - allowed
+    if extra:
+        raise RigFileError(f"[{key}] unknown key(s) {sorted(extra)}; known: {sorted(allowed)}")
+    return dict(table)
+
+
+_TYPES = {"name": str, "backend": str, "port": str, "protocol": str, "on_fault": str,
+          "inverted": bool, "controller": int, "channel": int, "baud": int, "device": int,
+          "channels": int, "source": str}
+
+
+def _build(cls, label: str, values: Mapping):
+    kwargs = {}
+    for key, value in values.items():
+        want = _TYPES.get(key)
+        if key in ("link", "channels", "opcodes") and not isinstance(value, (int, str)):
+            kwargs[key] = value
+        elif want is str or want is bool:
+            if not isinstance(value, want):
+                raise RigFileError(f"{label}: {key} = {value!r} must be a {want.__name__}")
+            kwargs[key] = value
+        elif want is int or key.startswith("cmd"):
+            if isinstance(value, bool) or not isinstance(value, int):
+                raise RigFileError(f"{label}: {key} = {value!r} must be an integer")
+            kwargs[key] = value
+        else:
+            if not _is_number(value):
+                raise RigFileError(f"{label}: {key} = {value!r} must be a number")
+            kwargs[key] = float(value)
+    try:
+        return cls(**kwargs)
+    except RigFileError as e:
+        raise RigFileError(f"{label}: {e}" if not str(e).startswith(("[", "muscle")) else str(e)) from None
+
+
+def _is_number(x) -> bool:
+    return isinstance(x, (int, float)) and not isinstance(x, bool)
