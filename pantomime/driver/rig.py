@@ -132,6 +132,7 @@ class Link:
         heartbeat_period: BrainStem: expected heartbeat period of a module [s].
         pulse_at_position_0: BrainStem: pulse at servo position 0 [us].
         us_per_position: BrainStem: pulse change per position step [us].
+        safe_speed_code: BrainStem: servo speed code 1 (slowest)-15 for the move to the safe pose.
         opcodes: BrainStem command bytes (unconfirmed defaults).
     """
 
@@ -149,6 +150,7 @@ class Link:
     heartbeat_period: float = 0.25
     pulse_at_position_0: float = 500.0
     us_per_position: float = 7.8125
+    safe_speed_code: int = 4
     opcodes: BrainStemOpcodes = field(default_factory=BrainStemOpcodes)
 
     def __post_init__(self):
@@ -164,6 +166,10 @@ class Link:
                     "us_per_position"):
             if not getattr(self, key) > 0:
                 raise RigFileError(f"[link] {key} = {getattr(self, key)} must be > 0")
+        if not 1 <= self.safe_speed_code <= 15:
+            raise RigFileError(
+                f"[brainstem] safe_speed_code = {self.safe_speed_code} must be 1 (slowest) to 15"
+            )
         if not 0 < self.pulse_min < self.pulse_max:
             raise RigFileError(
                 f"[link] pulse_min = {self.pulse_min}, pulse_max = {self.pulse_max}: need 0 < min < max [us]"
@@ -237,6 +243,13 @@ class Rig:
                 raise RigFileError(f"{where}: channel = {c.channel}; a BrainStem GP 1.0 has servos 0-3")
         for lam in (c.lambda_min, c.lambda_max):
             p = float(c.pulse(lam))
+            position = (p - link.pulse_at_position_0) / link.us_per_position
+            if link.backend == "brainstem" and not -0.5 <= position <= 255.5:
+                raise RigFileError(
+                    f"{where}: lambda = {lam} rad maps to {p:.1f} us = servo position "
+                    f"{position:.1f}, outside 0-255; fix the pulse map or [brainstem] "
+                    "pulse_at_position_0 / us_per_position"
+                )
             if not link.pulse_min <= p <= link.pulse_max:
                 raise RigFileError(
                     f"{where}: lambda = {lam} rad maps to {p:.1f} us, outside [link] pulse_min.."
@@ -276,7 +289,7 @@ _CHANNEL_KEYS = {"name", "controller", "channel", "pulse_at_zero", "us_per_rad",
 _LINK_KEYS = {"backend", "port", "baud", "protocol", "device", "channels", "reply_timeout",
               "write_timeout", "pulse_min", "pulse_max"}
 _BRAINSTEM_KEYS = {"heartbeat_timeout", "heartbeat_period", "pulse_at_position_0",
-                   "us_per_position", "opcodes"}
+                   "us_per_position", "safe_speed_code", "opcodes"}
 _SAFETY_KEYS = {"on_fault", "approach_speed", "safe_speed"}
 
 
@@ -376,7 +389,7 @@ def _table(doc: Mapping, key: str, allowed: set[str], required: bool = False) ->
 
 _TYPES = {"name": str, "backend": str, "port": str, "protocol": str, "on_fault": str,
           "inverted": bool, "controller": int, "channel": int, "baud": int, "device": int,
-          "channels": int, "source": str}
+          "channels": int, "safe_speed_code": int, "source": str}
 
 
 def _build(cls, label: str, values: Mapping):
