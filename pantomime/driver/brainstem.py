@@ -59,8 +59,10 @@ def servo_abs_query(address: int, servo: int, op: BrainStemOpcodes) -> bytes:
 
 
 def servo_cfg(address: int, servo: int, cfg: int, op: BrainStemOpcodes) -> bytes:
-    """Servo configuration ``[addr][3][cmdSRV_CFG][servo][cfg]`` (enable 0x80, invert 0x40,
-    speed 0x0F: 0 immediate, 1 slowest .. 15 fastest)."""
+    """Servo configuration ``[addr][3][cmdSRV_CFG][servo][cfg]``.
+
+    ``cfg``: enable 0x80, invert 0x40, speed 0x0F (0 immediate, 1 slowest .. 15 fastest).
+    """
     return packet(address, [op.cmdSRV_CFG, servo, cfg & 0xFF])
 
 
@@ -83,7 +85,9 @@ class BrainStemBus(ServoBus):
         warn: called once at open with :data:`OPCODE_WARNING` (default: print to stderr).
     """
 
-    def __init__(self, rig: Rig, port: str | None = None, warn: Callable[[str], None] | None = None):
+    def __init__(
+        self, rig: Rig, port: str | None = None, warn: Callable[[str], None] | None = None
+    ):
         super().__init__(rig, port)
         self.op = rig.link.opcodes
         self.modules = tuple(sorted({c.controller for c in rig.channels}))
@@ -100,7 +104,9 @@ class BrainStemBus(ServoBus):
     def _setup(self) -> None:
         self._warn(OPCODE_WARNING.format(**vars(self.op)))
         self._stop.clear()
-        self._reader = threading.Thread(target=self._read_loop, name="brainstem-reader", daemon=True)
+        self._reader = threading.Thread(
+            target=self._read_loop, name="brainstem-reader", daemon=True
+        )
         self._reader.start()
         deadline = time.monotonic() + self.rig.link.heartbeat_timeout
         while time.monotonic() < deadline and len(self._last_heartbeat) < len(self.modules):
@@ -114,8 +120,11 @@ class BrainStemBus(ServoBus):
                 f"{self.rig.link.heartbeat_timeout} s; check power, cable, module addresses "
                 f"and [brainstem.opcodes] cmdHB = {self.op.cmdHB}"
             )
-        self._write(b"".join(servo_cfg(c.controller, c.channel, CFG_ENABLE, self.op)
-                             for c in self.rig.channels))
+        self._write(
+            b"".join(
+                servo_cfg(c.controller, c.channel, CFG_ENABLE, self.op) for c in self.rig.channels
+            )
+        )
 
     def close(self) -> None:
         """Stop the reader thread, then close the port."""
@@ -134,14 +143,17 @@ class BrainStemBus(ServoBus):
                 data = ser.read(ser.in_waiting or 1)
             except (serial.SerialException, OSError, TypeError, AttributeError) as e:
                 if not self._stop.is_set():
-                    self._failure = LinkError(f"read from {self.port} failed: {e}; the cable or port is gone")
+                    self._failure = LinkError(
+                        f"read from {self.port} failed: {e}; the cable or port is gone"
+                    )
                 return
             for byte in data:
                 buf.append(byte)
                 if len(buf) == 2 and not 1 <= buf[1] <= MAX_PAYLOAD:
                     self._failure = DeviceReportedError(
                         f"BrainStem packet framing lost on {self.port}: length byte {buf[1]} "
-                        f"after address {buf[0]} (payload is 1-{MAX_PAYLOAD} bytes)")
+                        f"after address {buf[0]} (payload is 1-{MAX_PAYLOAD} bytes)"
+                    )
                     buf.clear()
                 elif len(buf) >= 2 and len(buf) == 2 + buf[1]:
                     self._packet(buf[0], bytes(buf[2:]))
@@ -149,8 +161,12 @@ class BrainStemBus(ServoBus):
 
     def _packet(self, address: int, payload: bytes) -> None:
         op = self.op
-        if address in self.modules and payload[0] == op.cmdHB and len(payload) == 2 \
-                and payload[1] in HB_ANSWER:
+        if (
+            address in self.modules
+            and payload[0] == op.cmdHB
+            and len(payload) == 2
+            and payload[1] in HB_ANSWER
+        ):
             try:
                 self._write(heartbeat_answer(address, payload[1], op))
             except DriverError as e:
@@ -158,16 +174,21 @@ class BrainStemBus(ServoBus):
                 return
             self.heartbeats_answered += 1
             self._last_heartbeat[address] = time.monotonic()
-        elif address in self.modules and payload[0] in (op.cmdSRV_ABS, op.cmdSRV_CFG, op.cmdSRV_LMT):
+        elif address in self.modules and payload[0] in (
+            op.cmdSRV_ABS,
+            op.cmdSRV_CFG,
+            op.cmdSRV_LMT,
+        ):
             self._replies.put((address, payload))
         else:
             self._failure = DeviceReportedError(
                 f"BrainStem module {address} sent an unexpected packet "
                 f"{packet(address, payload).hex(' ')}: an error report, a wrong address or "
-                "wrong [brainstem.opcodes]; check the module")
+                "wrong [brainstem.opcodes]; check the module"
+            )
 
     def check_health(self) -> float:
-        """Raise the reader's failure or a lost heartbeat; returns the oldest heartbeat's age [s]."""
+        """Raise the reader's failure or a lost heartbeat; return the oldest heartbeat age [s]."""
         if self._failure is not None:
             raise self._failure
         now = time.monotonic()
@@ -176,19 +197,26 @@ class BrainStemBus(ServoBus):
         if age > self.rig.link.heartbeat_timeout:
             raise HeartbeatLost(
                 f"no heartbeat from BrainStem module {address} for {age:.2f} s (timeout "
-                f"{self.rig.link.heartbeat_timeout} s): the module is off, reset or unplugged")
+                f"{self.rig.link.heartbeat_timeout} s): the module is off, reset or unplugged"
+            )
         return age
 
     # ------------------------------------------------------------------ interface
     def position(self, pulse: float) -> int:
         """Servo position 0-255 for a pulse width [us]."""
         link = self.rig.link
-        return int(min(255, max(0, round((pulse - link.pulse_at_position_0) / link.us_per_position))))
+        return int(
+            min(255, max(0, round((pulse - link.pulse_at_position_0) / link.us_per_position)))
+        )
 
     def set_targets(self, pulses: Sequence[float]) -> None:
         """One absolute-position packet per channel, in one write; ``pulses`` [us], rig order."""
-        self._write(b"".join(servo_abs(c.controller, c.channel, self.position(p), self.op)
-                             for c, p in zip(self.rig.channels, pulses)))
+        self._write(
+            b"".join(
+                servo_abs(c.controller, c.channel, self.position(p), self.op)
+                for c, p in zip(self.rig.channels, pulses, strict=True)
+            )
+        )
 
     def stream_frame(self, pulses: Sequence[float], index: int) -> str:
         """Check heartbeats, then send the frame; see the base class."""
@@ -206,14 +234,21 @@ class BrainStemBus(ServoBus):
             deadline = time.monotonic() + link.reply_timeout
             while True:
                 try:
-                    address, payload = self._replies.get(timeout=max(0.0, deadline - time.monotonic()))
+                    address, payload = self._replies.get(
+                        timeout=max(0.0, deadline - time.monotonic())
+                    )
                 except queue.Empty:
                     raise DeviceTimeout(
                         f"BrainStem module {c.controller} did not report servo {c.channel}'s "
                         f"position within {link.reply_timeout} s; check cmdSRV_ABS = "
-                        f"{self.op.cmdSRV_ABS} in [brainstem.opcodes]") from None
-                if address == c.controller and payload[0] == self.op.cmdSRV_ABS \
-                        and len(payload) == 3 and payload[1] == c.channel:
+                        f"{self.op.cmdSRV_ABS} in [brainstem.opcodes]"
+                    ) from None
+                if (
+                    address == c.controller
+                    and payload[0] == self.op.cmdSRV_ABS
+                    and len(payload) == 3
+                    and payload[1] == c.channel
+                ):
                     out.append(link.pulse_at_position_0 + payload[2] * link.us_per_position)
                     break
         return np.array(out)
@@ -233,13 +268,19 @@ class BrainStemBus(ServoBus):
         ``speed`` [us/s] is not used: the module's speed codes have no documented unit.
         """
         code = self.rig.link.safe_speed_code
-        self._write(b"".join(servo_cfg(c.controller, c.channel, CFG_ENABLE | code, self.op)
-                             for c in self.rig.channels))
+        self._write(
+            b"".join(
+                servo_cfg(c.controller, c.channel, CFG_ENABLE | code, self.op)
+                for c in self.rig.channels
+            )
+        )
         self.set_targets(pulses)
 
     def release(self) -> None:
         """Clear each servo's enable bit: the module stops its pulses."""
-        self._write(b"".join(servo_cfg(c.controller, c.channel, 0, self.op) for c in self.rig.channels))
+        self._write(
+            b"".join(servo_cfg(c.controller, c.channel, 0, self.op) for c in self.rig.channels)
+        )
 
     @classmethod
     def frame_bytes(cls, rig: Rig) -> tuple[int, int]:

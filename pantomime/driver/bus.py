@@ -42,8 +42,11 @@ class ServoBus(abc.ABC):
             raise LinkError(f"{self.rig.source}: no port; pass --port or set [link] port")
         try:
             self.serial = serial.serial_for_url(
-                self.port, baudrate=link.baud, timeout=link.reply_timeout,
-                write_timeout=link.write_timeout, exclusive=True,
+                self.port,
+                baudrate=link.baud,
+                timeout=link.reply_timeout,
+                write_timeout=link.write_timeout,
+                exclusive=True,
             )
         except (serial.SerialException, OSError, ValueError) as e:
             raise LinkError(
@@ -105,7 +108,7 @@ class ServoBus(abc.ABC):
 
     @abc.abstractmethod
     def go_safe(self, pulses: Sequence[float], speed: float) -> None:
-        """Drive to ``pulses`` [us] at most at ``speed`` [us/s] where the controller can limit it."""
+        """Drive to ``pulses`` [us], at most at ``speed`` [us/s] where the controller can."""
 
     @abc.abstractmethod
     def release(self) -> None:

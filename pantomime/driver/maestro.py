@@ -29,14 +29,21 @@ POLOLU_START = 0xAA
 
 #: Bits of the Maestro error register (0J40 section 4.e).
 ERROR_BITS = (
-    "serial signal error", "serial overrun error", "serial buffer full",
-    "serial CRC error", "serial protocol error", "serial timeout",
-    "script stack error", "script call stack error", "script program counter error",
+    "serial signal error",
+    "serial overrun error",
+    "serial buffer full",
+    "serial CRC error",
+    "serial protocol error",
+    "serial timeout",
+    "script stack error",
+    "script call stack error",
+    "script program counter error",
 )
 
 
-def encode(command: int, data: Sequence[int] = (), protocol: str = "compact",
-           device: int = 12) -> bytes:
+def encode(
+    command: int, data: Sequence[int] = (), protocol: str = "compact", device: int = 12
+) -> bytes:
     """One command in the compact or Pololu protocol; data bytes must be 7-bit."""
     if any(not 0 <= b <= 0x7F for b in data):
         raise ValueError(f"Maestro data bytes must be 0-127, got {list(data)}")
@@ -152,25 +159,31 @@ class MaestroBus(ServoBus):
         if self._contiguous:
             first = self.rig.channels[self._order[0]].channel
             return set_multiple_targets(first, [pulses[i] for i in self._order], **self._proto)
-        return b"".join(set_target(self.rig.channels[i].channel, pulses[i], **self._proto)
-                        for i in self._order)
+        return b"".join(
+            set_target(self.rig.channels[i].channel, pulses[i], **self._proto) for i in self._order
+        )
 
     def set_targets(self, pulses: Sequence[float]) -> None:
         """Command every channel in one write; ``pulses`` [us] in rig order."""
         self._write(self._targets_bytes(pulses))
 
     def stream_frame(self, pulses: Sequence[float], index: int) -> str:
-        """Targets, then Get Position of channel ``index % n`` and Get Errors; see the base class."""
+        """Targets, Get Position of channel ``index % n``, Get Errors; see the base class."""
         k = index % len(self.rig.channels)
         channel = self.rig.channels[k]
-        self._write(self._targets_bytes(pulses) + get_position(channel.channel, **self._proto)
-                    + get_errors(**self._proto))
+        self._write(
+            self._targets_bytes(pulses)
+            + get_position(channel.channel, **self._proto)
+            + get_errors(**self._proto)
+        )
         reply = self._read(4, f"Get Position/Get Errors of frame {index}")
         position, errors = decode_u16(reply[:2]) / 4.0, decode_u16(reply[2:])
         if errors:
             raise DeviceReportedError(
                 f"Maestro on {self.port} reports error 0x{errors:04X} ({describe_errors(errors)}) "
-                f"at frame {index}", code=errors)
+                f"at frame {index}",
+                code=errors,
+            )
         return f"{channel.name}={position:.2f}us errors=0x{errors:04X}"
 
     def get_positions(self) -> np.ndarray:
@@ -178,7 +191,7 @@ class MaestroBus(ServoBus):
         n = len(self.rig.channels)
         self._write(b"".join(get_position(c.channel, **self._proto) for c in self.rig.channels))
         reply = self._read(2 * n, "Get Position")
-        q = np.array([decode_u16(reply[2 * i:2 * i + 2]) for i in range(n)], dtype=float)
+        q = np.array([decode_u16(reply[2 * i : 2 * i + 2]) for i in range(n)], dtype=float)
         return np.where(q > 0, q / 4.0, np.nan)
 
     def get_moving_state(self) -> bool:
@@ -196,10 +209,12 @@ class MaestroBus(ServoBus):
         self._write(go_home(**self._proto))
 
     def go_safe(self, pulses: Sequence[float], speed: float) -> None:
-        """Limit each channel to ``speed`` [us/s], then target ``pulses`` [us]; the Maestro ramps."""
+        """Limit every channel to ``speed`` [us/s], then target ``pulses`` [us] (Maestro ramps)."""
         units = speed_units(speed)
-        self._write(b"".join(set_speed(c.channel, units, **self._proto) for c in self.rig.channels)
-                    + self._targets_bytes(pulses))
+        self._write(
+            b"".join(set_speed(c.channel, units, **self._proto) for c in self.rig.channels)
+            + self._targets_bytes(pulses)
+        )
 
     def release(self) -> None:
         """Target 0 on every channel: the Maestro stops the pulses."""

@@ -68,7 +68,9 @@ class Channel:
                 "for a servo that turns the other way set inverted = true"
             )
         if not self.lambda_min < self.lambda_max:
-            raise RigFileError(f"{where}: range = [{self.lambda_min}, {self.lambda_max}] must be increasing")
+            raise RigFileError(
+                f"{where}: range = [{self.lambda_min}, {self.lambda_max}] must be increasing"
+            )
         if self.max_slew <= 0:
             raise RigFileError(f"{where}: max_slew = {self.max_slew} must be > 0 [rad/s]")
         if not self.lambda_min <= self.safe <= self.lambda_max:
@@ -157,13 +159,20 @@ class Link:
         if self.backend not in BACKENDS:
             raise RigFileError(f"[link] backend = {self.backend!r} unknown; choose from {BACKENDS}")
         if self.protocol not in PROTOCOLS:
-            raise RigFileError(f"[link] protocol = {self.protocol!r} unknown; choose from {PROTOCOLS}")
+            raise RigFileError(
+                f"[link] protocol = {self.protocol!r} unknown; choose from {PROTOCOLS}"
+            )
         if self.baud <= 0:
             raise RigFileError(f"[link] baud = {self.baud} must be > 0 [bit/s]")
         if not 0 <= self.device <= 127:
             raise RigFileError(f"[link] device = {self.device} must be 0-127 (Maestro default 12)")
-        for key in ("reply_timeout", "write_timeout", "heartbeat_timeout", "heartbeat_period",
-                    "us_per_position"):
+        for key in (
+            "reply_timeout",
+            "write_timeout",
+            "heartbeat_timeout",
+            "heartbeat_period",
+            "us_per_position",
+        ):
             if not getattr(self, key) > 0:
                 raise RigFileError(f"[link] {key} = {getattr(self, key)} must be > 0")
         if not 1 <= self.safe_speed_code <= 15:
@@ -172,7 +181,8 @@ class Link:
             )
         if not 0 < self.pulse_min < self.pulse_max:
             raise RigFileError(
-                f"[link] pulse_min = {self.pulse_min}, pulse_max = {self.pulse_max}: need 0 < min < max [us]"
+                f"[link] pulse_min = {self.pulse_min}, pulse_max = {self.pulse_max}: "
+                "need 0 < pulse_min < pulse_max [us]"
             )
 
 
@@ -185,7 +195,8 @@ class Rig:
         channels: one per muscle, in the rig file's order.
         on_fault: ``"safe_pose"`` (drive to each channel's ``safe`` angle) or ``"release"``.
         approach_speed: horn speed of the move from the present pose to the first frame [rad/s].
-        safe_speed: horn speed of the move to the safe pose, where the controller can limit it [rad/s].
+        safe_speed: horn speed of the move to the safe pose, where the controller
+            can limit it [rad/s].
         source: file the rig was read from.
     """
 
@@ -207,11 +218,21 @@ class Rig:
             )
         for key in ("approach_speed", "safe_speed"):
             if not getattr(self, key) > 0:
-                raise RigFileError(f"{where}: [safety] {key} = {getattr(self, key)} must be > 0 [rad/s]")
+                raise RigFileError(
+                    f"{where}: [safety] {key} = {getattr(self, key)} must be > 0 [rad/s]"
+                )
+        slowest = min(c.max_slew for c in self.channels)
+        if self.approach_speed > slowest:
+            raise RigFileError(
+                f"{where}: [safety] approach_speed = {self.approach_speed} rad/s exceeds the "
+                f"lowest max_slew ({slowest} rad/s); lower it"
+            )
         names = [c.name for c in self.channels]
         dup = sorted({n for n in names if names.count(n) > 1})
         if dup:
-            raise RigFileError(f"{where}: muscle(s) {dup} appear twice; give each muscle one [[muscle]]")
+            raise RigFileError(
+                f"{where}: muscle(s) {dup} appear twice; give each muscle one [[muscle]]"
+            )
         slots = [(c.controller, c.channel) for c in self.channels]
         for c in self.channels:
             if slots.count((c.controller, c.channel)) > 1:
@@ -237,10 +258,13 @@ class Rig:
         else:
             if not (2 <= c.controller <= 254 and c.controller % 2 == 0):
                 raise RigFileError(
-                    f"{where}: controller = {c.controller}; a BrainStem module address is even, 2-254"
+                    f"{where}: controller = {c.controller}; a BrainStem module address "
+                    "is even, 2-254"
                 )
             if not 0 <= c.channel <= 3:
-                raise RigFileError(f"{where}: channel = {c.channel}; a BrainStem GP 1.0 has servos 0-3")
+                raise RigFileError(
+                    f"{where}: channel = {c.channel}; a BrainStem GP 1.0 has servos 0-3"
+                )
         for lam in (c.lambda_min, c.lambda_max):
             p = float(c.pulse(lam))
             position = (p - link.pulse_at_position_0) / link.us_per_position
@@ -270,11 +294,11 @@ class Rig:
 
     def pulses(self, lambdas: Sequence[float]) -> np.ndarray:
         """Pulse widths [us] for horn angles ``lambdas`` [rad] in rig order."""
-        return np.array([c.pulse(float(x)) for c, x in zip(self.channels, lambdas)])
+        return np.array([c.pulse(float(x)) for c, x in zip(self.channels, lambdas, strict=True)])
 
     def angles(self, pulses: Sequence[float]) -> np.ndarray:
         """Horn angles [rad] for pulse widths [us] in rig order (nan stays nan)."""
-        return np.array([c.angle(float(p)) for c, p in zip(self.channels, pulses)])
+        return np.array([c.angle(float(p)) for c, p in zip(self.channels, pulses, strict=True)])
 
     def with_port(self, port: str) -> Rig:
         """A copy whose link uses ``port``."""
@@ -284,12 +308,37 @@ class Rig:
 
 
 # ---------------------------------------------------------------------- reading
-_CHANNEL_KEYS = {"name", "controller", "channel", "pulse_at_zero", "us_per_rad", "inverted",
-                 "range", "max_slew", "safe"}
-_LINK_KEYS = {"backend", "port", "baud", "protocol", "device", "channels", "reply_timeout",
-              "write_timeout", "pulse_min", "pulse_max"}
-_BRAINSTEM_KEYS = {"heartbeat_timeout", "heartbeat_period", "pulse_at_position_0",
-                   "us_per_position", "safe_speed_code", "opcodes"}
+_CHANNEL_KEYS = {
+    "name",
+    "controller",
+    "channel",
+    "pulse_at_zero",
+    "us_per_rad",
+    "inverted",
+    "range",
+    "max_slew",
+    "safe",
+}
+_LINK_KEYS = {
+    "backend",
+    "port",
+    "baud",
+    "protocol",
+    "device",
+    "channels",
+    "reply_timeout",
+    "write_timeout",
+    "pulse_min",
+    "pulse_max",
+}
+_BRAINSTEM_KEYS = {
+    "heartbeat_timeout",
+    "heartbeat_period",
+    "pulse_at_position_0",
+    "us_per_position",
+    "safe_speed_code",
+    "opcodes",
+}
 _SAFETY_KEYS = {"on_fault", "approach_speed", "safe_speed"}
 
 
@@ -325,11 +374,13 @@ def load_rig(path: str | Path) -> Rig:
 def _rig_from_dict(doc: Mapping, where: str) -> Rig:
     if doc.get("format") != FORMAT:
         raise RigFileError(
-            f"format = {doc.get('format')!r}; put format = \"{FORMAT}\" on the first line"
+            f'format = {doc.get("format")!r}; put format = "{FORMAT}" on the first line'
         )
     unknown = set(doc) - {"format", "link", "brainstem", "safety", "defaults", "muscle"}
     if unknown:
-        raise RigFileError(f"unknown top-level key(s) {sorted(unknown)}; remove or fix the spelling")
+        raise RigFileError(
+            f"unknown top-level key(s) {sorted(unknown)}; remove or fix the spelling"
+        )
     link_table = _table(doc, "link", _LINK_KEYS, required=True)
     if "backend" not in link_table:
         raise RigFileError(f"[link] backend is missing; set backend = one of {BACKENDS}")
@@ -343,8 +394,11 @@ def _rig_from_dict(doc: Mapping, where: str) -> Rig:
             f"[brainstem.opcodes] unknown key(s) {sorted(extra)}; "
             "known: cmdSRV_ABS, cmdSRV_CFG, cmdSRV_LMT, cmdHB"
         )
-    link = _build(Link, "[link]", {**link_table, **bs,
-                                   "opcodes": _build(BrainStemOpcodes, "[brainstem.opcodes]", opcodes)})
+    link = _build(
+        Link,
+        "[link]",
+        {**link_table, **bs, "opcodes": _build(BrainStemOpcodes, "[brainstem.opcodes]", opcodes)},
+    )
     defaults = _table(doc, "defaults", _CHANNEL_KEYS - {"name", "channel"})
     muscles = doc.get("muscle", [])
     if not isinstance(muscles, list):
@@ -355,7 +409,9 @@ def _rig_from_dict(doc: Mapping, where: str) -> Rig:
         label = f"[[muscle]] number {k + 1} ({entry.get('name', 'no name')})"
         extra = set(table) - _CHANNEL_KEYS
         if extra:
-            raise RigFileError(f"{label}: unknown key(s) {sorted(extra)}; known: {sorted(_CHANNEL_KEYS)}")
+            raise RigFileError(
+                f"{label}: unknown key(s) {sorted(extra)}; known: {sorted(_CHANNEL_KEYS)}"
+            )
         for key in ("name", "channel", "pulse_at_zero", "us_per_rad", "range", "max_slew"):
             if key not in entry:
                 raise RigFileError(f"{label}: {key} is missing; set it here or in [defaults]")
@@ -387,9 +443,21 @@ def _table(doc: Mapping, key: str, allowed: set[str], required: bool = False) ->
     return dict(table)
 
 
-_TYPES = {"name": str, "backend": str, "port": str, "protocol": str, "on_fault": str,
-          "inverted": bool, "controller": int, "channel": int, "baud": int, "device": int,
-          "channels": int, "safe_speed_code": int, "source": str}
+_TYPES = {
+    "name": str,
+    "backend": str,
+    "port": str,
+    "protocol": str,
+    "on_fault": str,
+    "inverted": bool,
+    "controller": int,
+    "channel": int,
+    "baud": int,
+    "device": int,
+    "channels": int,
+    "safe_speed_code": int,
+    "source": str,
+}
 
 
 def _build(cls, label: str, values: Mapping):
@@ -413,7 +481,9 @@ def _build(cls, label: str, values: Mapping):
     try:
         return cls(**kwargs)
     except RigFileError as e:
-        raise RigFileError(f"{label}: {e}" if not str(e).startswith(("[", "muscle")) else str(e)) from None
+        raise RigFileError(
+            f"{label}: {e}" if not str(e).startswith(("[", "muscle")) else str(e)
+        ) from None
 
 
 def _is_number(x) -> bool:

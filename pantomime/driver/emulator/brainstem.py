@@ -29,9 +29,14 @@ class BrainStemEmulator(PtyDevice):
 
     kind = "brainstem"
 
-    def __init__(self, modules: Sequence[int] = (2, 4, 6),
-                 opcodes: BrainStemOpcodes | None = None, heartbeat_period: float = 0.25,
-                 initial: Mapping[int, Sequence[int]] | None = None, error_command: int = 0x7E):
+    def __init__(
+        self,
+        modules: Sequence[int] = (2, 4, 6),
+        opcodes: BrainStemOpcodes | None = None,
+        heartbeat_period: float = 0.25,
+        initial: Mapping[int, Sequence[int]] | None = None,
+        error_command: int = 0x7E,
+    ):
         super().__init__(tick=min(0.01, heartbeat_period / 4))
         self.op = opcodes or BrainStemOpcodes()
         self.modules = tuple(modules)

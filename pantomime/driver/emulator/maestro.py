@@ -14,12 +14,25 @@ from .. import maestro as m
 from .pty_device import PtyDevice
 
 #: Data bytes after the command byte, for fixed-length commands.
-_LENGTHS = {m.SET_TARGET: 3, m.SET_SPEED: 3, m.SET_ACCELERATION: 3, m.GET_POSITION: 1,
-            m.GET_MOVING_STATE: 0, m.GET_ERRORS: 0, m.GO_HOME: 0}
-_NAMES = {m.SET_TARGET: "set_target", m.SET_SPEED: "set_speed",
-          m.SET_ACCELERATION: "set_acceleration", m.GET_POSITION: "get_position",
-          m.GET_MOVING_STATE: "get_moving_state", m.GET_ERRORS: "get_errors",
-          m.GO_HOME: "go_home", m.SET_MULTIPLE_TARGETS: "set_multiple_targets"}
+_LENGTHS = {
+    m.SET_TARGET: 3,
+    m.SET_SPEED: 3,
+    m.SET_ACCELERATION: 3,
+    m.GET_POSITION: 1,
+    m.GET_MOVING_STATE: 0,
+    m.GET_ERRORS: 0,
+    m.GO_HOME: 0,
+}
+_NAMES = {
+    m.SET_TARGET: "set_target",
+    m.SET_SPEED: "set_speed",
+    m.SET_ACCELERATION: "set_acceleration",
+    m.GET_POSITION: "get_position",
+    m.GET_MOVING_STATE: "get_moving_state",
+    m.GET_ERRORS: "get_errors",
+    m.GO_HOME: "go_home",
+    m.SET_MULTIPLE_TARGETS: "set_multiple_targets",
+}
 PROTOCOL_ERROR = 0x0010
 
 
@@ -36,9 +49,14 @@ class MaestroEmulator(PtyDevice):
 
     kind = "maestro"
 
-    def __init__(self, channels: int = 12, device: int = 12,
-                 initial: Sequence[float] | None = None, home: Sequence[float] | None = None,
-                 error_code: int = 0x0020):
+    def __init__(
+        self,
+        channels: int = 12,
+        device: int = 12,
+        initial: Sequence[float] | None = None,
+        home: Sequence[float] | None = None,
+        error_code: int = 0x0020,
+    ):
         super().__init__()
         self.channels = channels
         self.device = device
@@ -124,7 +142,8 @@ class MaestroEmulator(PtyDevice):
             q = int(round(self.positions[ch])) if ch < self.channels else 0
             self.send(bytes([q & 0xFF, q >> 8]))
         elif command == m.GET_MOVING_STATE:
-            moving = any(abs(p - t) > 0.5 for p, t in zip(self.positions, self.targets) if t)
+            pairs = zip(self.positions, self.targets, strict=True)
+            moving = any(abs(p - t) > 0.5 for p, t in pairs if t)
             self.send(bytes([int(moving)]))
         elif command == m.GET_ERRORS:
             e, self.errors = self.errors, 0
@@ -142,7 +161,8 @@ class MaestroEmulator(PtyDevice):
     def _advance(self, now: float) -> None:
         if self._last is not None:
             steps = (now - self._last) / 0.010  # speed is per 10 ms
-            for ch, (p, t, s) in enumerate(zip(self.positions, self.targets, self.speeds)):
+            state = zip(self.positions, self.targets, self.speeds, strict=True)
+            for ch, (p, t, s) in enumerate(state):
                 if s == 0 or abs(t - p) <= s * steps:
                     self.positions[ch] = float(t)
                 else:

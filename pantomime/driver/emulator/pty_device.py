@@ -63,7 +63,9 @@ class PtyDevice:
         self._schedule: list[tuple[int, str]] = []
         self._stop = threading.Event()
         self._lock = threading.Lock()
-        self._thread = threading.Thread(target=self._serve, name=f"{self.kind}-emulator", daemon=True)
+        self._thread = threading.Thread(
+            target=self._serve, name=f"{self.kind}-emulator", daemon=True
+        )
 
     # ------------------------------------------------------------------ lifecycle
     def start(self) -> PtyDevice:
@@ -100,8 +102,11 @@ class PtyDevice:
         raise NotImplementedError
 
     def schedule_fault(self, kind: str, after_targets: int) -> None:
-        """Inject fault ``kind`` (``mute``, ``disappear``, ``error``) when the
-        ``after_targets``-th target command has been parsed (counting from 1)."""
+        """Inject fault ``kind`` (``mute``, ``disappear``, ``error``) at a target command.
+
+        The fault happens once the ``after_targets``-th target command (counting from 1)
+        has been parsed and recorded.
+        """
         if kind not in FAULTS:
             raise ValueError(f"fault {kind!r} unknown; choose from {FAULTS}")
         self._schedule.append((after_targets, kind))
@@ -132,8 +137,9 @@ class PtyDevice:
             for n, kind in list(self._schedule):
                 if n == self.target_commands:
                     self._schedule.remove((n, kind))
-                    {"mute": self.mute, "disappear": self.disappear,
-                     "error": self.report_error}[kind]()
+                    {"mute": self.mute, "disappear": self.disappear, "error": self.report_error}[
+                        kind
+                    ]()
 
     def commands(self, name: str | None = None) -> list[Received]:
         """A snapshot of the recorded commands, optionally only those called ``name``."""

@@ -1,0 +1,213 @@
+"""``pantomime drive``: stream an instruction set to the rig's servos, safely.
+
+Exit codes: 0 the set was streamed to the end; 1 refused before any byte moved a servo
+(bad file, limit violations, link budget, no port); 3 stopped on a link or device fault
+(safe pose or release commanded where the link allowed); 130 interrupted by Ctrl-C.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import sys
+from pathlib import Path
+
+from ..errors import PantomimeError
+from ..instructions import INTERPOLATIONS
+
+EXIT_OK, EXIT_REFUSED, EXIT_FAULT, EXIT_INTERRUPTED = 0, 1, 3, 130
+
+
+def _rate(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"{text!r} is not a number of frames per second [Hz]"
+        ) from None
+    if not 0 < value <= 1000:
+        raise argparse.ArgumentTypeError(f"{value} Hz: the rate must be in (0, 1000] Hz")
+    return value
+
+
+def _trigger(text: str) -> str:
+    from .trigger import parse_trigger
+
+    try:
+        parse_trigger(text)
+    except ValueError as e:
+        raise argparse.ArgumentTypeError(str(e)) from None
+    return text
+
+
+def add_parser(subparsers) -> argparse.ArgumentParser:
+    """Register ``drive``."""
+    from .stream import AT_END
+
+    p = subparsers.add_parser(
+        "drive",
+        help="stream an instruction set to the servos (or to an emulator with --dry-run)",
+        description="Validate SET.csv against the rig's limits and the link budget, move slowly "
+        "to the first frame, then stream every frame on a monotonic clock. On Ctrl-C or a link "
+        "or device fault: stop, command the rig's safe pose (or release), close the port, finish "
+        "the log and exit non-zero. See docs/driver.md.",
+    )
+    p.add_argument(
+        "set", metavar="SET.csv", help="instruction set: t [s] and one column per muscle [rad]"
+    )
+    p.add_argument(
+        "--rig",
+        required=True,
+        help="rig file (TOML), or a bundled rig: default_maestro, default_brainstem",
+    )
+    p.add_argument(
+        "--port", help="serial port or pyserial URL of the controller (required without --dry-run)"
+    )
+    p.add_argument(
+        "--rate", type=_rate, default=50.0, metavar="HZ", help="frames per second [Hz] (default 50)"
+    )
+    p.add_argument(
+        "--dry-run",
+        action="store_true",
+        help="stream to an emulator of the rig's controller on a pseudo-terminal",
+    )
+    p.add_argument("--log", metavar="LOG.csv", help="frame log (default drive-SET-TIME.csv here)")
+    p.add_argument(
+        "--trigger",
+        type=_trigger,
+        metavar="key|serial:PORT",
+        help="after the approach, wait for Enter (key) or a byte on a serial line",
+    )
+    p.add_argument(
+        "--interpolation",
+        choices=INTERPOLATIONS,
+        default="linear",
+        help="how the set varies between samples (default linear)",
+    )
+    p.add_argument(
+        "--at-end",
+        choices=AT_END,
+        default="hold",
+        help="after the last frame: hold it (default), go to the safe pose, or release",
+    )
+    p.set_defaults(func=run)
+    return p
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run ``drive``; returns the exit code and prints what happened to stderr."""
+    from .errors import DriverError
+
+    try:
+        return _drive(args)
+    except DriverError as e:
+        print(f"pantomime drive: link or device fault before streaming: {e}", file=sys.stderr)
+        return EXIT_FAULT
+    except PantomimeError as e:
+        print(f"pantomime drive: refused, nothing was sent: {e}", file=sys.stderr)
+        return EXIT_REFUSED
+
+
+def _drive(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from ..instructions import InstructionSet
+    from .backends import make_bus, make_emulator
+    from .checks import check_limits, check_link_budget
+    from .errors import LinkError
+    from .frame_log import FrameLog
+    from .rig import load_rig
+    from .status import StatusLine
+    from .stream import Streamer
+    from .trigger import parse_trigger
+
+    rig = load_rig(args.rig)
+    instructions = InstructionSet.from_csv(args.set, args.interpolation).reorder(rig.names)
+    check_limits(rig, instructions, args.rate)
+    check_link_budget(rig, args.rate)
+    if not args.dry_run and not args.port:
+        raise LinkError(
+            f"give --port PORT (the rig's [link] port is {rig.link.port!r}) or --dry-run"
+        )
+    trigger = parse_trigger(args.trigger) if args.trigger else None
+    log_path = (
+        Path(args.log)
+        if args.log
+        else Path(f"drive-{Path(args.set).stem}-{datetime.datetime.now():%Y%m%d-%H%M%S}.csv")
+    )
+
+    emulator = None
+    port = args.port
+    if args.dry_run:
+        emulator = make_emulator(rig).start()
+        port = emulator.port
+        print(
+            f"pantomime drive: dry run: a {rig.link.backend} emulator plays the controller "
+            f"on {port}",
+            file=sys.stderr,
+        )
+    try:
+        bus = make_bus(rig, port)
+        with bus:
+            errors_at_open = getattr(bus, "errors_at_open", 0)
+            if errors_at_open:
+                print(
+                    f"pantomime drive: note: the controller had errors 0x{errors_at_open:04X} "
+                    "from before this session (now cleared)",
+                    file=sys.stderr,
+                )
+            log = FrameLog(
+                log_path,
+                rig.names,
+                {
+                    "set": args.set,
+                    "rig": rig.source,
+                    "backend": rig.link.backend,
+                    "port": port,
+                    "rate": f"{args.rate:g} Hz",
+                    "dry run": bool(args.dry_run),
+                    "on fault": rig.on_fault,
+                },
+            )
+            print(f"pantomime drive: logging every frame to {log_path}", file=sys.stderr)
+            streamer = Streamer(
+                bus,
+                rig,
+                instructions,
+                args.rate,
+                log=log,
+                status=StatusLine(),
+                trigger=trigger,
+                at_end=args.at_end,
+            )
+            report = streamer.run()
+    finally:
+        if emulator is not None:
+            emulator.stop()
+
+    for note in report.notes:
+        print(f"pantomime drive: note: {note}", file=sys.stderr)
+    errors = report.deadline_errors
+    if errors.size:
+        p50, p99 = np.percentile(errors, [50, 99]) * 1e3
+        print(
+            f"pantomime drive: deadline error p50 {p50:.3f} ms, p99 {p99:.3f} ms, "
+            f"max {errors.max() * 1e3:.3f} ms; {report.frames_dropped} frame(s) dropped",
+            file=sys.stderr,
+        )
+    print(f"pantomime drive: {report.outcome}; port closed; log {log_path}", file=sys.stderr)
+    if isinstance(report.fault, KeyboardInterrupt):
+        return EXIT_INTERRUPTED
+    return EXIT_FAULT if report.fault is not None else EXIT_OK
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``drive`` alone, for tests and ``python -m pantomime.driver.cli``."""
+    parser = argparse.ArgumentParser(prog="pantomime")
+    add_parser(parser.add_subparsers(dest="command"))
+    args = parser.parse_args(argv)
+    return args.func(args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
