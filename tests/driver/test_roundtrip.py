@@ -31,6 +31,7 @@ def test_maestro_roundtrip(tmp_path, protocol):
         assert emu.targets == [0] * 12
         assert np.all(np.isnan(bus.get_positions()))  # off reads as unknown
         bus.go_home()
+        assert bus.get_errors() == 0
         assert emu.commands("go_home")
     assert emu.errors == 0  # every byte parsed without a protocol error
     times = [r.time for r in emu.received]
@@ -58,8 +59,8 @@ def test_brainstem_roundtrip(brainstem_rig):
     with BrainStemEmulator(heartbeat_period=0.05) as emu, \
             BrainStemBus(brainstem_rig, emu.port, warn=messages.append) as bus:
         assert "NOT confirmed" in messages[0] and "spy://" in messages[0]
-        assert all(cfg == [CFG_ENABLE] * 4 for cfg in emu.configs.values())
         np.testing.assert_allclose(bus.get_positions(), 500 + 128 * 7.8125)
+        assert all(cfg == [CFG_ENABLE] * 4 for cfg in emu.configs.values())
         pulses = [1000.0 + 100 * k for k in range(12)]
         bus.stream_frame(pulses, 0)
         np.testing.assert_allclose(bus.get_positions(), pulses, atol=7.8125 / 2)
