@@ -1,5 +1,6 @@
 """Shared helpers: fast test rigs (derived from the bundled ones) and small sets."""
 
+import csv
 from pathlib import Path
 
 import numpy as np
@@ -55,7 +56,7 @@ def read_log(path: Path):
     """(comment lines, header, rows) of a drive log."""
     lines = path.read_text().splitlines()
     comments = [x for x in lines if x.startswith("#")]
-    table = [x for x in lines if not x.startswith("#")]
-    header = table[0].split(",")
-    rows = [dict(zip(header, x.split(","), strict=True)) for x in table[1:]]
+    table = list(csv.reader(x for x in lines if not x.startswith("#")))
+    header = table[0]
+    rows = [dict(zip(header, x, strict=True)) for x in table[1:]]
     return comments, header, rows
