@@ -17,11 +17,13 @@ def write_rig(tmp_path: Path, backend: str, **replace: str) -> Path:
     text = (RIGS_DIR / f"default_{backend}.toml").read_text()
     edits = {"approach_speed = 0.5": "approach_speed = 5.0"}
     if backend == "brainstem":
-        edits.update({
-            "baud = 9600": "baud = 115200",
-            "heartbeat_timeout = 1.0": "heartbeat_timeout = 0.3",
-            "heartbeat_period = 0.25": "heartbeat_period = 0.05",
-        })
+        edits.update(
+            {
+                "baud = 9600": "baud = 115200",
+                "heartbeat_timeout = 1.0": "heartbeat_timeout = 0.3",
+                "heartbeat_period = 0.25": "heartbeat_period = 0.05",
+            }
+        )
     edits.update(replace)
     for old, new in edits.items():
         assert old in text, old

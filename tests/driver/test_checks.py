@@ -16,8 +16,18 @@ def test_violations_refused_before_any_byte(tmp_path, capsys):
     set_path = ramp_set(tmp_path / "set.csv", bump=(4, 10, 3.5))
     rig = write_rig(tmp_path, "maestro")
     with MaestroEmulator() as emu:
-        code = main(["drive", str(set_path), "--rig", str(rig), "--port", emu.port,
-                     "--log", str(tmp_path / "log.csv")])
+        code = main(
+            [
+                "drive",
+                str(set_path),
+                "--rig",
+                str(rig),
+                "--port",
+                emu.port,
+                "--log",
+                str(tmp_path / "log.csv"),
+            ]
+        )
         assert code == 1
         assert emu.raw == [] and emu.received == []  # the port was never written
     err = capsys.readouterr().err
@@ -54,7 +64,9 @@ def test_link_budget_maestro(tmp_path):
     assert link_budget(rig, 50.0) == (30 * 50 * 10, 115200)
     slow = load_rig(write_rig(tmp_path, "maestro", **{"baud = 115200": "baud = 9600"}))
     assert best_rate(slow) == 32.0
-    pololu = load_rig(write_rig(tmp_path, "maestro", **{'protocol = "compact"': 'protocol = "pololu"'}))
+    pololu = load_rig(
+        write_rig(tmp_path, "maestro", **{'protocol = "compact"': 'protocol = "pololu"'})
+    )
     assert link_budget(pololu, 1.0)[0] == (29 + 4 + 3) * 10  # AA 0C prefixes each command
 
 

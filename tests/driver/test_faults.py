@@ -25,8 +25,17 @@ def _drive(tmp_path, rig_path, port):
 def test_dry_run_completes(tmp_path, capsys):
     set_path = ramp_set(tmp_path / "set.csv")
     log = tmp_path / "log.csv"
-    code = main(["drive", str(set_path), "--rig", str(write_rig(tmp_path, "maestro")),
-                 "--dry-run", "--log", str(log)])
+    code = main(
+        [
+            "drive",
+            str(set_path),
+            "--rig",
+            str(write_rig(tmp_path, "maestro")),
+            "--dry-run",
+            "--log",
+            str(log),
+        ]
+    )
     assert code == 0
     comments, header, rows = read_log(log)
     assert header[3:6] == ["t [s]", "clock [s]", "deadline_error [s]"] and header[-1] == "reply"
@@ -36,11 +45,14 @@ def test_dry_run_completes(tmp_path, capsys):
     assert "worst deadline error" in capsys.readouterr().err
 
 
-@pytest.mark.parametrize("fault, words", [
-    ("mute", "no reply"),
-    ("error", "reports error 0x0020"),
-    ("disappear", "the cable or port is gone"),
-])
+@pytest.mark.parametrize(
+    "fault, words",
+    [
+        ("mute", "no reply"),
+        ("error", "reports error 0x0020"),
+        ("disappear", "the cable or port is gone"),
+    ],
+)
 def test_maestro_faults(tmp_path, fault, words):
     rig = write_rig(tmp_path, "maestro")
     with MaestroEmulator(initial=[600.0] * 12) as emu:
@@ -75,11 +87,14 @@ def test_release_on_fault(tmp_path):
     assert emu.targets == [0] * 12
 
 
-@pytest.mark.parametrize("fault, words", [
-    ("mute", "no heartbeat"),
-    ("error", "unexpected packet"),
-    ("disappear", "the cable or port is gone"),
-])
+@pytest.mark.parametrize(
+    "fault, words",
+    [
+        ("mute", "no heartbeat"),
+        ("error", "unexpected packet"),
+        ("disappear", "the cable or port is gone"),
+    ],
+)
 def test_brainstem_faults(tmp_path, fault, words):
     rig = write_rig(tmp_path, "brainstem")
     initial = {a: [13] * 4 for a in (2, 4, 6)}  # position 13 = 601.6 us, about the safe pose
@@ -112,8 +127,10 @@ def test_ctrl_c_takes_the_safe_stop_path(tmp_path, maestro_rig):
 
 
 def test_heartbeats_answered(brainstem_rig):
-    with BrainStemEmulator(heartbeat_period=0.02) as emu, \
-            make_bus(brainstem_rig, emu.port, warn=lambda text: None) as bus:
+    with (
+        BrainStemEmulator(heartbeat_period=0.02) as emu,
+        make_bus(brainstem_rig, emu.port, warn=lambda text: None) as bus,
+    ):
         deadline = time.monotonic() + 5
         while len(emu.heartbeat_answers) < 12 and time.monotonic() < deadline:
             time.sleep(0.01)
@@ -131,5 +148,3 @@ def test_bus_open_fails_without_heartbeat(brainstem_rig):
         emu.mute()
         with pytest.raises(OSError, match="no heartbeat"):
             make_bus(brainstem_rig, emu.port, warn=lambda text: None).open()
-
-

@@ -26,23 +26,31 @@ def test_bundled_rigs(name):
 
 
 def test_inverted_channel_maps_the_other_way(tmp_path):
-    path = write_rig(tmp_path, "maestro", **{'name = "BRA"\nchannel = 10\n':
-                                            'name = "BRA"\nchannel = 10\ninverted = true\n'
-                                            'pulse_at_zero = 2400.0\n'})
+    path = write_rig(
+        tmp_path,
+        "maestro",
+        **{
+            'name = "BRA"\nchannel = 10\n': 'name = "BRA"\nchannel = 10\ninverted = true\n'
+            "pulse_at_zero = 2400.0\n"
+        },
+    )
     bra = load_rig(path).channels[10]
     assert bra.pulse(0.0) == 2400.0 and bra.pulse(1.0) == pytest.approx(2400.0 - 572.958)
 
 
-@pytest.mark.parametrize("old, new, words", [
-    ("channel = 3\n", "channel = 14\n", ["SUPSP", "channel = 14", "0-11"]),
-    ("us_per_rad = 572.958", "us_per_rad = -572.958", ["us_per_rad", "inverted = true"]),
-    ('on_fault = "safe_pose"', 'on_fault = "panic"', ["on_fault", "release"]),
-    ("channel = 1\n", "channel = 0\n", ["used twice"]),
-    ("pulse_at_zero = 600.0", "pulse_at_zero = 300.0", ["pulse_min", "calibrate servo"]),
-    ('backend = "maestro"', 'backend = "arduino"', ["backend", "brainstem"]),
-    ("safe = 0.0", "safe = -1.0", ["safe", "inside the range"]),
-    ("max_slew = 6.98", "max_slew = '6.98'", ["max_slew", "number"]),
-])
+@pytest.mark.parametrize(
+    "old, new, words",
+    [
+        ("channel = 3\n", "channel = 14\n", ["SUPSP", "channel = 14", "0-11"]),
+        ("us_per_rad = 572.958", "us_per_rad = -572.958", ["us_per_rad", "inverted = true"]),
+        ('on_fault = "safe_pose"', 'on_fault = "panic"', ["on_fault", "release"]),
+        ("channel = 1\n", "channel = 0\n", ["used twice"]),
+        ("pulse_at_zero = 600.0", "pulse_at_zero = 300.0", ["pulse_min", "calibrate servo"]),
+        ('backend = "maestro"', 'backend = "arduino"', ["backend", "brainstem"]),
+        ("safe = 0.0", "safe = -1.0", ["safe", "inside the range"]),
+        ("max_slew = 6.98", "max_slew = '6.98'", ["max_slew", "number"]),
+    ],
+)
 def test_errors_name_file_field_and_fix(tmp_path, old, new, words):
     path = write_rig(tmp_path, "maestro", **{old: new})
     with pytest.raises(RigFileError) as e:

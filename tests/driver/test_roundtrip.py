@@ -13,7 +13,8 @@ from .conftest import write_rig
 
 @pytest.mark.parametrize("protocol", ["compact", "pololu"])
 def test_maestro_roundtrip(tmp_path, protocol):
-    rig = load_rig(write_rig(tmp_path, "maestro", **{'protocol = "compact"': f'protocol = "{protocol}"'}))
+    edit = {'protocol = "compact"': f'protocol = "{protocol}"'}
+    rig = load_rig(write_rig(tmp_path, "maestro", **edit))
     initial = [1000.0 + 50 * k for k in range(12)]
     with MaestroEmulator(initial=initial) as emu, MaestroBus(rig, emu.port) as bus:
         assert bus.errors_at_open == 0
@@ -56,15 +57,18 @@ def test_emulator_flags_protocol_errors(maestro_rig):
 
 def test_brainstem_roundtrip(brainstem_rig):
     messages = []
-    with BrainStemEmulator(heartbeat_period=0.05) as emu, \
-            BrainStemBus(brainstem_rig, emu.port, warn=messages.append) as bus:
+    with (
+        BrainStemEmulator(heartbeat_period=0.05) as emu,
+        BrainStemBus(brainstem_rig, emu.port, warn=messages.append) as bus,
+    ):
         assert "NOT confirmed" in messages[0] and "spy://" in messages[0]
         np.testing.assert_allclose(bus.get_positions(), 500 + 128 * 7.8125)
         assert all(cfg == [CFG_ENABLE] * 4 for cfg in emu.configs.values())
         pulses = [1000.0 + 100 * k for k in range(12)]
         bus.stream_frame(pulses, 0)
         np.testing.assert_allclose(bus.get_positions(), pulses, atol=7.8125 / 2)
-        expected = {a: [bus.position(p) for p in pulses[i:i + 4]] for i, a in zip((0, 4, 8), (2, 4, 6))}
+        modules = zip((0, 4, 8), (2, 4, 6), strict=True)
+        expected = {a: [bus.position(p) for p in pulses[i : i + 4]] for i, a in modules}
         assert emu.positions == expected
         bus.go_safe([600.0] * 12, 0.0)
         bus.get_positions()  # replies: the emulator has parsed what came before
