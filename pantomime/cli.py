@@ -14,7 +14,10 @@ import sys
 from .errors import PantomimeError
 
 #: Modules that contribute subcommands, in the order ``--help`` lists them.
-COMMAND_MODULES = ("pantomime.commands",)
+COMMAND_MODULES = (
+    "pantomime.commands",
+    "pantomime.driver.cli",
+)
 
 
 def build_parser() -> argparse.ArgumentParser:
