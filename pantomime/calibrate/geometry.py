@@ -1,0 +1,200 @@
+"""Muscle path points from tensions measured at many poses (seed: in-line force sensors).
+
+At each pose (seed angles phi, theta1, psi, theta2 [rad]) and horn angle lambda [rad]
+an in-line sensor reads the tension F [N] of a muscle. Hooke's law turns it into the
+measured stretch F / k, with k the muscle's stiffness from the muscle file (fit and
+apply the tubing stiffness first). The model stretch comes from pantomime's own muscle
+layer (path through the points, minus cord and tubing rest length, plus r lambda), so
+the fit is of exactly the model the simulator uses. The free parameters are the
+coordinates of the path points that move relative to each other (endpoints of a
+segment that crosses a joint), bounded to +/- ``bound`` [m] around the nominal ones;
+points joined only to points on their own link change the length by a constant and
+are held fixed. Fitted by ``scipy.optimize.least_squares`` per muscle; uncertainty
+cov = s^2 (J^T J)^-1 with J the Jacobian of the normalized residuals and
+s^2 = max(1, chi2 / dof). Rows with F below ``SLACK_SIGMAS`` sigma are slack (a slack
+cord only says stretch <= 0) and are left out.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pinocchio as pin
+from scipy.optimize import least_squares
+
+from . import limits
+from .errors import CalibrationDataError, CalibrationFitError
+from .estimate import Estimate
+from .results import CalibrationResult, utc_now
+from .stats import birge
+from .table import read_table
+
+BOUND = 0.02          # [m] default box half-width around each nominal coordinate
+SLACK_SIGMAS = 3.0    # rows with tension < this many sigma are treated as slack
+BAD_POSE_SIGMAS = 3.0  # |normalized residual| above this: reported as a bad pose
+CONDITION_LIMIT = 1e8  # J^T J condition number above which parameters are not identified
+
+
+def free_points(muscle) -> list[int]:
+    """Indices of the path points that end a segment between two different links."""
+    idx = set()
+    for k in range(len(muscle.path) - 1):
+        if muscle.path[k].link != muscle.path[k + 1].link:
+            idx.update((k, k + 1))
+    return sorted(idx)
+
+
+def _replace_points(muscle, indices, flat):
+    path = list(muscle.path)
+    for n, k in enumerate(indices):
+        path[k] = dataclasses.replace(path[k], xyz=tuple(float(v) for v in flat[3 * n:3 * n + 3]))
+    return dataclasses.replace(muscle, path=tuple(path))
+
+
+def model_stretch(model, muscle, datas, lam) -> np.ndarray:
+    """Stretch [m] of ``muscle`` at each pose (``datas`` after forwardKinematics) and lambda."""
+    from ..muscle_layer import MuscleLayer
+
+    layer = MuscleLayer(model, (muscle,), source="geometry fit")
+    zero = np.zeros(1)
+    return np.array([layer.state(d, np.array([l_]), zero)[0].stretch[0] for d, l_ in zip(datas, lam)])
+
+
+def fit_geometry(path, urdf=None, muscles=None, plot: str | None = None, only=None,
+                 bound: float = BOUND) -> CalibrationResult:
+    """Fit path points of every muscle in the CSV (or those named in ``only``).
+
+    Args:
+        path: CSV with ``pose``, ``phi [rad]``, ``theta1 [rad]``, ``psi [rad]``,
+            ``theta2 [rad]``, ``muscle``, ``lambda [rad]``, ``tension [N]``,
+            ``tension_sigma [N]``.
+        urdf, muscles: model files (default: the bundled arm).
+        plot: PNG path or None.
+        only: muscle names to fit (default: all in the file).
+        bound: box half-width around the nominal coordinates [m].
+
+    Returns:
+        The result: fitted path-point coordinates [m] with 1-sigma, residual per row,
+        badly fitting poses.
+    """
+    from ..arm import load_arm
+
+    table = read_table(path, {"pose": None, "phi": "rad", "theta1": "rad", "psi": "rad",
+                              "theta2": "rad", "muscle": None, "lambda": "rad", "tension": "N",
+                              "tension_sigma": "N"}, min_rows=1)
+    for col in ("phi", "theta1", "psi", "theta2", "lambda"):
+        table.check_range(col, *limits.ANGLE, limits.DEG_HINT, low_inclusive=True)
+    table.check_range("tension", -limits.FORCE[1] * 1e-3, limits.FORCE[1],
+                      "give newtons [N] (a tension is >= 0)", low_inclusive=True)
+    table.check_range("tension_sigma", 0.0, 50.0, "give each tension's 1-sigma error (> 0 N)")
+    arm = load_arm(urdf, muscles, shoulder="euler")
+    by_name = {m.name: m for m in arm.muscle_file.muscles}
+    names = list(dict.fromkeys(table.columns["muscle"]))
+    for i, n in enumerate(table.columns["muscle"]):
+        if n not in by_name:
+            raise CalibrationDataError(table.path, int(table.lines[i]), f"unknown muscle {n!r}",
+                                       f"muscles of {arm.muscles_path} are {sorted(by_name)}")
+    if only:
+        names = [n for n in names if n in set(only)]
+    q = np.column_stack([table.columns[c] for c in ("phi", "theta1", "psi", "theta2")])
+    datas = []
+    for qi in q:
+        d = arm.model.createData()
+        pin.forwardKinematics(arm.model, d, qi, np.zeros(arm.model.nv))
+        datas.append(d)
+
+    estimates, updates, per_row, bad, notes, fits = {}, [], [], [], [], {}
+    for name in names:
+        muscle = by_name[name]
+        rows = np.nonzero(table.columns["muscle"] == name)[0]
+        F = table.columns["tension"][rows]
+        sF = table.columns["tension_sigma"][rows]
+        taut = F >= SLACK_SIGMAS * sF
+        if np.any(~taut):
+            notes.append(f"{name}: {int(np.sum(~taut))} slack rows left out (tension < "
+                         f"{SLACK_SIGMAS:g} sigma)")
+        rows, F, sF = rows[taut], F[taut], sF[taut]
+        idx = free_points(muscle)
+        n_par = 3 * len(idx)
+        if len(rows) <= n_par:
+            raise CalibrationDataError(
+                table.path, int(table.lines[rows[-1]]) if len(rows) else None,
+                f"too few taut rows for '{name}': {len(rows)} for {n_par} coordinates",
+                f"measure at more than {n_par} poses with the muscle taut (3x that recommended)")
+        k = muscle.stiffness
+        meas = F / k
+        sig = sF / k
+        lam = table.columns["lambda"][rows]
+        pose_datas = [datas[r] for r in rows]
+        x0 = np.concatenate([np.array(muscle.path[i].xyz) for i in idx])
+
+        def residual(x, muscle=muscle, idx=idx, pose_datas=pose_datas, lam=lam, meas=meas, sig=sig):
+            m2 = _replace_points(muscle, idx, x)
+            return (model_stretch(arm.model, m2, pose_datas, lam) - meas) / sig
+
+        try:
+            fit = least_squares(residual, x0, bounds=(x0 - bound, x0 + bound), method="trf",
+                                x_scale=bound, diff_step=1e-6, max_nfev=200 * n_par)
+        except (ValueError, np.linalg.LinAlgError) as e:
+            raise CalibrationFitError(f"{table.path}: fit of '{name}' failed ({e})") from e
+        if fit.status <= 0:
+            raise CalibrationFitError(
+                f"{table.path}: the path fit of '{name}' did not converge ({fit.message}); "
+                "check the stiffness k in the muscle file, the horn angles and the pose angles")
+        r = fit.fun
+        dof = len(r) - n_par
+        chi2 = float(r @ r)
+        s = birge(chi2, dof)
+        JTJ = fit.jac.T @ fit.jac
+        cond = float(np.linalg.cond(JTJ))
+        cov = np.linalg.pinv(JTJ) * s**2
+        if cond > CONDITION_LIMIT:
+            notes.append(f"{name}: J^T J is ill-conditioned ({cond:.2g}); some coordinates are "
+                         "not determined by these poses (their sigma is unreliable): add poses")
+        at_bound = np.isclose(fit.x, x0 - bound, atol=1e-6 * bound) | np.isclose(fit.x, x0 + bound, atol=1e-6 * bound)
+        if np.any(at_bound):
+            notes.append(f"{name}: {int(np.sum(at_bound))} coordinates at the +/- {bound:g} m bound; "
+                         "the nominal point may be wrong by more, or the data are inconsistent")
+        sd = np.sqrt(np.maximum(np.diag(cov), 0.0))
+        for n, i in enumerate(idx):
+            xyz, sxyz = fit.x[3 * n:3 * n + 3], sd[3 * n:3 * n + 3]
+            for a, axis in enumerate("xyz"):
+                estimates[f"{name}.path[{i}].{axis}"] = Estimate(float(xyz[a]), float(sxyz[a]), "m")
+            updates.append({"file": "muscles", "muscle": name, "field": f"path[{i}].xyz",
+                            "value": xyz.tolist(), "sigma": sxyz.tolist(), "unit": "m",
+                            "link": muscle.path[i].link})
+        for rr, row in zip(r, rows):
+            entry = {"line": int(table.lines[row]), "pose": str(table.columns["pose"][row]),
+                     "muscle": name, "normalized": float(rr), "stretch_residual_m": float(rr * sig[0])}
+            per_row.append(entry)
+            if abs(rr) > BAD_POSE_SIGMAS:
+                bad.append(entry)
+        fits[name] = {"chi2": chi2, "dof": dof, "birge_scale": s, "condition": cond,
+                      "rms_normalized": float(math.sqrt(chi2 / len(r))), "nfev": int(fit.nfev)}
+    for b in bad:
+        notes.append(f"line {b['line']}: pose {b['pose']} fits '{b['muscle']}' badly "
+                     f"({b['normalized']:+.1f} sigma)")
+    all_r = np.array([e["normalized"] for e in per_row]) if per_row else np.zeros(1)
+    residuals = {"rms_normalized": float(np.sqrt(np.mean(all_r**2))),
+                 "max_abs_normalized": float(np.max(np.abs(all_r))),
+                 "per_muscle": fits, "per_row": per_row, "bad_poses": bad}
+    result = CalibrationResult("geometry", str(table.path), utc_now(), estimates, tuple(updates),
+                               residuals, tuple(notes),
+                               {"muscle_file": str(arm.muscles_path), "bound_m": bound})
+    if plot:
+        from .plotting import new_figure, save_figure
+
+        fig, axes = new_figure(size=(8, 4.5))
+        ax = axes[0, 0]
+        for i, name in enumerate(names):
+            rr = [e["normalized"] for e in per_row if e["muscle"] == name]
+            ax.plot(np.full(len(rr), i) + np.linspace(-0.2, 0.2, len(rr)), rr, "o", ms=3)
+        ax.axhline(BAD_POSE_SIGMAS, color="r", lw=0.5)
+        ax.axhline(-BAD_POSE_SIGMAS, color="r", lw=0.5)
+        ax.set_xticks(range(len(names)), names, rotation=45, fontsize=7)
+        ax.set_ylabel("stretch residual / sigma (per pose)")
+        ax.set_title("geometry fit: residual per pose and muscle", fontsize=9)
+        save_figure(fig, plot)
+    return result
