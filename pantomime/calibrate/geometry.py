@@ -9,7 +9,10 @@ the fit is of exactly the model the simulator uses. The free parameters are the
 coordinates of the path points that move relative to each other (endpoints of a
 segment that crosses a joint), bounded to +/- ``bound`` [m] around the nominal ones;
 points joined only to points on their own link change the length by a constant and
-are held fixed. Fitted by ``scipy.optimize.least_squares`` per muscle; uncertainty
+are held fixed. The nominal coordinates also enter as a weak prior (1 sigma =
+``PRIOR``), so a direction the poses cannot determine (for a muscle crossing only the
+elbow, the two points' common offset along the elbow axis) keeps its nominal value with
+an honest uncertainty instead of a singular covariance. Fitted by ``scipy.optimize.least_squares`` per muscle; uncertainty
 cov = s^2 (J^T J)^-1 with J the Jacobian of the normalized residuals and
 s^2 = max(1, chi2 / dof). Rows with F below ``SLACK_SIGMAS`` sigma are slack (a slack
 cord only says stretch <= 0) and are left out.
@@ -34,6 +37,7 @@ from .table import read_table
 BOUND = 0.02          # [m] default box half-width around each nominal coordinate
 SLACK_SIGMAS = 3.0    # rows with tension < this many sigma are treated as slack
 BAD_POSE_SIGMAS = 3.0  # |normalized residual| above this: reported as a bad pose
+PRIOR = 0.01          # [m] 1-sigma trust in the nominal (anatomical) point: a weak prior
 CONDITION_LIMIT = 1e8  # J^T J condition number above which parameters are not identified
 
 
@@ -62,8 +66,42 @@ def model_stretch(model, muscle, datas, lam) -> np.ndarray:
     return np.array([layer.state(d, np.array([l_]), zero)[0].stretch[0] for d, l_ in zip(datas, lam)])
 
 
+class PoseKinematics:
+    """Joint placements of every pose, so a muscle's stretch is evaluated for all poses at once.
+
+    Uses the real :class:`~pantomime.muscle_layer.MuscleLayer` of each trial muscle for its
+    point-to-joint mapping, local coordinates and rest lengths; equal to
+    :func:`model_stretch` (tested), about 50x faster inside the fit.
+    """
+
+    def __init__(self, model, q: np.ndarray):
+        self.model = model
+        self.datas = []
+        n = model.njoints
+        self.R = np.zeros((len(q), n, 3, 3))  # [-] oMi rotations per pose and joint
+        self.t = np.zeros((len(q), n, 3))     # [m] oMi translations
+        for p, qi in enumerate(q):
+            d = model.createData()
+            pin.forwardKinematics(model, d, qi, np.zeros(model.nv))
+            self.datas.append(d)
+            for j in range(n):
+                self.R[p, j] = d.oMi[j].rotation
+                self.t[p, j] = d.oMi[j].translation
+
+    def stretch(self, muscle, rows: np.ndarray, lam: np.ndarray) -> np.ndarray:
+        """Stretch [m] of ``muscle`` at the poses ``rows`` with horn angles ``lam`` [rad]."""
+        from ..muscle_layer import MuscleLayer
+
+        layer = MuscleLayer(self.model, (muscle,), source="geometry fit")
+        jid = layer.point_joint
+        R, t = self.R[rows][:, jid], self.t[rows][:, jid]     # (rows, points, ...)
+        world = np.einsum("rpij,pj->rpi", R, layer.point_local) + t
+        seg = np.linalg.norm(world[:, layer.seg_b] - world[:, layer.seg_a], axis=2)
+        return seg.sum(axis=1) - layer.slack_length[0] + layer.horn_radius[0] * lam
+
+
 def fit_geometry(path, urdf=None, muscles=None, plot: str | None = None, only=None,
-                 bound: float = BOUND) -> CalibrationResult:
+                 bound: float = BOUND, prior: float = PRIOR) -> CalibrationResult:
     """Fit path points of every muscle in the CSV (or those named in ``only``).
 
     Args:
@@ -74,6 +112,7 @@ def fit_geometry(path, urdf=None, muscles=None, plot: str | None = None, only=No
         plot: PNG path or None.
         only: muscle names to fit (default: all in the file).
         bound: box half-width around the nominal coordinates [m].
+        prior: 1-sigma of the nominal coordinates as a weak prior [m].
 
     Returns:
         The result: fitted path-point coordinates [m] with 1-sigma, residual per row,
@@ -99,11 +138,7 @@ def fit_geometry(path, urdf=None, muscles=None, plot: str | None = None, only=No
     if only:
         names = [n for n in names if n in set(only)]
     q = np.column_stack([table.columns[c] for c in ("phi", "theta1", "psi", "theta2")])
-    datas = []
-    for qi in q:
-        d = arm.model.createData()
-        pin.forwardKinematics(arm.model, d, qi, np.zeros(arm.model.nv))
-        datas.append(d)
+    kin = PoseKinematics(arm.model, q)
 
     estimates, updates, per_row, bad, notes, fits = {}, [], [], [], [], {}
     for name in names:
@@ -127,12 +162,12 @@ def fit_geometry(path, urdf=None, muscles=None, plot: str | None = None, only=No
         meas = F / k
         sig = sF / k
         lam = table.columns["lambda"][rows]
-        pose_datas = [datas[r] for r in rows]
         x0 = np.concatenate([np.array(muscle.path[i].xyz) for i in idx])
 
-        def residual(x, muscle=muscle, idx=idx, pose_datas=pose_datas, lam=lam, meas=meas, sig=sig):
+        def residual(x, muscle=muscle, idx=idx, rows=rows, lam=lam, meas=meas, sig=sig, x0=x0):
             m2 = _replace_points(muscle, idx, x)
-            return (model_stretch(arm.model, m2, pose_datas, lam) - meas) / sig
+            data = (kin.stretch(m2, rows, lam) - meas) / sig
+            return np.concatenate([data, (x - x0) / prior])
 
         try:
             fit = least_squares(residual, x0, bounds=(x0 - bound, x0 + bound), method="trf",
@@ -143,7 +178,7 @@ def fit_geometry(path, urdf=None, muscles=None, plot: str | None = None, only=No
             raise CalibrationFitError(
                 f"{table.path}: the path fit of '{name}' did not converge ({fit.message}); "
                 "check the stiffness k in the muscle file, the horn angles and the pose angles")
-        r = fit.fun
+        r = fit.fun[:len(rows)]
         dof = len(r) - n_par
         chi2 = float(r @ r)
         s = birge(chi2, dof)
@@ -151,8 +186,8 @@ def fit_geometry(path, urdf=None, muscles=None, plot: str | None = None, only=No
         cond = float(np.linalg.cond(JTJ))
         cov = np.linalg.pinv(JTJ) * s**2
         if cond > CONDITION_LIMIT:
-            notes.append(f"{name}: J^T J is ill-conditioned ({cond:.2g}); some coordinates are "
-                         "not determined by these poses (their sigma is unreliable): add poses")
+            notes.append(f"{name}: J^T J is ill-conditioned ({cond:.2g}) even with the prior: "
+                         "some coordinates are not determined by these poses: add poses")
         at_bound = np.isclose(fit.x, x0 - bound, atol=1e-6 * bound) | np.isclose(fit.x, x0 + bound, atol=1e-6 * bound)
         if np.any(at_bound):
             notes.append(f"{name}: {int(np.sum(at_bound))} coordinates at the +/- {bound:g} m bound; "
