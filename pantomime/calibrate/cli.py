@@ -1,0 +1,163 @@
+"""``pantomime calibrate pendulum|torsion|hooke|geometry|servo|apply``.
+
+Each fit reads a raw-measurement CSV, prints the result with 1-sigma uncertainties and
+the residuals, and writes ``OUT/<csv stem>.result.json`` (for ``apply``) and
+``OUT/<csv stem>.png``. ``apply`` writes the results into the model files.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+DEFAULT_OUT = "calibration/results"
+DEFAULT_RECORDS = "calibration/records"
+
+
+def _positive(text: str) -> float:
+    value = float(text)
+    if not value > 0:
+        raise argparse.ArgumentTypeError(f"{text} must be > 0")
+    return value
+
+
+def _print_residuals(residuals: dict, indent: str = "  ", limit: int = 12) -> None:
+    for key, value in residuals.items():
+        if isinstance(value, (int, float)) and not isinstance(value, bool):
+            continue  # already in the summary
+        if isinstance(value, dict):
+            print(f"{indent}{key}:")
+            _print_residuals({k: v for k, v in value.items()}, indent + "  ", limit)
+            for k, v in value.items():
+                if isinstance(v, (int, float)) and not isinstance(v, bool):
+                    print(f"{indent}  {k} = {v:.4g}")
+        elif isinstance(value, list):
+            shown = value[:limit]
+            if shown and isinstance(shown[0], dict):
+                print(f"{indent}{key} ({len(value)}):")
+                for row in shown:
+                    print(f"{indent}  " + ", ".join(
+                        f"{k}={v:.3g}" if isinstance(v, float) else f"{k}={v}" for k, v in row.items()))
+            else:
+                print(f"{indent}{key} = [" + ", ".join(
+                    f"{v:.3g}" if isinstance(v, float) else str(v) for v in shown) + "]")
+            if len(value) > limit:
+                print(f"{indent}  ... {len(value) - limit} more in the result file")
+
+
+def _finish(result, args, stem: str) -> int:
+    from .results import save_result
+
+    out = Path(args.out)
+    print(result.summary())
+    print("  residuals:")
+    _print_residuals(result.residuals, "    ")
+    path = save_result(result, out / f"{stem}.result.json")
+    print(f"wrote {path}")
+    if not args.no_plot:
+        print(f"wrote {out / f'{stem}.png'}")
+    return 0
+
+
+def _plot_path(args, stem):
+    return None if args.no_plot else str(Path(args.out) / f"{stem}.png")
+
+
+def _run_pendulum(args) -> int:
+    from .pendulum import fit_pendulum
+
+    stem = Path(args.data).stem
+    return _finish(fit_pendulum(args.data, plot=_plot_path(args, stem)), args, stem)
+
+
+def _run_torsion(args) -> int:
+    from .torsion import fit_torsion
+
+    stem = Path(args.data).stem
+    return _finish(fit_torsion(args.data, plot=_plot_path(args, stem)), args, stem)
+
+
+def _run_hooke(args) -> int:
+    from .hooke import fit_hooke
+
+    stem = Path(args.data).stem
+    return _finish(fit_hooke(args.data, plot=_plot_path(args, stem)), args, stem)
+
+
+def _run_geometry(args) -> int:
+    from .geometry import fit_geometry
+
+    stem = Path(args.data).stem
+    result = fit_geometry(args.data, urdf=args.urdf, muscles=args.muscles,
+                          plot=_plot_path(args, stem), only=args.only, bound=args.bound)
+    return _finish(result, args, stem)
+
+
+def _run_servo(args) -> int:
+    from .servo import fit_servo, rig_toml
+
+    stem = Path(args.data).stem
+    result = fit_servo(args.data, horn=args.horn, plot=_plot_path(args, stem))
+    code = _finish(result, args, stem)
+    rig = Path(args.out) / f"{stem}.rig.toml"
+    rig.write_text(rig_toml(result), encoding="utf-8")
+    print(f"wrote {rig} (per-channel pulse maps for the rig file)")
+    return code
+
+
+def _run_apply(args) -> int:
+    from .apply import apply_results
+
+    report = apply_results(args.results, urdf=args.urdf, muscles=args.muscles,
+                           records_dir=args.records)
+    for c in report.changes:
+        if c.get("new") is None:
+            print(f"  {c['target']}: {c['field']}: {c['note']}")
+            continue
+        print(f"  {c['target']:18s} {c['field']:22s} {c['old']} -> {c['new']} "
+              f"(+/- {c['sigma']}) [{c['unit']}]  from {Path(c['data_file'].split(',')[0]).name}")
+    print(f"updated {report.urdf}")
+    print(f"updated {report.muscles}")
+    print(f"record  {report.record}")
+    print("backups " + ", ".join(str(b) for b in report.backups))
+    return 0
+
+
+def add_parser(subparsers) -> None:
+    """Register ``calibrate`` and its subcommands."""
+    parser = subparsers.add_parser(
+        "calibrate", help="fit raw measurements; write results into the model files",
+        description="Calibration: fit raw measurements (CSV, SI units, calibration/PROTOCOL.md) "
+        "and apply the results to the URDF and muscle file.")
+    sub = parser.add_subparsers(dest="calibrate_command", metavar="MEASUREMENT", required=True)
+
+    def fit_parser(name, help_text, func):
+        p = sub.add_parser(name, help=help_text, description=help_text)
+        p.add_argument("data", help="raw-measurement CSV")
+        p.add_argument("-o", "--out", default=DEFAULT_OUT,
+                       help=f"directory for the result JSON and PNG (default {DEFAULT_OUT})")
+        p.add_argument("--no-plot", action="store_true", help="skip the PNG plot")
+        p.set_defaults(func=func)
+        return p
+
+    fit_parser("pendulum", "transverse inertias (and centre of mass) from pendulum swings",
+               _run_pendulum)
+    fit_parser("torsion", "long-axis inertia from a bifilar suspension", _run_torsion)
+    fit_parser("hooke", "tubing stiffness k from force versus elongation", _run_hooke)
+    g = fit_parser("geometry", "muscle path points from tensions at many poses", _run_geometry)
+    g.add_argument("--urdf", help="URDF (default: the bundled arm)")
+    g.add_argument("--muscles", help="muscle file (default: muscles.toml beside the URDF)")
+    g.add_argument("--only", nargs="+", metavar="MUSCLE", help="fit only these muscles")
+    g.add_argument("--bound", type=_positive, default=0.02,
+                   help="box half-width around the nominal points [m] (default 0.02)")
+    s = fit_parser("servo", "per-channel pulse-width maps and horn radii", _run_servo)
+    s.add_argument("--horn", help="CSV of cord paid out versus horn turns")
+    a = sub.add_parser("apply", help="write result files into the URDF and muscle file",
+                       description="Write fitted values into the model files; backups and a "
+                       "provenance record go under --records.")
+    a.add_argument("results", nargs="+", help="*.result.json files from the fits")
+    a.add_argument("--urdf", help="URDF to update (default: the bundled arm)")
+    a.add_argument("--muscles", help="muscle file to update (default: muscles.toml beside the URDF)")
+    a.add_argument("--records", default=DEFAULT_RECORDS,
+                   help=f"directory for records and backups (default {DEFAULT_RECORDS})")
+    a.set_defaults(func=_run_apply)
