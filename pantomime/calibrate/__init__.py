@@ -16,7 +16,7 @@ from .results import CalibrationResult, load_result, save_result
 from .servo import fit_servo
 from .torsion import bifilar_inertia, fit_torsion
 
-__all__ = sorted([
+__all__ = [
     "ApplyReport",
     "CalibrationDataError",
     "CalibrationError",
@@ -33,4 +33,4 @@ __all__ = sorted([
     "fit_torsion",
     "load_result",
     "save_result",
-])
+]

@@ -26,6 +26,7 @@ from .results import CalibrationResult, load_result, utc_now
 
 URDF_FIELDS = ("mass", "com_x", "ixx", "iyy", "izz")
 MUSCLE_FIELDS = ("tubing.k", "tubing.k_measured_at", "servo.horn_radius")
+TRIANGLE_SIGMAS = 2.0  # a triangle violation within this many sigma is measurement error
 _PATH_FIELD = re.compile(r"^path\[(\d+)\]\.xyz$")
 
 
@@ -38,6 +39,7 @@ class ApplyReport:
         record: the provenance record file.
         backups: copies of the previous model files.
         changes: one dict per changed value (as in the record).
+        notes: adjustments made (a moment moved onto the triangle boundary).
     """
 
     urdf: Path
@@ -45,6 +47,7 @@ class ApplyReport:
     record: Path
     backups: tuple[Path, ...]
     changes: tuple[dict, ...]
+    notes: tuple[str, ...] = ()
 
 
 def _fmt(v: float) -> str:
@@ -53,14 +56,19 @@ def _fmt(v: float) -> str:
 
 def _provenance(result: CalibrationResult, result_path: Path) -> dict:
     rms = result.residuals.get("rms_normalized", result.residuals.get("rms_normalized_worst"))
-    return {"result_file": str(result_path), "data_file": result.data_file, "fit_date": result.date,
-            "kind": result.kind, "residual_rms_normalized": rms}
+    return {
+        "result_file": str(result_path),
+        "data_file": result.data_file,
+        "fit_date": result.date,
+        "kind": result.kind,
+        "residual_rms_normalized": rms,
+    }
 
 
 def _link_span(text: str, link: str, where: str) -> tuple[int, int]:
     m = re.search(rf'<link\s+name="{re.escape(link)}"\s*>(.*?)</link>', text, re.S)
     if not m:
-        raise CalibrationError(f"{where}: the URDF has no <link name=\"{link}\"> with a body")
+        raise CalibrationError(f'{where}: the URDF has no <link name="{link}"> with a body')
     inner = re.search(r"<inertial>(.*?)</inertial>", m.group(1), re.S)
     if not inner:
         raise CalibrationError(f"{where}: link '{link}' has no <inertial>; add one first")
@@ -73,7 +81,7 @@ def _set_attr(block: str, tag: str, attr: str, fn, where: str) -> str:
     m = pattern.search(block)
     if not m:
         raise CalibrationError(f"{where}: no <{tag} {attr}=...> inside the <inertial>")
-    return block[:m.start(2)] + fn(m.group(2)) + block[m.end(2):]
+    return block[: m.start(2)] + fn(m.group(2)) + block[m.end(2) :]
 
 
 def _current_inertial(urdf_text: str, link: str) -> dict:
@@ -83,7 +91,10 @@ def _current_inertial(urdf_text: str, link: str) -> dict:
             inertial = el.find("inertial")
             inertia = inertial.find("inertia")
             origin = inertial.find("origin")
-            xyz = [float(v) for v in (origin.get("xyz", "0 0 0") if origin is not None else "0 0 0").split()]
+            xyz = [
+                float(v)
+                for v in (origin.get("xyz", "0 0 0") if origin is not None else "0 0 0").split()
+            ]
             out = {"mass": float(inertial.find("mass").get("value")), "com_x": xyz[0]}
             for key in ("ixx", "iyy", "izz", "ixy", "ixz", "iyz"):
                 out[key] = float(inertia.get(key, "0"))
@@ -91,25 +102,59 @@ def _current_inertial(urdf_text: str, link: str) -> dict:
     raise CalibrationError(f"URDF has no link '{link}' with an <inertial>")
 
 
-def _check_inertial(values: dict, link: str, sources: str) -> None:
+def _check_inertial(values: dict, sigmas: dict, link: str, sources: str) -> str | None:
+    """Raise on unphysical values; returns a note if a moment was moved within its error.
+
+    Measured moments of a long thin bone sit close to the triangle boundary
+    (I_yy - I_zz <= I_xx); a violation smaller than ``TRIANGLE_SIGMAS`` combined sigma is
+    measurement error, so the largest moment is set to the sum of the other two (and the
+    record says so); a larger violation is refused.
+    """
     if not values["mass"] > 0:
-        raise CalibrationError(f"{sources}: link '{link}' mass {values['mass']:.4g} kg is not "
-                               "positive; refused (re-weigh the segment)")
-    I = np.array([[values["ixx"], values["ixy"], values["ixz"]],
-                  [values["ixy"], values["iyy"], values["iyz"]],
-                  [values["ixz"], values["iyz"], values["izz"]]])
-    p = np.sort(np.linalg.eigvalsh(I))
+        raise CalibrationError(
+            f"{sources}: link '{link}' mass {values['mass']:.4g} kg is not "
+            "positive; refused (re-weigh the segment)"
+        )
+    inertia = np.array(
+        [
+            [values["ixx"], values["ixy"], values["ixz"]],
+            [values["ixy"], values["iyy"], values["iyz"]],
+            [values["ixz"], values["iyz"], values["izz"]],
+        ]
+    )
+    p = np.sort(np.linalg.eigvalsh(inertia))
     if not p[0] > 0:
-        raise CalibrationError(f"{sources}: link '{link}' inertia has a non-positive principal "
-                               f"moment {p} kg m^2; refused (check the pendulum and torsion fits)")
+        raise CalibrationError(
+            f"{sources}: link '{link}' inertia has a non-positive principal "
+            f"moment {p} kg m^2; refused (check the pendulum and torsion fits)"
+        )
     if p[0] + p[1] < p[2]:
+        diag = ("ixx", "iyy", "izz")
+        excess = p[2] - p[0] - p[1]
+        sigma = math.sqrt(sum(sigmas.get(k, 0.0) ** 2 for k in diag))
+        off = any(values[k] != 0 for k in ("ixy", "ixz", "iyz"))
+        if not off and excess <= TRIANGLE_SIGMAS * sigma:
+            big = max(diag, key=lambda k: values[k])
+            others = sum(values[k] for k in diag if k != big)
+            note = (
+                f"link '{link}': {big} {values[big]:.5g} exceeded the sum of the other two "
+                f"moments by {excess:.2g} kg m^2 ({excess / sigma:.1f} sigma); set to {others:.5g} "
+                "(triangle inequality, within the measurement error)"
+            )
+            values[big] = others
+            return note
         raise CalibrationError(
             f"{sources}: link '{link}' moments (ixx, iyy, izz) = ({values['ixx']:.4g}, "
             f"{values['iyy']:.4g}, {values['izz']:.4g}) kg m^2 violate the triangle inequality "
-            f"I1 + I2 >= I3 ({p[0] + p[1]:.4g} < {p[2]:.4g}); no rigid body has them: refused")
+            f"I1 + I2 >= I3 ({p[0] + p[1]:.4g} < {p[2]:.4g}), by more than {TRIANGLE_SIGMAS:g} "
+            "sigma; no rigid body has them: refused"
+        )
+    return None
 
 
-def apply_results(results, urdf=None, muscles=None, records_dir="calibration/records") -> ApplyReport:
+def apply_results(
+    results, urdf=None, muscles=None, records_dir="calibration/records"
+) -> ApplyReport:
     """Apply result files to the model files (in place), with backup and record.
 
     Args:
@@ -139,6 +184,7 @@ def apply_results(results, urdf=None, muscles=None, records_dir="calibration/rec
     doc = tomlkit.parse(muscles.read_text(encoding="utf-8"))
     by_name = {m["name"]: m for m in doc.get("muscle", [])}
     changes: list[dict] = []
+    notes: list[str] = []
 
     # ---- URDF: gather per link, check physics on the combined values, then edit text.
     per_link: dict[str, dict] = {}
@@ -147,8 +193,9 @@ def apply_results(results, urdf=None, muscles=None, records_dir="calibration/rec
             if u.get("file") != "urdf":
                 continue
             if u.get("field") not in URDF_FIELDS:
-                raise CalibrationError(f"{rpath}: unknown URDF field {u.get('field')!r}; "
-                                       f"expected one of {URDF_FIELDS}")
+                raise CalibrationError(
+                    f"{rpath}: unknown URDF field {u.get('field')!r}; expected one of {URDF_FIELDS}"
+                )
             per_link.setdefault(u["link"], {})[u["field"]] = (u, rpath, res)
     for link, fields in per_link.items():
         try:
@@ -161,7 +208,16 @@ def apply_results(results, urdf=None, muscles=None, records_dir="calibration/rec
                 raise CalibrationError(f"{fields[field][1]}: {link}.{field} is not finite")
             new[field] = float(u["value"])
         sources = ", ".join(sorted({str(r) for _, r, _ in fields.values()}))
-        _check_inertial(new, link, sources)
+        sigmas = {f: float(u.get("sigma") or 0.0) for f, (u, _, _) in fields.items()}
+        note = _check_inertial(new, sigmas, link, sources)
+        if note:
+            notes.append(note)
+            for f in ("ixx", "iyy", "izz"):
+                if f in fields and new[f] != float(fields[f][0]["value"]):
+                    fields[f][0]["value"] = new[f]
+                elif f not in fields and new[f] != old[f]:
+                    u0 = dict(next(iter(fields.values()))[0], field=f, value=new[f], sigma=None)
+                    fields[f] = (u0, *next(iter(fields.values()))[1:])
         start, end = _link_span(urdf_text, link, str(urdf))
         block = urdf_text[start:end]
         where = f"{urdf}: link '{link}'"
@@ -170,15 +226,26 @@ def apply_results(results, urdf=None, muscles=None, records_dir="calibration/rec
             if field == "mass":
                 block = _set_attr(block, "mass", "value", lambda _s, v=value: _fmt(v), where)
             elif field == "com_x":
+
                 def com(s, v=value):
                     parts = s.split()
                     return " ".join([_fmt(v), *parts[1:]]) if len(parts) == 3 else f"{_fmt(v)} 0 0"
+
                 block = _set_attr(block, "origin", "xyz", com, where)
             else:
                 block = _set_attr(block, "inertia", field, lambda _s, v=value: _fmt(v), where)
-            changes.append({"file": str(urdf), "target": f"link {link}", "field": field,
-                            "old": old[field], "new": float(_fmt(value)), "sigma": u.get("sigma"),
-                            "unit": u.get("unit"), **_provenance(res, rpath)})
+            changes.append(
+                {
+                    "file": str(urdf),
+                    "target": f"link {link}",
+                    "field": field,
+                    "old": old[field],
+                    "new": float(_fmt(value)),
+                    "sigma": u.get("sigma"),
+                    "unit": u.get("unit"),
+                    **_provenance(res, rpath),
+                }
+            )
         urdf_text = urdf_text[:start] + block + urdf_text[end:]
 
     # ---- muscle file
@@ -189,17 +256,29 @@ def apply_results(results, urdf=None, muscles=None, records_dir="calibration/rec
             field = u.get("field", "")
             if "muscle" in u:
                 if u["muscle"] not in by_name:
-                    raise CalibrationError(f"{rpath}: muscle {u['muscle']!r} is not in {muscles}; "
-                                           f"muscles are {sorted(by_name)}")
+                    raise CalibrationError(
+                        f"{rpath}: muscle {u['muscle']!r} is not in {muscles}; "
+                        f"muscles are {sorted(by_name)}"
+                    )
                 targets = [by_name[u["muscle"]]]
             else:
-                targets = [m for m in by_name.values()
-                           if str(m.get("tubing", {}).get("colour", "")) == u.get("colour")]
+                targets = [
+                    m
+                    for m in by_name.values()
+                    if str(m.get("tubing", {}).get("colour", "")) == u.get("colour")
+                ]
                 if not targets:
-                    changes.append({"file": str(muscles), "target": f"colour {u.get('colour')}",
-                                    "field": field, "old": None, "new": None,
-                                    "note": "no muscle uses this tubing colour: nothing changed",
-                                    **_provenance(res, rpath)})
+                    changes.append(
+                        {
+                            "file": str(muscles),
+                            "target": f"colour {u.get('colour')}",
+                            "field": field,
+                            "old": None,
+                            "new": None,
+                            "note": "no muscle uses this tubing colour: nothing changed",
+                            **_provenance(res, rpath),
+                        }
+                    )
                     continue
             match = _PATH_FIELD.match(field)
             for m in targets:
@@ -207,33 +286,49 @@ def apply_results(results, urdf=None, muscles=None, records_dir="calibration/rec
                 if match:
                     i = int(match.group(1))
                     if i >= len(m["path"]):
-                        raise CalibrationError(f"{rpath}: {name}.path[{i}] does not exist in {muscles}")
+                        raise CalibrationError(
+                            f"{rpath}: {name}.path[{i}] does not exist in {muscles}"
+                        )
                     point = m["path"][i]
                     if u.get("link") and point["link"] != u["link"]:
                         raise CalibrationError(
                             f"{rpath}: {name}.path[{i}] is on link '{point['link']}' in {muscles}, "
-                            f"the fit used '{u['link']}'; re-run the geometry fit on this file")
+                            f"the fit used '{u['link']}'; re-run the geometry fit on this file"
+                        )
                     value = [float(_fmt(v)) for v in u["value"]]
                     old = [float(v) for v in point["xyz"]]
                     point["xyz"] = value
                 elif field in MUSCLE_FIELDS:
                     value = float(u["value"])
                     if not value > 0:
-                        raise CalibrationError(f"{rpath}: {name}.{field} = {value:.4g} is not "
-                                               "positive; refused (unphysical)")
+                        raise CalibrationError(
+                            f"{rpath}: {name}.{field} = {value:.4g} is not "
+                            "positive; refused (unphysical)"
+                        )
                     table, key = field.split(".")
                     if table not in m:
                         m[table] = tomlkit.inline_table()
-                    old = m[table].get(key)
+                    old = m[table].get(key, doc.get("defaults", {}).get(table, {}).get(key))
                     old = None if old is None else float(old)
                     value = float(_fmt(value))
                     m[table][key] = value
                 else:
-                    raise CalibrationError(f"{rpath}: unknown muscle-file field {field!r}; expected "
-                                           f"one of {MUSCLE_FIELDS} or path[i].xyz")
-                changes.append({"file": str(muscles), "target": f"muscle {name}", "field": field,
-                                "old": old, "new": value, "sigma": u.get("sigma"),
-                                "unit": u.get("unit"), **_provenance(res, rpath)})
+                    raise CalibrationError(
+                        f"{rpath}: unknown muscle-file field {field!r}; expected "
+                        f"one of {MUSCLE_FIELDS} or path[i].xyz"
+                    )
+                changes.append(
+                    {
+                        "file": str(muscles),
+                        "target": f"muscle {name}",
+                        "field": field,
+                        "old": old,
+                        "new": value,
+                        "sigma": u.get("sigma"),
+                        "unit": u.get("unit"),
+                        **_provenance(res, rpath),
+                    }
+                )
 
     # ---- check the new files load, then back up and write.
     muscle_text = tomlkit.dumps(doc)
@@ -244,16 +339,26 @@ def apply_results(results, urdf=None, muscles=None, records_dir="calibration/rec
         try:
             load_arm(tu, tm)
         except ModelFileError as e:
-            raise CalibrationError(f"the calibrated model would not load ({e}); nothing written") from e
+            raise CalibrationError(
+                f"the calibrated model would not load ({e}); nothing written"
+            ) from e
     records_dir.mkdir(parents=True, exist_ok=True)
     tag = unique_stamp(records_dir)
     backups = backup([urdf, muscles], records_dir, tag)
     urdf.write_text(urdf_text, encoding="utf-8")
     muscles.write_text(muscle_text, encoding="utf-8")
-    record = write_record(records_dir, tag, {
-        "applied": utc_now(), "urdf": str(urdf), "muscles": str(muscles),
-        "results": [str(p) for p, _ in loaded], "backups": [str(b) for b in backups],
-        "restore": f"copy {records_dir / 'backups' / tag}/* back over the model files",
-        "changes": changes,
-    })
-    return ApplyReport(urdf, muscles, record, tuple(backups), tuple(changes))
+    record = write_record(
+        records_dir,
+        tag,
+        {
+            "applied": utc_now(),
+            "urdf": str(urdf),
+            "muscles": str(muscles),
+            "results": [str(p) for p, _ in loaded],
+            "backups": [str(b) for b in backups],
+            "restore": f"copy {records_dir / 'backups' / tag}/* back over the model files",
+            "notes": notes,
+            "changes": changes,
+        },
+    )
+    return ApplyReport(urdf, muscles, record, tuple(backups), tuple(changes), tuple(notes))

@@ -36,11 +36,19 @@ def _print_residuals(residuals: dict, indent: str = "  ", limit: int = 12) -> No
             if shown and isinstance(shown[0], dict):
                 print(f"{indent}{key} ({len(value)}):")
                 for row in shown:
-                    print(f"{indent}  " + ", ".join(
-                        f"{k}={v:.3g}" if isinstance(v, float) else f"{k}={v}" for k, v in row.items()))
+                    print(
+                        f"{indent}  "
+                        + ", ".join(
+                            f"{k}={v:.3g}" if isinstance(v, float) else f"{k}={v}"
+                            for k, v in row.items()
+                        )
+                    )
             else:
-                print(f"{indent}{key} = [" + ", ".join(
-                    f"{v:.3g}" if isinstance(v, float) else str(v) for v in shown) + "]")
+                print(
+                    f"{indent}{key} = ["
+                    + ", ".join(f"{v:.3g}" if isinstance(v, float) else str(v) for v in shown)
+                    + "]"
+                )
             if len(value) > limit:
                 print(f"{indent}  ... {len(value) - limit} more in the result file")
 
@@ -88,8 +96,14 @@ def _run_geometry(args) -> int:
     from .geometry import fit_geometry
 
     stem = Path(args.data).stem
-    result = fit_geometry(args.data, urdf=args.urdf, muscles=args.muscles,
-                          plot=_plot_path(args, stem), only=args.only, bound=args.bound)
+    result = fit_geometry(
+        args.data,
+        urdf=args.urdf,
+        muscles=args.muscles,
+        plot=_plot_path(args, stem),
+        only=args.only,
+        bound=args.bound,
+    )
     return _finish(result, args, stem)
 
 
@@ -105,17 +119,29 @@ def _run_servo(args) -> int:
     return code
 
 
+def _sig(sigma) -> str:
+    if isinstance(sigma, list):
+        return "[" + ", ".join(f"{s:.2g}" for s in sigma) + "]"
+    return "?" if sigma is None else f"{sigma:.2g}"
+
+
 def _run_apply(args) -> int:
     from .apply import apply_results
 
-    report = apply_results(args.results, urdf=args.urdf, muscles=args.muscles,
-                           records_dir=args.records)
+    report = apply_results(
+        args.results, urdf=args.urdf, muscles=args.muscles, records_dir=args.records
+    )
     for c in report.changes:
         if c.get("new") is None:
             print(f"  {c['target']}: {c['field']}: {c['note']}")
             continue
-        print(f"  {c['target']:18s} {c['field']:22s} {c['old']} -> {c['new']} "
-              f"(+/- {c['sigma']}) [{c['unit']}]  from {Path(c['data_file'].split(',')[0]).name}")
+        print(
+            f"  {c['target']:18s} {c['field']:22s} {c['old']} -> {c['new']} "
+            f"(+/- {_sig(c['sigma'])}) [{c['unit']}]  "
+            f"from {Path(c['data_file'].split(',')[0]).name}"
+        )
+    for note in report.notes:
+        print(f"  note: {note}")
     print(f"updated {report.urdf}")
     print(f"updated {report.muscles}")
     print(f"record  {report.record}")
@@ -126,38 +152,57 @@ def _run_apply(args) -> int:
 def add_parser(subparsers) -> None:
     """Register ``calibrate`` and its subcommands."""
     parser = subparsers.add_parser(
-        "calibrate", help="fit raw measurements; write results into the model files",
+        "calibrate",
+        help="fit raw measurements; write results into the model files",
         description="Calibration: fit raw measurements (CSV, SI units, calibration/PROTOCOL.md) "
-        "and apply the results to the URDF and muscle file.")
+        "and apply the results to the URDF and muscle file.",
+    )
     sub = parser.add_subparsers(dest="calibrate_command", metavar="MEASUREMENT", required=True)
 
     def fit_parser(name, help_text, func):
         p = sub.add_parser(name, help=help_text, description=help_text)
         p.add_argument("data", help="raw-measurement CSV")
-        p.add_argument("-o", "--out", default=DEFAULT_OUT,
-                       help=f"directory for the result JSON and PNG (default {DEFAULT_OUT})")
+        p.add_argument(
+            "-o",
+            "--out",
+            default=DEFAULT_OUT,
+            help=f"directory for the result JSON and PNG (default {DEFAULT_OUT})",
+        )
         p.add_argument("--no-plot", action="store_true", help="skip the PNG plot")
         p.set_defaults(func=func)
         return p
 
-    fit_parser("pendulum", "transverse inertias (and centre of mass) from pendulum swings",
-               _run_pendulum)
+    fit_parser(
+        "pendulum", "transverse inertias (and centre of mass) from pendulum swings", _run_pendulum
+    )
     fit_parser("torsion", "long-axis inertia from a bifilar suspension", _run_torsion)
     fit_parser("hooke", "tubing stiffness k from force versus elongation", _run_hooke)
     g = fit_parser("geometry", "muscle path points from tensions at many poses", _run_geometry)
     g.add_argument("--urdf", help="URDF (default: the bundled arm)")
     g.add_argument("--muscles", help="muscle file (default: muscles.toml beside the URDF)")
     g.add_argument("--only", nargs="+", metavar="MUSCLE", help="fit only these muscles")
-    g.add_argument("--bound", type=_positive, default=0.02,
-                   help="box half-width around the nominal points [m] (default 0.02)")
+    g.add_argument(
+        "--bound",
+        type=_positive,
+        default=0.02,
+        help="box half-width around the nominal points [m] (default 0.02)",
+    )
     s = fit_parser("servo", "per-channel pulse-width maps and horn radii", _run_servo)
     s.add_argument("--horn", help="CSV of cord paid out versus horn turns")
-    a = sub.add_parser("apply", help="write result files into the URDF and muscle file",
-                       description="Write fitted values into the model files; backups and a "
-                       "provenance record go under --records.")
+    a = sub.add_parser(
+        "apply",
+        help="write result files into the URDF and muscle file",
+        description="Write fitted values into the model files; backups and a "
+        "provenance record go under --records.",
+    )
     a.add_argument("results", nargs="+", help="*.result.json files from the fits")
     a.add_argument("--urdf", help="URDF to update (default: the bundled arm)")
-    a.add_argument("--muscles", help="muscle file to update (default: muscles.toml beside the URDF)")
-    a.add_argument("--records", default=DEFAULT_RECORDS,
-                   help=f"directory for records and backups (default {DEFAULT_RECORDS})")
+    a.add_argument(
+        "--muscles", help="muscle file to update (default: muscles.toml beside the URDF)"
+    )
+    a.add_argument(
+        "--records",
+        default=DEFAULT_RECORDS,
+        help=f"directory for records and backups (default {DEFAULT_RECORDS})",
+    )
     a.set_defaults(func=_run_apply)

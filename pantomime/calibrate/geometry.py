@@ -12,7 +12,8 @@ points joined only to points on their own link change the length by a constant a
 are held fixed. The nominal coordinates also enter as a weak prior (1 sigma =
 ``PRIOR``), so a direction the poses cannot determine (for a muscle crossing only the
 elbow, the two points' common offset along the elbow axis) keeps its nominal value with
-an honest uncertainty instead of a singular covariance. Fitted by ``scipy.optimize.least_squares`` per muscle; uncertainty
+an honest uncertainty instead of a singular covariance. Fitted by
+``scipy.optimize.least_squares`` per muscle; uncertainty
 cov = s^2 (J^T J)^-1 with J the Jacobian of the normalized residuals and
 s^2 = max(1, chi2 / dof). Rows with F below ``SLACK_SIGMAS`` sigma are slack (a slack
 cord only says stretch <= 0) and are left out.
@@ -34,10 +35,10 @@ from .results import CalibrationResult, utc_now
 from .stats import birge
 from .table import read_table
 
-BOUND = 0.02          # [m] default box half-width around each nominal coordinate
-SLACK_SIGMAS = 3.0    # rows with tension < this many sigma are treated as slack
+BOUND = 0.02  # [m] default box half-width around each nominal coordinate
+SLACK_SIGMAS = 3.0  # rows with tension < this many sigma are treated as slack
 BAD_POSE_SIGMAS = 3.0  # |normalized residual| above this: reported as a bad pose
-PRIOR = 0.01          # [m] 1-sigma trust in the nominal (anatomical) point: a weak prior
+PRIOR = 0.01  # [m] 1-sigma trust in the nominal (anatomical) point: a weak prior
 CONDITION_LIMIT = 1e8  # J^T J condition number above which parameters are not identified
 
 
@@ -53,7 +54,7 @@ def free_points(muscle) -> list[int]:
 def _replace_points(muscle, indices, flat):
     path = list(muscle.path)
     for n, k in enumerate(indices):
-        path[k] = dataclasses.replace(path[k], xyz=tuple(float(v) for v in flat[3 * n:3 * n + 3]))
+        path[k] = dataclasses.replace(path[k], xyz=tuple(float(v) for v in flat[3 * n : 3 * n + 3]))
     return dataclasses.replace(muscle, path=tuple(path))
 
 
@@ -63,7 +64,12 @@ def model_stretch(model, muscle, datas, lam) -> np.ndarray:
 
     layer = MuscleLayer(model, (muscle,), source="geometry fit")
     zero = np.zeros(1)
-    return np.array([layer.state(d, np.array([l_]), zero)[0].stretch[0] for d, l_ in zip(datas, lam)])
+    return np.array(
+        [
+            layer.state(d, np.array([l_]), zero)[0].stretch[0]
+            for d, l_ in zip(datas, lam, strict=True)
+        ]
+    )
 
 
 class PoseKinematics:
@@ -79,7 +85,7 @@ class PoseKinematics:
         self.datas = []
         n = model.njoints
         self.R = np.zeros((len(q), n, 3, 3))  # [-] oMi rotations per pose and joint
-        self.t = np.zeros((len(q), n, 3))     # [m] oMi translations
+        self.t = np.zeros((len(q), n, 3))  # [m] oMi translations
         for p, qi in enumerate(q):
             d = model.createData()
             pin.forwardKinematics(model, d, qi, np.zeros(model.nv))
@@ -94,21 +100,29 @@ class PoseKinematics:
 
         layer = MuscleLayer(self.model, (muscle,), source="geometry fit")
         jid = layer.point_joint
-        R, t = self.R[rows][:, jid], self.t[rows][:, jid]     # (rows, points, ...)
+        R, t = self.R[rows][:, jid], self.t[rows][:, jid]  # (rows, points, ...)
         world = np.einsum("rpij,pj->rpi", R, layer.point_local) + t
         seg = np.linalg.norm(world[:, layer.seg_b] - world[:, layer.seg_a], axis=2)
         return seg.sum(axis=1) - layer.slack_length[0] + layer.horn_radius[0] * lam
 
 
-def fit_geometry(path, urdf=None, muscles=None, plot: str | None = None, only=None,
-                 bound: float = BOUND, prior: float = PRIOR) -> CalibrationResult:
+def fit_geometry(
+    path,
+    urdf=None,
+    muscles=None,
+    plot: str | None = None,
+    only=None,
+    bound: float = BOUND,
+    prior: float = PRIOR,
+) -> CalibrationResult:
     """Fit path points of every muscle in the CSV (or those named in ``only``).
 
     Args:
         path: CSV with ``pose``, ``phi [rad]``, ``theta1 [rad]``, ``psi [rad]``,
             ``theta2 [rad]``, ``muscle``, ``lambda [rad]``, ``tension [N]``,
             ``tension_sigma [N]``.
-        urdf, muscles: model files (default: the bundled arm).
+        urdf: URDF (default: the bundled arm).
+        muscles: muscle file (default: ``muscles.toml`` beside the URDF).
         plot: PNG path or None.
         only: muscle names to fit (default: all in the file).
         bound: box half-width around the nominal coordinates [m].
@@ -120,21 +134,42 @@ def fit_geometry(path, urdf=None, muscles=None, plot: str | None = None, only=No
     """
     from ..arm import load_arm
 
-    table = read_table(path, {"pose": None, "phi": "rad", "theta1": "rad", "psi": "rad",
-                              "theta2": "rad", "muscle": None, "lambda": "rad", "tension": "N",
-                              "tension_sigma": "N"}, min_rows=1)
+    table = read_table(
+        path,
+        {
+            "pose": None,
+            "phi": "rad",
+            "theta1": "rad",
+            "psi": "rad",
+            "theta2": "rad",
+            "muscle": None,
+            "lambda": "rad",
+            "tension": "N",
+            "tension_sigma": "N",
+        },
+        min_rows=1,
+    )
     for col in ("phi", "theta1", "psi", "theta2", "lambda"):
         table.check_range(col, *limits.ANGLE, limits.DEG_HINT, low_inclusive=True)
-    table.check_range("tension", -limits.FORCE[1] * 1e-3, limits.FORCE[1],
-                      "give newtons [N] (a tension is >= 0)", low_inclusive=True)
+    table.check_range(
+        "tension",
+        -limits.FORCE[1] * 1e-3,
+        limits.FORCE[1],
+        "give newtons [N] (a tension is >= 0)",
+        low_inclusive=True,
+    )
     table.check_range("tension_sigma", 0.0, 50.0, "give each tension's 1-sigma error (> 0 N)")
     arm = load_arm(urdf, muscles, shoulder="euler")
     by_name = {m.name: m for m in arm.muscle_file.muscles}
     names = list(dict.fromkeys(table.columns["muscle"]))
     for i, n in enumerate(table.columns["muscle"]):
         if n not in by_name:
-            raise CalibrationDataError(table.path, int(table.lines[i]), f"unknown muscle {n!r}",
-                                       f"muscles of {arm.muscles_path} are {sorted(by_name)}")
+            raise CalibrationDataError(
+                table.path,
+                int(table.lines[i]),
+                f"unknown muscle {n!r}",
+                f"muscles of {arm.muscles_path} are {sorted(by_name)}",
+            )
     if only:
         names = [n for n in names if n in set(only)]
     q = np.column_stack([table.columns[c] for c in ("phi", "theta1", "psi", "theta2")])
@@ -148,16 +183,20 @@ def fit_geometry(path, urdf=None, muscles=None, plot: str | None = None, only=No
         sF = table.columns["tension_sigma"][rows]
         taut = F >= SLACK_SIGMAS * sF
         if np.any(~taut):
-            notes.append(f"{name}: {int(np.sum(~taut))} slack rows left out (tension < "
-                         f"{SLACK_SIGMAS:g} sigma)")
+            notes.append(
+                f"{name}: {int(np.sum(~taut))} slack rows left out (tension < "
+                f"{SLACK_SIGMAS:g} sigma)"
+            )
         rows, F, sF = rows[taut], F[taut], sF[taut]
         idx = free_points(muscle)
         n_par = 3 * len(idx)
         if len(rows) <= n_par:
             raise CalibrationDataError(
-                table.path, int(table.lines[rows[-1]]) if len(rows) else None,
+                table.path,
+                int(table.lines[rows[-1]]) if len(rows) else None,
                 f"too few taut rows for '{name}': {len(rows)} for {n_par} coordinates",
-                f"measure at more than {n_par} poses with the muscle taut (3x that recommended)")
+                f"measure at more than {n_par} poses with the muscle taut (3x that recommended)",
+            )
         k = muscle.stiffness
         meas = F / k
         sig = sF / k
@@ -170,15 +209,23 @@ def fit_geometry(path, urdf=None, muscles=None, plot: str | None = None, only=No
             return np.concatenate([data, (x - x0) / prior])
 
         try:
-            fit = least_squares(residual, x0, bounds=(x0 - bound, x0 + bound), method="trf",
-                                x_scale=bound, diff_step=1e-6, max_nfev=200 * n_par)
+            fit = least_squares(
+                residual,
+                x0,
+                bounds=(x0 - bound, x0 + bound),
+                method="trf",
+                x_scale=bound,
+                diff_step=1e-6,
+                max_nfev=200 * n_par,
+            )
         except (ValueError, np.linalg.LinAlgError) as e:
             raise CalibrationFitError(f"{table.path}: fit of '{name}' failed ({e})") from e
         if fit.status <= 0:
             raise CalibrationFitError(
                 f"{table.path}: the path fit of '{name}' did not converge ({fit.message}); "
-                "check the stiffness k in the muscle file, the horn angles and the pose angles")
-        r = fit.fun[:len(rows)]
+                "check the stiffness k in the muscle file, the horn angles and the pose angles"
+            )
+        r = fit.fun[: len(rows)]
         dof = len(r) - n_par
         chi2 = float(r @ r)
         s = birge(chi2, dof)
@@ -186,38 +233,76 @@ def fit_geometry(path, urdf=None, muscles=None, plot: str | None = None, only=No
         cond = float(np.linalg.cond(JTJ))
         cov = np.linalg.pinv(JTJ) * s**2
         if cond > CONDITION_LIMIT:
-            notes.append(f"{name}: J^T J is ill-conditioned ({cond:.2g}) even with the prior: "
-                         "some coordinates are not determined by these poses: add poses")
-        at_bound = np.isclose(fit.x, x0 - bound, atol=1e-6 * bound) | np.isclose(fit.x, x0 + bound, atol=1e-6 * bound)
+            notes.append(
+                f"{name}: J^T J is ill-conditioned ({cond:.2g}) even with the prior: "
+                "some coordinates are not determined by these poses: add poses"
+            )
+        at_bound = np.isclose(fit.x, x0 - bound, atol=1e-6 * bound) | np.isclose(
+            fit.x, x0 + bound, atol=1e-6 * bound
+        )
         if np.any(at_bound):
-            notes.append(f"{name}: {int(np.sum(at_bound))} coordinates at the +/- {bound:g} m bound; "
-                         "the nominal point may be wrong by more, or the data are inconsistent")
+            notes.append(
+                f"{name}: {int(np.sum(at_bound))} coordinates at the +/- {bound:g} m bound; "
+                "the nominal point may be wrong by more, or the data are inconsistent"
+            )
         sd = np.sqrt(np.maximum(np.diag(cov), 0.0))
         for n, i in enumerate(idx):
-            xyz, sxyz = fit.x[3 * n:3 * n + 3], sd[3 * n:3 * n + 3]
+            xyz, sxyz = fit.x[3 * n : 3 * n + 3], sd[3 * n : 3 * n + 3]
             for a, axis in enumerate("xyz"):
                 estimates[f"{name}.path[{i}].{axis}"] = Estimate(float(xyz[a]), float(sxyz[a]), "m")
-            updates.append({"file": "muscles", "muscle": name, "field": f"path[{i}].xyz",
-                            "value": xyz.tolist(), "sigma": sxyz.tolist(), "unit": "m",
-                            "link": muscle.path[i].link})
-        for rr, row in zip(r, rows):
-            entry = {"line": int(table.lines[row]), "pose": str(table.columns["pose"][row]),
-                     "muscle": name, "normalized": float(rr), "stretch_residual_m": float(rr * sig[0])}
+            updates.append(
+                {
+                    "file": "muscles",
+                    "muscle": name,
+                    "field": f"path[{i}].xyz",
+                    "value": xyz.tolist(),
+                    "sigma": sxyz.tolist(),
+                    "unit": "m",
+                    "link": muscle.path[i].link,
+                }
+            )
+        for rr, row in zip(r, rows, strict=True):
+            entry = {
+                "line": int(table.lines[row]),
+                "pose": str(table.columns["pose"][row]),
+                "muscle": name,
+                "normalized": float(rr),
+                "stretch_residual_m": float(rr * sig[0]),
+            }
             per_row.append(entry)
             if abs(rr) > BAD_POSE_SIGMAS:
                 bad.append(entry)
-        fits[name] = {"chi2": chi2, "dof": dof, "birge_scale": s, "condition": cond,
-                      "rms_normalized": float(math.sqrt(chi2 / len(r))), "nfev": int(fit.nfev)}
+        fits[name] = {
+            "chi2": chi2,
+            "dof": dof,
+            "birge_scale": s,
+            "condition": cond,
+            "rms_normalized": float(math.sqrt(chi2 / len(r))),
+            "nfev": int(fit.nfev),
+        }
     for b in bad:
-        notes.append(f"line {b['line']}: pose {b['pose']} fits '{b['muscle']}' badly "
-                     f"({b['normalized']:+.1f} sigma)")
+        notes.append(
+            f"line {b['line']}: pose {b['pose']} fits '{b['muscle']}' badly "
+            f"({b['normalized']:+.1f} sigma)"
+        )
     all_r = np.array([e["normalized"] for e in per_row]) if per_row else np.zeros(1)
-    residuals = {"rms_normalized": float(np.sqrt(np.mean(all_r**2))),
-                 "max_abs_normalized": float(np.max(np.abs(all_r))),
-                 "per_muscle": fits, "per_row": per_row, "bad_poses": bad}
-    result = CalibrationResult("geometry", str(table.path), utc_now(), estimates, tuple(updates),
-                               residuals, tuple(notes),
-                               {"muscle_file": str(arm.muscles_path), "bound_m": bound})
+    residuals = {
+        "rms_normalized": float(np.sqrt(np.mean(all_r**2))),
+        "max_abs_normalized": float(np.max(np.abs(all_r))),
+        "per_muscle": fits,
+        "per_row": per_row,
+        "bad_poses": bad,
+    }
+    result = CalibrationResult(
+        "geometry",
+        str(table.path),
+        utc_now(),
+        estimates,
+        tuple(updates),
+        residuals,
+        tuple(notes),
+        {"muscle_file": str(arm.muscles_path), "bound_m": bound},
+    )
     if plot:
         from .plotting import new_figure, save_figure
 

@@ -31,10 +31,10 @@ from .results import CalibrationResult, utc_now
 from .stats import line_fit, propagate
 from .table import check_param_range, read_table
 
-MIN_POINTS = 2        # two points define a line (the published two-point charts)
-MIN_LINEAR = 4        # shortest window tested for linearity when there are more points
-P_LINEAR = 0.01       # chi-square p-value above which a window counts as linear
-TRIM_SIGMAS = 2.5     # an end point this far off the line through the others is cut
+MIN_POINTS = 2  # two points define a line (the published two-point charts)
+MIN_LINEAR = 4  # shortest window tested for linearity when there are more points
+P_LINEAR = 0.01  # chi-square p-value above which a window counts as linear
+TRIM_SIGMAS = 2.5  # an end point this far off the line through the others is cut
 MAX_ELONGATION = 2.5  # 250 %: Thera-Band's practical limit (theraband.md)
 
 
@@ -50,7 +50,7 @@ def find_linear_range(e: np.ndarray, f: np.ndarray, sigma: np.ndarray) -> tuple[
     best = None
     for length in range(n, MIN_LINEAR - 1, -1):
         for i in range(0, n - length + 1):
-            fit = line_fit(e[i:i + length], f[i:i + length], sigma[i:i + length])
+            fit = line_fit(e[i : i + length], f[i : i + length], sigma[i : i + length])
             p = float(chi2_dist.sf(fit.chi2, fit.dof))
             if p >= P_LINEAR and (best is None or p > best[2]):
                 best = (i, i + length, p)
@@ -59,10 +59,10 @@ def find_linear_range(e: np.ndarray, f: np.ndarray, sigma: np.ndarray) -> tuple[
     # Nothing is linear within the errors: the best-fitting shortest window.
     cands = []
     for i in range(0, n - MIN_LINEAR + 1):
-        fit = line_fit(e[i:i + MIN_LINEAR], f[i:i + MIN_LINEAR], sigma[i:i + MIN_LINEAR])
+        fit = line_fit(e[i : i + MIN_LINEAR], f[i : i + MIN_LINEAR], sigma[i : i + MIN_LINEAR])
         cands.append((fit.chi2, i))
     _, i = min(cands)
-    fit = line_fit(e[i:i + MIN_LINEAR], f[i:i + MIN_LINEAR], sigma[i:i + MIN_LINEAR])
+    fit = line_fit(e[i : i + MIN_LINEAR], f[i : i + MIN_LINEAR], sigma[i : i + MIN_LINEAR])
     return i, i + MIN_LINEAR, float(chi2_dist.sf(fit.chi2, fit.dof))
 
 
@@ -99,17 +99,25 @@ def fit_hooke(path, plot: str | None = None) -> CalibrationResult:
         The result: k [N/m] at rest length L0 [m], zero-force intercept [N], effective
         rest length [m], linear range, and a cubic force-strain curve (extra.curve).
     """
-    table = read_table(path, {"elongation": "m", "force": "N", "force_sigma": "N"},
-                       min_rows=MIN_POINTS)
+    table = read_table(
+        path, {"elongation": "m", "force": "N", "force_sigma": "N"}, min_rows=MIN_POINTS
+    )
     colour = str(table.param("colour").value)
     L0 = table.param("rest_length", "m")
     check_param_range(table, L0, *limits.LENGTH, limits.CM_HINT)
     e_sig = float(table.param("elongation_sigma", "m", default=0.0).value)
-    table.check_range("elongation", 0.0, min(limits.LENGTH[1], 1.1 * MAX_ELONGATION * float(L0.value)),
-                      f"elongation beyond {MAX_ELONGATION:.0%} of the rest length: "
-                      "give metres [m] (centimetres are 100x larger)", low_inclusive=True)
+    table.check_range(
+        "elongation",
+        0.0,
+        min(limits.LENGTH[1], 1.1 * MAX_ELONGATION * float(L0.value)),
+        f"elongation beyond {MAX_ELONGATION:.0%} of the rest length: "
+        "give metres [m] (centimetres are 100x larger)",
+        low_inclusive=True,
+    )
     table.check_range("force", *limits.FORCE, "give newtons [N], > 0 (1 lbf = 4.448 N)")
-    table.check_range("force_sigma", 0.0, limits.FORCE[1], "give each force's 1-sigma error (> 0 N)")
+    table.check_range(
+        "force_sigma", 0.0, limits.FORCE[1], "give each force's 1-sigma error (> 0 N)"
+    )
     order = np.argsort(table.columns["elongation"], kind="stable")
     e = table.columns["elongation"][order]
     f = table.columns["force"][order]
@@ -119,8 +127,12 @@ def fit_hooke(path, plot: str | None = None) -> CalibrationResult:
         slope0 = np.polyfit(e, f, 1)[0] if len(e) > 1 else 0.0
         sigma = np.sqrt(sigma**2 + (slope0 * e_sig) ** 2)
     if len(np.unique(e)) < 2:
-        raise CalibrationDataError(table.path, int(lines[-1]), "all elongations are equal",
-                                   "measure at two or more different elongations")
+        raise CalibrationDataError(
+            table.path,
+            int(lines[-1]),
+            "all elongations are equal",
+            "measure at two or more different elongations",
+        )
     i, j, p = find_linear_range(e, f, sigma)
     i, j = trim_ends(e, f, sigma, i, j)
     fit = line_fit(e[i:j], f[i:j], sigma[i:j])
@@ -147,43 +159,78 @@ def fit_hooke(path, plot: str | None = None) -> CalibrationResult:
         notes.append(
             f"the linear range does not pass through zero force at the rest length "
             f"(intercept {F0:.3g} N): the muscle model's F = k * stretch, measured from the rest "
-            "length, will be off by about that force; the curve in extra.curve is the full shape")
+            "length, will be off by about that force; the curve in extra.curve is the full shape"
+        )
     if j - i < len(e):
-        notes.append(f"linear range: points {i + 1}-{j} of {len(e)} by elongation "
-                     f"({e[i] / float(L0.value):.0%} to {e[j - 1] / float(L0.value):.0%} elongation)")
+        notes.append(
+            f"linear range: points {i + 1}-{j} of {len(e)} by elongation "
+            f"({e[i] / float(L0.value):.0%} to {e[j - 1] / float(L0.value):.0%} elongation)"
+        )
     strain = e / float(L0.value)
     curve = None
     if len(e) >= 4:
         A = np.column_stack([strain, strain**2, strain**3]) / sigma[:, None]
         coef = np.linalg.lstsq(A, f / sigma, rcond=None)[0]
-        curve = {"model": "F = c1 s + c2 s^2 + c3 s^3, s = elongation / rest_length",
-                 "coefficients_N": coef.tolist()}
+        curve = {
+            "model": "F = c1 s + c2 s^2 + c3 s^3, s = elongation / rest_length",
+            "coefficients_N": coef.tolist(),
+        }
     normalized = (f - (F0 + k * e)) / sigma
     in_range = np.zeros(len(e), bool)
     in_range[i:j] = True
     residuals = {
         "rms_normalized": float(np.sqrt(np.mean(fit.normalized**2))),
         "max_abs_normalized": float(np.max(np.abs(fit.normalized))),
-        "chi2": fit.chi2, "dof": fit.dof, "p_value_linear": p, "birge_scale": fit.scale,
-        "per_row": [{"line": int(ln), "force_residual_N": float(r * s), "in_linear_range": bool(ir)}
-                    for ln, r, s, ir in zip(lines, normalized, sigma, in_range)],
+        "chi2": fit.chi2,
+        "dof": fit.dof,
+        "p_value_linear": p,
+        "birge_scale": fit.scale,
+        "per_row": [
+            {"line": int(ln), "force_residual_N": float(r * s), "in_linear_range": bool(ir)}
+            for ln, r, s, ir in zip(lines, normalized, sigma, in_range, strict=True)
+        ],
     }
     updates = (
-        {"file": "muscles", "colour": colour, "field": "tubing.k", "value": k, "sigma": sk,
-         "unit": "N/m"},
-        {"file": "muscles", "colour": colour, "field": "tubing.k_measured_at",
-         "value": float(L0.value), "sigma": L0.sigma, "unit": "m"},
+        {
+            "file": "muscles",
+            "colour": colour,
+            "field": "tubing.k",
+            "value": k,
+            "sigma": sk,
+            "unit": "N/m",
+        },
+        {
+            "file": "muscles",
+            "colour": colour,
+            "field": "tubing.k_measured_at",
+            "value": float(L0.value),
+            "sigma": L0.sigma,
+            "unit": "m",
+        },
     )
-    result = CalibrationResult("hooke", str(table.path), utc_now(), estimates, updates, residuals,
-                               tuple(notes), {"colour": colour, "curve": curve,
-                                              "linear_range_m": [float(e[i]), float(e[j - 1])]})
+    result = CalibrationResult(
+        "hooke",
+        str(table.path),
+        utc_now(),
+        estimates,
+        updates,
+        residuals,
+        tuple(notes),
+        {"colour": colour, "curve": curve, "linear_range_m": [float(e[i]), float(e[j - 1])]},
+    )
     if plot:
         from .plotting import new_figure, save_figure
 
         fig, axes = new_figure(2, 1, size=(6, 6))
         ax, axr = axes[0, 0], axes[1, 0]
-        ax.errorbar(e[~in_range], f[~in_range], sigma[~in_range], fmt="o", color="0.6",
-                    label="outside linear range")
+        ax.errorbar(
+            e[~in_range],
+            f[~in_range],
+            sigma[~in_range],
+            fmt="o",
+            color="0.6",
+            label="outside linear range",
+        )
         ax.errorbar(e[in_range], f[in_range], sigma[in_range], fmt="o", label="linear range")
         xs = np.linspace(0, e.max(), 100)
         ax.plot(xs, F0 + k * xs, "-", label=f"k = {estimates['k']}")

@@ -34,12 +34,12 @@ from .results import CalibrationResult, utc_now
 from .stats import birge, propagate, weighted_mean
 from .table import Table, check_param_range, read_table
 
-MIN_TRIALS = 3        # per axis and pivot: fewer cannot show the scatter
-MIN_SAMPLES = 20      # per raw record
-MIN_CYCLES = 2.0      # a raw record must span at least this many periods
+MIN_TRIALS = 3  # per axis and pivot: fewer cannot show the scatter
+MIN_SAMPLES = 20  # per raw record
+MIN_CYCLES = 2.0  # a raw record must span at least this many periods
 AXES = ("y", "z")
 PIVOTS = ("A", "B")
-G_DEFAULT = 9.81      # [m/s^2]; give the local value with '# param: g [m/s^2]'
+G_DEFAULT = 9.81  # [m/s^2]; give the local value with '# param: g [m/s^2]'
 G_SIGMA_DEFAULT = 0.005  # [m/s^2] latitude and altitude spread of g, unknown location
 
 
@@ -74,12 +74,14 @@ def _sine(p, t):
     return p[0] * np.exp(-p[1] * t) * np.sin(p[2] * t + p[3]) + p[4]
 
 
-def fit_sine_period(t: np.ndarray, theta: np.ndarray, angle_sigma: float | None,
-                    where: str = "record") -> SineFit:
+def fit_sine_period(
+    t: np.ndarray, theta: np.ndarray, angle_sigma: float | None, where: str = "record"
+) -> SineFit:
     """Least-squares fit of theta(t) = A exp(-gamma t) sin(omega t + phi) + c.
 
     Args:
-        t: sample times [s]. theta: angles [rad].
+        t: sample times [s].
+        theta: angles [rad].
         angle_sigma: stated 1-sigma angle noise [rad]; None: from the residuals.
         where: file and lines, for error messages.
 
@@ -99,20 +101,27 @@ def fit_sine_period(t: np.ndarray, theta: np.ndarray, angle_sigma: float | None,
     f0 = float(freqs[1 + np.argmax(spectrum[1:])])
     amp0 = float(np.sqrt(2) * centred.std())
     omega0 = 2 * np.pi * f0
-    phase0 = math.atan2(float(np.sum(centred * np.cos(omega0 * t))),
-                        float(np.sum(centred * np.sin(omega0 * t))))
+    phase0 = math.atan2(
+        float(np.sum(centred * np.cos(omega0 * t))), float(np.sum(centred * np.sin(omega0 * t)))
+    )
     p0 = np.array([amp0, 0.01, omega0, phase0, float(theta.mean())])
     scale = np.array([max(amp0, 1e-3), 0.1, omega0, 1.0, max(amp0, 1e-3)])
     w = 1.0 / (angle_sigma if angle_sigma else 1.0)
     try:
-        fit = least_squares(lambda p: (_sine(p, t) - theta) * w, p0, x_scale=scale,
-                            method="lm", max_nfev=2000)
+        fit = least_squares(
+            lambda p: (_sine(p, t) - theta) * w, p0, x_scale=scale, method="lm", max_nfev=2000
+        )
     except (ValueError, np.linalg.LinAlgError) as e:
         raise CalibrationFitError(f"{where}: the sine fit failed ({e})") from e
     p = fit.x
     res = theta - _sine(p, t)
-    if (not fit.success or not np.all(np.isfinite(p)) or abs(p[0]) < 1e-4
-            or not 0.5 * omega0 < p[2] < 2 * omega0 or res.std() > 0.3 * abs(p[0])):
+    if (
+        not fit.success
+        or not np.all(np.isfinite(p))
+        or abs(p[0]) < 1e-4
+        or not 0.5 * omega0 < p[2] < 2 * omega0
+        or res.std() > 0.3 * abs(p[0])
+    ):
         raise CalibrationFitError(
             f"{where}: the sine fit did not converge to a swing (status {fit.status}, "
             f"residual rms {res.std():.3g} rad vs amplitude {abs(p[0]):.3g} rad); check that "
@@ -121,7 +130,11 @@ def fit_sine_period(t: np.ndarray, theta: np.ndarray, angle_sigma: float | None,
     dof = n - 5
     jac = fit.jac / w
     if angle_sigma:
-        cov = np.linalg.pinv(jac.T @ jac) * angle_sigma**2 * birge(float(np.sum((res / angle_sigma) ** 2)), dof) ** 2
+        cov = (
+            np.linalg.pinv(jac.T @ jac)
+            * angle_sigma**2
+            * birge(float(np.sum((res / angle_sigma) ** 2)), dof) ** 2
+        )
     else:
         cov = np.linalg.pinv(jac.T @ jac) * float(np.sum(res**2)) / dof
     amp, gamma, omega = abs(p[0]), p[1], p[2]
@@ -137,17 +150,24 @@ def fit_sine_period(t: np.ndarray, theta: np.ndarray, angle_sigma: float | None,
 class _Group:
     axis: str
     pivot: str
-    periods: np.ndarray   # small-amplitude periods per trial [s]
-    sigmas: np.ndarray    # [s]
-    lines: np.ndarray     # first file line of each trial
-    records: tuple = ()   # (t, theta, SineFit) per trial, raw mode only
+    periods: np.ndarray  # small-amplitude periods per trial [s]
+    sigmas: np.ndarray  # [s]
+    lines: np.ndarray  # first file line of each trial
+    records: tuple = ()  # (t, theta, SineFit) per trial, raw mode only
 
 
 def _groups_from_periods(table: Table) -> list[_Group]:
-    table.check_range("period", *limits.PERIOD,
-                      "a period must be a positive time in seconds (check the sign and unit)")
-    table.check_range("period_sigma", 0.0, limits.PERIOD[1],
-                      "give each period's 1-sigma timing uncertainty in seconds (> 0)")
+    table.check_range(
+        "period",
+        *limits.PERIOD,
+        "a period must be a positive time in seconds (check the sign and unit)",
+    )
+    table.check_range(
+        "period_sigma",
+        0.0,
+        limits.PERIOD[1],
+        "give each period's 1-sigma timing uncertainty in seconds (> 0)",
+    )
     amp = table.columns.get("amplitude")
     if amp is not None:
         table.check_range("amplitude", *limits.AMPLITUDE, limits.DEG_HINT, low_inclusive=True)
@@ -160,20 +180,30 @@ def _groups_from_periods(table: Table) -> list[_Group]:
             sub = table.subset(mask)
             if len(sub) < MIN_TRIALS:
                 raise CalibrationDataError(
-                    table.path, int(sub.lines[-1]),
+                    table.path,
+                    int(sub.lines[-1]),
                     f"too few trials for axis {axis}, pivot {pivot}: {len(sub)}",
-                    f"time at least {MIN_TRIALS} swings (10 recommended)")
+                    f"time at least {MIN_TRIALS} swings (10 recommended)",
+                )
             factor = amplitude_factor(sub.columns["amplitude"]) if amp is not None else 1.0
-            groups.append(_Group(axis, pivot, sub.columns["period"] / factor,
-                                 sub.columns["period_sigma"] / factor, sub.lines))
+            groups.append(
+                _Group(
+                    axis,
+                    pivot,
+                    sub.columns["period"] / factor,
+                    sub.columns["period_sigma"] / factor,
+                    sub.lines,
+                )
+            )
     return groups
 
 
 def _groups_from_records(table: Table) -> list[_Group]:
     sigma_p = table.params.get("angle_sigma")
     angle_sigma = float(table.param("angle_sigma", "rad").value) if sigma_p else None
-    table.check_range("angle", -limits.AMPLITUDE[1], limits.AMPLITUDE[1], limits.DEG_HINT,
-                      low_inclusive=True)
+    table.check_range(
+        "angle", -limits.AMPLITUDE[1], limits.AMPLITUDE[1], limits.DEG_HINT, low_inclusive=True
+    )
     trial = table.columns.get("trial", np.array(["1"] * len(table), dtype=object))
     groups = []
     for axis in AXES:
@@ -187,23 +217,35 @@ def _groups_from_records(table: Table) -> list[_Group]:
                 where = f"{table.path}, lines {sub.lines[0]}-{sub.lines[-1]}"
                 if len(sub) < MIN_SAMPLES:
                     raise CalibrationDataError(
-                        table.path, int(sub.lines[-1]),
+                        table.path,
+                        int(sub.lines[-1]),
                         f"too few samples in record {axis}/{pivot}/{name}: {len(sub)}",
-                        f"record at least {MIN_SAMPLES} samples over >= {MIN_CYCLES:g} periods")
+                        f"record at least {MIN_SAMPLES} samples over >= {MIN_CYCLES:g} periods",
+                    )
                 t, theta = sub.columns["time"], sub.columns["angle"]
                 fit = fit_sine_period(t, theta, angle_sigma, where)
                 if t[-1] - t[0] < MIN_CYCLES * fit.period:
                     raise CalibrationDataError(
-                        table.path, int(sub.lines[-1]),
+                        table.path,
+                        int(sub.lines[-1]),
                         f"record {axis}/{pivot}/{name} spans {t[-1] - t[0]:.3g} s, "
                         f"less than {MIN_CYCLES:g} periods of {fit.period:.3g} s",
-                        "record longer")
+                        "record longer",
+                    )
                 periods.append(fit.period)
                 sigmas.append(fit.sigma)
                 lines.append(int(sub.lines[0]))
                 records.append((t, theta, fit))
-            groups.append(_Group(axis, pivot, np.array(periods), np.array(sigmas),
-                                 np.array(lines), tuple(records)))
+            groups.append(
+                _Group(
+                    axis,
+                    pivot,
+                    np.array(periods),
+                    np.array(sigmas),
+                    np.array(lines),
+                    tuple(records),
+                )
+            )
     return groups
 
 
@@ -219,29 +261,54 @@ def fit_pendulum(path, plot: str | None = None) -> CalibrationResult:
         mass [kg], centre of mass x [m] (two pivots, or one pivot with pivot_A_x).
     """
     text_cols = {"axis": None, "pivot": None}
-    probe = read_table(path, text_cols, optional={"time": "s", "angle": "rad", "trial": None,
-                                                  "period": "s", "period_sigma": "s",
-                                                  "amplitude": "rad"})
+    probe = read_table(
+        path,
+        text_cols,
+        optional={
+            "time": "s",
+            "angle": "rad",
+            "trial": None,
+            "period": "s",
+            "period_sigma": "s",
+            "amplitude": "rad",
+        },
+    )
     raw = probe.has("time")
     if raw:
-        table = read_table(path, {**text_cols, "time": "s", "angle": "rad"},
-                           optional={"trial": None}, min_rows=MIN_SAMPLES)
+        table = read_table(
+            path,
+            {**text_cols, "time": "s", "angle": "rad"},
+            optional={"trial": None},
+            min_rows=MIN_SAMPLES,
+        )
     else:
-        table = read_table(path, {**text_cols, "period": "s", "period_sigma": "s"},
-                           optional={"trial": None, "amplitude": "rad"}, min_rows=MIN_TRIALS)
+        table = read_table(
+            path,
+            {**text_cols, "period": "s", "period_sigma": "s"},
+            optional={"trial": None, "amplitude": "rad"},
+            min_rows=MIN_TRIALS,
+        )
     for col in ("axis", "pivot"):
         allowed = AXES if col == "axis" else PIVOTS
         bad = ~np.isin(table.columns[col], allowed)
         if np.any(bad):
             i = int(np.argmax(bad))
-            raise CalibrationDataError(table.path, int(table.lines[i]),
-                                       f"{col} = {table.columns[col][i]!r}", f"use one of {allowed}")
+            raise CalibrationDataError(
+                table.path,
+                int(table.lines[i]),
+                f"{col} = {table.columns[col][i]!r}",
+                f"use one of {allowed}",
+            )
 
     link = str(table.param("link").value)
     mass = table.param("mass", "kg")
     if float(mass.value) <= 0:
-        raise CalibrationDataError(table.path, mass.line, f"mass = {mass.value:g} kg is not positive",
-                                   "weigh the segment; give kilograms")
+        raise CalibrationDataError(
+            table.path,
+            mass.line,
+            f"mass = {mass.value:g} kg is not positive",
+            "weigh the segment; give kilograms",
+        )
     check_param_range(table, mass, *limits.MASS, "give kilograms [kg] (grams are 1000x larger)")
     seg = table.param("segment_length", "m")
     check_param_range(table, seg, *limits.LENGTH, limits.CM_HINT)
@@ -253,33 +320,40 @@ def fit_pendulum(path, plot: str | None = None) -> CalibrationResult:
     check_param_range(table, dist, *limits.LENGTH, limits.CM_HINT)
     if float(dist.value) > float(seg.value):
         raise CalibrationDataError(
-            table.path, dist.line,
+            table.path,
+            dist.line,
             f"{dist.name} = {dist.value:g} m is larger than the segment ({seg.value:g} m)",
-            "measure the pivot distance on the segment itself, in metres")
+            "measure the pivot distance on the segment itself, in metres",
+        )
 
     groups = _groups_from_records(table) if raw else _groups_from_periods(table)
     by_key = {(gr.axis, gr.pivot): gr for gr in groups}
     axes = [a for a in AXES if (a, "A") in by_key]
     if not axes:
-        raise CalibrationDataError(table.path, None, "no swings about pivot A",
-                                   "swing from pivot A about axis y and/or z")
+        raise CalibrationDataError(
+            table.path, None, "no swings about pivot A", "swing from pivot A about axis y and/or z"
+        )
     if two:
         missing = [a for a in axes if (a, "B") not in by_key]
         if missing:
             raise CalibrationDataError(
-                table.path, None, f"pivot_separation given but no pivot-B swings about {missing}",
-                "swing from both pivots about each axis, or give com_distance instead")
+                table.path,
+                None,
+                f"pivot_separation given but no pivot-B swings about {missing}",
+                "swing from both pivots about each axis, or give com_distance instead",
+            )
 
     means = {key: weighted_mean(gr.periods, gr.sigmas) for key, gr in by_key.items()}
     keys = [(a, p) for a in axes for p in (PIVOTS if two else ("A",))]
-    x = np.array([float(mass.value), float(dist.value), float(g.value)]
-                 + [means[k].mean for k in keys])
+    x = np.array(
+        [float(mass.value), float(dist.value), float(g.value)] + [means[k].mean for k in keys]
+    )
     cov = np.diag([mass.sigma, dist.sigma, g_sigma] + [means[k].sigma for k in keys]) ** 2
     four_pi2 = 4 * np.pi**2
 
     def model(v):
         m, d, gg = v[:3]
-        periods = dict(zip(keys, v[3:]))
+        periods = dict(zip(keys, v[3:], strict=True))
         out = []
         for a in axes:
             A = gg * periods[(a, "A")] ** 2 / four_pi2
@@ -299,12 +373,21 @@ def fit_pendulum(path, plot: str | None = None) -> CalibrationResult:
             if abs(denom) < 1e-3 * x[1]:
                 raise CalibrationFitError(
                     f"{table.path}: axis {a}: pivots A and B give the same period, so the centre "
-                    "of mass is not determined; move one pivot closer to the centre of mass")
+                    "of mass is not determined; move one pivot closer to the centre of mass"
+                )
     y, ycov = propagate(model, x, cov)
     notes = []
     estimates = {"mass": Estimate(float(mass.value), mass.sigma, "kg")}
-    updates = [{"file": "urdf", "link": link, "field": "mass", "value": float(mass.value),
-                "sigma": mass.sigma, "unit": "kg"}]
+    updates = [
+        {
+            "file": "urdf",
+            "link": link,
+            "field": "mass",
+            "value": float(mass.value),
+            "sigma": mass.sigma,
+            "unit": "kg",
+        }
+    ]
     hs, hcov_idx = [], []
     for i, a in enumerate(axes):
         inertia, h = y[2 * i], y[2 * i + 1]
@@ -313,22 +396,33 @@ def fit_pendulum(path, plot: str | None = None) -> CalibrationResult:
             raise CalibrationFitError(
                 f"{table.path}: axis {a}: the inertia about the centre of mass comes out "
                 f"{inertia:.3g} kg m^2 (not positive): the period is too short for this mass "
-                "and pivot distance; check the distance (metres) and the periods (seconds)")
+                "and pivot distance; check the distance (metres) and the periods (seconds)"
+            )
         if not 0 < h <= float(seg.value):
             raise CalibrationFitError(
                 f"{table.path}: axis {a}: the centre of mass comes out {h:.3g} m from pivot A, "
-                f"outside the segment (0, {seg.value:g}] m; check which pivot is A and the periods")
+                f"outside the segment (0, {seg.value:g}] m; check which pivot is A and the periods"
+            )
         estimates[f"I_{a}{a}"] = Estimate(float(inertia), si, "kg m^2")
         estimates[f"h_A_{a}"] = Estimate(float(h), sh, "m")
-        updates.append({"file": "urdf", "link": link, "field": f"i{a}{a}", "value": float(inertia),
-                        "sigma": si, "unit": "kg m^2"})
+        updates.append(
+            {
+                "file": "urdf",
+                "link": link,
+                "field": f"i{a}{a}",
+                "value": float(inertia),
+                "sigma": si,
+                "unit": "kg m^2",
+            }
+        )
         hs.append(h)
         hcov_idx.append(2 * i + 1)
     if "pivot_A_x" in table.params:
         xa = table.param("pivot_A_x", "m")
         if abs(float(xa.value)) > limits.LENGTH[1]:
-            raise CalibrationDataError(table.path, xa.line,
-                                       f"pivot_A_x = {xa.value:g} m is implausible", limits.CM_HINT)
+            raise CalibrationDataError(
+                table.path, xa.line, f"pivot_A_x = {xa.value:g} m is implausible", limits.CM_HINT
+            )
         C = ycov[np.ix_(hcov_idx, hcov_idx)]
         ones = np.ones(len(hs))
         if two and len(hs) > 1:
@@ -339,27 +433,48 @@ def fit_pendulum(path, plot: str | None = None) -> CalibrationResult:
             h_best, var = float(hs[0]), float(C[0, 0])
         com = Estimate(float(xa.value) + h_best, math.sqrt(var + xa.sigma**2), "m")
         estimates["com_x"] = com
-        updates.append({"file": "urdf", "link": link, "field": "com_x", "value": com.value,
-                        "sigma": com.sigma, "unit": "m"})
+        updates.append(
+            {
+                "file": "urdf",
+                "link": link,
+                "field": "com_x",
+                "value": com.value,
+                "sigma": com.sigma,
+                "unit": "m",
+            }
+        )
     else:
         notes.append("no pivot_A_x parameter: the centre of mass is not written to the URDF")
 
-    normalized = np.concatenate([(gr.periods - means[(gr.axis, gr.pivot)].mean) / gr.sigmas
-                                 for gr in groups])
+    normalized = np.concatenate(
+        [(gr.periods - means[(gr.axis, gr.pivot)].mean) / gr.sigmas for gr in groups]
+    )
     residuals = {
         "rms_normalized": float(np.sqrt(np.mean(normalized**2))),
         "max_abs_normalized": float(np.max(np.abs(normalized))),
         "birge_scale": {f"{k[0]}/{k[1]}": m.scale for k, m in means.items()},
-        "period_residuals_s": {f"{gr.axis}/{gr.pivot}": (gr.periods - means[(gr.axis, gr.pivot)].mean).tolist()
-                               for gr in groups},
+        "period_residuals_s": {
+            f"{gr.axis}/{gr.pivot}": (gr.periods - means[(gr.axis, gr.pivot)].mean).tolist()
+            for gr in groups
+        },
     }
     for gr in groups:
         bad = np.abs((gr.periods - means[(gr.axis, gr.pivot)].mean) / gr.sigmas) > 3
         for line in gr.lines[bad]:
-            notes.append(f"line {line}: trial more than 3 sigma from the mean of {gr.axis}/{gr.pivot}")
-    estimates.update({f"T0_{k[0]}_{k[1]}": Estimate(means[k].mean, means[k].sigma, "s") for k in keys})
+            notes.append(
+                f"line {line}: trial more than 3 sigma from the mean of {gr.axis}/{gr.pivot}"
+            )
+    estimates.update(
+        {f"T0_{k[0]}_{k[1]}": Estimate(means[k].mean, means[k].sigma, "s") for k in keys}
+    )
     result = CalibrationResult(
-        "pendulum", str(table.path), utc_now(), estimates, tuple(updates), residuals, tuple(notes),
+        "pendulum",
+        str(table.path),
+        utc_now(),
+        estimates,
+        tuple(updates),
+        residuals,
+        tuple(notes),
         {"link": link, "mode": "raw records" if raw else "periods", "two_pivots": two},
     )
     if plot:
@@ -380,8 +495,11 @@ def _plot(groups, means, result, path):
         ax.axhspan(m.mean - m.sigma, m.mean + m.sigma, alpha=0.2, color=f"C{i}")
     ax.set_xlabel("trial")
     ax.set_ylabel("small-amplitude period T0 [s]")
-    ax.set_title("pendulum: " + ", ".join(f"{k} = {v}" for k, v in result.estimates.items()
-                                          if k.startswith("I_")), fontsize=8)
+    ax.set_title(
+        "pendulum: "
+        + ", ".join(f"{k} = {v}" for k, v in result.estimates.items() if k.startswith("I_")),
+        fontsize=8,
+    )
     ax.legend(fontsize=8)
     if raw:
         t, theta, fit = groups[0].records[0]

@@ -113,10 +113,14 @@ def load_result(path: str | Path) -> CalibrationResult:
         )
     try:
         return CalibrationResult(
-            kind=d["kind"], data_file=d["data_file"], date=d["date"],
+            kind=d["kind"],
+            data_file=d["data_file"],
+            date=d["date"],
             estimates={k: Estimate.from_dict(v) for k, v in d["estimates"].items()},
-            updates=tuple(d.get("updates", ())), residuals=d.get("residuals", {}),
-            notes=tuple(d.get("notes", ())), extra=d.get("extra", {}),
+            updates=tuple(d.get("updates", ())),
+            residuals=d.get("residuals", {}),
+            notes=tuple(d.get("notes", ())),
+            extra=d.get("extra", {}),
         )
     except (KeyError, TypeError, ValueError) as e:
         raise CalibrationError(f"{path}: malformed result file ({e}); re-run the fit") from e

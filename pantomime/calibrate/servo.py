@@ -24,7 +24,7 @@ from .results import CalibrationResult, utc_now
 from .stats import line_fit, propagate
 from .table import read_table
 
-MIN_POINTS = 3   # per channel: a line plus one point to see the scatter
+MIN_POINTS = 3  # per channel: a line plus one point to see the scatter
 
 
 def _per_muscle(table, min_points):
@@ -32,9 +32,12 @@ def _per_muscle(table, min_points):
     for name in names:
         sub = table.subset(table.columns["muscle"] == name)
         if len(sub) < min_points:
-            raise CalibrationDataError(table.path, int(sub.lines[-1]),
-                                       f"too few points for '{name}': {len(sub)}",
-                                       f"measure at least {min_points} (7 recommended)")
+            raise CalibrationDataError(
+                table.path,
+                int(sub.lines[-1]),
+                f"too few points for '{name}': {len(sub)}",
+                f"measure at least {min_points} (7 recommended)",
+            )
         yield name, sub
 
 
@@ -51,8 +54,11 @@ def fit_servo(path, horn: str | None = None, plot: str | None = None) -> Calibra
     Returns:
         The result: per muscle pulse_at_zero [us], us_per_rad [us/rad], horn_radius [m].
     """
-    table = read_table(path, {"muscle": None, "channel": None, "pulse": "us", "angle": "rad",
-                              "angle_sigma": "rad"}, min_rows=MIN_POINTS)
+    table = read_table(
+        path,
+        {"muscle": None, "channel": None, "pulse": "us", "angle": "rad", "angle_sigma": "rad"},
+        min_rows=MIN_POINTS,
+    )
     table.check_range("pulse", *limits.PULSE, "give microseconds [us] (1500 us = 1.5 ms)")
     table.check_range("angle", *limits.ANGLE, limits.DEG_HINT, low_inclusive=True)
     table.check_range("angle_sigma", 0.0, 1.0, "give a 1-sigma angle error > 0 rad")
@@ -60,57 +66,101 @@ def fit_servo(path, horn: str | None = None, plot: str | None = None) -> Calibra
     for name, sub in _per_muscle(table, MIN_POINTS):
         fit = line_fit(sub.columns["pulse"], sub.columns["angle"], sub.columns["angle_sigma"])
         if fit.slope == 0:
-            raise CalibrationDataError(table.path, int(sub.lines[0]),
-                                       f"'{name}': the angle does not change with the pulse",
-                                       "check the servo is powered and the channel is right")
-        y, ycov = propagate(lambda v: np.array([-v[0] / v[1], 1.0 / v[1]]),
-                            np.array([fit.intercept, fit.slope]), fit.cov)
+            raise CalibrationDataError(
+                table.path,
+                int(sub.lines[0]),
+                f"'{name}': the angle does not change with the pulse",
+                "check the servo is powered and the channel is right",
+            )
+        y, ycov = propagate(
+            lambda v: np.array([-v[0] / v[1], 1.0 / v[1]]),
+            np.array([fit.intercept, fit.slope]),
+            fit.cov,
+        )
         p0 = Estimate(float(y[0]), math.sqrt(ycov[0, 0]), "us")
         spr = Estimate(float(y[1]), math.sqrt(ycov[1, 1]), "us/rad")
         estimates[f"{name}.pulse_at_zero"] = p0
         estimates[f"{name}.us_per_rad"] = spr
         channel = str(sub.columns["channel"][0])
-        rig[name] = {"channel": int(channel) if channel.isdigit() else channel,
-                     "pulse_at_zero": p0.value, "pulse_at_zero_sigma": p0.sigma,
-                     "us_per_rad": spr.value, "us_per_rad_sigma": spr.sigma}
-        residuals[name] = {"rms_normalized": float(np.sqrt(np.mean(fit.normalized**2))),
-                           "angle_residuals_rad": fit.residuals.tolist(),
-                           "lines": sub.lines.tolist()}
+        rig[name] = {
+            "channel": int(channel) if channel.isdigit() else channel,
+            "pulse_at_zero": p0.value,
+            "pulse_at_zero_sigma": p0.sigma,
+            "us_per_rad": spr.value,
+            "us_per_rad_sigma": spr.sigma,
+        }
+        residuals[name] = {
+            "rms_normalized": float(np.sqrt(np.mean(fit.normalized**2))),
+            "angle_residuals_rad": fit.residuals.tolist(),
+            "lines": sub.lines.tolist(),
+        }
         fits[name] = (sub, fit)
     data_files = str(table.path)
     if horn:
-        htable = read_table(horn, {"muscle": None, "turns": "turn", "paid_out": "m",
-                                   "paid_out_sigma": "m"}, min_rows=MIN_POINTS)
-        htable.check_range("turns", *limits.TURNS, "give horn turns (1 turn = 2 pi rad)",
-                           low_inclusive=True)
+        htable = read_table(
+            horn,
+            {"muscle": None, "turns": "turn", "paid_out": "m", "paid_out_sigma": "m"},
+            min_rows=MIN_POINTS,
+        )
+        htable.check_range(
+            "turns", *limits.TURNS, "give horn turns (1 turn = 2 pi rad)", low_inclusive=True
+        )
         htable.check_range("paid_out", -limits.LENGTH[1], limits.LENGTH[1], limits.CM_HINT)
         htable.check_range("paid_out_sigma", 0.0, 0.1, "give a 1-sigma length error > 0 m")
         for name, sub in _per_muscle(htable, MIN_POINTS):
-            fit = line_fit(sub.columns["turns"], sub.columns["paid_out"], sub.columns["paid_out_sigma"])
+            fit = line_fit(
+                sub.columns["turns"], sub.columns["paid_out"], sub.columns["paid_out_sigma"]
+            )
             r = Estimate(fit.slope / (2 * math.pi), math.sqrt(fit.cov[1, 1]) / (2 * math.pi), "m")
             if not 0 < r.value < 0.1:
                 raise CalibrationDataError(
-                    htable.path, int(sub.lines[0]),
-                    f"'{name}': horn radius comes out {r.value:.3g} m", "give paid_out in metres")
+                    htable.path,
+                    int(sub.lines[0]),
+                    f"'{name}': horn radius comes out {r.value:.3g} m",
+                    "give paid_out in metres",
+                )
             estimates[f"{name}.horn_radius"] = r
-            updates.append({"file": "muscles", "muscle": name, "field": "servo.horn_radius",
-                            "value": r.value, "sigma": r.sigma, "unit": "m"})
+            updates.append(
+                {
+                    "file": "muscles",
+                    "muscle": name,
+                    "field": "servo.horn_radius",
+                    "value": r.value,
+                    "sigma": r.sigma,
+                    "unit": "m",
+                }
+            )
             rig.setdefault(name, {})["horn_radius"] = r.value
             residuals.setdefault(name, {})["horn_rms_normalized"] = float(
-                np.sqrt(np.mean(fit.normalized**2)))
+                np.sqrt(np.mean(fit.normalized**2))
+            )
         data_files += f",{htable.path}"
     worst = max(v.get("rms_normalized", 0.0) for v in residuals.values())
-    result = CalibrationResult("servo", data_files, utc_now(), estimates, tuple(updates),
-                               {"rms_normalized_worst": worst, "per_muscle": residuals}, (),
-                               {"rig_channels": rig})
+    result = CalibrationResult(
+        "servo",
+        data_files,
+        utc_now(),
+        estimates,
+        tuple(updates),
+        {"rms_normalized_worst": worst, "per_muscle": residuals},
+        (),
+        {"rig_channels": rig},
+    )
     if plot:
         from .plotting import new_figure, save_figure
 
         fig, axes = new_figure(2, 1, size=(7, 7))
         ax, axr = axes[0, 0], axes[1, 0]
         for i, (name, (sub, fit)) in enumerate(fits.items()):
-            ax.errorbar(sub.columns["pulse"], sub.columns["angle"], sub.columns["angle_sigma"],
-                        fmt="o", ms=3, color=f"C{i % 10}", label=name)
+            ax.errorbar(
+                sub.columns["pulse"],
+                sub.columns["angle"],
+                sub.columns["angle_sigma"],
+                fmt="o",
+                ms=3,
+                color=f"C{i % 10}",
+                label=name,
+            )
             xs = np.array([sub.columns["pulse"].min(), sub.columns["pulse"].max()])
             ax.plot(xs, fit.intercept + fit.slope * xs, "-", color=f"C{i % 10}", lw=0.8)
             axr.plot(sub.columns["pulse"], fit.normalized, "o", ms=3, color=f"C{i % 10}")
@@ -129,9 +179,15 @@ def rig_toml(result: CalibrationResult) -> str:
     import tomlkit
 
     doc = tomlkit.document()
-    doc.add(tomlkit.comment(f"Servo maps fitted by 'pantomime calibrate servo' from {result.data_file}"))
-    doc.add(tomlkit.comment(f"on {result.date}: pulse [us] = pulse_at_zero [us] + us_per_rad "
-                            "[us/rad] * lambda [rad]; horn_radius [m]; *_sigma are 1-sigma."))
+    doc.add(
+        tomlkit.comment(f"Servo maps fitted by 'pantomime calibrate servo' from {result.data_file}")
+    )
+    doc.add(
+        tomlkit.comment(
+            f"on {result.date}: pulse [us] = pulse_at_zero [us] + us_per_rad "
+            "[us/rad] * lambda [rad]; horn_radius [m]; *_sigma are 1-sigma."
+        )
+    )
     channels = tomlkit.table()
     for name, entry in result.extra["rig_channels"].items():
         t = tomlkit.table()

@@ -88,12 +88,14 @@ def line_fit(x: np.ndarray, y: np.ndarray, sigma: np.ndarray) -> LineFit:
     chi2 = float(np.sum(normalized**2))
     dof = len(x) - 2
     scale = birge(chi2, dof)
-    return LineFit(float(coef[0]), float(coef[1]), cov * scale**2, chi2, dof, scale,
-                   residuals, normalized)
+    return LineFit(
+        float(coef[0]), float(coef[1]), cov * scale**2, chi2, dof, scale, residuals, normalized
+    )
 
 
-def propagate(func: Callable[[np.ndarray], np.ndarray], x: np.ndarray, cov: np.ndarray,
-              rel_step: float = 1e-6) -> tuple[np.ndarray, np.ndarray]:
+def propagate(
+    func: Callable[[np.ndarray], np.ndarray], x: np.ndarray, cov: np.ndarray, rel_step: float = 1e-6
+) -> tuple[np.ndarray, np.ndarray]:
     """Linear error propagation of ``func`` at ``x`` with input covariance ``cov``.
 
     Central differences with step ``rel_step * max(|x_i|, sigma_i)`` per input.

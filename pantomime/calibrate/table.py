@@ -27,9 +27,7 @@ import numpy as np
 from .errors import CalibrationDataError
 
 _HEADER = re.compile(r"^\s*([A-Za-z_][A-Za-z0-9_]*)\s*(?:\[([^\]]*)\])?\s*$")
-_PARAM = re.compile(
-    r"^#\s*param:\s*([A-Za-z_][A-Za-z0-9_]*)\s*(?:\[([^\]]*)\])?\s*=\s*(.+?)\s*$"
-)
+_PARAM = re.compile(r"^#\s*param:\s*([A-Za-z_][A-Za-z0-9_]*)\s*(?:\[([^\]]*)\])?\s*=\s*(.+?)\s*$")
 _PLUSMINUS = re.compile(r"^(\S+)\s*(?:\+/-|±)\s*(\S+)$")
 
 
@@ -83,7 +81,9 @@ class Table:
             if default is not None:
                 return Param(name, unit or "", default, 0.0, 0)
             raise CalibrationDataError(
-                self.path, None, f"missing parameter '{name}'",
+                self.path,
+                None,
+                f"missing parameter '{name}'",
                 f"add a line '# param: {name}{f' [{unit}]' if unit else ''} = VALUE +/- SIGMA' "
                 "above the header",
             )
@@ -94,7 +94,9 @@ class Table:
             )
         if unit is not None and not isinstance(p.value, float):
             raise CalibrationDataError(
-                self.path, p.line, f"parameter '{name}' = {p.value!r} is not a number",
+                self.path,
+                p.line,
+                f"parameter '{name}' = {p.value!r} is not a number",
                 "write a number (SI units)",
             )
         return p
@@ -109,17 +111,20 @@ class Table:
             self.comments,
         )
 
-    def check_range(self, column: str, low: float, high: float, fix: str,
-                    low_inclusive: bool = False) -> None:
+    def check_range(
+        self, column: str, low: float, high: float, fix: str, low_inclusive: bool = False
+    ) -> None:
         """Raise naming the first row where ``column`` is outside (low, high]."""
         values = self.columns[column]
         bad = (values < low if low_inclusive else values <= low) | (values > high)
         if np.any(bad):
             i = int(np.argmax(bad))
             raise CalibrationDataError(
-                self.path, int(self.lines[i]),
+                self.path,
+                int(self.lines[i]),
                 f"{column} = {values[i]:g} is outside the plausible range "
-                f"{'[' if low_inclusive else '('}{low:g}, {high:g}]", fix,
+                f"{'[' if low_inclusive else '('}{low:g}, {high:g}]",
+                fix,
             )
 
 
@@ -127,9 +132,11 @@ def check_param_range(table: Table, p: Param, low: float, high: float, fix: str)
     """Raise naming the parameter's line unless low < value <= high."""
     if not (low < float(p.value) <= high):
         raise CalibrationDataError(
-            table.path, p.line,
+            table.path,
+            p.line,
             f"parameter '{p.name}' = {p.value:g} [{p.unit}] is outside the plausible range "
-            f"({low:g}, {high:g}]", fix,
+            f"({low:g}, {high:g}]",
+            fix,
         )
 
 
@@ -142,7 +149,9 @@ def _parse_param(path: Path, lineno: int, match: re.Match) -> Param:
     except ValueError:
         if unit or sigma_text:
             raise CalibrationDataError(
-                path, lineno, f"parameter '{name}' value {value_text!r} is not a number",
+                path,
+                lineno,
+                f"parameter '{name}' value {value_text!r} is not a number",
                 "write e.g. '# param: mass [kg] = 0.181 +/- 0.001'",
             ) from None
         return Param(name, unit, text, 0.0, lineno)
@@ -152,12 +161,16 @@ def _parse_param(path: Path, lineno: int, match: re.Match) -> Param:
             sigma = float(sigma_text)
         except ValueError:
             raise CalibrationDataError(
-                path, lineno, f"parameter '{name}' uncertainty {sigma_text!r} is not a number",
+                path,
+                lineno,
+                f"parameter '{name}' uncertainty {sigma_text!r} is not a number",
                 "write 'VALUE +/- SIGMA'",
             ) from None
     if not math.isfinite(value) or not math.isfinite(sigma) or sigma < 0:
         raise CalibrationDataError(
-            path, lineno, f"parameter '{name}' = {text!r} is not finite or has a negative sigma",
+            path,
+            lineno,
+            f"parameter '{name}' = {text!r} is not finite or has a negative sigma",
             "write finite numbers, sigma >= 0",
         )
     return Param(name, unit, value, sigma, lineno)
@@ -188,8 +201,9 @@ def read_table(
     try:
         text = path.read_text(encoding="utf-8")
     except OSError as e:
-        raise CalibrationDataError(path, None, f"cannot read the file ({e.strerror})",
-                                   "check the path") from e
+        raise CalibrationDataError(
+            path, None, f"cannot read the file ({e.strerror})", "check the path"
+        ) from e
     params: dict[str, Param] = {}
     comments: list[str] = []
     header: list[tuple[str, str]] | None = None
@@ -213,14 +227,18 @@ def read_table(
                 m = _HEADER.match(cell)
                 if not m:
                     raise CalibrationDataError(
-                        path, lineno, f"header cell {cell!r} is not 'name' or 'name [unit]'",
+                        path,
+                        lineno,
+                        f"header cell {cell!r} is not 'name' or 'name [unit]'",
                         "write e.g. 'period [s]'",
                     )
                 header.append((m.group(1), (m.group(2) or "").strip()))
             continue
         if len(cells) != len(header):
             raise CalibrationDataError(
-                path, lineno, f"row has {len(cells)} cells, the header has {len(header)}",
+                path,
+                lineno,
+                f"row has {len(cells)} cells, the header has {len(header)}",
                 "give one value per column",
             )
         rows.append((lineno, cells))
@@ -228,28 +246,33 @@ def read_table(
         raise CalibrationDataError(path, None, "no header line", "start the table with a header")
     names = [h[0] for h in header]
     wanted = {**columns, **{k: v for k, v in optional.items()}}
-    for name, unit in columns.items():
+    for name in columns:
         if name not in names:
             need = ", ".join(f"{n} [{u}]" if u else n for n, u in columns.items())
-            raise CalibrationDataError(path, None, f"missing column '{name}'",
-                                       f"the header needs: {need}")
+            raise CalibrationDataError(
+                path, None, f"missing column '{name}'", f"the header needs: {need}"
+            )
     header_line = min([ln for ln, _ in rows], default=2) - 1
     for name, unit in header:
         if name in wanted:
             expected = wanted[name] or ""
             if unit != expected:
                 raise CalibrationDataError(
-                    path, header_line, f"column '{name}' is in [{unit}]",
+                    path,
+                    header_line,
+                    f"column '{name}' is in [{unit}]",
                     f"give it in [{expected}]" if expected else "it is a text column (no unit)",
                 )
     if len(rows) < min_rows:
         raise CalibrationDataError(
-            path, None, f"too few data rows: {len(rows)}, need at least {min_rows}",
+            path,
+            None,
+            f"too few data rows: {len(rows)}, need at least {min_rows}",
             "take more measurements",
         )
     lines = np.array([ln for ln, _ in rows], dtype=int)
     out: dict[str, np.ndarray] = {}
-    for j, (name, unit) in enumerate(header):
+    for j, (name, _unit) in enumerate(header):
         if name not in wanted:
             continue
         cells = [r[1][j].strip() for r in rows]
@@ -262,12 +285,16 @@ def read_table(
                 values[i] = float(cell)
             except ValueError:
                 raise CalibrationDataError(
-                    path, int(lines[i]), f"column '{name}' holds {cell!r}, not a number",
+                    path,
+                    int(lines[i]),
+                    f"column '{name}' holds {cell!r}, not a number",
                     "write a number in SI units",
                 ) from None
             if not math.isfinite(values[i]):
                 raise CalibrationDataError(
-                    path, int(lines[i]), f"column '{name}' is {cell!r} (not finite)",
+                    path,
+                    int(lines[i]),
+                    f"column '{name}' is {cell!r} (not finite)",
                     "remove the row or repeat the measurement",
                 )
         out[name] = values

@@ -50,23 +50,38 @@ def fit_torsion(path, plot: str | None = None) -> CalibrationResult:
     Returns:
         The result: I_xx (long axis, about the centre of mass) [kg m^2].
     """
-    table = read_table(path, {"config": None, "period": "s", "period_sigma": "s"},
-                       optional={"trial": None}, min_rows=2 * MIN_TRIALS)
-    table.check_range("period", *limits.PERIOD,
-                      "a period must be a positive time in seconds (check the sign and unit)")
+    table = read_table(
+        path,
+        {"config": None, "period": "s", "period_sigma": "s"},
+        optional={"trial": None},
+        min_rows=2 * MIN_TRIALS,
+    )
+    table.check_range(
+        "period",
+        *limits.PERIOD,
+        "a period must be a positive time in seconds (check the sign and unit)",
+    )
     table.check_range("period_sigma", 0.0, limits.PERIOD[1], "give a 1-sigma timing error > 0 s")
     bad = ~np.isin(table.columns["config"], CONFIGS)
     if np.any(bad):
         i = int(np.argmax(bad))
-        raise CalibrationDataError(table.path, int(table.lines[i]),
-                                   f"config = {table.columns['config'][i]!r}", f"use one of {CONFIGS}")
+        raise CalibrationDataError(
+            table.path,
+            int(table.lines[i]),
+            f"config = {table.columns['config'][i]!r}",
+            f"use one of {CONFIGS}",
+        )
     link = str(table.param("link").value)
     mass = table.param("mass", "kg")
     tare = table.param("tare_mass", "kg")
     for p in (mass, tare):
         if float(p.value) <= 0:
-            raise CalibrationDataError(table.path, p.line, f"{p.name} = {p.value:g} kg is not positive",
-                                       "weigh it; give kilograms")
+            raise CalibrationDataError(
+                table.path,
+                p.line,
+                f"{p.name} = {p.value:g} kg is not positive",
+                "weigh it; give kilograms",
+            )
         check_param_range(table, p, *limits.MASS, "give kilograms [kg]")
     d = table.param("thread_separation", "m")
     check_param_range(table, d, *limits.LENGTH, limits.CM_HINT)
@@ -81,18 +96,44 @@ def fit_torsion(path, plot: str | None = None) -> CalibrationResult:
         sub = table.subset(table.columns["config"] == config)
         if len(sub) < MIN_TRIALS:
             raise CalibrationDataError(
-                table.path, int(sub.lines[-1]) if len(sub) else None,
-                f"too few '{config}' trials: {len(sub)}", f"time at least {MIN_TRIALS} (10 recommended)")
+                table.path,
+                int(sub.lines[-1]) if len(sub) else None,
+                f"too few '{config}' trials: {len(sub)}",
+                f"time at least {MIN_TRIALS} (10 recommended)",
+            )
         means[config] = weighted_mean(sub.columns["period"], sub.columns["period_sigma"])
         subs[config] = sub
-    x = np.array([float(mass.value), float(tare.value), float(d.value), float(length.value),
-                  float(g.value), means["segment"].mean, means["tare"].mean])
-    cov = np.diag([mass.sigma, tare.sigma, d.sigma, length.sigma, g_sigma,
-                   means["segment"].sigma, means["tare"].sigma]) ** 2
+    x = np.array(
+        [
+            float(mass.value),
+            float(tare.value),
+            float(d.value),
+            float(length.value),
+            float(g.value),
+            means["segment"].mean,
+            means["tare"].mean,
+        ]
+    )
+    cov = (
+        np.diag(
+            [
+                mass.sigma,
+                tare.sigma,
+                d.sigma,
+                length.sigma,
+                g_sigma,
+                means["segment"].sigma,
+                means["tare"].sigma,
+            ]
+        )
+        ** 2
+    )
 
     def model(v):
         m, m0, dd, L, gg, T, T0 = v
-        return np.array([bifilar_inertia(m + m0, gg, dd, T, L) - bifilar_inertia(m0, gg, dd, T0, L)])
+        return np.array(
+            [bifilar_inertia(m + m0, gg, dd, T, L) - bifilar_inertia(m0, gg, dd, T0, L)]
+        )
 
     y, ycov = propagate(model, x, cov)
     inertia, sigma = float(y[0]), math.sqrt(float(ycov[0, 0]))
@@ -100,22 +141,41 @@ def fit_torsion(path, plot: str | None = None) -> CalibrationResult:
         raise CalibrationFitError(
             f"{table.path}: the segment's long-axis inertia comes out {inertia:.3g} kg m^2: the "
             "loaded period is too short compared with the tare; check the masses and which rows "
-            "are 'segment' and which 'tare'")
-    normalized = np.concatenate([(subs[c].columns["period"] - means[c].mean) / subs[c].columns["period_sigma"]
-                                 for c in CONFIGS])
+            "are 'segment' and which 'tare'"
+        )
+    normalized = np.concatenate(
+        [
+            (subs[c].columns["period"] - means[c].mean) / subs[c].columns["period_sigma"]
+            for c in CONFIGS
+        ]
+    )
     estimates = {
         "I_xx": Estimate(inertia, sigma, "kg m^2"),
         "T_segment": Estimate(means["segment"].mean, means["segment"].sigma, "s"),
         "T_tare": Estimate(means["tare"].mean, means["tare"].sigma, "s"),
     }
     result = CalibrationResult(
-        "torsion", str(table.path), utc_now(), estimates,
-        ({"file": "urdf", "link": link, "field": "ixx", "value": inertia, "sigma": sigma,
-          "unit": "kg m^2"},),
-        {"rms_normalized": float(np.sqrt(np.mean(normalized**2))),
-         "max_abs_normalized": float(np.max(np.abs(normalized))),
-         "birge_scale": {c: means[c].scale for c in CONFIGS}},
-        (), {"link": link, "method": "bifilar suspension, equation (4')"},
+        "torsion",
+        str(table.path),
+        utc_now(),
+        estimates,
+        (
+            {
+                "file": "urdf",
+                "link": link,
+                "field": "ixx",
+                "value": inertia,
+                "sigma": sigma,
+                "unit": "kg m^2",
+            },
+        ),
+        {
+            "rms_normalized": float(np.sqrt(np.mean(normalized**2))),
+            "max_abs_normalized": float(np.max(np.abs(normalized))),
+            "birge_scale": {c: means[c].scale for c in CONFIGS},
+        },
+        (),
+        {"link": link, "method": "bifilar suspension, equation (4')"},
     )
     if plot:
         from .plotting import new_figure, save_figure
@@ -124,10 +184,15 @@ def fit_torsion(path, plot: str | None = None) -> CalibrationResult:
         ax = axes[0, 0]
         for i, c in enumerate(CONFIGS):
             s = subs[c]
-            ax.errorbar(np.arange(len(s)), s.columns["period"], s.columns["period_sigma"], fmt="o",
-                        label=c)
-            ax.axhspan(means[c].mean - means[c].sigma, means[c].mean + means[c].sigma, alpha=0.2,
-                       color=f"C{i}")
+            ax.errorbar(
+                np.arange(len(s)), s.columns["period"], s.columns["period_sigma"], fmt="o", label=c
+            )
+            ax.axhspan(
+                means[c].mean - means[c].sigma,
+                means[c].mean + means[c].sigma,
+                alpha=0.2,
+                color=f"C{i}",
+            )
         ax.set_xlabel("trial")
         ax.set_ylabel("bifilar period [s]")
         ax.set_title(f"bifilar: I_xx = {estimates['I_xx']}", fontsize=9)
