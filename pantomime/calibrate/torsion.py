@@ -54,7 +54,7 @@ def fit_torsion(path, plot: str | None = None) -> CalibrationResult:
         path,
         {"config": None, "period": "s", "period_sigma": "s"},
         optional={"trial": None},
-        min_rows=2 * MIN_TRIALS,
+        min_rows=2,
     )
     table.check_range(
         "period",

@@ -1,0 +1,36 @@
+import pytest
+from calib_helpers import write
+
+from pantomime.calibrate import CalibrationDataError, fit_servo
+from pantomime.calibrate import synthetic as S
+from pantomime.calibrate.servo import rig_toml
+
+RECOVERY_SIGMAS = 3.0  # see test_pendulum.py
+
+
+def test_recovers_pulse_maps_and_horn_radii(tmp_path, rng):
+    truth = S.servo_truth(["DELT1", "BIClong", "BRA"], rng)
+    pulse, horn = S.servo_csvs(truth, rng)
+    r = fit_servo(write(tmp_path, "p.csv", pulse), write(tmp_path, "h.csv", horn),
+                  plot=tmp_path / "s.png")
+    for name, (p0, spr, radius) in truth.items():
+        for key, value in (("pulse_at_zero", p0), ("us_per_rad", spr), ("horn_radius", radius)):
+            est = r.estimates[f"{name}.{key}"]
+            assert abs(est.value - value) < RECOVERY_SIGMAS * est.sigma, (name, key)
+    text = rig_toml(r)
+    import tomlkit
+
+    rig = tomlkit.parse(text).unwrap()
+    assert rig["channels"]["BRA"]["channel"] == 2
+    assert {u["field"] for u in r.updates} == {"servo.horn_radius"}
+
+
+def test_pulse_in_milliseconds_is_refused(tmp_path, rng):
+    pulse, _ = S.servo_csvs(S.servo_truth(["DELT1"], rng), rng)
+    lines = pulse.splitlines()
+    i = next(k for k, line in enumerate(lines) if line.startswith("DELT1,"))
+    cells = lines[i].split(",")
+    cells[2] = "1.5"
+    lines[i] = ",".join(cells)
+    with pytest.raises(CalibrationDataError, match=rf"line {i + 1}: pulse = 1.5 .*microseconds"):
+        fit_servo(write(tmp_path, "ms.csv", "\n".join(lines) + "\n"))

@@ -1,0 +1,43 @@
+import math
+
+import pytest
+from calib_helpers import write
+
+from pantomime.calibrate import CalibrationDataError, bifilar_inertia, fit_torsion
+from pantomime.calibrate import synthetic as S
+
+RECOVERY_SIGMAS = 3.0  # see test_pendulum.py
+
+
+def test_bifilar_equation_for_a_uniform_rod():
+    # A uniform rod of length l hung horizontally from its ends (d = l): I = m l^2 / 12,
+    # so T = 2 pi sqrt(I L / (m g (d/2)^2)) = 2 pi sqrt(L / (3 g)); equation (4) must invert it.
+    m, l, L, g = 0.3, 0.4, 0.8, 9.81  # [kg, m, m, m/s^2]
+    T = 2 * math.pi * math.sqrt(L / (3 * g))
+    assert bifilar_inertia(m, g, l, T, L) == pytest.approx(m * l**2 / 12, rel=1e-12)
+
+
+@pytest.mark.parametrize("truth", [S.UPPER_ARM, S.FOREARM])
+def test_recovers_long_axis_inertia(tmp_path, rng, truth):
+    csv = write(tmp_path, "t.csv", S.torsion_csv(truth, rng))
+    r = fit_torsion(csv, plot=tmp_path / "t.png")
+    est = r.estimates["I_xx"]
+    assert abs(est.value - truth["I_xx"]) < RECOVERY_SIGMAS * est.sigma
+    assert r.updates[0]["field"] == "ixx" and (tmp_path / "t.png").exists()
+
+
+def test_too_few_tare_trials(tmp_path, rng):
+    text = S.torsion_csv(S.UPPER_ARM, rng, trials=4)
+    lines = [ln for ln in text.splitlines() if not ln.startswith(("tare,2", "tare,3", "tare,4"))]
+    csv = write(tmp_path, "few.csv", "\n".join(lines) + "\n")
+    with pytest.raises(CalibrationDataError, match="too few 'tare' trials: 1"):
+        fit_torsion(csv)
+
+
+def test_thread_separation_in_centimetres(tmp_path, rng):
+    text = S.torsion_csv(S.UPPER_ARM, rng).replace(
+        "thread_separation [m] = 0.08", "thread_separation [m] = 8.0"
+    )
+    csv = write(tmp_path, "cm.csv", text)
+    with pytest.raises(CalibrationDataError, match=r"cm.csv, line 6: .*centimetres"):
+        fit_torsion(csv)
