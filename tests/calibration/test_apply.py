@@ -1,0 +1,104 @@
+import json
+
+import numpy as np
+import pytest
+from calib_helpers import write
+
+from pantomime import load_arm
+from pantomime.calibrate import (
+    CalibrationError,
+    apply_results,
+    fit_hooke,
+    fit_pendulum,
+    fit_torsion,
+    save_result,
+)
+from pantomime.calibrate import synthetic as S
+from pantomime.calibrate.results import CalibrationResult, utc_now
+
+
+def _upper_arm_inertial(urdf):
+    # Read back with yourdfpy, independently of the writer (load_arm would add servo masses).
+    import yourdfpy
+
+    inertial = yourdfpy.URDF.load(str(urdf), load_meshes=False).link_map["upper_arm"].inertial
+    return inertial.mass, np.asarray(inertial.inertia), np.asarray(inertial.origin)[:3, 3]
+
+
+def test_round_trip(tmp_path, rng, model_copy):
+    urdf, muscles = model_copy
+    before_urdf, before_muscles = urdf.read_text(), muscles.read_text()
+    res = [
+        save_result(fit_pendulum(write(tmp_path, "p.csv", S.pendulum_csv(S.UPPER_ARM, rng))),
+                    tmp_path / "p.json"),
+        save_result(fit_torsion(write(tmp_path, "t.csv", S.torsion_csv(S.UPPER_ARM, rng))),
+                    tmp_path / "t.json"),
+        save_result(fit_hooke(write(tmp_path, "h.csv", S.hooke_csv(rng))), tmp_path / "h.json"),
+    ]
+    report = apply_results(res, urdf=urdf, muscles=muscles, records_dir=tmp_path / "records")
+
+    arm = load_arm(urdf, muscles)  # what simulate() uses next must load
+    mass, inertia, com = _upper_arm_inertial(urdf)
+    fitted = json.loads(res[0].read_text())["estimates"]
+    assert mass == pytest.approx(fitted["mass"]["value"], rel=1e-5)
+    # A long thin bone sits near the triangle boundary; apply may move one moment onto it
+    # within its error, so compare at 1e-2 relative (the fits' sigma is ~1 %).
+    assert inertia[1, 1] == pytest.approx(fitted["I_yy"]["value"], rel=1e-2)
+    assert inertia[0, 0] == pytest.approx(
+        json.loads(res[1].read_text())["estimates"]["I_xx"]["value"], rel=1e-5)
+    assert com[0] == pytest.approx(fitted["com_x"]["value"], rel=1e-5)
+    blue = [m for m in arm.muscle_file.muscles if m.colour == "blue"]
+    assert blue and all(m.k_measured == pytest.approx(json.loads(res[2].read_text())
+                                                      ["estimates"]["k"]["value"], rel=1e-5)
+                        for m in blue)
+    assert all(m.k_measured_at == 0.19 for m in blue)
+
+    # Comments survive in both files.
+    assert "<!-- [E] plastic humerus, 0.1-0.25 kg (anthropometry.md) -->" in urdf.read_text()
+    assert "# sheath on the front of the humeral neck [E]" in muscles.read_text()
+    # Backups hold the previous files byte for byte; the record lists every change.
+    assert report.backups[0].read_text() == before_urdf
+    assert report.backups[1].read_text() == before_muscles
+    record = json.loads(report.record.read_text())
+    assert report.record.parent == tmp_path / "records"
+    fields = {(c["target"], c["field"]) for c in record["changes"]}
+    assert ("link upper_arm", "ixx") in fields and ("muscle BIClong", "tubing.k") in fields
+    change = next(c for c in record["changes"] if c["field"] == "ixx")
+    assert change["data_file"].endswith("t.csv") and change["fit_date"]
+    assert change["residual_rms_normalized"] is not None and change["old"] == 2.03e-5
+
+
+def _fake(kind, updates, tmp_path, name):
+    r = CalibrationResult(kind, "fake.csv", utc_now(), {}, tuple(updates))
+    return save_result(r, tmp_path / name)
+
+
+def test_refuses_triangle_inequality_violation(tmp_path, model_copy):
+    urdf, muscles = model_copy
+    before = urdf.read_text()
+    bad = _fake("pendulum", [{"file": "urdf", "link": "upper_arm", "field": "iyy",
+                              "value": 5e-3, "sigma": 1e-5, "unit": "kg m^2"}], tmp_path, "b.json")
+    with pytest.raises(CalibrationError, match="triangle inequality"):
+        apply_results([bad], urdf=urdf, muscles=muscles, records_dir=tmp_path / "rec")
+    assert urdf.read_text() == before and not (tmp_path / "rec").exists()
+
+
+def test_refuses_negative_mass(tmp_path, model_copy):
+    urdf, muscles = model_copy
+    bad = _fake("pendulum", [{"file": "urdf", "link": "forearm", "field": "mass",
+                              "value": -0.2, "sigma": 1e-3, "unit": "kg"}], tmp_path, "m.json")
+    with pytest.raises(CalibrationError, match=r"b?m.json: link 'forearm' mass -0.2 kg"):
+        apply_results([bad], urdf=urdf, muscles=muscles, records_dir=tmp_path / "rec")
+
+
+def test_geometry_result_moves_path_points(tmp_path, model_copy):
+    urdf, muscles = model_copy
+    new = [0.05, 0.001, 0.002]
+    r = _fake("geometry", [{"file": "muscles", "muscle": "DELT2", "field": "path[0].xyz",
+                            "value": new, "sigma": [1e-3] * 3, "unit": "m", "link": "torso"}],
+              tmp_path, "g.json")
+    apply_results([r], urdf=urdf, muscles=muscles, records_dir=tmp_path / "rec")
+    arm = load_arm(urdf, muscles)
+    delt2 = next(m for m in arm.muscle_file.muscles if m.name == "DELT2")
+    np.testing.assert_allclose(delt2.path[0].xyz, new)
+    assert "# origin, acromion" in muscles.read_text()
