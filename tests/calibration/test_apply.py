@@ -29,10 +29,14 @@ def test_round_trip(tmp_path, rng, model_copy):
     urdf, muscles = model_copy
     before_urdf, before_muscles = urdf.read_text(), muscles.read_text()
     res = [
-        save_result(fit_pendulum(write(tmp_path, "p.csv", S.pendulum_csv(S.UPPER_ARM, rng))),
-                    tmp_path / "p.json"),
-        save_result(fit_torsion(write(tmp_path, "t.csv", S.torsion_csv(S.UPPER_ARM, rng))),
-                    tmp_path / "t.json"),
+        save_result(
+            fit_pendulum(write(tmp_path, "p.csv", S.pendulum_csv(S.UPPER_ARM, rng))),
+            tmp_path / "p.json",
+        ),
+        save_result(
+            fit_torsion(write(tmp_path, "t.csv", S.torsion_csv(S.UPPER_ARM, rng))),
+            tmp_path / "t.json",
+        ),
         save_result(fit_hooke(write(tmp_path, "h.csv", S.hooke_csv(rng))), tmp_path / "h.json"),
     ]
     report = apply_results(res, urdf=urdf, muscles=muscles, records_dir=tmp_path / "records")
@@ -45,12 +49,15 @@ def test_round_trip(tmp_path, rng, model_copy):
     # within its error, so compare at 1e-2 relative (the fits' sigma is ~1 %).
     assert inertia[1, 1] == pytest.approx(fitted["I_yy"]["value"], rel=1e-2)
     assert inertia[0, 0] == pytest.approx(
-        json.loads(res[1].read_text())["estimates"]["I_xx"]["value"], rel=1e-5)
+        json.loads(res[1].read_text())["estimates"]["I_xx"]["value"], rel=1e-5
+    )
     assert com[0] == pytest.approx(fitted["com_x"]["value"], rel=1e-5)
     blue = [m for m in arm.muscle_file.muscles if m.colour == "blue"]
-    assert blue and all(m.k_measured == pytest.approx(json.loads(res[2].read_text())
-                                                      ["estimates"]["k"]["value"], rel=1e-5)
-                        for m in blue)
+    assert blue and all(
+        m.k_measured
+        == pytest.approx(json.loads(res[2].read_text())["estimates"]["k"]["value"], rel=1e-5)
+        for m in blue
+    )
     assert all(m.k_measured_at == 0.19 for m in blue)
 
     # Comments survive in both files.
@@ -76,8 +83,21 @@ def _fake(kind, updates, tmp_path, name):
 def test_refuses_triangle_inequality_violation(tmp_path, model_copy):
     urdf, muscles = model_copy
     before = urdf.read_text()
-    bad = _fake("pendulum", [{"file": "urdf", "link": "upper_arm", "field": "iyy",
-                              "value": 5e-3, "sigma": 1e-5, "unit": "kg m^2"}], tmp_path, "b.json")
+    bad = _fake(
+        "pendulum",
+        [
+            {
+                "file": "urdf",
+                "link": "upper_arm",
+                "field": "iyy",
+                "value": 5e-3,
+                "sigma": 1e-5,
+                "unit": "kg m^2",
+            }
+        ],
+        tmp_path,
+        "b.json",
+    )
     with pytest.raises(CalibrationError, match="triangle inequality"):
         apply_results([bad], urdf=urdf, muscles=muscles, records_dir=tmp_path / "rec")
     assert urdf.read_text() == before and not (tmp_path / "rec").exists()
@@ -85,8 +105,21 @@ def test_refuses_triangle_inequality_violation(tmp_path, model_copy):
 
 def test_refuses_negative_mass(tmp_path, model_copy):
     urdf, muscles = model_copy
-    bad = _fake("pendulum", [{"file": "urdf", "link": "forearm", "field": "mass",
-                              "value": -0.2, "sigma": 1e-3, "unit": "kg"}], tmp_path, "m.json")
+    bad = _fake(
+        "pendulum",
+        [
+            {
+                "file": "urdf",
+                "link": "forearm",
+                "field": "mass",
+                "value": -0.2,
+                "sigma": 1e-3,
+                "unit": "kg",
+            }
+        ],
+        tmp_path,
+        "m.json",
+    )
     with pytest.raises(CalibrationError, match=r"b?m.json: link 'forearm' mass -0.2 kg"):
         apply_results([bad], urdf=urdf, muscles=muscles, records_dir=tmp_path / "rec")
 
@@ -94,9 +127,22 @@ def test_refuses_negative_mass(tmp_path, model_copy):
 def test_geometry_result_moves_path_points(tmp_path, model_copy):
     urdf, muscles = model_copy
     new = [0.05, 0.001, 0.002]
-    r = _fake("geometry", [{"file": "muscles", "muscle": "DELT2", "field": "path[0].xyz",
-                            "value": new, "sigma": [1e-3] * 3, "unit": "m", "link": "torso"}],
-              tmp_path, "g.json")
+    r = _fake(
+        "geometry",
+        [
+            {
+                "file": "muscles",
+                "muscle": "DELT2",
+                "field": "path[0].xyz",
+                "value": new,
+                "sigma": [1e-3] * 3,
+                "unit": "m",
+                "link": "torso",
+            }
+        ],
+        tmp_path,
+        "g.json",
+    )
     apply_results([r], urdf=urdf, muscles=muscles, records_dir=tmp_path / "rec")
     arm = load_arm(urdf, muscles)
     delt2 = next(m for m in arm.muscle_file.muscles if m.name == "DELT2")

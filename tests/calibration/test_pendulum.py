@@ -2,12 +2,11 @@ import math
 
 import numpy as np
 import pytest
+from calib_helpers import replace_line, write
 
 from pantomime.calibrate import CalibrationDataError, CalibrationFitError, fit_pendulum
 from pantomime.calibrate import synthetic as S
 from pantomime.calibrate.pendulum import amplitude_factor, fit_sine_period
-
-from calib_helpers import replace_line, write
 
 # A recovered value must lie within this many of its own stated sigmas of the truth.
 # 3 sigma: a correct 1-sigma fails a single check with probability 0.27 %; the seeds
@@ -126,7 +125,9 @@ def test_centimetres_where_metres_expected(tmp_path, rng):
 
 def test_wrong_unit_in_header(tmp_path, good):
     csv = write(tmp_path, "ms.csv", good.replace("period [s],", "period [ms],"))
-    with pytest.raises(CalibrationDataError, match=r"column 'period' is in \[ms\]; give it in \[s\]"):
+    with pytest.raises(
+        CalibrationDataError, match=r"column 'period' is in \[ms\]; give it in \[s\]"
+    ):
         fit_pendulum(csv)
 
 

@@ -12,9 +12,9 @@ RECOVERY_SIGMAS = 3.0  # see test_pendulum.py
 def test_bifilar_equation_for_a_uniform_rod():
     # A uniform rod of length l hung horizontally from its ends (d = l): I = m l^2 / 12,
     # so T = 2 pi sqrt(I L / (m g (d/2)^2)) = 2 pi sqrt(L / (3 g)); equation (4) must invert it.
-    m, l, L, g = 0.3, 0.4, 0.8, 9.81  # [kg, m, m, m/s^2]
+    m, length, L, g = 0.3, 0.4, 0.8, 9.81  # [kg, m, m, m/s^2]
     T = 2 * math.pi * math.sqrt(L / (3 * g))
-    assert bifilar_inertia(m, g, l, T, L) == pytest.approx(m * l**2 / 12, rel=1e-12)
+    assert bifilar_inertia(m, g, length, T, L) == pytest.approx(m * length**2 / 12, rel=1e-12)
 
 
 @pytest.mark.parametrize("truth", [S.UPPER_ARM, S.FOREARM])
