@@ -337,11 +337,19 @@ def apply_results(
         tu.write_text(urdf_text, encoding="utf-8")
         tm.write_text(muscle_text, encoding="utf-8")
         try:
-            load_arm(tu, tm)
+            checked = load_arm(tu, tm)
         except ModelFileError as e:
             raise CalibrationError(
                 f"the calibrated model would not load ({e}); nothing written"
             ) from e
+    # Stiffness is stored per measured piece; say what each muscle's tubing length makes of it.
+    stiffened = {c["target"][7:] for c in changes if c["field"] == "tubing.k" and c.get("new")}
+    for m in checked.muscle_file.muscles:
+        if m.name in stiffened:
+            notes.append(
+                f"{m.name}: k = {m.k_measured:.4g} N/m measured at {m.k_measured_at:g} m -> "
+                f"{m.stiffness:.4g} N/m for its {m.tubing_rest_length:g} m of tubing"
+            )
     records_dir.mkdir(parents=True, exist_ok=True)
     tag = unique_stamp(records_dir)
     backups = backup([urdf, muscles], records_dir, tag)
