@@ -2,7 +2,7 @@ import json
 
 import numpy as np
 import pytest
-from calib_helpers import write
+from tests.calibration.calib_helpers import write
 
 from pantomime import load_arm
 from pantomime.calibrate import (

@@ -2,7 +2,7 @@ import json
 import shutil
 
 import pytest
-from calib_helpers import EXAMPLES
+from tests.calibration.calib_helpers import EXAMPLES
 
 import pantomime.calibrate as calibrate
 from pantomime.cli import main

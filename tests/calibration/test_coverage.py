@@ -13,7 +13,7 @@ slightly upwards by design.
 
 import numpy as np
 import pytest
-from calib_helpers import write
+from tests.calibration.calib_helpers import write
 
 from pantomime.calibrate import fit_hooke, fit_pendulum, fit_torsion
 from pantomime.calibrate import synthetic as S

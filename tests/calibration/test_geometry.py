@@ -1,7 +1,7 @@
 import numpy as np
 import pinocchio as pin
 import pytest
-from calib_helpers import write
+from tests.calibration.calib_helpers import write
 
 from pantomime import load_arm
 from pantomime.calibrate import CalibrationDataError, fit_geometry

@@ -1,6 +1,6 @@
 import numpy as np
 import pytest
-from calib_helpers import write
+from tests.calibration.calib_helpers import write
 
 from pantomime.calibrate import CalibrationDataError, fit_hooke
 from pantomime.calibrate import synthetic as S
@@ -27,7 +27,7 @@ def test_published_yellow_gives_the_slope_between_the_two_points(tmp_path):
 
 
 def test_bundled_example_file_is_the_published_chart():
-    from calib_helpers import EXAMPLES
+    from tests.calibration.calib_helpers import EXAMPLES
 
     r = fit_hooke(EXAMPLES / "hooke_yellow_published.csv")
     assert r.estimates["k"].value == pytest.approx(30.526, abs=1e-3)

@@ -2,7 +2,7 @@ import math
 
 import numpy as np
 import pytest
-from calib_helpers import replace_line, write
+from tests.calibration.calib_helpers import replace_line, write
 
 from pantomime.calibrate import CalibrationDataError, CalibrationFitError, fit_pendulum
 from pantomime.calibrate import synthetic as S

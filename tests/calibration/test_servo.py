@@ -1,5 +1,5 @@
 import pytest
-from calib_helpers import write
+from tests.calibration.calib_helpers import write
 
 from pantomime.calibrate import CalibrationDataError, fit_servo
 from pantomime.calibrate import synthetic as S

@@ -1,7 +1,7 @@
 import math
 
 import pytest
-from calib_helpers import write
+from tests.calibration.calib_helpers import write
 
 from pantomime.calibrate import CalibrationDataError, bifilar_inertia, fit_torsion
 from pantomime.calibrate import synthetic as S
