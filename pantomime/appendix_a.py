@@ -342,30 +342,35 @@ class MusclePaths:
         )
 
     def lengths(self, p: SegmentParameters, q: np.ndarray) -> np.ndarray:
-        """Path lengths l_j(q) [m]: the sum of the straight segments (Pythagoras, as the seed says)."""
-        R_iu = rotation_i_u(*q[:3])
-        R_if = R_iu @ lambda_theta2(q[3]).T
-        elbow = R_iu[:, 0] * p.l1
-        out = np.empty(len(self.names))
-        for j, (link, pts) in enumerate(zip(self.links, self.points)):
+        """Path lengths l_j(q) [m], the sum of straight segments (Pythagoras, as the seed says).
+
+        ``q`` may be a batch (..., 4); the result is then (..., muscles).
+        """
+        q = np.asarray(q, dtype=float)
+        batch = q.reshape(-1, 4)
+        out = np.empty((batch.shape[0], len(self.names)))
+        link = np.concatenate(self.links)
+        pts = np.concatenate(self.points)
+        ends = np.cumsum([len(x) for x in self.links])
+        starts = ends - np.array([len(x) for x in self.links])
+        for n, qq in enumerate(batch):
+            R_iu = rotation_i_u(*qq[:3])
+            R_if = R_iu @ lambda_theta2(qq[3]).T
             x = np.where((link == 0)[:, None], pts, 0.0)
             x = x + np.where((link == 1)[:, None], pts @ R_iu.T, 0.0)
-            x = x + np.where((link == 2)[:, None], pts @ R_if.T + elbow, 0.0)
-            out[j] = np.sum(np.linalg.norm(np.diff(x, axis=0), axis=1))
-        return out
+            x = x + np.where((link == 2)[:, None], pts @ R_if.T + R_iu[:, 0] * p.l1, 0.0)
+            seg = np.linalg.norm(np.diff(x, axis=0), axis=1)
+            cum = np.concatenate([[0.0], np.cumsum(seg)])
+            out[n] = cum[ends - 1] - cum[starts]  # segments inside each muscle only
+        return out.reshape(q.shape[:-1] + (len(self.names),))
 
     def length_gradient(self, p: SegmentParameters, q: np.ndarray, h: float = FD_STEP) -> np.ndarray:
         """d(Delta l_j)/dq (muscles x 4) [m/rad] by a 5-point central difference of :meth:`lengths`."""
         q = np.asarray(q, dtype=float)
-        grad = np.empty((len(self.names), 4))
-        for i in range(4):
-            e = np.zeros(4)
-            e[i] = h
-            grad[:, i] = (
-                -self.lengths(p, q + 2 * e) + 8 * self.lengths(p, q + e)
-                - 8 * self.lengths(p, q - e) + self.lengths(p, q - 2 * e)
-            ) / (12 * h)
-        return grad
+        offsets = np.array([2.0, 1.0, -1.0, -2.0])[:, None, None] * h * np.eye(4)[None]  # (4, 4, 4)
+        L = self.lengths(p, q + offsets)  # (stencil, coordinate, muscles)
+        grad = (-L[0] + 8 * L[1] - 8 * L[2] + L[3]) / (12 * h)
+        return grad.T
 
     def stretch(self, p: SegmentParameters, q: np.ndarray, lam: np.ndarray) -> np.ndarray:
         """Delta l_j [m]: path length minus the unstretched length cord + tubing - r lambda."""
