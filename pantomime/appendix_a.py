@@ -81,15 +81,26 @@ class SegmentParameters:
 
         Corrected: the parallel-axis terms carry no factor 1/2 (erratum A15).
         """
-        Iu = np.array([self.I_1u, self.I_2u + self.M_f * self.l1**2, self.I_3u + self.M_f * self.l1**2])
-        If = np.array([self.I_1f, self.I_2f + self.M_f * self.R_fcm**2, self.I_3f + self.M_f * self.R_fcm**2])
+        Iu = np.array(
+            [self.I_1u, self.I_2u + self.M_f * self.l1**2, self.I_3u + self.M_f * self.l1**2]
+        )
+        If = np.array(
+            [self.I_1f, self.I_2f + self.M_f * self.R_fcm**2, self.I_3f + self.M_f * self.R_fcm**2]
+        )
         return Iu, If
 
 
 # ---------------------------------------------------------------------- kinematics
 def rotation_i_u(phi: float, theta1: float, psi: float) -> np.ndarray:
     """Columns = u axes in the inertial frame: (Lambda_tu Lambda_psi Lambda_theta1 Lambda_phi)^T."""
-    cf, sf, c1, s1, cp, sp = np.cos(phi), np.sin(phi), np.cos(theta1), np.sin(theta1), np.cos(psi), np.sin(psi)
+    cf, sf, c1, s1, cp, sp = (
+        np.cos(phi),
+        np.sin(phi),
+        np.cos(theta1),
+        np.sin(theta1),
+        np.cos(psi),
+        np.sin(psi),
+    )
     lam_phi = np.array([[cf, sf, 0.0], [-sf, cf, 0.0], [0.0, 0.0, 1.0]])  # (A1)
     lam_theta1 = np.array([[1.0, 0.0, 0.0], [0.0, c1, s1], [0.0, -s1, c1]])  # (A2)
     lam_psi = np.array([[cp, sp, 0.0], [-sp, cp, 0.0], [0.0, 0.0, 1.0]])  # (A3)
@@ -107,26 +118,30 @@ def omega_u(q: np.ndarray, qd: np.ndarray) -> np.ndarray:
     """(A8) angular velocity of the upper arm [rad/s] in the u frame."""
     _, t1, psi, _ = q
     fd, t1d, pd, _ = qd
-    return np.array([
-        fd * np.cos(t1) + pd,
-        -fd * np.cos(psi) * np.sin(t1) + t1d * np.sin(psi),
-        fd * np.sin(psi) * np.sin(t1) + t1d * np.cos(psi),
-    ])
+    return np.array(
+        [
+            fd * np.cos(t1) + pd,
+            -fd * np.cos(psi) * np.sin(t1) + t1d * np.sin(psi),
+            fd * np.sin(psi) * np.sin(t1) + t1d * np.cos(psi),
+        ]
+    )
 
 
 def omega_f(q: np.ndarray, qd: np.ndarray) -> np.ndarray:
-    """(A10) angular velocity of the forearm [rad/s] in the f frame: Lambda_theta2 omega_u + theta2_dot z."""
+    """(A10) forearm angular velocity [rad/s] in f: Lambda_theta2 omega_u + theta2_dot z_f."""
     return lambda_theta2(q[3]) @ omega_u(q, qd) + np.array([0.0, 0.0, qd[3]])
 
 
 def jacobian_u(q: np.ndarray) -> np.ndarray:
     """(B3-B5) d omega_iu / d qdot (rows i = 1..3, columns phi, theta1, psi, theta2)."""
     _, t1, psi, _ = q
-    return np.array([
-        [np.cos(t1), 0.0, 1.0, 0.0],
-        [-np.cos(psi) * np.sin(t1), np.sin(psi), 0.0, 0.0],
-        [np.sin(psi) * np.sin(t1), np.cos(psi), 0.0, 0.0],
-    ])
+    return np.array(
+        [
+            [np.cos(t1), 0.0, 1.0, 0.0],
+            [-np.cos(psi) * np.sin(t1), np.sin(psi), 0.0, 0.0],
+            [np.sin(psi) * np.sin(t1), np.cos(psi), 0.0, 0.0],
+        ]
+    )
 
 
 def jacobian_f(q: np.ndarray) -> np.ndarray:
@@ -141,22 +156,26 @@ def jacobian_u_rate(q: np.ndarray, qd: np.ndarray) -> np.ndarray:
     _, t1, psi, _ = q
     _, t1d, pd, _ = qd
     s1, c1, sp, cp = np.sin(t1), np.cos(t1), np.sin(psi), np.cos(psi)
-    return np.array([
-        [-t1d * s1, 0.0, 0.0, 0.0],  # (B9)
-        [-t1d * c1 * cp + pd * s1 * sp, pd * cp, 0.0, 0.0],  # (B10)
-        [t1d * c1 * sp + pd * s1 * cp, -pd * sp, 0.0, 0.0],  # (B11)
-    ])
+    return np.array(
+        [
+            [-t1d * s1, 0.0, 0.0, 0.0],  # (B9)
+            [-t1d * c1 * cp + pd * s1 * sp, pd * cp, 0.0, 0.0],  # (B10)
+            [t1d * c1 * sp + pd * s1 * cp, -pd * sp, 0.0, 0.0],  # (B11)
+        ]
+    )
 
 
 def _lambda_theta2_prime(theta2: float) -> np.ndarray:
-    """d Lambda_theta2 / d theta2."""
+    """D Lambda_theta2 / d theta2."""
     c2, s2 = np.cos(theta2), np.sin(theta2)
     return np.array([[-s2, c2, 0.0], [-c2, -s2, 0.0], [0.0, 0.0, 0.0]])
 
 
 def jacobian_f_rate(q: np.ndarray, qd: np.ndarray) -> np.ndarray:
     """(B12-B14) d/dt (d omega_if / d qdot), by the product rule on Lambda_theta2 (B3-B5)."""
-    return lambda_theta2(q[3]) @ jacobian_u_rate(q, qd) + qd[3] * _lambda_theta2_prime(q[3]) @ jacobian_u(q)
+    return lambda_theta2(q[3]) @ jacobian_u_rate(q, qd) + qd[3] * _lambda_theta2_prime(
+        q[3]
+    ) @ jacobian_u(q)
 
 
 def omega_u_partials(q: np.ndarray, qd: np.ndarray) -> np.ndarray:
@@ -164,15 +183,17 @@ def omega_u_partials(q: np.ndarray, qd: np.ndarray) -> np.ndarray:
     _, t1, psi, _ = q
     fd, t1d, _, _ = qd
     s1, c1, sp, cp = np.sin(t1), np.cos(t1), np.sin(psi), np.cos(psi)
-    return np.array([
-        [0.0, -fd * s1, 0.0, 0.0],  # (B15)
-        [0.0, -fd * c1 * cp, fd * s1 * sp + t1d * cp, 0.0],  # (B16)
-        [0.0, fd * c1 * sp, fd * s1 * cp - t1d * sp, 0.0],  # (B17)
-    ])
+    return np.array(
+        [
+            [0.0, -fd * s1, 0.0, 0.0],  # (B15)
+            [0.0, -fd * c1 * cp, fd * s1 * sp + t1d * cp, 0.0],  # (B16)
+            [0.0, fd * c1 * sp, fd * s1 * cp - t1d * sp, 0.0],  # (B17)
+        ]
+    )
 
 
 def omega_f_partials(q: np.ndarray, qd: np.ndarray) -> np.ndarray:
-    """d omega_if / d q, which (A26) needs and Appendix B omits (erratum B15-B17)."""
+    """D omega_if / d q, which (A26) needs and Appendix B omits (erratum B15-B17)."""
     P = lambda_theta2(q[3]) @ omega_u_partials(q, qd)
     P[:, 3] = _lambda_theta2_prime(q[3]) @ omega_u(q, qd)  # = (omega_2f, -omega_1f, 0)
     return P
@@ -195,12 +216,14 @@ def kinetic_energy_definition(p: SegmentParameters, q: np.ndarray, qd: np.ndarra
     wu, wf = omega_u(q, qd), omega_f(q, qd)
     T_u = 0.5 * (p.I_1u * wu[0] ** 2 + p.I_2u * wu[1] ** 2 + p.I_3u * wu[2] ** 2)  # (A7)
     v = forearm_com_velocity_f(p, q, qd)
-    T_f = 0.5 * p.M_f * v @ v + 0.5 * (p.I_1f * wf[0] ** 2 + p.I_2f * wf[1] ** 2 + p.I_3f * wf[2] ** 2)  # (A9)
+    T_f = 0.5 * p.M_f * v @ v + 0.5 * (
+        p.I_1f * wf[0] ** 2 + p.I_2f * wf[1] ** 2 + p.I_3f * wf[2] ** 2
+    )  # (A9)
     return float(T_u + T_f)
 
 
 def kinetic_energy(p: SegmentParameters, q: np.ndarray, qd: np.ndarray) -> float:
-    """(A14) T_total [J], corrected: c = M_f l1 R_fcm and the omega_3 product carries cos(theta2)."""
+    """(A14) T_total [J], corrected: c = M_f l1 R_fcm; the omega_3 product has cos(theta2)."""
     wu, wf = omega_u(q, qd), omega_f(q, qd)
     Iu, If = p.primed()  # (A15)
     coupling = p.c * (wu[1] * wf[1] + np.cos(q[3]) * wu[2] * wf[2])  # erratum A14
@@ -211,11 +234,16 @@ def gravitational_energy(p: SegmentParameters, q: np.ndarray) -> float:
     """U_gu + U_gf [J] of (A19) and (A22); x_i is up."""
     phi, t1, psi, t2 = q
     U_gu = p.M_u * p.g * p.R_ucm * np.sin(t1) * np.sin(phi)  # (A19)
-    U_gf = p.M_f * p.g * (  # (A22)
-        p.l1 * np.sin(t1) * np.sin(phi)
-        + p.R_fcm * (
-            np.cos(phi) * np.sin(psi) * np.sin(t2)
-            + np.sin(phi) * (np.cos(psi) * np.cos(t1) * np.sin(t2) + np.sin(t1) * np.cos(t2))
+    U_gf = (
+        p.M_f
+        * p.g
+        * (  # (A22)
+            p.l1 * np.sin(t1) * np.sin(phi)
+            + p.R_fcm
+            * (
+                np.cos(phi) * np.sin(psi) * np.sin(t2)
+                + np.sin(phi) * (np.cos(psi) * np.cos(t1) * np.sin(t2) + np.sin(t1) * np.cos(t2))
+            )
         )
     )
     return float(U_gu + U_gf)
@@ -224,18 +252,29 @@ def gravitational_energy(p: SegmentParameters, q: np.ndarray) -> float:
 def gravity_torques(p: SegmentParameters, q: np.ndarray) -> np.ndarray:
     """dU_gu/dq + dU_gf/dq [N m] (B18, B19; erratum B19 for d/d theta2)."""
     phi, t1, psi, t2 = q
-    cf, sf, c1, s1, cp, sp, c2, s2 = (np.cos(phi), np.sin(phi), np.cos(t1), np.sin(t1),
-                                      np.cos(psi), np.sin(psi), np.cos(t2), np.sin(t2))
+    cf, sf, c1, s1, cp, sp, c2, s2 = (
+        np.cos(phi),
+        np.sin(phi),
+        np.cos(t1),
+        np.sin(t1),
+        np.cos(psi),
+        np.sin(psi),
+        np.cos(t2),
+        np.sin(t2),
+    )
     a = p.M_u * p.g * p.R_ucm
     dU_gu = np.array([a * cf * s1, a * sf * c1, 0.0, 0.0])  # (B18)
     b = p.M_f * p.g
     R = p.R_fcm
-    dU_gf = b * np.array([  # (B19)
-        p.l1 * s1 * cf + R * (-sf * s2 * sp + cf * (c1 * s2 * cp + s1 * c2)),
-        p.l1 * c1 * sf + R * sf * (-s1 * s2 * cp + c1 * c2),
-        R * (cf * s2 * cp - sf * c1 * s2 * sp),
-        R * (cf * c2 * sp + sf * (c1 * c2 * cp - s1 * s2)),  # erratum: sin(psi), printed cos(psi)
-    ])
+    dU_gf = b * np.array(
+        [  # (B19)
+            p.l1 * s1 * cf + R * (-sf * s2 * sp + cf * (c1 * s2 * cp + s1 * c2)),
+            p.l1 * c1 * sf + R * sf * (-s1 * s2 * cp + c1 * c2),
+            R * (cf * s2 * cp - sf * c1 * s2 * sp),
+            R
+            * (cf * c2 * sp + sf * (c1 * c2 * cp - s1 * s2)),  # erratum: sin(psi), printed cos(psi)
+        ]
+    )
     return dU_gu + dU_gf
 
 
@@ -247,7 +286,9 @@ def _omega_rates(q, qd, qdd):
     return wu_dot, wf_dot
 
 
-def lagrange_lhs(p: SegmentParameters, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
+def lagrange_lhs(
+    p: SegmentParameters, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray
+) -> np.ndarray:
     """(A25) d/dt (dL/d qdot) [N m] for each coordinate, with the corrected coupling."""
     Iu, If = p.primed()
     wu, wf = omega_u(q, qd), omega_f(q, qd)
@@ -260,8 +301,12 @@ def lagrange_lhs(p: SegmentParameters, q: np.ndarray, qd: np.ndarray, qdd: np.nd
     k = np.array([0.0, 1.0, c2])
     k_dot = np.array([0.0, 0.0, -s2 * qd[3]])
     lhs += p.c * (
-        (k * wu_dot) @ Jf + (k * wu) @ Jf_dot + (k * wf_dot) @ Ju + (k * wf) @ Ju_dot
-        + (k_dot * wu) @ Jf + (k_dot * wf) @ Ju
+        (k * wu_dot) @ Jf
+        + (k * wu) @ Jf_dot
+        + (k * wf_dot) @ Ju
+        + (k * wf) @ Ju_dot
+        + (k_dot * wu) @ Jf
+        + (k_dot * wf) @ Ju
     )
     return lhs
 
@@ -289,8 +334,10 @@ def bias(p: SegmentParameters, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
     return lagrange_lhs(p, q, qd, np.zeros(4)) - kinetic_partials(p, q, qd)
 
 
-def accelerations(p: SegmentParameters, q: np.ndarray, qd: np.ndarray, tau: np.ndarray) -> np.ndarray:
-    """qddot [rad/s^2] from (A24): M qddot + bias + dU_g/dq = tau (tau = -dU_e/dq + others)."""
+def accelerations(
+    p: SegmentParameters, q: np.ndarray, qd: np.ndarray, tau: np.ndarray
+) -> np.ndarray:
+    """Qddot [rad/s^2] from (A24): M qddot + bias + dU_g/dq = tau (tau = -dU_e/dq + others)."""
     q, qd, tau = (np.asarray(x, dtype=float) for x in (q, qd, tau))
     return np.linalg.solve(mass_matrix(p, q), tau - bias(p, q, qd) - gravity_torques(p, q))
 
@@ -326,16 +373,20 @@ class MusclePaths:
 
     @classmethod
     def from_muscles(cls, muscles) -> MusclePaths:
-        """From :class:`pantomime.muscles.Muscle` records whose points lie on torso/upper_arm/forearm."""
+        """From :class:`pantomime.muscles.Muscle` records with points on torso/upper_arm/forearm."""
         links, points = [], []
         for m in muscles:
             bad = [pt.link for pt in m.path if pt.link not in LINK_FRAMES]
             if bad:
-                raise SeedAssumptionError(f"muscle '{m.name}' has points on {bad}; the seed knows only {LINK_FRAMES}")
+                raise SeedAssumptionError(
+                    f"muscle '{m.name}' has points on {bad}; the seed knows only {LINK_FRAMES}"
+                )
             links.append(np.array([LINK_FRAMES.index(pt.link) for pt in m.path]))
             points.append(np.array([pt.xyz for pt in m.path], dtype=float))
         return cls(
-            tuple(m.name for m in muscles), tuple(links), tuple(points),
+            tuple(m.name for m in muscles),
+            tuple(links),
+            tuple(points),
             np.array([m.stiffness for m in muscles]),
             np.array([m.cord_length + m.tubing_rest_length for m in muscles]),
             np.array([m.servo.horn_radius for m in muscles]),
@@ -364,8 +415,10 @@ class MusclePaths:
             out[n] = cum[ends - 1] - cum[starts]  # segments inside each muscle only
         return out.reshape(q.shape[:-1] + (len(self.names),))
 
-    def length_gradient(self, p: SegmentParameters, q: np.ndarray, h: float = FD_STEP) -> np.ndarray:
-        """d(Delta l_j)/dq (muscles x 4) [m/rad] by a 5-point central difference of :meth:`lengths`."""
+    def length_gradient(
+        self, p: SegmentParameters, q: np.ndarray, h: float = FD_STEP
+    ) -> np.ndarray:
+        """d(Delta l_j)/dq (muscles x 4) [m/rad]: 5-point central difference of :meth:`lengths`."""
         q = np.asarray(q, dtype=float)
         offsets = np.array([2.0, 1.0, -1.0, -2.0])[:, None, None] * h * np.eye(4)[None]  # (4, 4, 4)
         L = self.lengths(p, q + offsets)  # (stencil, coordinate, muscles)
@@ -388,7 +441,9 @@ class MusclePaths:
 
 
 # ---------------------------------------------------------------------- from a model
-def parameters_from_model(model, g: float = 9.81, hand_frame: str = "hand", strict: bool = True) -> SegmentParameters:
+def parameters_from_model(
+    model, g: float = 9.81, hand_frame: str = "hand", strict: bool = True
+) -> SegmentParameters:
     """The seed's parameters of a Pinocchio Euler-form model (``load_arm(..., shoulder="euler")``).
 
     Args:
@@ -410,35 +465,59 @@ def parameters_from_model(model, g: float = 9.81, hand_frame: str = "hand", stri
     elbow = upper.placement.actInv(model.jointPlacements[elbow_joint])
     if model.joints[elbow_joint].shortname() != "JointModelRZ":
         problems.append("the elbow must turn about z of its frame (A6)")
-    if not np.allclose(elbow.rotation, np.eye(3), atol=SEED_TOLERANCE) or np.linalg.norm(elbow.translation[1:]) > SEED_TOLERANCE:
-        problems.append(f"the elbow frame must be u shifted along x_u (A5); it is at {elbow.translation} m")
+    if (
+        not np.allclose(elbow.rotation, np.eye(3), atol=SEED_TOLERANCE)
+        or np.linalg.norm(elbow.translation[1:]) > SEED_TOLERANCE
+    ):
+        problems.append(
+            f"the elbow frame must be u shifted along x_u (A5); it is at {elbow.translation} m"
+        )
     if not np.allclose(upper.placement.translation, 0.0, atol=SEED_TOLERANCE) or not np.allclose(
         R_tu, [[0, 0, 1], [0, -1, 0], [1, 0, 0]], atol=SEED_TOLERANCE
     ):
         problems.append("the upper_arm frame must be Lambda_tu of the t frame at the shoulder (A4)")
     parts = []
-    for name, inertia in (("upper arm (u)", inertia_u), ("forearm (f)", model.inertias[elbow_joint])):
+    for name, inertia in (
+        ("upper arm (u)", inertia_u),
+        ("forearm (f)", model.inertias[elbow_joint]),
+    ):
         com = inertia.lever
         I_com = inertia.inertia
         if np.linalg.norm(com[1:]) > SEED_TOLERANCE:
             problems.append(f"{name}: centre of mass {com} m is off the x axis")
         off = I_com - np.diag(np.diag(I_com))
         if np.max(np.abs(off)) > SEED_TOLERANCE:
-            problems.append(f"{name}: products of inertia {off[[0, 0, 1], [1, 2, 2]]} kg m^2 are not zero")
+            problems.append(
+                f"{name}: products of inertia {off[[0, 0, 1], [1, 2, 2]]} kg m^2 are not zero"
+            )
         parts.append((float(inertia.mass), float(com[0]), np.diag(I_com).astype(float)))
     hand = model.frames[model.getFrameId(hand_frame)]
-    if hand.parentJoint != elbow_joint or np.linalg.norm(hand.placement.translation[1:]) > SEED_TOLERANCE:
+    if (
+        hand.parentJoint != elbow_joint
+        or np.linalg.norm(hand.placement.translation[1:]) > SEED_TOLERANCE
+    ):
         problems.append(f"the hand point must lie on x_f; it is at {hand.placement.translation} m")
     if strict and problems:
         raise SeedAssumptionError(
-            "the model departs from the seed's idealisation: " + "; ".join(problems)
+            "the model departs from the seed's idealisation: "
+            + "; ".join(problems)
             + ". Use a model with principal axes along u and f and centres of mass on x_u and"
             " x_f, or pass strict=False to project onto the idealisation"
         )
     (M_u, R_ucm, Iu), (M_f, R_fcm, If) = parts
     Iu_pivot = Iu + M_u * R_ucm**2 * np.array([0.0, 1.0, 1.0])  # (A7) about the pivot
     return SegmentParameters(
-        M_u=M_u, I_1u=float(Iu_pivot[0]), I_2u=float(Iu_pivot[1]), I_3u=float(Iu_pivot[2]), R_ucm=R_ucm,
-        l1=float(elbow.translation[0]), M_f=M_f, I_1f=float(If[0]), I_2f=float(If[1]), I_3f=float(If[2]), R_fcm=R_fcm,
-        g=g, l_hand=float(hand.placement.translation[0]),
+        M_u=M_u,
+        I_1u=float(Iu_pivot[0]),
+        I_2u=float(Iu_pivot[1]),
+        I_3u=float(Iu_pivot[2]),
+        R_ucm=R_ucm,
+        l1=float(elbow.translation[0]),
+        M_f=M_f,
+        I_1f=float(If[0]),
+        I_2f=float(If[1]),
+        I_3f=float(If[2]),
+        R_fcm=R_fcm,
+        g=g,
+        l_hand=float(hand.placement.translation[0]),
     )

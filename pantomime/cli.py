@@ -16,6 +16,7 @@ from .errors import PantomimeError
 #: Modules that contribute subcommands, in the order ``--help`` lists them.
 COMMAND_MODULES = (
     "pantomime.commands",
+    "pantomime.mjcf",
 )
 
 

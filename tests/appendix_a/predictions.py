@@ -37,8 +37,16 @@ def wiggle_set(arm, gravity: float, duration: float, seed: int = 7) -> Instructi
     phase = rng.uniform(0, 2 * np.pi, (2, m))
     t = np.arange(0.0, duration + 1e-9, SAMPLE_INTERVAL)
     ramp = np.clip(t / 0.5, 0.0, 1.0)[:, None]
-    wiggle = 0.5 * AMPLITUDE * (np.sin(2 * np.pi * freq[0] * t[:, None] + phase[0])
-                                + np.sin(2 * np.pi * freq[1] * t[:, None] + phase[1]) - np.sin(phase[0]) - np.sin(phase[1]))
+    wiggle = (
+        0.5
+        * AMPLITUDE
+        * (
+            np.sin(2 * np.pi * freq[0] * t[:, None] + phase[0])
+            + np.sin(2 * np.pi * freq[1] * t[:, None] + phase[1])
+            - np.sin(phase[0])
+            - np.sin(phase[1])
+        )
+    )
     lo, hi = arm.muscles.servo_range.T
     values = np.clip(base + ramp * wiggle, lo, hi)
     return InstructionSet(t, arm.muscle_names, values)
@@ -66,6 +74,14 @@ def appendix_a_hand_path(arm, instructions, gravity: float, t_eval, tol: float):
         lam, _ = instructions.value_and_rate(t)
         min_stretch[0] = min(min_stretch[0], float(paths.stretch(p, q, lam).min()))
 
-    integrate(arm.model, rhs, start_pose(arm, gravity), np.zeros(4), np.asarray(t_eval), instructions.t, tol,
-              on_sample=on_sample)
+    integrate(
+        arm.model,
+        rhs,
+        start_pose(arm, gravity),
+        np.zeros(4),
+        np.asarray(t_eval),
+        instructions.t,
+        tol,
+        on_sample=on_sample,
+    )
     return np.array(hand), min_stretch[0]

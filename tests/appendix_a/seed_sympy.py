@@ -9,7 +9,7 @@ sum(1/2 I w^2) + 1/2 M v^2, the potential is M g x_i. Expressions are compiled w
 
 from __future__ import annotations
 
-from functools import lru_cache
+from functools import cache
 
 import numpy as np
 import sympy as sp
@@ -23,8 +23,8 @@ M_u, I_1u, I_2u, I_3u, R_ucm, l1, M_f, I_1f, I_2f, I_3f, R_fcm, g = PARAMS
 
 def time_derivative(expr):
     """d/dt of an expression in q and qd (chain rule)."""
-    return sum(sp.diff(expr, q) * qd for q, qd in zip(Q, QD)) + sum(
-        sp.diff(expr, qd) * qdd for qd, qdd in zip(QD, QDD)
+    return sum(sp.diff(expr, q) * qd for q, qd in zip(Q, QD, strict=True)) + sum(
+        sp.diff(expr, qd) * qdd for qd, qdd in zip(QD, QDD, strict=True)
     )
 
 
@@ -44,7 +44,7 @@ LAMBDA_F = passive_z(t2) * LAMBDA_U  # inertial -> f (A6)
 
 
 def body_omega(passive):
-    """Angular velocity in the body frame from a passive matrix L (body = L inertial): skew = L dL^T/dt."""
+    """Body-frame angular velocity of a passive matrix L (body = L inertial): skew = L dL^T/dt."""
     L = passive
     W = L * L.T.applyfunc(time_derivative)
     return sp.Matrix([W[2, 1], W[0, 2], W[1, 0]])
@@ -68,16 +68,17 @@ U_GF_DEF = M_f * g * X_FCM_I[0]
 def compile_expr(expr):
     """A numpy function f(q, qd, qdd, params) of a sympy expression (scalar or matrix)."""
     f = sp.lambdify((Q, QD, QDD, PARAMS), expr, modules="numpy", cse=True)
-    return lambda q, qd=np.zeros(4), qdd=np.zeros(4), params=None: np.array(
+    zero = np.zeros(4)
+    return lambda q, qd=zero, qdd=zero, params=None: np.array(
         f(q, qd, qdd, params), dtype=float
     ).squeeze()
 
 
-@lru_cache(maxsize=None)
+@cache
 def euler_lagrange():
     """d/dt dL/dqd - dL/dq (kinetic and gravity parts) from the definitions, compiled."""
     L = T_DEF - U_GU_DEF - U_GF_DEF
-    eqs = [time_derivative(sp.diff(L, qd)) - sp.diff(L, q) for q, qd in zip(Q, QD)]
+    eqs = [time_derivative(sp.diff(L, qd)) - sp.diff(L, q) for q, qd in zip(Q, QD, strict=True)]
     return compile_expr(sp.Matrix(eqs))
 
 
@@ -85,8 +86,16 @@ def random_states(n: int, seed: int):
     """n seeded random (q, qd, qdd, params) tuples away from theta1 = 0 (SI units)."""
     rng = np.random.default_rng(seed)
     for _ in range(n):
-        q = np.array([rng.uniform(-np.pi, np.pi), rng.uniform(0.2, np.pi - 0.2),
-                      rng.uniform(-np.pi, np.pi), rng.uniform(0.0, 2.5)])
-        params = np.array([0.3, 4e-5, 6e-3, 6e-3, 0.13, 0.29, 0.2, 4e-5, 2.8e-3, 2.8e-3, 0.17, 9.81])
+        q = np.array(
+            [
+                rng.uniform(-np.pi, np.pi),
+                rng.uniform(0.2, np.pi - 0.2),
+                rng.uniform(-np.pi, np.pi),
+                rng.uniform(0.0, 2.5),
+            ]
+        )
+        params = np.array(
+            [0.3, 4e-5, 6e-3, 6e-3, 0.13, 0.29, 0.2, 4e-5, 2.8e-3, 2.8e-3, 0.17, 9.81]
+        )
         params = params * rng.uniform(0.5, 1.5, params.size)
         yield q, rng.normal(0.0, 2.0, 4), rng.normal(0.0, 5.0, 4), params

@@ -10,10 +10,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import seed_sympy as S
 
 from pantomime import appendix_a as aa
-
-import seed_sympy as S
 
 N_STATES = 25  # seeded random states per check
 AGREE = 1e-12  # relative: rounding of O(10) terms of size O(1) in double precision
@@ -23,8 +22,21 @@ sin, cos = np.sin, np.cos
 
 
 def params_of(p: np.ndarray) -> aa.SegmentParameters:
-    names = ("M_u", "I_1u", "I_2u", "I_3u", "R_ucm", "l1", "M_f", "I_1f", "I_2f", "I_3f", "R_fcm", "g")
-    return aa.SegmentParameters(**dict(zip(names, map(float, p))))
+    names = (
+        "M_u",
+        "I_1u",
+        "I_2u",
+        "I_3u",
+        "R_ucm",
+        "l1",
+        "M_f",
+        "I_1f",
+        "I_2f",
+        "I_3f",
+        "R_fcm",
+        "g",
+    )
+    return aa.SegmentParameters(**dict(zip(names, map(float, p), strict=True)))
 
 
 def states(seed=1):
@@ -42,7 +54,7 @@ def worst(f, ref, seed=1):
 
 # ------------------------------------------------------------------ frames and text
 def test_A5_elbow_is_along_x_u_not_z_u():
-    """A5's text says l1 is along z_u; its vector (l1, 0, 0) and the humerus (A4, A17) are along x_u."""
+    """A5's text puts l1 along z_u; its vector (l1, 0, 0) and the humerus (A4, A17) lie on x_u."""
     q = np.array([0.4, 1.1, -0.7, 0.0])
     R_iu = aa.rotation_i_u(*q[:3])
     humerus_axis = R_iu[:, 0]  # A4: "the upper arm is directed along the x-axis"; A17: COM on x_u
@@ -50,7 +62,9 @@ def test_A5_elbow_is_along_x_u_not_z_u():
     printed_text = R_iu @ np.array([0.0, 0.0, l1])  # "translation ... along the z_u-axis"
     vector_A5 = R_iu @ np.array([l1, 0.0, 0.0])
     assert np.linalg.norm(np.cross(humerus_axis, vector_A5)) < AGREE
-    assert abs(humerus_axis @ printed_text) < AGREE  # perpendicular: the elbow would be off the bone
+    assert (
+        abs(humerus_axis @ printed_text) < AGREE
+    )  # perpendicular: the elbow would be off the bone
 
 
 def test_theta2_turns_about_z_u_not_x_u():
@@ -73,7 +87,7 @@ def test_long_axis_moment_is_the_small_one():
     assert I1 < 0.02 * I2 and I1 < 0.02 * I3
     from pantomime import load_arm
 
-    p = aa.parameters_from_model(load_arm(shoulder="euler").model, strict=False)
+    p = aa.parameters_from_model(load_arm(shoulder="euler").model, strict=True)
     assert p.I_1u < 0.02 * p.I_2u and p.I_1f < 0.02 * p.I_2f
 
 
@@ -100,8 +114,13 @@ def printed_B1_omega3u_dot(q, qd, qdd):
     _, t1, psi, _ = q
     fd, t1d, pd, _ = qd
     fdd, t1dd, _, _ = qdd
-    return (-fdd * sin(t1) * sin(psi) + t1dd * cos(psi) + fd * t1d * cos(t1) * sin(psi)
-            + fd * pd * sin(t1) * cos(psi) - t1d * pd * sin(psi))
+    return (
+        -fdd * sin(t1) * sin(psi)
+        + t1dd * cos(psi)
+        + fd * t1d * cos(t1) * sin(psi)
+        + fd * pd * sin(t1) * cos(psi)
+        - t1d * pd * sin(psi)
+    )
 
 
 def printed_B1_rest(q, qd, qdd):
@@ -109,8 +128,13 @@ def printed_B1_rest(q, qd, qdd):
     fd, t1d, pd, _ = qd
     fdd, t1dd, pdd, _ = qdd
     w1 = fdd * cos(t1) + pdd - fd * t1d * sin(t1)
-    w2 = (-fdd * sin(t1) * cos(psi) + t1dd * sin(psi) - fd * t1d * cos(t1) * cos(psi)
-          + fd * pd * sin(t1) * sin(psi) + t1d * pd * cos(psi))
+    w2 = (
+        -fdd * sin(t1) * cos(psi)
+        + t1dd * sin(psi)
+        - fd * t1d * cos(t1) * cos(psi)
+        + fd * pd * sin(t1) * sin(psi)
+        + t1d * pd * cos(psi)
+    )
     return np.array([w1, w2])
 
 
@@ -120,25 +144,55 @@ def printed_B2(q, qd, qdd, theta_dd):
     fd, t1d, pd, t2d = qd
     fdd, t1dd, pdd, _ = qdd
     s1, c1, sp_, cp, s2, c2 = sin(t1), cos(t1), sin(psi), cos(psi), sin(t2), cos(t2)
-    w1 = (fdd * (c1 * c2 - s1 * s2 * cp) + t1dd * sp_ * s2 + pdd * c2
-          - fd * t1d * (s1 * c2 + c1 * s2 * cp) + fd * pd * s1 * s2 * sp_
-          - fd * t2d * (c1 * s2 + s1 * c2 * cp) + t1d * pd * cp * s2 + t1d * t2d * sp_ * c2 - pd * t2d * s2)
-    w2 = (fdd * (-c1 * s2 - s1 * c2 * cp) + t1dd * sp_ * c2 - pdd * s2
-          - fd * t1d * (s1 * s2 - c1 * c2 * cp) + fd * pd * s1 * c2 * sp_
-          + fd * t2d * (-c1 * c2 + s1 * s2 * cp) + t1d * pd * cp * c2 - t1d * t2d * sp_ * s2 - pd * t2d * c2)
-    w3 = (fdd * s1 * sp_ + t1dd * cp + theta_dd + fd * t1d * c1 * sp_ + fd * pd * s1 * cp - t1d * pd * sp_)
+    w1 = (
+        fdd * (c1 * c2 - s1 * s2 * cp)
+        + t1dd * sp_ * s2
+        + pdd * c2
+        - fd * t1d * (s1 * c2 + c1 * s2 * cp)
+        + fd * pd * s1 * s2 * sp_
+        - fd * t2d * (c1 * s2 + s1 * c2 * cp)
+        + t1d * pd * cp * s2
+        + t1d * t2d * sp_ * c2
+        - pd * t2d * s2
+    )
+    w2 = (
+        fdd * (-c1 * s2 - s1 * c2 * cp)
+        + t1dd * sp_ * c2
+        - pdd * s2
+        - fd * t1d * (s1 * s2 - c1 * c2 * cp)
+        + fd * pd * s1 * c2 * sp_
+        + fd * t2d * (-c1 * c2 + s1 * s2 * cp)
+        + t1d * pd * cp * c2
+        - t1d * t2d * sp_ * s2
+        - pd * t2d * c2
+    )
+    w3 = (
+        fdd * s1 * sp_
+        + t1dd * cp
+        + theta_dd
+        + fd * t1d * c1 * sp_
+        + fd * pd * s1 * cp
+        - t1d * pd * sp_
+    )
     return np.array([w1, w2, w3])
 
 
 def omega_dot_refs():
-    return (S.compile_expr(S.OMEGA_U.applyfunc(S.time_derivative)),
-            S.compile_expr(S.OMEGA_F.applyfunc(S.time_derivative)))
+    return (
+        S.compile_expr(S.OMEGA_U.applyfunc(S.time_derivative)),
+        S.compile_expr(S.OMEGA_F.applyfunc(S.time_derivative)),
+    )
 
 
 def test_B1_sign_of_phi_ddot_in_omega3u_dot():
     ref_u, _ = omega_dot_refs()
-    assert worst(lambda q, qd, qdd, p: printed_B1_rest(q, qd, qdd), lambda *s: ref_u(*s)[:2]) < AGREE
-    assert worst(lambda q, qd, qdd, p: printed_B1_omega3u_dot(q, qd, qdd), lambda *s: ref_u(*s)[2]) > DISAGREE
+    assert (
+        worst(lambda q, qd, qdd, p: printed_B1_rest(q, qd, qdd), lambda *s: ref_u(*s)[:2]) < AGREE
+    )
+    assert (
+        worst(lambda q, qd, qdd, p: printed_B1_omega3u_dot(q, qd, qdd), lambda *s: ref_u(*s)[2])
+        > DISAGREE
+    )
     ours = lambda q, qd, qdd, p: aa._omega_rates(q, qd, qdd)[0]  # noqa: E731
     assert worst(ours, ref_u) < AGREE
 
@@ -146,12 +200,24 @@ def test_B1_sign_of_phi_ddot_in_omega3u_dot():
 def test_B2_sign_of_phi_dot_theta1_dot_in_omega2f_dot_and_theta2_ddot():
     _, ref_f = omega_dot_refs()
     # omega_1f_dot is right as printed
-    assert worst(lambda q, qd, qdd, p: printed_B2(q, qd, qdd, qdd[3])[0], lambda *s: ref_f(*s)[0]) < AGREE
+    assert (
+        worst(lambda q, qd, qdd, p: printed_B2(q, qd, qdd, qdd[3])[0], lambda *s: ref_f(*s)[0])
+        < AGREE
+    )
     # omega_2f_dot: the phi_dot theta1_dot term has the wrong sign
-    assert worst(lambda q, qd, qdd, p: printed_B2(q, qd, qdd, qdd[3])[1], lambda *s: ref_f(*s)[1]) > DISAGREE
+    assert (
+        worst(lambda q, qd, qdd, p: printed_B2(q, qd, qdd, qdd[3])[1], lambda *s: ref_f(*s)[1])
+        > DISAGREE
+    )
     # omega_3f_dot: the unsubscripted theta-double-dot must be theta2_ddot, not theta1_ddot
-    assert worst(lambda q, qd, qdd, p: printed_B2(q, qd, qdd, qdd[1])[2], lambda *s: ref_f(*s)[2]) > DISAGREE
-    assert worst(lambda q, qd, qdd, p: printed_B2(q, qd, qdd, qdd[3])[2], lambda *s: ref_f(*s)[2]) < AGREE
+    assert (
+        worst(lambda q, qd, qdd, p: printed_B2(q, qd, qdd, qdd[1])[2], lambda *s: ref_f(*s)[2])
+        > DISAGREE
+    )
+    assert (
+        worst(lambda q, qd, qdd, p: printed_B2(q, qd, qdd, qdd[3])[2], lambda *s: ref_f(*s)[2])
+        < AGREE
+    )
     ours = lambda q, qd, qdd, p: aa._omega_rates(q, qd, qdd)[1]  # noqa: E731
     assert worst(ours, ref_f) < AGREE
 
@@ -171,7 +237,9 @@ def test_B3_to_B8_velocity_jacobians_are_right():
 def test_B9_needs_theta1_dot():
     """B9 prints d/dt(d omega_1u / d phi_dot) = -theta_dot sin(theta1): the rate is theta1_dot."""
     ref = S.compile_expr(S.time_derivative(jac(S.OMEGA_U)[0, 0]))
-    assert worst(lambda q, qd, qdd, p: -qd[3] * sin(q[1]), ref) > DISAGREE  # theta_dot read as theta2_dot
+    assert (
+        worst(lambda q, qd, qdd, p: -qd[3] * sin(q[1]), ref) > DISAGREE
+    )  # theta_dot read as theta2_dot
     assert worst(lambda q, qd, qdd, p: -qd[1] * sin(q[1]), ref) < AGREE
     assert worst(lambda q, qd, qdd, p: aa.jacobian_u_rate(q, qd)[0, 0], ref) < AGREE
 
@@ -208,19 +276,31 @@ def printed_A14(q, qd, p, c, half=True):
 def test_A14_A15_kinetic_energy():
     ref = S.compile_expr(S.T_DEF)
     # A7 + A9 + A11-A13 as written are right
-    assert worst(lambda q, qd, qdd, p: aa.kinetic_energy_definition(params_of(p), q, qd), ref) < AGREE
+    assert (
+        worst(lambda q, qd, qdd, p: aa.kinetic_energy_definition(params_of(p), q, qd), ref) < AGREE
+    )
+
     # printed A14 with A15 as printed: wrong for the best constant c (fitted state by state)
     def best_c(q, qd, qdd, p, half):
         wu, wf = aa.omega_u(q, qd), aa.omega_f(q, qd)
         rest = printed_A14(q, qd, p, 0.0, half)
         return (ref(q, qd, qdd, p) - rest) / (wu[1] * wf[1] + wu[2] * wf[2])
 
-    cs = np.array([best_c(*s, half=True) for s in states()]) / np.array([s[3][6] * s[3][5] * s[3][10] for s in states()])
+    cs = np.array([best_c(*s, half=True) for s in states()]) / np.array(
+        [s[3][6] * s[3][5] * s[3][10] for s in states()]
+    )
     assert np.ptp(cs) > DISAGREE  # no single c = k M_f l1 R_fcm makes printed A14/A15 right
-    cs = np.array([best_c(*s, half=False) for s in states()]) / np.array([s[3][6] * s[3][5] * s[3][10] for s in states()])
-    assert np.ptp(cs) > DISAGREE  # even with A15's halves removed: the omega_3 product needs cos(theta2)
+    cs = np.array([best_c(*s, half=False) for s in states()]) / np.array(
+        [s[3][6] * s[3][5] * s[3][10] for s in states()]
+    )
+    assert (
+        np.ptp(cs) > DISAGREE
+    )  # even with A15's halves removed: the omega_3 product needs cos(theta2)
     # printed with halves removed and c = M_f l1 R_fcm: still wrong (the cos(theta2))
-    assert worst(lambda q, qd, qdd, p: printed_A14(q, qd, p, p[6] * p[5] * p[10], half=False), ref) > DISAGREE
+    assert (
+        worst(lambda q, qd, qdd, p: printed_A14(q, qd, p, p[6] * p[5] * p[10], half=False), ref)
+        > DISAGREE
+    )
     # corrected
     assert worst(lambda q, qd, qdd, p: aa.kinetic_energy(params_of(p), q, qd), ref) < AGREE
 
@@ -235,10 +315,17 @@ def test_A18_to_A22_and_B18_are_right():
 
     def printed_A21(q, qd, qdd, p):
         phi, t1, psi, t2 = q
-        return p[5] * np.array([sin(t1) * sin(phi), -sin(t1) * cos(phi), cos(t1)]) + p[10] * np.array([
-            cos(phi) * sin(psi) * sin(t2) + sin(phi) * (cos(psi) * cos(t1) * sin(t2) + sin(t1) * cos(t2)),
-            sin(phi) * sin(psi) * sin(t2) - cos(phi) * (cos(psi) * cos(t1) * sin(t2) + sin(t1) * cos(t2)),
-            -cos(psi) * sin(t1) * sin(t2) + cos(t1) * cos(t2)])
+        return p[5] * np.array([sin(t1) * sin(phi), -sin(t1) * cos(phi), cos(t1)]) + p[
+            10
+        ] * np.array(
+            [
+                cos(phi) * sin(psi) * sin(t2)
+                + sin(phi) * (cos(psi) * cos(t1) * sin(t2) + sin(t1) * cos(t2)),
+                sin(phi) * sin(psi) * sin(t2)
+                - cos(phi) * (cos(psi) * cos(t1) * sin(t2) + sin(t1) * cos(t2)),
+                -cos(psi) * sin(t1) * sin(t2) + cos(t1) * cos(t2),
+            ]
+        )
 
     def printed_A20(q, qd, qdd, p):  # in u, then the inverse rotations of A18
         l1, R, t2 = p[5], p[10], q[3]
@@ -264,13 +351,24 @@ def printed_B18(q, p):
 def printed_B19(q, p):
     phi, t1, psi, t2 = q
     b, l1, R = p[6] * p[11], p[5], p[10]
-    sf, cf, s1, c1, sp_, cp, s2, c2 = sin(phi), cos(phi), sin(t1), cos(t1), sin(psi), cos(psi), sin(t2), cos(t2)
-    return b * np.array([
-        l1 * s1 * cf + R * (-sf * s2 * sp_ + cf * (c1 * s2 * cp + s1 * c2)),
-        l1 * c1 * sf + R * sf * (-s1 * s2 * cp + c1 * c2),
-        R * (cf * s2 * cp - sf * c1 * s2 * sp_),
-        R * (cf * c2 * cp + sf * (c1 * c2 * cp - s1 * s2)),
-    ])
+    sf, cf, s1, c1, sp_, cp, s2, c2 = (
+        sin(phi),
+        cos(phi),
+        sin(t1),
+        cos(t1),
+        sin(psi),
+        cos(psi),
+        sin(t2),
+        cos(t2),
+    )
+    return b * np.array(
+        [
+            l1 * s1 * cf + R * (-sf * s2 * sp_ + cf * (c1 * s2 * cp + s1 * c2)),
+            l1 * c1 * sf + R * sf * (-s1 * s2 * cp + c1 * c2),
+            R * (cf * s2 * cp - sf * c1 * s2 * sp_),
+            R * (cf * c2 * cp + sf * (c1 * c2 * cp - s1 * s2)),
+        ]
+    )
 
 
 def test_B19_theta2_derivative_needs_sin_psi():
@@ -294,11 +392,22 @@ def printed_A25_minus_A26(q, qd, qdd, p):
     If = np.array([p[7], p[8] + M_f * R**2 / 2, p[9] + M_f * R**2 / 2])
     wu, wf = aa.omega_u(q, qd), aa.omega_f(q, qd)
     wu_dot, wf_dot = aa._omega_rates(q, qd, qdd)
-    Ju, Jf, Jud, Jfd = aa.jacobian_u(q), aa.jacobian_f(q), aa.jacobian_u_rate(q, qd), aa.jacobian_f_rate(q, qd)
+    Ju, Jf, Jud, Jfd = (
+        aa.jacobian_u(q),
+        aa.jacobian_f(q),
+        aa.jacobian_u_rate(q, qd),
+        aa.jacobian_f_rate(q, qd),
+    )
     Pu, Pf = aa.omega_u_partials(q, qd), aa.omega_f_partials(q, qd)
     k = np.array([0.0, 1.0, 1.0])  # sum over i = 2, 3
-    lhs = ((Iu * wu_dot) @ Ju + (Iu * wu) @ Jud + (If * wf_dot) @ Jf + (If * wf) @ Jfd
-           + c * ((k * wu_dot) @ Jf + (k * wu) @ Jfd) + c * ((k * wf_dot) @ Ju + (k * wf) @ Jud))
+    lhs = (
+        (Iu * wu_dot) @ Ju
+        + (Iu * wu) @ Jud
+        + (If * wf_dot) @ Jf
+        + (If * wf) @ Jfd
+        + c * ((k * wu_dot) @ Jf + (k * wu) @ Jfd)
+        + c * ((k * wf_dot) @ Ju + (k * wf) @ Jud)
+    )
     rhs = (Iu * wu) @ Pu + (If * wf) @ Pf + c * ((k * wu) @ Pf + (k * wf) @ Pu)
     prm = params_of(p)
     return lhs - rhs + aa.gravity_torques(prm, q)
@@ -310,7 +419,11 @@ def test_A25_A26_lagrange_equations():
 
     def ours(q, qd, qdd, p):
         prm = params_of(p)
-        return aa.lagrange_lhs(prm, q, qd, qdd) - aa.kinetic_partials(prm, q, qd) + aa.gravity_torques(prm, q)
+        return (
+            aa.lagrange_lhs(prm, q, qd, qdd)
+            - aa.kinetic_partials(prm, q, qd)
+            + aa.gravity_torques(prm, q)
+        )
 
     assert worst(ours, ref) < AGREE
 

@@ -14,8 +14,14 @@ THETA1_MARGIN = 0.2  # [rad] states stay this far from the Euler singularities t
 
 
 def random_state(rng):
-    q = np.array([rng.uniform(-np.pi, np.pi), rng.uniform(THETA1_MARGIN, np.pi - THETA1_MARGIN),
-                  rng.uniform(-np.pi, np.pi), rng.uniform(0.0, 2.53)])
+    q = np.array(
+        [
+            rng.uniform(-np.pi, np.pi),
+            rng.uniform(THETA1_MARGIN, np.pi - THETA1_MARGIN),
+            rng.uniform(-np.pi, np.pi),
+            rng.uniform(0.0, 2.53),
+        ]
+    )
     return q, rng.normal(0.0, 3.0, 4), rng.normal(0.0, 0.5, 4)
 
 
@@ -69,7 +75,9 @@ def test_hand_and_muscle_lengths_match_the_core(seed_arm):
     rng = np.random.default_rng(5)
     for _ in range(50):
         q, _, _ = random_state(rng)
-        np.testing.assert_allclose(aa.hand_position(p, q), seed_arm.hand_position(q), atol=1e-15 * 10)
+        np.testing.assert_allclose(
+            aa.hand_position(p, q), seed_arm.hand_position(q), atol=1e-15 * 10
+        )
         pin.forwardKinematics(model, data, q, np.zeros(4))
         state, _, _ = seed_arm.muscles.state(data, np.zeros(12), np.zeros(12))
         np.testing.assert_allclose(paths.lengths(p, q), state.length, atol=1e-15 * 10)

@@ -22,15 +22,19 @@ TORQUE_AGREE = 1e-9  # relative: the 5-point difference of the path length is go
 @pytest.mark.parametrize("gravity", [9.81, 0.0])
 def test_prediction_matches_appendix_a(seed_arm, gravity):
     instructions = wiggle_set(seed_arm, gravity, DURATION)
-    core = simulate(seed_arm, instructions, gravity, tol=TOLERANCE, q0=start_pose(seed_arm, gravity))
+    core = simulate(
+        seed_arm, instructions, gravity, tol=TOLERANCE, q0=start_pose(seed_arm, gravity)
+    )
     assert np.all(core.stop_penetration == 0.0), "a stop was touched: Appendix A has no stops"
     assert np.all(core.stretch > 0.0), "a muscle went slack"
     hand, min_stretch = appendix_a_hand_path(seed_arm, instructions, gravity, core.t, TOLERANCE)
     assert min_stretch > 0.0
     moved = np.max(np.linalg.norm(core.hand - core.hand[0], axis=1))
     difference = np.max(np.linalg.norm(hand - core.hand, axis=1))
-    print(f"\n{gravity} m/s^2: hand moved up to {1e3 * moved:.1f} mm; Appendix A vs Pinocchio "
-          f"max hand difference over {DURATION} s: {difference:.2e} m")
+    print(
+        f"\n{gravity} m/s^2: hand moved up to {1e3 * moved:.1f} mm; Appendix A vs Pinocchio "
+        f"max hand difference over {DURATION} s: {difference:.2e} m"
+    )
     assert moved > 0.01  # [m] a real motion, not a hold
     assert difference <= HAND_BOUND
 
@@ -56,10 +60,14 @@ def test_muscle_torques_of_equation_2_match_the_core(seed_arm):
         assert np.all(state.stretch > 0)
         core_tau = -seed_arm.muscles.length_jacobian(data).T @ state.tension
         ours = paths.torques(p, q, lam)
-        np.testing.assert_allclose(ours, core_tau, rtol=0, atol=TORQUE_AGREE * np.abs(core_tau).max())
+        np.testing.assert_allclose(
+            ours, core_tau, rtol=0, atol=TORQUE_AGREE * np.abs(core_tau).max()
+        )
         _, ydot = dyn.derivative(0.5, q, dyn.initial_y(v, lam))
         expected = aa.accelerations(p, q, v, ours)
-        np.testing.assert_allclose(ydot[:4], expected, rtol=0, atol=TORQUE_AGREE * np.abs(expected).max() * 10)
+        np.testing.assert_allclose(
+            ydot[:4], expected, rtol=0, atol=TORQUE_AGREE * np.abs(expected).max() * 10
+        )
 
 
 def idealised(arm):
@@ -68,8 +76,12 @@ def idealised(arm):
     upper = arm.model.frames[arm.upper_arm_frame]
     psi_joint, elbow = upper.parentJoint, arm.elbow_joint
     Iu = np.diag([p.I_1u, p.I_2u - p.M_u * p.R_ucm**2, p.I_3u - p.M_u * p.R_ucm**2])
-    arm.model.inertias[psi_joint] = upper.placement.act(pin.Inertia(p.M_u, np.array([p.R_ucm, 0, 0]), Iu))
-    arm.model.inertias[elbow] = pin.Inertia(p.M_f, np.array([p.R_fcm, 0, 0]), np.diag([p.I_1f, p.I_2f, p.I_3f]))
+    arm.model.inertias[psi_joint] = upper.placement.act(
+        pin.Inertia(p.M_u, np.array([p.R_ucm, 0, 0]), Iu)
+    )
+    arm.model.inertias[elbow] = pin.Inertia(
+        p.M_f, np.array([p.R_fcm, 0, 0]), np.diag([p.I_1f, p.I_2f, p.I_3f])
+    )
     return arm
 
 
@@ -88,6 +100,8 @@ def test_bundled_arm_departure_from_the_seed_idealisation():
     b = simulate(ideal, instructions, 9.81, q0=q0, tol=1e-8)
     departure = np.max(np.linalg.norm(a.hand - b.hand, axis=1))
     moved = np.max(np.linalg.norm(a.hand - a.hand[0], axis=1))
-    print(f"\nbundled arm vs its seed idealisation over {DEPARTURE_DURATION} s: max hand difference "
-          f"{1e3 * departure:.3f} mm (hand moved up to {1e3 * moved:.1f} mm)")
+    print(
+        f"\nbundled arm vs its seed idealisation over {DEPARTURE_DURATION} s: max hand difference "
+        f"{1e3 * departure:.3f} mm (hand moved up to {1e3 * moved:.1f} mm)"
+    )
     assert 0.0 < departure < DEPARTURE_BOUND
