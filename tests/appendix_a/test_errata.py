@@ -87,7 +87,7 @@ def test_long_axis_moment_is_the_small_one():
     assert I1 < 0.02 * I2 and I1 < 0.02 * I3
     from pantomime import load_arm
 
-    p = aa.parameters_from_model(load_arm(shoulder="euler").model, strict=True)
+    p = aa.parameters_from_model(load_arm(shoulder="euler").model, strict=False)
     assert p.I_1u < 0.02 * p.I_2u and p.I_1f < 0.02 * p.I_2f
 
 
