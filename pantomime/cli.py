@@ -16,6 +16,9 @@ from .errors import PantomimeError
 #: Modules that contribute subcommands, in the order ``--help`` lists them.
 COMMAND_MODULES = (
     "pantomime.commands",
+    "pantomime.mjcf",
+    "pantomime.calibrate.cli",
+    "pantomime.driver.cli",
 )
 
 
