@@ -1,0 +1,386 @@
+"""PANTOMIME performance benchmarks (issue 8): ``python benchmarks/run.py``.
+
+Prints one table, the issue's target beside every figure. Sections:
+
+1. cost of one evaluation of the equations of motion (muscles + stops + ABA), of the
+   compiled force pass alone, of the muscle layer alone (``MuscleLayer.evaluate``), of
+   ``pin.aba`` alone, and of the numpy reference path (the baseline, same process);
+2. the bundled 20 s set (``benchmarks/sets/flight20.csv``) in 1 g and 0 g at the default
+   tolerance: wall time, evaluations, hand error against a converged reference (the
+   tolerance tightened until the hand path stops changing), and the reference path's
+   wall time on the same prediction;
+3. MuJoCo (RK4) on the exported MJCF at the step that reaches the same hand error
+   (each engine against its own converged solution), timed in this process;
+4. scaling with duration (5, 20, 80 s) and muscle count (12, 24, 48: every path
+   duplicated, stiffness, damping and servo mass shared out so the motion is the same),
+   and an ensemble of 64 predictions across the cores.
+
+Options: ``--quick`` (fewer repeats, no ensemble), ``--no-mujoco``, ``--no-ensemble``.
+Timings are the best of several repeats (the machine is shared); ``os.getloadavg`` is
+printed so a loaded run can be recognised.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import math
+import os
+import re
+import sys
+import tempfile
+import time
+from concurrent.futures import ProcessPoolExecutor
+from functools import partial
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE.parent))
+
+from pantomime import InstructionSet, load_arm  # noqa: E402
+from pantomime import simulate as simulate_module  # noqa: E402
+from pantomime.arm import bundled_model_dir  # noqa: E402
+from pantomime.dynamics import ArmDynamics  # noqa: E402
+from pantomime.simulate import DEFAULT_TOLERANCE, simulate  # noqa: E402
+
+SET20 = HERE / "sets" / "flight20.csv"
+SET80 = HERE / "sets" / "flight80.csv"
+GRAVITIES = {"1 g": 9.81, "0 g": 0.0}
+CONVERGED = 1e-8  # [m] the reference is converged when tightening changes the hand path less
+TIGHT_TOLERANCES = (1e-9, 1e-10, 1e-11, 1e-12)
+
+# issue 8 targets
+EOM_TARGET_US = 30.0
+WALL_TARGET_S = 0.3
+HAND_TARGET_M = 1e-4
+MUJOCO_RATIO_TARGET = 1.0
+
+
+# ---------------------------------------------------------------------- helpers
+def best_time(fn, number: int, repeat: int) -> float:
+    """Best wall time of ``number`` calls [s per call] over ``repeat`` runs."""
+    fn()
+    best = math.inf
+    for _ in range(repeat):
+        start = time.perf_counter()
+        for _ in range(number):
+            fn()
+        best = min(best, time.perf_counter() - start)
+    return best / number
+
+
+def hand_error(hand: np.ndarray, reference: np.ndarray) -> float:
+    """Largest distance [m] between two sampled hand paths."""
+    return float(np.max(np.linalg.norm(hand - reference, axis=1)))
+
+
+@contextlib.contextmanager
+def reference_path():
+    """simulate() with ``ArmDynamics(reference=True)``: the plain numpy baseline."""
+    original = simulate_module.ArmDynamics
+    simulate_module.ArmDynamics = partial(ArmDynamics, reference=True)
+    try:
+        yield
+    finally:
+        simulate_module.ArmDynamics = original
+
+
+def timed_simulate(arm, instructions, gravity, repeat: int, **kwargs):
+    """(trajectory, best wall time [s]) of simulate()."""
+    best, traj = math.inf, None
+    for _ in range(repeat):
+        start = time.perf_counter()
+        traj = simulate(arm, instructions, gravity, **kwargs)
+        best = min(best, time.perf_counter() - start)
+    return traj, best
+
+
+def converged(arm, instructions, gravity, **kwargs):
+    """Hand path at the first tolerance of TIGHT_TOLERANCES that changes it < CONVERGED."""
+    previous = None
+    for tol in TIGHT_TOLERANCES:
+        hand = simulate(arm, instructions, gravity, tol=tol, **kwargs).hand
+        if previous is not None:
+            change = hand_error(hand, previous)
+            if change < CONVERGED:
+                return hand, tol, change
+        previous = hand
+    return hand, tol, change
+
+
+# ---------------------------------------------------------------------- 1. micro
+def micro(arm, instructions, repeat):
+    dynamics = ArmDynamics(arm, instructions, 9.81)
+    reference = ArmDynamics(arm, instructions, 9.81, reference=True)
+    traj = simulate(arm, instructions, 9.81, duration=3.0)
+    q = traj.q[-1]  # mid-reach, cords taut and moving
+    y = dynamics.initial_y(traj.v[-1], traj.lam[-1])
+    t, seg = 3.0, 3.01
+    data = dynamics.data
+    number = 2000
+    eom = best_time(lambda: dynamics.derivative(t, q, y, seg), number, repeat)
+    ydot = np.empty(dynamics.y_size)
+    kernel = best_time(lambda: dynamics._kernel(t, q, y, seg, ydot), number, repeat)
+    pin.forwardKinematics(arm.model, data, q, y[: arm.nv])
+    lam, rate = instructions.reorder(arm.muscle_names).value_and_rate(t, seg)
+    layer = best_time(lambda: arm.muscles.evaluate(data, lam, rate), number, repeat)
+    tau = np.zeros(arm.nv)
+    aba = best_time(lambda: pin.aba(arm.model, data, q, y[: arm.nv], tau), number, repeat)
+    baseline = best_time(lambda: reference.derivative(t, q, y, seg), number // 10, repeat)
+    return {"eom": eom, "kernel": kernel, "layer": layer, "aba": aba, "baseline": baseline}
+
+
+# ---------------------------------------------------------------------- 3. MuJoCo
+def mujoco_prediction(arm, instructions, gravity, duration, sample_rate=100.0):
+    """A function ``run(h) -> (hand at the samples, wall [s])`` for MuJoCo RK4 at step h."""
+    import mujoco
+    from mujoco import rollout
+
+    from pantomime import mjcf
+
+    ins = instructions.reorder(arm.muscle_names)
+    q0 = arm.rest_q()
+    x, y, z, w = q0[:4]  # Pinocchio (x, y, z, w) -> MuJoCo (w, x, y, z)
+
+    def run(h):
+        start = time.perf_counter()
+        model = mujoco.MjModel.from_xml_string(mjcf.to_mjcf(arm, gravity, h))
+        data = mujoco.MjData(model)
+        data.qpos[:] = [w, x, y, z, q0[4]]
+        mujoco.mj_forward(model, data)
+        spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+        state0 = np.empty(mujoco.mj_stateSize(model, spec))
+        mujoco.mj_getState(model, data, state0, spec)
+        n = int(round(duration / h))
+        # the control held over a step is the command at its midpoint (the RK4 average of
+        # a linearly interpolated command), vectorised over all steps
+        mid = (np.arange(n) + 0.5) * h + ins.t[0]
+        i = np.clip(np.searchsorted(ins.t, mid, side="right") - 1, 0, ins.t.size - 2)
+        slope = (ins.values[i + 1] - ins.values[i]) / (ins.t[i + 1] - ins.t[i])[:, None]
+        inside = (mid >= ins.t[0]) & (mid <= ins.t[-1])
+        lam = np.where(inside[:, None], ins.values[i] + slope * (mid - ins.t[i])[:, None], ins.values[-1])
+        rate = np.where(inside[:, None], slope, 0.0)
+        control = mjcf.control(arm, lam, rate)
+        states, _ = rollout.rollout(model, data, state0, control[None], nstep=n)
+        wall = time.perf_counter() - start
+        # states[k] is after step k + 1; (time, qpos (w, x, y, z, theta2), qvel, ...)
+        every = int(round(1.0 / (sample_rate * h)))
+        qpos = states[0, every - 1 :: every, 1:6]
+        hand = [_hand(arm, q0)] + [_hand(arm, np.r_[qp[1:4], qp[0], qp[4]]) for qp in qpos]
+        return np.array(hand), wall
+
+    return run
+
+
+def _hand(arm, q):
+    pin.framesForwardKinematics(arm.model, arm.data, q)
+    return arm.data.oMf[arm.hand_frame].translation.copy()
+
+
+def mujoco_at_equal_error(arm, instructions, gravity, duration, target_error, repeat):
+    """MuJoCo's step, wall time and hand error where its own error matches ``target_error``."""
+    run = mujoco_prediction(arm, instructions, gravity, duration)
+    reference, _ = run(2.5e-5)
+    check, _ = run(5e-5)
+    ref_change = hand_error(check, reference)
+    # RK4: error ~ C h^4; fit C on a coarse step, then take the step for target_error, a
+    # divisor of the 10 ms sample interval, and confirm by measurement
+    steps = [0.01 / k for k in (1, 2, 4, 8, 16, 32, 64)]
+    errors = {}
+    for h in steps:
+        hand, _ = run(h)
+        e = hand_error(hand, reference) if np.all(np.isfinite(hand)) else math.inf
+        errors[h] = e
+    chosen = max((h for h in steps if errors[h] <= target_error), default=steps[-1])
+    walls = []
+    for _ in range(repeat):
+        hand, wall = run(chosen)
+        walls.append(wall)
+    return {"h": chosen, "wall": min(walls), "error": errors[chosen], "ref_change": ref_change,
+            "sweep": errors, "reference_hand": reference}
+
+
+# ---------------------------------------------------------------------- 4. scaling
+def duplicated_model(times: int, out_dir: Path):
+    """Muscle file with every muscle ``times`` times: k, c and servo mass divided by ``times``."""
+    source = bundled_model_dir()
+    text = (source / "muscles.toml").read_text(encoding="utf-8")
+    head, *blocks = re.split(r"(?m)^\[\[muscle\]\]\s*$", text)
+    copies = []
+    for block in blocks:
+        block = re.sub(r"(k = )([0-9.]+)", lambda m: f"{m.group(1)}{float(m.group(2)) / times!r}", block)
+        block = re.sub(r"(damping = )([0-9.]+)", lambda m: f"{m.group(1)}{float(m.group(2)) / times!r}", block)
+        if "mass" in block.split("servo = ", 1)[-1].split("\n", 1)[0]:
+            raise RuntimeError("per-muscle servo masses: extend duplicated_model")
+        block = block.replace("servo = { ", f"servo = {{ mass = {0.062 / times!r}, ", 1)
+        for k in range(times):
+            name = re.search(r'name = "([^"]+)"', block).group(1)
+            copies.append(block.replace(f'name = "{name}"', f'name = "{name}{"" if k == 0 else f"_{k}"}"', 1))
+    default_mass = re.search(r"(?m)^mass = ([0-9.]+)", head)
+    if default_mass is None or abs(float(default_mass.group(1)) - 0.062) > 1e-12:
+        raise RuntimeError("the default servo mass changed: update duplicated_model")
+    path = out_dir / f"muscles_x{times}.toml"
+    path.write_text(head + "".join(f"[[muscle]]\n{b}" for b in copies), encoding="utf-8")
+    (out_dir / "pantomime_arm.urdf").write_text((source / "pantomime_arm.urdf").read_text())
+    return load_arm(out_dir / "pantomime_arm.urdf", path)
+
+
+def widened(instructions: InstructionSet, arm) -> InstructionSet:
+    """The set's columns repeated for the duplicated muscles (copy k of M is named M_k)."""
+    names = arm.muscle_names
+    base = [n.rsplit("_", 1)[0] if n not in instructions.names else n for n in names]
+    index = [instructions.names.index(b) for b in base]
+    return InstructionSet(instructions.t, names, instructions.values[:, index])
+
+
+def _ensemble_member(seed: int):
+    arm = load_arm()
+    instructions = InstructionSet.from_csv(SET20)
+    rng = np.random.default_rng(seed)
+    q0 = arm.q_from_euler(arm.rest_euler + rng.normal(0.0, 0.02, 4))  # a perturbed start
+    start = time.perf_counter()
+    traj = simulate(arm, instructions, 9.81, q0=q0)
+    return time.perf_counter() - start, traj.hand[-1]
+
+
+def ensemble(n: int, workers: int):
+    with ProcessPoolExecutor(max_workers=workers) as pool:
+        list(pool.map(_ensemble_member, range(workers)))  # warm the workers (numba cache, imports)
+        start = time.perf_counter()
+        results = list(pool.map(_ensemble_member, range(n)))
+        wall = time.perf_counter() - start
+    return wall, float(np.mean([r[0] for r in results]))
+
+
+# ---------------------------------------------------------------------- table
+class Table:
+    def __init__(self):
+        self.rows = []
+
+    def add(self, what, value, target="", met=None):
+        mark = "" if met is None else ("yes" if met else "NO")
+        self.rows.append((what, value, target, mark))
+
+    def section(self, title):
+        self.rows.append((f"-- {title}", "", "", ""))
+
+    def print(self):
+        widths = [max(len(r[k]) for r in self.rows + [("quantity", "measured", "target", "met")]) for k in range(4)]
+        line = "  ".join(f"{{:<{w}}}" for w in widths)
+        print(line.format("quantity", "measured", "target", "met"))
+        print(line.format(*("-" * w for w in widths)))
+        for row in self.rows:
+            print(line.format(*row))
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="fewer repeats, no ensemble")
+    parser.add_argument("--no-mujoco", action="store_true", help="skip the MuJoCo comparison")
+    parser.add_argument("--no-ensemble", action="store_true", help="skip the 64-prediction ensemble")
+    args = parser.parse_args(argv)
+    repeat = 3 if args.quick else 7
+    arm = load_arm()
+    set20 = InstructionSet.from_csv(SET20)
+    table = Table()
+    print(f"machine: {os.cpu_count()} cores, load average {os.getloadavg()[0]:.2f} at start; "
+          f"default tolerance {DEFAULT_TOLERANCE:g}", flush=True)
+
+    # 1. one evaluation
+    m = micro(arm, set20, repeat)
+    table.section("1. one evaluation (bundled arm, 12 muscles, mid-reach state)")
+    table.add("equations of motion (ArmDynamics.derivative)", f"{1e6 * m['eom']:.1f} us",
+              f"<= {EOM_TARGET_US:g} us", 1e6 * m["eom"] <= EOM_TARGET_US)
+    table.add("  compiled force pass (muscles, stops, tau)", f"{1e6 * m['kernel']:.1f} us")
+    table.add("  muscle layer alone (MuscleLayer.evaluate)", f"{1e6 * m['layer']:.1f} us")
+    table.add("  pin.aba alone", f"{1e6 * m['aba']:.1f} us")
+    table.add("  baseline: numpy reference path, same process", f"{1e6 * m['baseline']:.1f} us",
+              f"speed-up x{m['baseline'] / m['eom']:.1f}")
+    print("section 1 done", flush=True)
+
+    # 2. the 20 s prediction
+    ours = {}
+    for label, g in GRAVITIES.items():
+        ref_hand, ref_tol, ref_change = converged(arm, set20, g)
+        traj, wall = timed_simulate(arm, set20, g, repeat)
+        error = hand_error(traj.hand, ref_hand)
+        ours[label] = {"wall": wall, "error": error, "ref_hand": ref_hand}
+        table.section(f"2. 20 s set flight20.csv, {label}, default tolerance {DEFAULT_TOLERANCE:g}")
+        table.add("wall time", f"{wall:.3f} s", f"<= {WALL_TARGET_S:g} s", wall <= WALL_TARGET_S)
+        table.add("evaluations", f"{traj.metadata['evaluations']} ({traj.metadata['steps']})")
+        table.add("hand error vs converged reference", f"{error:.2e} m", f"<= {HAND_TARGET_M:g} m",
+                  error <= HAND_TARGET_M)
+        table.add("  reference: tolerance, last change", f"{ref_tol:g}, {ref_change:.1e} m", f"< {CONVERGED:g} m",
+                  ref_change < CONVERGED)
+        table.add("  faster than real time", f"x{20.0 / wall:.0f}", "x70")
+        with reference_path():
+            _, base_wall = timed_simulate(arm, set20, g, 1)
+        table.add("  baseline: numpy reference path, same process", f"{base_wall:.3f} s",
+                  f"speed-up x{base_wall / wall:.1f}")
+        print(f"section 2 ({label}) done", flush=True)
+
+    # 3. MuJoCo at equal hand error
+    if not args.no_mujoco:
+        try:
+            import mujoco  # noqa: F401
+
+            from pantomime import mjcf  # noqa: F401
+        except ImportError as e:
+            table.section(f"3. MuJoCo: skipped ({e}); pip install pantomime[mujoco]")
+        else:
+            for label, g in GRAVITIES.items():
+                mj = mujoco_at_equal_error(arm, set20, g, 20.0, ours[label]["error"], repeat)
+                ratio = ours[label]["wall"] / mj["wall"]
+                table.section(f"3. MuJoCo RK4 on the exported MJCF, {label}, same hand error")
+                table.add("MuJoCo step for our hand error", f"{1e3 * mj['h']:.3g} ms (error {mj['error']:.1e} m)")
+                table.add("MuJoCo wall time", f"{mj['wall']:.3f} s")
+                table.add("ratio ours / MuJoCo", f"{ratio:.2f}", f"<= {MUJOCO_RATIO_TARGET:g}",
+                          ratio <= MUJOCO_RATIO_TARGET)
+                sweep = ", ".join(f"{1e3 * h:.3g} ms {e:.0e}" for h, e in mj["sweep"].items())
+                table.add("  MuJoCo hand error by step", sweep)
+                table.add("  MuJoCo reference (25 us) vs 50 us", f"{mj['ref_change']:.1e} m")
+                gap = hand_error(mj["reference_hand"], ours[label]["ref_hand"])
+                table.add("  model gap: converged MuJoCo vs converged ours", f"{gap:.1e} m",
+                          "(stops not exported; slack-cord damping differs)")
+                print(f"section 3 ({label}) done", flush=True)
+
+    # 4. scaling
+    table.section("4. scaling (1 g, default tolerance; cost per simulated second, ratio to the first)")
+    set80 = InstructionSet.from_csv(SET80)
+    first = None
+    for duration, ins in ((5.0, set20), (20.0, set20), (80.0, set80)):
+        traj, wall = timed_simulate(arm, ins, 9.81, max(1, repeat // 2), duration=duration)
+        per_second = wall / duration
+        first = first or per_second
+        table.add(f"duration {duration:g} s", f"{wall:.3f} s, {traj.metadata['evaluations']} evaluations",
+                  f"linear: x{per_second / first:.2f} per s")
+    first = None
+    base_hand = None
+    with tempfile.TemporaryDirectory() as tmp:
+        for times in (1, 2, 4):
+            a = arm if times == 1 else duplicated_model(times, Path(tmp))
+            ins = set20 if times == 1 else widened(set20, a)
+            d = ArmDynamics(a, ins, 9.81)
+            q, y = a.rest_q(), d.initial_y(np.zeros(a.nv), ins(0.0))
+            per_eval = best_time(lambda d=d, q=q, y=y: d.derivative(1.0, q, y, 1.01), 2000, repeat)
+            traj, wall = timed_simulate(a, ins, 9.81, max(1, repeat // 2))
+            base_hand = traj.hand if base_hand is None else base_hand
+            first = first or per_eval
+            table.add(f"{12 * times} muscles: one evaluation, 20 s prediction",
+                      f"{1e6 * per_eval:.1f} us, {wall:.3f} s (hand vs 12: {hand_error(traj.hand, base_hand):.0e} m)",
+                      f"x{per_eval / first:.2f} per evaluation")
+    if not (args.quick or args.no_ensemble):
+        workers = os.cpu_count() or 1
+        wall, mean_single = ensemble(64, workers)
+        table.add(f"ensemble of 64 x 20 s on {workers} processes", f"{wall:.2f} s ({wall / 64:.3f} s each)",
+                  f"parallel efficiency {64 * mean_single / (workers * wall):.0%}")
+    print(f"load average {os.getloadavg()[0]:.2f} at the end\n", flush=True)
+    table.print()
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
