@@ -10,9 +10,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-import seed_sympy as S
 
 from pantomime import appendix_a as aa
+from tests.appendix_a import seed_sympy as S
 
 N_STATES = 25  # seeded random states per check
 AGREE = 1e-12  # relative: rounding of O(10) terms of size O(1) in double precision

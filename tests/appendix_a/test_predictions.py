@@ -6,11 +6,11 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 import pytest
-from predictions import appendix_a_hand_path, start_pose, wiggle_set
 
 from pantomime import appendix_a as aa
 from pantomime import load_arm
 from pantomime.simulate import simulate
+from tests.appendix_a.predictions import appendix_a_hand_path, start_pose, wiggle_set
 
 DURATION = 5.0  # [s] the prediction span
 TOLERANCE = 1e-8  # integrator tolerance on both sides; measured error ~1e-9 m, far below the bound

@@ -2,20 +2,15 @@
 
 from __future__ import annotations
 
-import sys
-from pathlib import Path
-
 import numpy as np
 import pinocchio as pin
 import pytest
 
 mujoco = pytest.importorskip("mujoco", reason="install the extra: pip install pantomime[mujoco]")
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "appendix_a"))
-from predictions import start_pose, wiggle_set  # noqa: E402
-
 from pantomime import load_arm, mjcf  # noqa: E402
 from pantomime.simulate import simulate  # noqa: E402
+from tests.appendix_a.predictions import start_pose, wiggle_set  # noqa: E402
 
 DURATION = 2.0  # [s] the cross-engine span
 TIMESTEP = 5e-4  # [s] MuJoCo RK4 step: measured hand error ~5e-8 m at 1e-3 s, 2e-9 m at 1e-4 s
@@ -72,7 +67,9 @@ def test_actuator_reproduces_the_tension_law(arm):
     rng = np.random.default_rng(8)
     v = rng.normal(0, 1, 4)
     d.qvel[:] = v
-    lam, rate = np.full(12, 2.5), rng.normal(0, 1, 12)
+    from pantomime import holding_angles
+
+    lam, rate = holding_angles(arm, q, 9.81).lam + 0.2, rng.normal(0, 1, 12)  # every cord taut
     d.ctrl[:] = mjcf.control(arm, lam, rate)
     mujoco.mj_forward(m, d)
     pin.forwardKinematics(arm.model, arm.data, q, v)
