@@ -26,6 +26,7 @@ COLOURS = ("tab:red", "tab:green", "tab:blue")
 
 
 def draw(ax, arm, euler, view):
+    """Draw the arm at seed angles ``euler`` [rad] in one 2-D view."""
     h, v, labels = VIEWS[view]
     q = arm.q_from_euler(np.asarray(euler, dtype=float))
     pin.forwardKinematics(arm.model, arm.data, q)
@@ -63,6 +64,7 @@ def draw(ax, arm, euler, view):
 
 
 def main():
+    """Write docs/frames.png."""
     arm = load_arm()
     poses = (
         (arm.rest_euler, "rest: phi -90, theta1 90, psi 180, theta2 17 deg"),

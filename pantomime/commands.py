@@ -40,15 +40,17 @@ class Progress:
         self.shown = 0.0
 
     def __call__(self, t: float, t_end: float) -> None:
-        """Show simulated time ``t`` of ``t_end`` [s], at most four times a second."""
+        """Show simulated time ``t`` of ``t_end`` [s]: a live line on a terminal, else every 5 s."""
         now = time.monotonic()
-        if now - self.started > 1.0 and now - self.shown > 0.25:
+        live = self.stream.isatty()
+        if now - self.started > 1.0 and now - self.shown > (0.25 if live else 5.0):
             self.shown = now
-            print(f"\r{self.label}: {t:7.2f} / {t_end:.2f} s simulated", end="", file=self.stream, flush=True)
+            text = f"{self.label}: {t:7.2f} / {t_end:.2f} s simulated"
+            print(f"\r{text}" if live else text, end="" if live else "\n", file=self.stream, flush=True)
 
     def done(self) -> None:
         """End the progress line."""
-        if self.shown:
+        if self.shown and self.stream.isatty():
             print(file=self.stream)
 
 

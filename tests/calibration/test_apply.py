@@ -2,7 +2,6 @@ import json
 
 import numpy as np
 import pytest
-from tests.calibration.calib_helpers import write
 
 from pantomime import load_arm
 from pantomime.calibrate import (
@@ -15,6 +14,7 @@ from pantomime.calibrate import (
 )
 from pantomime.calibrate import synthetic as S
 from pantomime.calibrate.results import CalibrationResult, utc_now
+from tests.calibration.calib_helpers import write
 
 
 def _upper_arm_inertial(urdf):

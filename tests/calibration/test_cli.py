@@ -2,10 +2,10 @@ import json
 import shutil
 
 import pytest
-from tests.calibration.calib_helpers import EXAMPLES
 
 import pantomime.calibrate as calibrate
 from pantomime.cli import main
+from tests.calibration.calib_helpers import EXAMPLES
 
 
 def test_public_names_exist():

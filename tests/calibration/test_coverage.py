@@ -13,10 +13,10 @@ slightly upwards by design.
 
 import numpy as np
 import pytest
-from tests.calibration.calib_helpers import write
 
 from pantomime.calibrate import fit_hooke, fit_pendulum, fit_torsion
 from pantomime.calibrate import synthetic as S
+from tests.calibration.calib_helpers import write
 
 N_REPEATS = 200
 P_1SIGMA = 0.6827

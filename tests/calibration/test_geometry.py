@@ -1,12 +1,12 @@
 import numpy as np
 import pinocchio as pin
 import pytest
-from tests.calibration.calib_helpers import write
 
 from pantomime import load_arm
 from pantomime.calibrate import CalibrationDataError, fit_geometry
 from pantomime.calibrate import synthetic as S
 from pantomime.calibrate.geometry import PoseKinematics, free_points, model_stretch
+from tests.calibration.calib_helpers import write
 
 MUSCLES = ("DELT2", "BIClong", "BRA")  # one shoulder-only, one two-joint, one elbow-only
 

@@ -1,9 +1,9 @@
 import numpy as np
 import pytest
-from tests.calibration.calib_helpers import write
 
 from pantomime.calibrate import CalibrationDataError, fit_hooke
 from pantomime.calibrate import synthetic as S
+from tests.calibration.calib_helpers import write
 
 RECOVERY_SIGMAS = 3.0  # see test_pendulum.py
 

@@ -2,11 +2,11 @@ import math
 
 import numpy as np
 import pytest
-from tests.calibration.calib_helpers import replace_line, write
 
 from pantomime.calibrate import CalibrationDataError, CalibrationFitError, fit_pendulum
 from pantomime.calibrate import synthetic as S
 from pantomime.calibrate.pendulum import amplitude_factor, fit_sine_period
+from tests.calibration.calib_helpers import replace_line, write
 
 # A recovered value must lie within this many of its own stated sigmas of the truth.
 # 3 sigma: a correct 1-sigma fails a single check with probability 0.27 %; the seeds

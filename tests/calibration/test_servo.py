@@ -1,9 +1,9 @@
 import pytest
-from tests.calibration.calib_helpers import write
 
 from pantomime.calibrate import CalibrationDataError, fit_servo
 from pantomime.calibrate import synthetic as S
 from pantomime.calibrate.servo import rig_toml
+from tests.calibration.calib_helpers import write
 
 RECOVERY_SIGMAS = 3.0  # see test_pendulum.py
 

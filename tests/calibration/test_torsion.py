@@ -1,10 +1,10 @@
 import math
 
 import pytest
-from tests.calibration.calib_helpers import write
 
 from pantomime.calibrate import CalibrationDataError, bifilar_inertia, fit_torsion
 from pantomime.calibrate import synthetic as S
+from tests.calibration.calib_helpers import write
 
 RECOVERY_SIGMAS = 3.0  # see test_pendulum.py
 
