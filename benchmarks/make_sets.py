@@ -1,8 +1,8 @@
 """Build the benchmark's instruction sets: ``python benchmarks/make_sets.py``.
 
 ``flight20.csv`` is 20 s, the length of a parabola's 0 g window (flight.md: about 22 s):
-from rest, reach forward, raise the arm sideways with the forearm up and wave, salute,
-and back to rest. Every key pose is held still in 1 g (:func:`pantomime.sets.build.build_set`).
+from rest to a ready pose, reach forward, swing out sideways with the forearm up and
+turn the humerus (a slow wave), back through the ready pose to rest. Every key pose is held still in 1 g (:func:`pantomime.sets.build.build_set`).
 ``flight80.csv`` repeats it four times (the duration-scaling benchmark).
 Rebuild both after changing the bundled arm.
 """
@@ -16,14 +16,15 @@ from pantomime.sets.build import build_set
 
 HERE = Path(__file__).resolve().parent / "sets"
 REST = (0.0, 0.0, 0.0, 0.3)  # (elevation, plane, twist, theta2) [rad]
-REACH = (1.0, 0.5, 0.0, 0.6)
-SIDE = (0.9, 1.2, 0.0, 1.5)
-SALUTE = (1.2, 1.0, 0.4, 1.9)
-#: (time [s], elevation, plane, twist, theta2 [rad]) over one 20 s window
+READY = (0.3, 0.3, 0.0, 0.9)  # elbow bent: the straight-arm stop stays out of reach
+REACH = (1.0, 0.5, 0.0, 1.0)
+SIDE = (0.8, 1.1, 0.0, 1.4)
+#: (time [s], elevation, plane, twist, theta2 [rad]) over one 20 s window: slow enough
+#: that in 1 g the arm follows the poses without touching a stop
 FLIGHT = [
-    (0.0, *REST), (1.0, *REST), (4.0, *REACH), (5.5, *REACH), (8.5, *SIDE),
-    (9.1, 0.9, 1.2, 0.35, 1.5), (9.7, 0.9, 1.2, -0.35, 1.5), (10.3, 0.9, 1.2, 0.35, 1.5),
-    (10.9, *SIDE), (13.5, *SALUTE), (15.5, *SALUTE), (19.0, *REST), (20.0, *REST),
+    (0.0, *REST), (1.0, *REST), (4.0, *READY), (7.0, *REACH), (8.0, *REACH), (10.5, *SIDE),
+    (11.5, 0.8, 1.1, 0.2, 1.4), (12.5, 0.8, 1.1, -0.2, 1.4), (13.5, *SIDE),
+    (16.5, *READY), (19.0, *REST), (20.0, *REST),
 ]
 
 
