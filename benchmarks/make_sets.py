@@ -2,7 +2,8 @@
 
 ``flight20.csv`` is 20 s, the length of a parabola's 0 g window (flight.md: about 22 s):
 from rest to a ready pose, reach forward, swing out sideways with the forearm up and
-turn the humerus (a slow wave), back through the ready pose to rest. Every key pose is held still in 1 g (:func:`pantomime.sets.build.build_set`).
+turn the humerus (a slow wave), back through the ready pose to rest. Every key pose is
+held still in 1 g (:func:`pantomime.sets.build.build_set`).
 ``flight80.csv`` repeats it four times (the duration-scaling benchmark).
 Rebuild both after changing the bundled arm.
 """

@@ -87,7 +87,9 @@ class ArmDynamics:
         self.y_size = self.nv + (self.m if servo == "servo" else 0) + 2
         self.reference = reference
         st = self.stops
-        self._stop_params = np.array([st.k, st.c, st.cone_half_angle, st.twist_lo, st.twist_hi, st.elbow_lo, st.elbow_hi])
+        self._stop_params = np.array(
+            [st.k, st.c, st.cone_half_angle, st.twist_lo, st.twist_hi, st.elbow_lo, st.elbow_hi]
+        )
         self._zero6 = np.zeros(6)
         # compiled-kernel inputs (pantomime.kernels.arm_forces), built once
         self._tree = kernels.kinematic_tree(self.model)
@@ -95,7 +97,8 @@ class ArmDynamics:
         self._muscle_params = np.array([layer.slack_length, layer.horn_radius, layer.stiffness, layer.damping,
                                         self.servo_gain, self.servo_speed, self.stall_torque])
         ins = self.instructions
-        self._command_mode = {"linear": kernels.LINEAR, "previous": kernels.PREVIOUS}.get(ins.interpolation, kernels.PCHIP)
+        modes = {"linear": kernels.LINEAR, "previous": kernels.PREVIOUS}
+        self._command_mode = modes.get(ins.interpolation, kernels.PCHIP)
         self._damping = np.array([self.shoulder_damping, self.elbow_damping])
         self._tau = np.zeros(self.nv)
         self._muscle = np.zeros((9, self.m))  # see arm_forces: muscle rows, lambda, rate, command, rate
@@ -111,6 +114,7 @@ class ArmDynamics:
             np.ascontiguousarray(self.upper_arm_rotation), self.shoulder, self._damping,
             self._tau, self._muscle, self._stop_out, self._g,
         )
+        self._packed = kernels.ArmKernelData(*self._kernel_args)
         self._inv_tubing = 1.0 / self.layer.tubing_rest_length
         self._hand = (int(frame.parentJoint), np.array(frame.placement.translation))
         inertias = [self.model.inertias[j] for j in range(self.model.njoints)]
@@ -150,7 +154,7 @@ class ArmDynamics:
         """Fast path: fill ``self._tau``, ``self._muscle``, ``self._stop_out``, ``self._g`` and ydot[nv:]."""
         if self._command_mode == kernels.PCHIP:
             self._muscle[7], self._muscle[8] = self.instructions.value_and_rate(t, segment_time)
-        kernels.arm_forces(t, np.nan if segment_time is None else segment_time, q, y, ydot, *self._kernel_args)
+        kernels.arm_forces_packed(t, np.nan if segment_time is None else segment_time, q, y, ydot, self._packed)
 
     def _forces(self, t, q, v, y, segment_time):
         """Reference path: muscle state, horn angles and rates, joint torque; fills ``self.fext``."""

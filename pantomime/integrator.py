@@ -63,7 +63,7 @@ class Stats:
 # ---------------------------------------------------------------------- the chart
 @njit(cache=True)
 def chart_point(q_base, delta, tree, out):
-    """out = integrate(q_base, delta): revolute q + delta, spherical q * exp(delta) (x, y, z, w)."""
+    """Out = integrate(q_base, delta): revolute q + delta, spherical q * exp(delta) (x, y, z, w)."""
     for j in range(1, tree.shape[0]):
         iq, iv = tree[j, 2], tree[j, 3]
         if tree[j, 0] == REVOLUTE:
@@ -82,7 +82,7 @@ def chart_point(q_base, delta, tree, out):
 
 @njit(cache=True)
 def chart_rate(delta, v, tree, out):
-    """out = d(delta)/dt = Jr(delta)^-1 v per spherical joint (Jr: right Jacobian of exp), else v."""
+    """Out = d(delta)/dt = Jr(delta)^-1 v per spherical joint (Jr: right Jacobian of exp), else v."""
     out[:] = v
     for j in range(1, tree.shape[0]):
         if tree[j, 0] == REVOLUTE:
@@ -105,7 +105,7 @@ def chart_rate(delta, v, tree, out):
 
 @njit(cache=True)
 def combine(z0, K, coeffs, h, out):
-    """out = z0 + h * sum_k coeffs[k] K[k] (a Runge-Kutta stage or the new state)."""
+    """Out = z0 + h * sum_k coeffs[k] K[k] (a Runge-Kutta stage or the new state)."""
     out[:] = z0
     for k in range(coeffs.shape[0]):
         a = h * coeffs[k]
@@ -125,6 +125,13 @@ def error_norm(z0, z_new, K, h, weights):
         e *= h * weights[i] / (1.0 + max(abs(z0[i]), abs(z_new[i])))
         total += e * e
     return math.sqrt(total)
+
+
+@njit(cache=True)
+def stage_point(z0, K, coeffs, h, tree, q_base, z, q):
+    """:func:`combine` then :func:`chart_point`: a stage's chart state z and configuration q."""
+    combine(z0, K, coeffs, h, z)
+    chart_point(q_base, z, tree, q)
 
 
 class Chart:
@@ -148,8 +155,17 @@ class Chart:
         chart_point(q_base, delta, self.tree, out)
         return out
 
+    def stage(self, z0, K, coeffs, h, q_base, z):
+        """Z = z0 + h sum_k coeffs[k] K[k], in place; returns the configuration there."""
+        if self.tree is not None:
+            q = np.empty_like(q_base)
+            stage_point(z0, K, coeffs, h, self.tree, q_base, z, q)
+            return q
+        combine(z0, K, coeffs, h, z)
+        return self.point(q_base, z[: self.model.nv])
+
     def rate(self, delta: np.ndarray, v: np.ndarray, q_base: np.ndarray, out: np.ndarray) -> None:
-        """out = d(delta)/dt for the velocity v at chart coordinates delta."""
+        """Out = d(delta)/dt for the velocity v at chart coordinates delta."""
         if self.euclidean:
             out[:] = v
         elif self.tree is None:
@@ -227,8 +243,8 @@ def integrate(
     raw_v = np.empty(nv)  # the last stage's velocity (the next step's first stage, FSAL)
     z = np.empty(n)  # stage state
 
-    def stage(t, q_base, z, seg, out):
-        v, ydot = rhs(t, chart.point(q_base, z[:nv]), z[nv:], seg)
+    def stage(t, q_here, q_base, z, seg, out):
+        v, ydot = rhs(t, q_here, z[nv:], seg)
         stats.evaluations += 1
         raw_v[:] = v
         chart.rate(z[:nv], v, q_base, out[:nv])
@@ -244,7 +260,7 @@ def integrate(
         t = seg_start
         z0[:nv] = 0.0
         z0[nv:] = y
-        stage(t, q, z0, seg, K[0])
+        stage(t, q, q, z0, seg, K[0])
         rejected_last = False
         while t < seg_end:
             # equal steps to the end of the interval, none longer than the proposal
@@ -258,17 +274,15 @@ def integrate(
                     "or singular here", t
                 )
             for s in range(1, 6):
-                combine(z0, K, STAGE_ROWS[s], h, z)
-                stage(t + C[s] * h, q, z, seg, K[s])
+                stage(t + C[s] * h, chart.stage(z0, K, STAGE_ROWS[s], h, q, z), q, z, seg, K[s])
             z_new = np.empty(n)
-            combine(z0, K, B_ROW, h, z_new)
-            stage(t + h, q, z_new, seg, K[6])
+            q_new = chart.stage(z0, K, B_ROW, h, q, z_new)
+            stage(t + h, q_new, q, z_new, seg, K[6])
             err = error_norm(z0, z_new, K, h, w_err)
             if not math.isfinite(err):
                 err = 1e10  # a stage blew up: retry with a smaller step
             if err <= 1.0:
                 t_new = seg_end if last else t + h
-                q_new = chart.point(q, z_new[:nv])
                 y_new = z_new[nv:]
                 if on_sample is not None and next_sample < t_eval.size and t_eval[next_sample] <= t_new:
                     Q = K.T @ P

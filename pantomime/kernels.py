@@ -28,7 +28,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, types
+from numba.experimental import structref
 
 REVOLUTE, SPHERICAL = 0, 1
 LINEAR, PREVIOUS = 0, 1  # command interpolation (pchip is evaluated in Python)
@@ -59,7 +60,8 @@ def forward_kinematics(q, v, tree, axes, lp_R, lp_p, R, p, w, vl):
             for c_ in range(3):
                 Rli[r, c_] = lp_R[j, r, 0] * Rj[0, c_] + lp_R[j, r, 1] * Rj[1, c_] + lp_R[j, r, 2] * Rj[2, c_]
         for r in range(3):
-            p[j, r] = p[parent, r] + R[parent, r, 0] * lp_p[j, 0] + R[parent, r, 1] * lp_p[j, 1] + R[parent, r, 2] * lp_p[j, 2]
+            o = lp_p[j]
+            p[j, r] = p[parent, r] + R[parent, r, 0] * o[0] + R[parent, r, 1] * o[1] + R[parent, r, 2] * o[2]
             for c_ in range(3):
                 R[j, r, c_] = R[parent, r, 0] * Rli[0, c_] + R[parent, r, 1] * Rli[1, c_] + R[parent, r, 2] * Rli[2, c_]
         # velocity: the parent's, carried to the joint frame, plus the joint's own motion
@@ -81,7 +83,7 @@ def forward_kinematics(q, v, tree, axes, lp_R, lp_p, R, p, w, vl):
 
 @njit(cache=True)
 def add_generalized_force(j, f_local, m_local, tree, axes, R, p, tau):
-    """tau += J_j^T (f, m): a wrench on joint j's link (LOCAL frame, about its origin)."""
+    """Tau += J_j^T (f, m): a wrench on joint j's link (LOCAL frame, about its origin)."""
     f0 = R[j, 0, 0] * f_local[0] + R[j, 0, 1] * f_local[1] + R[j, 0, 2] * f_local[2]
     f1 = R[j, 1, 0] * f_local[0] + R[j, 1, 1] * f_local[1] + R[j, 1, 2] * f_local[2]
     f2 = R[j, 2, 0] * f_local[0] + R[j, 2, 1] * f_local[1] + R[j, 2, 2] * f_local[2]
@@ -148,7 +150,8 @@ def muscle_forces(R, p, w, vl, point_local, point_joint, seg_a, seg_b, seg_muscl
         u0, u1, u2 = d0 / length, d1 / length, d2 / length
         unit[s, 0], unit[s, 1], unit[s, 2] = u0, u1, u2
         out_muscle[0, seg_muscle[s]] += length
-        out_muscle[1, seg_muscle[s]] += u0 * (xd[b, 0] - xd[a, 0]) + u1 * (xd[b, 1] - xd[a, 1]) + u2 * (xd[b, 2] - xd[a, 2])
+        rate = u0 * (xd[b, 0] - xd[a, 0]) + u1 * (xd[b, 1] - xd[a, 1]) + u2 * (xd[b, 2] - xd[a, 2])
+        out_muscle[1, seg_muscle[s]] += rate
     for j in range(slack.shape[0]):
         stretch = out_muscle[0, j] - slack[j] + horn[j] * lam[j]
         stretch_rate = out_muscle[1, j] + horn[j] * lam_rate[j]
@@ -433,6 +436,46 @@ def arm_forces(time, segment_time, q, y, out_ydot, tree, axes, lp_R, lp_p,
     out_ydot[n - 1] = muscle_loss + friction_loss + out_stops[8]
 
 
+#: fields of :class:`ArmKernelData`, in the order of :func:`arm_forces`'s arguments after out_ydot
+ARM_FIELDS = (
+    "tree", "axes", "lp_R", "lp_p", "point_local", "point_joint", "seg_a", "seg_b", "seg_muscle",
+    "muscle_params", "command_t", "command_values", "command_mode", "servo_model", "gravity_t",
+    "gravity_g", "stop_R_rest", "stop_cone_axis", "stop_params", "upper_arm_R", "shoulder", "damping",
+    "out_tau", "out_muscle", "out_stops", "out_g",
+)
+
+
+@structref.register
+class ArmKernelDataType(types.StructRef):
+    """Numba type of :class:`ArmKernelData`."""
+
+    def preprocess_fields(self, fields):
+        """Plain (non-literal) field types, so every arm shares one compiled type."""
+        return tuple((name, types.unliteral(typ)) for name, typ in fields)
+
+
+class ArmKernelData(structref.StructRefProxy):
+    """The constant inputs and the output buffers of :func:`arm_forces`, as one object.
+
+    Why: the numba dispatcher costs about 0.15 us per argument here; passing these 26
+    arrays one by one cost 4-5 us per evaluation, one object costs one argument. Fields
+    are :data:`ARM_FIELDS` (documented at :func:`arm_forces`).
+    """
+
+
+structref.define_proxy(ArmKernelData, ArmKernelDataType, list(ARM_FIELDS))
+
+
+@njit(cache=True)
+def arm_forces_packed(time, segment_time, q, y, out_ydot, k):
+    """:func:`arm_forces` with its constant inputs and buffers in one :class:`ArmKernelData`."""
+    arm_forces(time, segment_time, q, y, out_ydot, k.tree, k.axes, k.lp_R, k.lp_p, k.point_local,
+               k.point_joint, k.seg_a, k.seg_b, k.seg_muscle, k.muscle_params, k.command_t,
+               k.command_values, k.command_mode, k.servo_model, k.gravity_t, k.gravity_g,
+               k.stop_R_rest, k.stop_cone_axis, k.stop_params, k.upper_arm_R, k.shoulder, k.damping,
+               k.out_tau, k.out_muscle, k.out_stops, k.out_g)
+
+
 @njit(cache=True)
 def body_observables(q, v, tree, axes, lp_R, lp_p, mass, com, inertia, gravity, hand_joint, hand_local, out):
     """Hand position [m] (world), kinetic energy [J] and gravitational energy [J] into out (5,).
@@ -464,7 +507,8 @@ def body_observables(q, v, tree, axes, lp_R, lp_p, mass, com, inertia, gravity, 
             rotational += wj[r] * (inertia[j, r, 0] * wj[0] + inertia[j, r, 1] * wj[1] + inertia[j, r, 2] * wj[2])
         kinetic += 0.5 * (mass[j] * (vc0 * vc0 + vc1 * vc1 + vc2 * vc2) + rotational)
         for r in range(3):
-            gravitational -= mass[j] * gravity[r] * (p[j, r] + R[j, r, 0] * c[0] + R[j, r, 1] * c[1] + R[j, r, 2] * c[2])
+            x_com = p[j, r] + R[j, r, 0] * c[0] + R[j, r, 1] * c[1] + R[j, r, 2] * c[2]
+            gravitational -= mass[j] * gravity[r] * x_com
     out[3] = kinetic
     out[4] = gravitational
 

@@ -138,7 +138,9 @@ class MuscleLayer:
             )
         return seg_len, d / seg_len[:, None]
 
-    def state(self, data: pin.Data, lam: np.ndarray, lam_rate: np.ndarray) -> tuple[MuscleState, np.ndarray, np.ndarray]:
+    def state(
+        self, data: pin.Data, lam: np.ndarray, lam_rate: np.ndarray
+    ) -> tuple[MuscleState, np.ndarray, np.ndarray]:
         """Muscle state plus world point positions and segment unit vectors.
 
         Needs ``pin.forwardKinematics(model, data, q, v)`` to have run.

@@ -99,7 +99,9 @@ class Stops:
         pen = alpha - self.cone_half_angle
         if pen > 0:
             a = self.cone_axis
-            normal = np.array([a[1] * x_u[2] - a[2] * x_u[1], a[2] * x_u[0] - a[0] * x_u[2], a[0] * x_u[1] - a[1] * x_u[0]])
+            normal = np.array(
+                [a[1] * x_u[2] - a[2] * x_u[1], a[2] * x_u[0] - a[0] * x_u[2], a[0] * x_u[1] - a[1] * x_u[0]]
+            )
             normal /= np.linalg.norm(normal)
             mag, e, d = self._one_sided(pen, float(omega_world @ normal))
             torque -= mag * normal
