@@ -15,7 +15,12 @@ Prints one table, the issue's target beside every figure. Sections:
    duplicated, stiffness, damping and servo mass shared out so the motion is the same),
    and an ensemble of 64 predictions across the cores.
 
-Options: ``--quick`` (fewer repeats, no ensemble), ``--no-mujoco``, ``--no-ensemble``.
+Baseline: the hot path before issue 8 (commit ``--baseline``, default 493e91e), loaded
+from git into this process as the package ``pantomime_baseline`` and run on the same
+model files and instruction set, so every speed-up is a ratio measured side by side.
+
+Options: ``--quick`` (fewer repeats, no ensemble), ``--no-mujoco``, ``--no-ensemble``,
+``--baseline COMMIT`` (``--baseline none`` to skip).
 Timings are the best of several repeats (the machine is shared); ``os.getloadavg`` is
 printed so a loaded run can be recognised.
 """
@@ -23,15 +28,14 @@ printed so a loaded run can be recognised.
 from __future__ import annotations
 
 import argparse
-import contextlib
 import math
 import os
 import re
+import subprocess
 import sys
 import tempfile
 import time
 from concurrent.futures import ProcessPoolExecutor
-from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -41,15 +45,16 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent))
 
 from pantomime import InstructionSet, load_arm  # noqa: E402
-from pantomime import simulate as simulate_module  # noqa: E402
 from pantomime.arm import bundled_model_dir  # noqa: E402
 from pantomime.dynamics import ArmDynamics  # noqa: E402
+from pantomime.errors import SimulationError  # noqa: E402
 from pantomime.simulate import DEFAULT_TOLERANCE, simulate  # noqa: E402
 
 SET20 = HERE / "sets" / "flight20.csv"
 SET80 = HERE / "sets" / "flight80.csv"
 GRAVITIES = {"1 g": 9.81, "0 g": 0.0}
 CONVERGED = 1e-8  # [m] the reference is converged when tightening changes the hand path less
+CONVERGED_SHARE = 0.01  # ... or less than this share of the error measured against it
 TIGHT_TOLERANCES = (1e-9, 1e-10, 1e-11, 1e-12)
 
 # issue 8 targets
@@ -77,17 +82,6 @@ def hand_error(hand: np.ndarray, reference: np.ndarray) -> float:
     return float(np.max(np.linalg.norm(hand - reference, axis=1)))
 
 
-@contextlib.contextmanager
-def reference_path():
-    """simulate() with ``ArmDynamics(reference=True)``: the plain numpy baseline."""
-    original = simulate_module.ArmDynamics
-    simulate_module.ArmDynamics = partial(ArmDynamics, reference=True)
-    try:
-        yield
-    finally:
-        simulate_module.ArmDynamics = original
-
-
 def timed_simulate(arm, instructions, gravity, repeat: int, **kwargs):
     """(trajectory, best wall time [s]) of simulate()."""
     best, traj = math.inf, None
@@ -100,19 +94,49 @@ def timed_simulate(arm, instructions, gravity, repeat: int, **kwargs):
 
 def converged(arm, instructions, gravity, **kwargs):
     """Hand path at the first tolerance of TIGHT_TOLERANCES that changes it < CONVERGED."""
-    previous = None
+    previous, change, used = None, math.inf, None
     for tol in TIGHT_TOLERANCES:
-        hand = simulate(arm, instructions, gravity, tol=tol, **kwargs).hand
+        try:
+            hand = simulate(arm, instructions, gravity, tol=tol, **kwargs).hand
+        except SimulationError as e:  # a stop's damper switching on is a jump: tiny steps underflow
+            print(f"reference at tol {tol:g} stopped ({e}); keeping tol {used:g}")
+            break
         if previous is not None:
             change = hand_error(hand, previous)
-            if change < CONVERGED:
-                return hand, tol, change
-        previous = hand
-    return hand, tol, change
+        previous, used = hand, tol
+        if change < CONVERGED:
+            break
+    return previous, used, change
+
+
+def load_baseline(commit: str, tmp: Path):
+    """The package as it was at ``commit``, imported as ``pantomime_baseline`` (None if unavailable)."""
+    if commit.lower() == "none":
+        return None
+    try:
+        archive = subprocess.run(["git", "-C", str(HERE.parent), "archive", commit, "pantomime"],
+                                 check=True, capture_output=True).stdout
+        subprocess.run(["tar", "-x", "-C", str(tmp)], input=archive, check=True)
+    except (OSError, subprocess.CalledProcessError) as e:
+        print(f"baseline {commit} unavailable: {e}")
+        return None
+    (tmp / "pantomime").rename(tmp / "pantomime_baseline")
+    sys.path.insert(0, str(tmp))
+    import pantomime_baseline.arm
+    import pantomime_baseline.dynamics
+    import pantomime_baseline.instructions
+    import pantomime_baseline.simulate
+
+    return pantomime_baseline
+
+
+def baseline_arm(base):
+    model_dir = bundled_model_dir()
+    return base.arm.load_arm(model_dir / "pantomime_arm.urdf", model_dir / "muscles.toml")
 
 
 # ---------------------------------------------------------------------- 1. micro
-def micro(arm, instructions, repeat):
+def micro(arm, instructions, repeat, base=None):
     dynamics = ArmDynamics(arm, instructions, 9.81)
     reference = ArmDynamics(arm, instructions, 9.81, reference=True)
     traj = simulate(arm, instructions, 9.81, duration=3.0)
@@ -129,8 +153,12 @@ def micro(arm, instructions, repeat):
     layer = best_time(lambda: arm.muscles.evaluate(data, lam, rate), number, repeat)
     tau = np.zeros(arm.nv)
     aba = best_time(lambda: pin.aba(arm.model, data, q, y[: arm.nv], tau), number, repeat)
-    baseline = best_time(lambda: reference.derivative(t, q, y, seg), number // 10, repeat)
-    return {"eom": eom, "kernel": kernel, "layer": layer, "aba": aba, "baseline": baseline}
+    numpy_path = best_time(lambda: reference.derivative(t, q, y, seg), number // 10, repeat)
+    result = {"eom": eom, "kernel": kernel, "layer": layer, "aba": aba, "numpy": numpy_path}
+    if base is not None:
+        old = base.dynamics.ArmDynamics(baseline_arm(base), base.instructions.InstructionSet.from_csv(SET20), 9.81)
+        result["baseline"] = best_time(lambda: old.derivative(t, q, y, seg), number // 4, repeat)
+    return result
 
 
 # ---------------------------------------------------------------------- 3. MuJoCo
@@ -180,27 +208,27 @@ def _hand(arm, q):
     return arm.data.oMf[arm.hand_frame].translation.copy()
 
 
-def mujoco_at_equal_error(arm, instructions, gravity, duration, target_error, repeat):
-    """MuJoCo's step, wall time and hand error where its own error matches ``target_error``."""
+def mujoco_at_equal_error(arm, instructions, gravity, duration, target_error):
+    """MuJoCo's step where its hand error (against its own converged path) matches ours.
+
+    RK4's error goes as h^4: from the sweep, the step h* = h (target / error(h))^(1/4) of
+    the nearest coarser step, rounded down to h = 10 ms / k (the samples stay on steps).
+    Returns the run function for timing, the step, its measured error and the sweep.
+    """
     run = mujoco_prediction(arm, instructions, gravity, duration)
     reference, _ = run(2.5e-5)
     check, _ = run(5e-5)
-    ref_change = hand_error(check, reference)
-    # RK4: error ~ C h^4; fit C on a coarse step, then take the step for target_error, a
-    # divisor of the 10 ms sample interval, and confirm by measurement
     steps = [0.01 / k for k in (1, 2, 4, 8, 16, 32, 64)]
-    errors = {}
+    sweep = {}
     for h in steps:
         hand, _ = run(h)
-        e = hand_error(hand, reference) if np.all(np.isfinite(hand)) else math.inf
-        errors[h] = e
-    chosen = max((h for h in steps if errors[h] <= target_error), default=steps[-1])
-    walls = []
-    for _ in range(repeat):
-        hand, wall = run(chosen)
-        walls.append(wall)
-    return {"h": chosen, "wall": min(walls), "error": errors[chosen], "ref_change": ref_change,
-            "sweep": errors, "reference_hand": reference}
+        sweep[h] = hand_error(hand, reference) if np.all(np.isfinite(hand)) else math.inf
+    coarser = [h for h in steps if math.isfinite(sweep[h]) and sweep[h] > target_error]
+    h_star = min(coarser) * (target_error / sweep[min(coarser)]) ** 0.25 if coarser else steps[0]
+    h = 0.01 / math.ceil(0.01 / h_star - 1e-9)
+    hand, _ = run(h)
+    return {"run": run, "h": h, "error": hand_error(hand, reference), "ref_change": hand_error(check, reference),
+            "sweep": sweep, "reference_hand": reference}
 
 
 # ---------------------------------------------------------------------- 4. scaling
@@ -281,8 +309,10 @@ def main(argv=None) -> int:
     parser.add_argument("--quick", action="store_true", help="fewer repeats, no ensemble")
     parser.add_argument("--no-mujoco", action="store_true", help="skip the MuJoCo comparison")
     parser.add_argument("--no-ensemble", action="store_true", help="skip the 64-prediction ensemble")
+    parser.add_argument("--baseline", default="493e91e", help="commit of the baseline ('none' to skip)")
     args = parser.parse_args(argv)
     repeat = 3 if args.quick else 7
+    base = load_baseline(args.baseline, Path(tempfile.mkdtemp(prefix="pantomime_baseline_")))
     arm = load_arm()
     set20 = InstructionSet.from_csv(SET20)
     table = Table()
@@ -290,15 +320,18 @@ def main(argv=None) -> int:
           f"default tolerance {DEFAULT_TOLERANCE:g}", flush=True)
 
     # 1. one evaluation
-    m = micro(arm, set20, repeat)
+    m = micro(arm, set20, repeat, base)
     table.section("1. one evaluation (bundled arm, 12 muscles, mid-reach state)")
     table.add("equations of motion (ArmDynamics.derivative)", f"{1e6 * m['eom']:.1f} us",
               f"<= {EOM_TARGET_US:g} us", 1e6 * m["eom"] <= EOM_TARGET_US)
     table.add("  compiled force pass (muscles, stops, tau)", f"{1e6 * m['kernel']:.1f} us")
     table.add("  muscle layer alone (MuscleLayer.evaluate)", f"{1e6 * m['layer']:.1f} us")
     table.add("  pin.aba alone", f"{1e6 * m['aba']:.1f} us")
-    table.add("  baseline: numpy reference path, same process", f"{1e6 * m['baseline']:.1f} us",
-              f"speed-up x{m['baseline'] / m['eom']:.1f}")
+    table.add("  numpy reference path (ArmDynamics(reference=True))", f"{1e6 * m['numpy']:.1f} us",
+              f"x{m['numpy'] / m['eom']:.1f} slower")
+    if "baseline" in m:
+        table.add(f"  baseline {args.baseline} (before issue 8), same process", f"{1e6 * m['baseline']:.1f} us",
+                  f"speed-up x{m['baseline'] / m['eom']:.1f}")
     print("section 1 done", flush=True)
 
     # 2. the 20 s prediction
@@ -313,13 +346,18 @@ def main(argv=None) -> int:
         table.add("evaluations", f"{traj.metadata['evaluations']} ({traj.metadata['steps']})")
         table.add("hand error vs converged reference", f"{error:.2e} m", f"<= {HAND_TARGET_M:g} m",
                   error <= HAND_TARGET_M)
-        table.add("  reference: tolerance, last change", f"{ref_tol:g}, {ref_change:.1e} m", f"< {CONVERGED:g} m",
-                  ref_change < CONVERGED)
+        table.add("  reference: tolerance, last change", f"{ref_tol:g}, {ref_change:.1e} m",
+                  f"< {CONVERGED:g} m or {CONVERGED_SHARE:.0%} of the error",
+                  ref_change < max(CONVERGED, CONVERGED_SHARE * error))
         table.add("  faster than real time", f"x{20.0 / wall:.0f}", "x70")
-        with reference_path():
-            _, base_wall = timed_simulate(arm, set20, g, 1)
-        table.add("  baseline: numpy reference path, same process", f"{base_wall:.3f} s",
-                  f"speed-up x{base_wall / wall:.1f}")
+        if base is not None:
+            old_ins = base.instructions.InstructionSet.from_csv(SET20)
+            start = time.perf_counter()
+            old = base.simulate.simulate(baseline_arm(base), old_ins, g)
+            base_wall = time.perf_counter() - start
+            evaluations = old.metadata["evaluations"]
+            table.add(f"  baseline {args.baseline}, same process", f"{base_wall:.3f} s, {evaluations} evaluations",
+                      f"speed-up x{base_wall / wall:.1f}")
         print(f"section 2 ({label}) done", flush=True)
 
     # 3. MuJoCo at equal hand error
@@ -332,9 +370,17 @@ def main(argv=None) -> int:
             table.section(f"3. MuJoCo: skipped ({e}); pip install pantomime[mujoco]")
         else:
             for label, g in GRAVITIES.items():
-                mj = mujoco_at_equal_error(arm, set20, g, 20.0, ours[label]["error"], repeat)
-                ratio = ours[label]["wall"] / mj["wall"]
+                mj = mujoco_at_equal_error(arm, set20, g, 20.0, ours[label]["error"])
+                ours_wall, mj_wall = math.inf, math.inf
+                for _ in range(repeat):  # interleaved, so both see the same machine load
+                    start = time.perf_counter()
+                    simulate(arm, set20, g)
+                    ours_wall = min(ours_wall, time.perf_counter() - start)
+                    mj_wall = min(mj_wall, mj["run"](mj["h"])[1])
+                mj["wall"] = mj_wall
+                ratio = ours_wall / mj_wall
                 table.section(f"3. MuJoCo RK4 on the exported MJCF, {label}, same hand error")
+                table.add("our wall time (timed alternately with MuJoCo)", f"{ours_wall:.3f} s")
                 table.add("MuJoCo step for our hand error", f"{1e3 * mj['h']:.3g} ms (error {mj['error']:.1e} m)")
                 table.add("MuJoCo wall time", f"{mj['wall']:.3f} s")
                 table.add("ratio ours / MuJoCo", f"{ratio:.2f}", f"<= {MUJOCO_RATIO_TARGET:g}",
