@@ -274,14 +274,19 @@ class ArmDynamics:
         muscle = np.empty((n, 4, m))  # lambda, tension, stretch, length
         stops = np.empty((n, 9))
         body = np.empty((n, 5))  # hand (3), kinetic, gravitational
-        ydot = np.empty(self.y_size)
         hand_joint, hand_local = self._hand
-        for i in range(n):
-            self._kernel(float(t[i]), q[i], y[i], None, ydot)
-            kernels.body_observables(q[i], y[i, : self.nv], *self._tree, self._mass, self._com, self._inertia,
-                                     self._g, hand_joint, hand_local, body[i])
-            muscle[i] = self._muscle[[5, 4, 2, 0]]
-            stops[i] = self._stop_out
+        if self._command_mode != kernels.PCHIP:  # one compiled pass over all samples
+            t, q, y = (np.ascontiguousarray(a, dtype=float) for a in (t, q, y))
+            kernels.observe_batch(t, q, y, self._packed, self._mass, self._com, self._inertia,
+                                  hand_joint, hand_local, muscle, stops, body)
+        else:
+            ydot = np.empty(self.y_size)
+            for i in range(n):
+                self._kernel(float(t[i]), q[i], y[i], None, ydot)
+                kernels.body_observables(q[i], y[i, : self.nv], *self._tree, self._mass, self._com,
+                                         self._inertia, self._g, hand_joint, hand_local, body[i])
+                muscle[i] = self._muscle[[5, 4, 2, 0]]
+                stops[i] = self._stop_out
         tension, stretch = muscle[:, 1], muscle[:, 2]
         elastic = 0.5 * np.sum(self.layer.stiffness * np.maximum(stretch, 0.0) ** 2, axis=1)
         stalled = tension * self.layer.horn_radius >= self.stall_torque

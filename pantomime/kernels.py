@@ -513,6 +513,24 @@ def body_observables(q, v, tree, axes, lp_R, lp_p, mass, com, inertia, gravity, 
     out[4] = gravitational
 
 
+@njit(cache=True)
+def observe_batch(t, q, y, k, mass, com, inertia, hand_joint, hand_local, out_muscle, out_stops, out_body):
+    """:func:`arm_forces` and :func:`body_observables` at N samples (no segment time).
+
+    out_muscle (N, 4, m): lambda [rad], tension [N], stretch [m], length [m];
+    out_stops (N, 9) as :func:`stops_pass`; out_body (N, 5) as :func:`body_observables`.
+    """
+    nv = k.out_tau.shape[0]
+    ydot = np.empty(y.shape[1])
+    for i in range(t.shape[0]):
+        arm_forces_packed(t[i], np.nan, q[i], y[i], ydot, k)
+        body_observables(q[i], y[i, :nv], k.tree, k.axes, k.lp_R, k.lp_p, mass, com, inertia, k.out_g,
+                         hand_joint, hand_local, out_body[i])
+        for r, row in enumerate((5, 4, 2, 0)):
+            out_muscle[i, r] = k.out_muscle[row]
+        out_stops[i] = k.out_stops
+
+
 def kinematic_tree(model):
     """(tree, axes, lp_R, lp_p) arrays of a Pinocchio model, for the kernels.
 

@@ -70,6 +70,22 @@ def test_derivative_fast_equals_reference(some_arm, servo, gravity):
     assert_equal_scaled(stretch["fast"], stretch["reference"], "last_stretch")
 
 
+@pytest.mark.parametrize("interpolation", ["previous", "pchip"])
+@pytest.mark.parametrize("servo", ["ideal", "servo"])
+def test_other_interpolations_fast_equals_reference(arm, servo, interpolation):
+    wave = InstructionSet.from_csv(set_path("wave"))
+    instructions = InstructionSet(wave.t, wave.names, wave.values, interpolation)
+    fast = ArmDynamics(arm, instructions, 9.81, servo)
+    reference = ArmDynamics(arm, instructions, 9.81, servo, reference=True)
+    rng = np.random.default_rng(99)
+    states = list(random_states(arm, fast, rng, 60))
+    rows = [[np.concatenate(d.derivative(*s)) for s in states] for d in (fast, reference)]
+    assert_equal_scaled(rows[0], rows[1], f"derivative ({interpolation}, {servo})")
+    t, q, y = (np.array([s[k] for s in states]) for k in range(3))
+    many = fast.observe_many(t, q, y)
+    assert_equal_scaled(many.tension, [reference.observe(*s[:3]).tension for s in states], "tension")
+
+
 @pytest.mark.parametrize("servo", ["ideal", "servo"])
 def test_observe_fast_equals_reference(some_arm, servo):
     arm = some_arm
