@@ -34,8 +34,8 @@ def _model_options(parser: argparse.ArgumentParser) -> None:
 class Progress:
     """A one-line progress indicator on stderr for runs longer than a second."""
 
-    def __init__(self, label: str, stream=sys.stderr):
-        self.label, self.stream = label, stream
+    def __init__(self, label: str, stream=None):
+        self.label, self.stream = label, stream or sys.stderr
         self.started = time.monotonic()
         self.shown = 0.0
 
