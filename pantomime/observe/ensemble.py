@@ -1,0 +1,130 @@
+"""Prediction uncertainty: an ensemble of predictions over the parameters' uncertainties.
+
+Each member loads the arm, draws its parameters (:func:`.uncertainty.perturbed_arm`)
+from its own seed (``SeedSequence(seed).spawn``: results do not depend on which
+process runs which member) and predicts the motion. Members run in a
+``ProcessPoolExecutor`` on every core; progress is printed as members finish. A member
+whose prediction fails (an unphysical draw) is counted and left out of the band.
+
+The band at each time and axis is ``nominal +/- BAND_SIGMAS x`` the members' standard
+deviation about their mean (about 95 % if the spread is Gaussian). With few members the
+spread itself is uncertain (for n members, the relative 1-sigma error of a standard
+deviation is about 1/sqrt(2(n - 1)): 41 % for 4, 16 % for 20); the report says n.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass
+
+import numpy as np
+
+BAND_SIGMAS = 2.0  # [-] half-width of the band in ensemble standard deviations
+
+
+@dataclass(frozen=True)
+class MemberTask:
+    """Everything a worker process needs for one member (picklable)."""
+
+    urdf: str
+    muscles: str
+    shoulder: str
+    instructions: object
+    gravity: object
+    tol: float
+    servo: str
+    sample_rate: float
+    duration: float | None
+    uncertainty: object
+    seed: np.random.SeedSequence
+
+
+def run_member(task: MemberTask):
+    """One member: (t [s], hand [m] inertial (N, 3), euler [rad] (N, 4)) or an error string."""
+    from ..arm import load_arm
+    from ..errors import PantomimeError
+    from ..simulate import simulate
+    from .uncertainty import perturbed_arm
+
+    rng = np.random.default_rng(task.seed)
+    arm = perturbed_arm(load_arm(task.urdf, task.muscles, task.shoulder), task.uncertainty, rng)
+    try:
+        traj = simulate(arm, task.instructions, task.gravity, duration=task.duration, tol=task.tol,
+                        servo=task.servo, sample_rate=task.sample_rate)
+    except PantomimeError as e:
+        return f"{type(e).__name__}: {e}"
+    return traj.t, traj.hand, traj.euler
+
+
+@dataclass(frozen=True)
+class Ensemble:
+    """Member predictions on a common time axis.
+
+    Attributes:
+        t: times [s], (N,).
+        hand: members' hand paths [m], inertial frame, (n, N, 3).
+        euler: members' seed angles [rad], (n, N, 4).
+        failed: messages of members that failed.
+        seed: the base seed.
+    """
+
+    t: np.ndarray
+    hand: np.ndarray
+    euler: np.ndarray
+    failed: tuple[str, ...]
+    seed: int
+
+    @property
+    def size(self) -> int:
+        """Number of members that completed."""
+        return int(self.hand.shape[0])
+
+    def hand_sigma(self) -> np.ndarray:
+        """Members' standard deviation of the hand position [m], (N, 3) (zeros below 2 members)."""
+        return self.hand.std(axis=0, ddof=1) if self.size > 1 else np.zeros(self.hand.shape[1:])
+
+    def euler_sigma(self) -> np.ndarray:
+        """Members' standard deviation of the seed angles [rad], (N, 4)."""
+        return self.euler.std(axis=0, ddof=1) if self.size > 1 else np.zeros(self.euler.shape[1:])
+
+
+def _progress(done: int, total: int, stream=sys.stderr) -> None:
+    print(f"\rensemble: {done}/{total} members done", end="" if done < total else "\n", file=stream, flush=True)
+
+
+def run_ensemble(
+    arm, instructions, gravity, uncertainty, members: int, seed: int = 0, *, tol: float = 1e-7,
+    servo: str = "ideal", sample_rate: float = 100.0, duration: float | None = None,
+    workers: int | None = None, progress: Callable[[int, int], None] | None = _progress,
+) -> Ensemble:
+    """Predict ``members`` perturbed arms in parallel.
+
+    Args:
+        arm: the nominal arm (its model files are reloaded in each worker).
+        instructions, gravity, tol, servo, sample_rate, duration: as for ``simulate``.
+        uncertainty: a :class:`~.uncertainty.ParameterUncertainty`.
+        members: ensemble size (>= 2 for a band).
+        seed: base seed; member k uses ``SeedSequence(seed).spawn(members)[k]``.
+        workers: processes; default every core (``os.cpu_count()``).
+        progress: ``progress(done, total)`` after each member, or None.
+    """
+    seeds = np.random.SeedSequence(seed).spawn(members)
+    tasks = [MemberTask(str(arm.urdf_path), str(arm.muscles_path), arm.shoulder, instructions, gravity, tol,
+                        servo, sample_rate, duration, uncertainty, s) for s in seeds]
+    results: list = [None] * members
+    with ProcessPoolExecutor(max_workers=workers or os.cpu_count() or 1) as pool:
+        futures = {pool.submit(run_member, task): k for k, task in enumerate(tasks)}
+        for done, future in enumerate(as_completed(futures), start=1):
+            results[futures[future]] = future.result()
+            if progress is not None:
+                progress(done, members)
+    good = [r for r in results if not isinstance(r, str)]
+    failed = tuple(r for r in results if isinstance(r, str))
+    if not good:
+        return Ensemble(np.zeros(0), np.zeros((0, 0, 3)), np.zeros((0, 0, 4)), failed, seed)
+    t = good[0][0]
+    n = min(r[0].size for r in good)  # a member may end early by one sample at the span's edge
+    return Ensemble(t[:n], np.array([r[1][:n] for r in good]), np.array([r[2][:n] for r in good]), failed, seed)
