@@ -19,6 +19,7 @@ COMMAND_MODULES = (
     "pantomime.mjcf",
     "pantomime.calibrate.cli",
     "pantomime.driver.cli",
+    "pantomime.observe.cli",
 )
 
 

@@ -1,0 +1,166 @@
+"""Subcommands ``compare`` (observed versus predicted) and ``accelerometer-gravity``."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+
+def _positive_int(text: str) -> int:
+    value = int(text)
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"{value} must be >= 0")
+    return value
+
+
+def _rotation(text: str | None):
+    if text is None:
+        return None
+    import numpy as np
+
+    values = [float(v) for v in text.replace(",", " ").split()]
+    if len(values) != 9:
+        raise argparse.ArgumentTypeError("give 9 numbers: R_i_s row by row")
+    return np.array(values).reshape(3, 3)
+
+
+def run_accelerometer_gravity(args) -> int:
+    """Convert an accelerometer log into the gravity CSV ``--gravity`` reads."""
+    from .accelerometer import convert
+
+    out = convert(args.log, args.out, args.accel_units, _rotation(args.mounting))
+    print(f"gravity (inertial frame, = -specific force) written to {out}")
+    return 0
+
+
+def run_compare(args) -> int:
+    """``pantomime compare``: predict (or read), register, align, score and report."""
+    from ..arm import load_arm
+    from ..commands import Progress
+    from ..gravity import as_gravity
+    from ..instructions import InstructionSet
+    from ..simulate import DEFAULT_TOLERANCE, simulate
+    from ..trajectory import Trajectory
+    from .accelerometer import convert
+    from .compare import compare
+    from .drive_log import read_drive_log
+    from .ensemble import run_ensemble
+    from .landmarks import read_landmarks
+    from .load import load_observation
+    from .registration import read_transform
+    from .report import write_report
+    from .uncertainty import from_records
+
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    arm = load_arm(args.urdf, args.muscles, shoulder=args.shoulder)
+    observation = load_observation(args.observed, args.kind, args.units, args.frame, args.sync)
+    registration = transform = None
+    if args.landmarks:
+        registration = read_landmarks(args.landmarks, arm, args.units)
+        print(f"registration: {registration.transform.label}, RMS residual {registration.rms * 1e3:.2f} mm")
+    elif args.transform:
+        transform = read_transform(args.transform)
+    instructions = InstructionSet.from_csv(args.set)
+    sync_set, log = None, None
+    if args.drive_log:
+        log = read_drive_log(args.drive_log)
+        instructions = log.as_sent()
+        sync_set = log.start
+        print(f"drive log: {log.t.size} frames sent, {log.dropped} dropped, worst deadline error "
+              f"{log.worst_late * 1e3:.1f} ms ({log.outcome}); predicting the commands as sent")
+    gravity_setting = args.gravity
+    if args.accelerometer:
+        gravity_setting = str(convert(args.accelerometer, out / "gravity_from_accelerometer.csv", args.accel_units,
+                                      _rotation(args.mounting)))
+        print(f"gravity from the accelerometer log written to {gravity_setting}")
+    gravity = as_gravity(gravity_setting)
+    tol = args.tol or DEFAULT_TOLERANCE
+    if args.trajectory:
+        trajectory = Trajectory.from_csv(args.trajectory)
+        prediction = str(args.trajectory)
+    else:
+        progress = Progress("prediction")
+        trajectory = simulate(arm, instructions, gravity, duration=args.duration, tol=tol, servo=args.servo,
+                              sample_rate=args.rate, progress=progress)
+        progress.done()
+        prediction = str(trajectory.to_csv(out / "prediction.csv"))
+    ensemble = None
+    uncertainty = from_records(arm, args.records)
+    if args.ensemble:
+        ensemble = run_ensemble(arm, instructions, gravity, uncertainty, args.ensemble, args.seed, tol=tol,
+                                servo=args.servo, sample_rate=args.rate, duration=args.duration,
+                                workers=args.workers)
+    comparison = compare(observation, trajectory, transform=transform, registration=registration,
+                         sync_set=sync_set, offset=args.offset, max_lag=args.max_lag, ensemble=ensemble,
+                         measurement_sigma=args.noise)
+    context = {
+        "title": args.title or Path(args.observed).stem,
+        "observed": str(args.observed),
+        "set": str(args.set),
+        "drive_log": str(args.drive_log) if args.drive_log else None,
+        "prediction": prediction,
+        "gravity": gravity.label,
+        "uncertainty": list(uncertainty.sources),
+        "seed": args.seed,
+    }
+    files = write_report(comparison, out, context)
+    e = comparison.errors
+    scale, unit = (1e3, "mm") if e.unit == "m" else (57.29577951308232, "deg")
+    print(f"time offset ({comparison.alignment.method}): {comparison.alignment.offset:+.4f} s, "
+          f"resolution {comparison.alignment.resolution * 1e3:.1f} ms")
+    for name, rms, mx in zip(e.names, e.rms, e.max_abs):
+        print(f"  {name:8s} RMS {rms * scale:8.2f} {unit}   max {mx * scale:8.2f} {unit}")
+    if comparison.band is not None:
+        print(f"  inside the band (widened by measurement noise): {comparison.band.inside_all:.0%} of samples -> "
+              f"{'inside' if comparison.band.inside else 'NOT inside'}")
+    for name, path in files.items():
+        print(f"{name}: {path}")
+    return 0
+
+
+def add_parser(subparsers) -> None:
+    """Register ``compare`` and ``accelerometer-gravity``."""
+    from ..commands import _model_options
+    from .compare import DEFAULT_MAX_LAG
+
+    p = subparsers.add_parser(
+        "compare", help="score a prediction against an observed motion (video, sonic detector, angle sensors)",
+        description="Import an observed motion, register its frame, align it in time with the prediction and "
+        "write error figures, plots and a Markdown report (docs/compare.md).",
+    )
+    p.add_argument("observed", type=Path, help="observation CSV: video hand track, sonic range or joint angles")
+    p.add_argument("--set", type=Path, required=True, help="the instruction set that was driven")
+    p.add_argument("--drive-log", type=Path, help="log of 'pantomime drive': predict the commands as sent")
+    p.add_argument("--gravity", default="9.81", help="number [m/s^2] down, 'parabola' or a gravity CSV (inertial)")
+    p.add_argument("--accelerometer", type=Path, help="aircraft accelerometer log (t, ax, ay, az): gravity = -a")
+    p.add_argument("--accel-units", help="unit of the accelerometer columns if the header has none (m/s^2, g)")
+    p.add_argument("--mounting", help="accelerometer axes in the arm frame: R_i_s as 9 numbers (default identity)")
+    p.add_argument("--trajectory", type=Path, help="use this predicted trajectory CSV instead of predicting")
+    p.add_argument("--kind", choices=("hand", "distance", "angles"), help="what was observed (default: from columns)")
+    p.add_argument("--units", help="length or angle unit of columns whose header has none (m, cm, mm, deg, rad)")
+    p.add_argument("--frame", help="frame of the observed positions: 'inertial' or a lab frame name like 'camera'")
+    p.add_argument("--landmarks", type=Path, help="landmark CSV (shoulder, elbow, hand at poses) for registration")
+    p.add_argument("--transform", type=Path, help="given camera -> inertial transform (JSON)")
+    p.add_argument("--sync", type=float, help="observation time [s] of the sync event (the stream's first frame)")
+    p.add_argument("--offset", type=float, help="known offset: set time - observation time [s]")
+    p.add_argument("--max-lag", type=float, default=DEFAULT_MAX_LAG, help="cross-correlation search +/- [s]")
+    p.add_argument("--duration", type=float, help="predict this long [s] (default: the set's span)")
+    p.add_argument("--ensemble", type=_positive_int, default=8, help="ensemble members for the band (0: none)")
+    p.add_argument("--seed", type=int, default=0, help="ensemble base seed")
+    p.add_argument("--workers", type=int, help="ensemble processes (default: every core)")
+    p.add_argument("--records", default="calibration/records", help="calibration records directory (sigmas)")
+    p.add_argument("--noise", type=float, help="measurement 1-sigma per component [m or rad] (default from landmarks)")
+    p.add_argument("--title", help="report title")
+    p.add_argument("--out", required=True, help="output directory")
+    _model_options(p)
+    p.set_defaults(func=run_compare)
+
+    g = subparsers.add_parser(
+        "accelerometer-gravity", help="convert an accelerometer log into the gravity CSV (gravity = -specific force)"
+    )
+    g.add_argument("log", type=Path, help="CSV: Time (s), ax, ay, az with units (m/s^2 or g)")
+    g.add_argument("--accel-units", help="unit if the header has none (m/s^2, g)")
+    g.add_argument("--mounting", help="R_i_s as 9 numbers, row by row (default identity)")
+    g.add_argument("--out", type=Path, required=True, help="gravity CSV to write")
+    g.set_defaults(func=run_accelerometer_gravity)
