@@ -36,8 +36,9 @@ def plot_paths_3d(comparison: Comparison, path: str | Path) -> Path:
     ax.set_xlabel("z_i forward [m]")
     ax.set_ylabel("y_i right [m]")
     ax.set_zlabel("x_i up [m]")
-    span = np.ptp(np.vstack([traj.hand, obs]), axis=0).max() / 2 + 0.02
-    centre = np.vstack([traj.hand, obs]).mean(axis=0)
+    points = np.vstack([traj.hand, obs, np.zeros((1, 3))])  # the shoulder stays in view
+    span = np.ptp(points, axis=0).max() / 2 + 0.02
+    centre = (points.max(axis=0) + points.min(axis=0)) / 2
     ax.set_xlim(centre[2] - span, centre[2] + span)
     ax.set_ylim(centre[1] - span, centre[1] + span)
     ax.set_zlim(centre[0] - span, centre[0] + span)
