@@ -47,6 +47,7 @@ def run_compare(args) -> int:
     from .ensemble import run_ensemble
     from .landmarks import read_landmarks
     from .load import load_observation
+    from .observable import needs_transform, observable
     from .registration import read_transform
     from .report import write_report
     from .uncertainty import from_records
@@ -61,6 +62,8 @@ def run_compare(args) -> int:
         print(f"registration: {registration.transform.label}, RMS residual {registration.rms * 1e3:.2f} mm")
     elif args.transform:
         transform = read_transform(args.transform)
+    elif needs_transform(observation):
+        observable(observation, None)  # raises: says which option registers the frame, before any prediction
     instructions = InstructionSet.from_csv(args.set)
     sync_set, log = None, None
     if args.drive_log:

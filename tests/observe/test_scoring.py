@@ -55,8 +55,8 @@ def test_perturbed_observation_in_a_camera_frame_is_scored_with_the_right_errors
     assert np.sqrt(np.mean(expected**2, axis=0)).min() > 5 * NOISE  # the perturbation is well above the noise
     # Per-sample error = expected + noise + registration error.
     residual = c.errors.error - expected
-    np.testing.assert_array_less(np.sqrt(np.mean(residual**2, axis=0)), NOISE * (1 + SIGMAS / np.sqrt(2 * len(residual)))
-                                 + REGISTRATION_BOUND)
+    bound = NOISE * (1 + SIGMAS / np.sqrt(2 * len(residual))) + REGISTRATION_BOUND
+    np.testing.assert_array_less(np.sqrt(np.mean(residual**2, axis=0)), bound)
     rms_expected = np.sqrt(np.mean(expected**2, axis=0) + NOISE**2)
     np.testing.assert_allclose(c.errors.rms, rms_expected, atol=REGISTRATION_BOUND)
     np.testing.assert_allclose(c.errors.max_abs, np.abs(expected).max(axis=0), atol=5 * NOISE + REGISTRATION_BOUND)

@@ -1,0 +1,94 @@
+"""Prediction band (parallel, seeded ensemble), uncertainties from records, and 'pantomime compare'."""
+
+import json
+
+import numpy as np
+import pytest
+
+from pantomime.cli import main
+from pantomime.observe import HandObservation
+from pantomime.observe.compare import band_check
+from pantomime.observe.ensemble import Ensemble, MemberTask, run_ensemble, run_member
+from pantomime.observe.observable import observable
+from pantomime.observe.scoring import compare_series
+from pantomime.observe.uncertainty import DEFAULT_K_REL, from_records
+
+from .conftest import EXAMPLES, REACH
+
+MEMBERS = 4  # tiny: each member is a full prediction
+SHORT = 1.0  # [s] of the reach set per member
+
+
+def test_ensemble_runs_in_parallel_and_is_seeded(arm, reach):
+    uncertainty = from_records(arm, None)
+    seen = []
+    ens = run_ensemble(arm, reach, 9.81, uncertainty, MEMBERS, seed=3, duration=SHORT, sample_rate=50.0,
+                       workers=2, progress=lambda done, total: seen.append((done, total)))
+    assert ens.size == MEMBERS and not ens.failed
+    assert seen[-1] == (MEMBERS, MEMBERS)
+    assert ens.hand.shape == (MEMBERS, 51, 3)
+    assert np.all(ens.hand_sigma()[-1] > 0)  # members differ by the end
+    # Member 2 re-run alone from its own seed gives the same motion (independent of scheduling).
+    seed = np.random.SeedSequence(3).spawn(MEMBERS)[2]
+    again = run_member(MemberTask(str(arm.urdf_path), str(arm.muscles_path), arm.shoulder, reach, 9.81, 1e-7,
+                                  "ideal", 50.0, SHORT, uncertainty, seed))
+    np.testing.assert_allclose(again[1], ens.hand[2], atol=1e-12)
+
+
+def test_uncertainties_come_from_records_with_documented_defaults(arm, tmp_path):
+    defaults = from_records(arm, tmp_path)
+    assert defaults.k_rel["DELT1"] == DEFAULT_K_REL and "default" in defaults.sources[1]
+    record = {"format": "pantomime-calibration-record/1", "changes": [
+        {"file": str(arm.muscles_path), "target": "muscle DELT1", "field": "tubing.k", "new": 200.0, "sigma": 4.0},
+        {"file": str(arm.urdf_path), "target": "link forearm", "field": "iyy", "new": 2e-3, "sigma": 4e-5},
+        {"file": "/elsewhere/muscles.toml", "target": "muscle BRA", "field": "tubing.k", "new": 100.0, "sigma": 50.0},
+    ]}
+    (tmp_path / "20260101T000000Z-apply.json").write_text(json.dumps(record))
+    u = from_records(arm, tmp_path)
+    assert u.k_rel["DELT1"] == pytest.approx(0.02) and u.inertia_rel["forearm"] == pytest.approx(0.02)
+    assert u.k_rel["BRA"] == DEFAULT_K_REL  # a record of other model files does not apply
+    assert "20260101T000000Z-apply.json" in u.sources[0]
+
+
+def test_band_check_counts_samples_inside():
+    t = np.linspace(0, 1, 11)
+    members = np.zeros((3, 11, 3))
+    members[0, :, 0], members[1, :, 0] = 0.01, -0.01  # x spread: sd 0.01 m; y, z: none
+    ens = Ensemble(t, members, np.zeros((3, 11, 4)), (), 0)
+    obs = observable(HandObservation(t, np.zeros((11, 3)), "inertial"))
+    error = np.zeros((11, 3))
+    error[:4, 0] = 0.03  # 4 of 11 samples 3 sd off in x
+    series = compare_series(t, np.zeros((11, 3)), t, error, ("x", "y", "z"), "m")
+    check = band_check(obs, series, ens, measurement_sigma=0.0)
+    np.testing.assert_allclose(check.inside_band, [7 / 11, 1, 1])
+    assert not check.inside
+
+
+def test_compare_command_writes_the_report(tmp_path, capsys):
+    out = tmp_path / "cmp"
+    code = main(["compare", str(EXAMPLES / "reach_video.csv"), "--set", str(REACH), "--landmarks",
+                 str(EXAMPLES / "reach_landmarks.csv"), "--duration", "3", "--rate", "50", "--ensemble", "2",
+                 "--workers", "2", "--max-lag", "2", "--records", str(tmp_path), "--out", str(out)])
+    assert code == 0
+    printed = capsys.readouterr().out
+    assert "registration" in printed and "time offset (cross-correlation)" in printed
+    report = (out / "report.md").read_text()
+    assert "RMS residual" in report and "![components" in report and "band" in report
+    data = json.loads((out / "comparison.json").read_text())
+    assert abs(data["alignment"]["offset_s"] - -1.30) < 0.1  # the example's truth (model error biases it)
+    assert 0.001 < data["registration"]["rms_m"] < 0.005
+    for name in ("paths_3d.png", "components.png", "errors.csv", "prediction.csv"):
+        assert (out / name).stat().st_size > 0
+
+
+def test_compare_command_refuses_camera_data_without_registration(tmp_path, capsys):
+    code = main(["compare", str(EXAMPLES / "reach_video.csv"), "--set", str(REACH), "--duration", "1",
+                 "--ensemble", "0", "--out", str(tmp_path)])
+    assert code == 1
+    assert "--landmarks" in capsys.readouterr().err
+
+
+def test_accelerometer_gravity_command(tmp_path):
+    out = tmp_path / "g.csv"
+    assert main(["accelerometer-gravity", str(EXAMPLES / "flight_accelerometer.csv"), "--out", str(out)]) == 0
+    assert out.read_text().splitlines()[1] == "t [s],gx [m/s^2],gy [m/s^2],gz [m/s^2]"
