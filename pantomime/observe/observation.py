@@ -11,6 +11,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .errors import ObservationError
+
 INERTIAL_NAMES = ("inertial", "i", "shoulder", "world")  # names of the arm's frame i
 ANGLE_NAMES = ("phi", "theta1", "psi", "theta2")  # the seed's angles, docs/frames.md
 
@@ -49,9 +51,11 @@ class HandObservation:
         t = np.array(self.t, dtype=float)
         hand = np.array(self.hand, dtype=float)
         if t.ndim != 1 or hand.shape != (t.size, 3) or t.size < 2:
-            raise ValueError(f"{self.source}: need t (N,) and hand (N, 3) with N >= 2, got {t.shape}, {hand.shape}")
+            raise ObservationError(
+                f"need t (N,) and hand (N, 3) with N >= 2, got {t.shape}, {hand.shape}", self.source or None
+            )
         if np.any(np.diff(t) <= 0):
-            raise ValueError(f"{self.source}: observation times must strictly increase")
+            raise ObservationError("observation times must strictly increase", self.source or None)
         _freeze(t, hand)
         object.__setattr__(self, "t", t)
         object.__setattr__(self, "hand", hand)
@@ -95,10 +99,10 @@ class DistanceObservation:
         direction = np.array(self.direction, dtype=float).reshape(3)
         norm = float(np.linalg.norm(direction))
         if not norm > 0:
-            raise ValueError(f"{self.source}: the beam direction is the zero vector")
+            raise ObservationError("the beam direction is the zero vector", self.source or None)
         direction = direction / norm
         if t.ndim != 1 or d.shape != t.shape or t.size < 2:
-            raise ValueError(f"{self.source}: need t and distance of the same length N >= 2")
+            raise ObservationError("need t and distance of the same length N >= 2", self.source or None)
         _freeze(t, d, origin, direction)
         for name, value in (("t", t), ("distance", d), ("origin", origin), ("direction", direction)):
             object.__setattr__(self, name, value)
@@ -131,7 +135,9 @@ class AngleObservation:
         t = np.array(self.t, dtype=float)
         angles = np.array(self.angles, dtype=float).reshape(t.size, -1)
         if angles.shape[1] != len(self.names) or not set(self.names) <= set(ANGLE_NAMES):
-            raise ValueError(f"{self.source}: angle names {self.names} must be among {ANGLE_NAMES}, one per column")
+            raise ObservationError(
+                f"angle names {self.names} must be among {ANGLE_NAMES}, one per column", self.source or None
+            )
         _freeze(t, angles)
         object.__setattr__(self, "t", t)
         object.__setattr__(self, "angles", angles)
