@@ -18,6 +18,7 @@ COMMAND_MODULES = (
     "pantomime.commands",
     "pantomime.calibrate.cli",
     "pantomime.driver.cli",
+    "pantomime.viewer.cli",
 )
 
 

@@ -1,0 +1,144 @@
+"""Calibration poses of ``pantomime calibrate geometry`` with measured and fitted muscle lengths.
+
+At each pose of the geometry CSV a sensor read the tension F [N] of a muscle at horn
+angle lambda [rad]. With the muscle file's stiffness k [N/m] that is a *measured* path
+length (the fit's own model, ``pantomime.calibrate.geometry``)::
+
+    L_measured = F / k + (cord_length + tubing_rest_length) - r * lambda      [m]
+
+(a slack row, F below 3 sigma, only bounds it: L <= slack length - r lambda). The
+*model* length is the path through the path points at that pose: the fitted points when
+a result JSON is given, else the nominal ones of the muscle file.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from ..errors import PantomimeError
+
+
+@dataclass(frozen=True)
+class CalibrationPose:
+    """One calibration pose and its muscle lengths (arrays over the arm's muscles).
+
+    Attributes:
+        name: pose label of the CSV. euler: (phi, theta1, psi, theta2) [rad].
+        tension: measured tension [N] (NaN: muscle not measured here).
+        taut: measured above 3 sigma (a measured length exists).
+        measured: length implied by the measurement [m] (NaN if slack or not measured).
+        model: path length of the drawn (fitted or nominal) geometry [m].
+    """
+
+    name: str
+    euler: np.ndarray
+    tension: np.ndarray
+    taut: np.ndarray
+    measured: np.ndarray
+    model: np.ndarray
+
+
+def fitted_muscles(arm, result: dict):
+    """The arm's muscles with the path points of a geometry result's ``updates`` applied."""
+    by_name = {m.name: m for m in arm.muscle_file.muscles}
+    for u in result.get("updates", []):
+        if u.get("file") != "muscles" or not str(u.get("field", "")).startswith("path["):
+            continue
+        name = u["muscle"]
+        if name not in by_name:
+            raise PantomimeError(f"calibration result names muscle {name!r}, not in {arm.muscles_path}")
+        index = int(u["field"][len("path[") : u["field"].index("]")])
+        muscle = by_name[name]
+        path = list(muscle.path)
+        path[index] = dataclasses.replace(path[index], xyz=tuple(float(v) for v in u["value"]))
+        by_name[name] = dataclasses.replace(muscle, path=tuple(path))
+    return tuple(by_name[m.name] for m in arm.muscle_file.muscles)
+
+
+def load_calibration(path: str | Path, arm) -> tuple[list[CalibrationPose], object, str]:
+    """Read a geometry result JSON (or the geometry CSV itself).
+
+    Returns:
+        (poses, muscle layer to draw, 'fitted' or 'nominal').
+    """
+    from ..calibrate.geometry import SLACK_SIGMAS
+    from ..calibrate.table import read_table
+    from ..muscle_layer import MuscleLayer
+
+    path = Path(path)
+    if path.suffix.lower() == ".json":
+        try:
+            result = json.loads(path.read_text(encoding="utf-8"))
+        except (OSError, ValueError) as e:
+            raise PantomimeError(f"{path}: cannot read the calibration result ({e})") from e
+        if result.get("kind") != "geometry":
+            raise PantomimeError(f"{path}: a '{result.get('kind')}' result; give the one of `calibrate geometry`")
+        data_file = Path(result["data_file"])
+        candidates = [data_file, path.parent / data_file, path.parent / data_file.name]
+        found = next((c for c in candidates if c.is_file()), None)
+        if found is None:
+            raise PantomimeError(
+                f"{path}: its data file {data_file} is not found (tried {[str(c) for c in candidates]}); "
+                "run from the directory `calibrate geometry` ran in, or pass the CSV instead"
+            )
+        csv_path, layer, kind = found, MuscleLayer(arm.model, fitted_muscles(arm, result)), "fitted"
+    else:
+        csv_path, layer, kind = path, arm.muscles, "nominal"
+    units = {"pose": None, "phi": "rad", "theta1": "rad", "psi": "rad", "theta2": "rad", "muscle": None,
+             "lambda": "rad", "tension": "N", "tension_sigma": "N"}
+    table = read_table(csv_path, units, min_rows=1)
+    cols = table.columns
+    names = list(arm.muscles.names)
+    muscles = {m.name: m for m in arm.muscle_file.muscles}
+    data = arm.model.createData()
+    poses = []
+    for pose_name in dict.fromkeys(cols["pose"]):
+        rows = np.nonzero(cols["pose"] == pose_name)[0]
+        euler = np.array([cols[c][rows[0]] for c in ("phi", "theta1", "psi", "theta2")])
+        pin.forwardKinematics(arm.model, data, arm.q_from_euler(euler))
+        x = layer.points_world(data)
+        seg = np.linalg.norm(x[layer.seg_b] - x[layer.seg_a], axis=1)
+        model_length = np.add.reduceat(seg, layer.seg_start)  # [m]
+        tension = np.full(len(names), np.nan)
+        measured = np.full(len(names), np.nan)
+        taut = np.zeros(len(names), dtype=bool)
+        for r in rows:
+            name = cols["muscle"][r]
+            if name not in muscles:
+                raise PantomimeError(f"{csv_path}: unknown muscle {name!r}; muscles are {names}")
+            j = names.index(name)
+            m = muscles[name]
+            tension[j] = cols["tension"][r]
+            taut[j] = cols["tension"][r] >= SLACK_SIGMAS * cols["tension_sigma"][r]
+            if taut[j]:
+                slack_length = m.cord_length + m.tubing_rest_length
+                measured[j] = cols["tension"][r] / m.stiffness + slack_length - m.servo.horn_radius * cols["lambda"][r]
+        poses.append(CalibrationPose(str(pose_name), euler, tension, taut, measured, model_length))
+    return poses, layer, kind
+
+
+def panel_lines(pose: CalibrationPose, names: tuple[str, ...], kind: str) -> list[str]:
+    """Side-by-side table of one pose: measured and model length per muscle [mm]."""
+    deg = np.degrees(pose.euler)
+    lines = [
+        f"calibration pose {pose.name}",
+        f"phi {deg[0]:.1f}  theta1 {deg[1]:.1f}  psi {deg[2]:.1f}  theta2 {deg[3]:.1f} deg",
+        f"{'muscle':8s} {'F [N]':>6s} {'measured':>9s} {kind:>9s} {'diff':>6s}  [mm]",
+    ]
+    for j, name in enumerate(names):
+        if np.isnan(pose.tension[j]):
+            lines.append(f"{name:8s}  (not measured)  {1000 * pose.model[j]:9.1f}")
+        elif not pose.taut[j]:
+            lines.append(f"{name:8s} {pose.tension[j]:6.1f} {'slack':>9s} {1000 * pose.model[j]:9.1f}")
+        else:
+            diff = 1000 * (pose.model[j] - pose.measured[j])
+            lines.append(
+                f"{name:8s} {pose.tension[j]:6.1f} {1000 * pose.measured[j]:9.1f} {1000 * pose.model[j]:9.1f} {diff:+6.1f}"
+            )
+    return lines
