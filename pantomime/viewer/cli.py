@@ -96,9 +96,9 @@ def _holding_pose(arm, label: str, euler: np.ndarray, gravity: float):
     try:
         tension = holding_angles(arm, q, gravity=gravity).tension
         lines.append(f"tensions that hold it still in {gravity:g} m/s^2")
-    except StaticsError as e:
+    except StaticsError:
         tension = np.full(len(arm.muscle_names), np.nan)
-        lines.append(f"no holding tensions ({str(e)[:60]}...)")
+        lines.append("no tensions hold it still here (muscles drawn blue: unknown)")
     return Pose(q, tension, tuple(lines))
 
 

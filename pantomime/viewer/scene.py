@@ -45,7 +45,7 @@ AXIS_LENGTH = 0.25  # [m]
 AXIS_RADIUS = 0.002  # [m]
 #: Panels: centre (x_i, y_i, z_i) [m] and text line height [m].
 LEGEND_AT_I = (np.array([-0.62, -0.50, -0.05]), 0.022)
-PANEL_AT_I = (np.array([0.05, 0.45, 0.10]), 0.020)
+PANEL_AT_I = (np.array([0.22, 0.62, 0.0]), 0.017)
 GHOST_RGBA = (0.35, 0.55, 1.0, 0.35)
 BACKGROUND = ([0.98, 0.98, 0.98], [0.78, 0.80, 0.84])  # top, bottom RGB in [0, 1]
 #: Camera position [m] relative to the view centre, in frame i (in front, to the right, above).
@@ -310,7 +310,14 @@ class ArmScene:
                     frame[f"ghost/visuals/{g.name}"].set_transform(gdata.oMg[gid].homogeneous)
             bins = tension_bin(pose.tension)
             for path, T in self.segment_transforms(pose.q).items():
-                frame[path].set_transform(T)
+                # meshcat's animation set_transform keeps only position and quaternion (and
+                # reads the quaternion off the matrix as given): pass the rotation and the
+                # scale (segment length) as separate tracks
+                scale = np.linalg.norm(T[:3, :3], axis=0)
+                rotation = T.copy()
+                rotation[:3, :3] = T[:3, :3] / scale
+                frame[path].set_transform(rotation)
+                frame[path].set_property("scale", "vector3", scale.tolist())
                 b = int(bins[self.muscles.names.index(path.split("/")[1])])
                 if last_bins.get(path) != b or k == len(poses) - 1:
                     for v in self.variants():

@@ -1,0 +1,116 @@
+"""What the page tells the browser to draw equals the model (read back from the saved page)."""
+
+from __future__ import annotations
+
+import json
+import re
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from pantomime import load_arm
+from pantomime.viewer.geometry import MESHCAT_T_INERTIAL, segment_endpoints, segment_transform
+
+from .conftest import page_commands, page_transforms, write_page
+
+POINT_TOL = 1e-9  # [m] transforms travel as float64: only rounding separates drawn and model points
+
+
+def _drawn_points(html: str, arm) -> dict[str, list[np.ndarray]]:
+    """Muscle name -> drawn path points [m], frame i, chained from the page's segment transforms."""
+    transforms = page_transforms(html, "/meshcat/pantomime/muscles/")
+    drawn = {}
+    for name in arm.muscle_names:
+        segs = sorted((int(p.split("/")[1]), T) for p, T in transforms.items() if p.split("/")[0] == name)
+        ends = [segment_endpoints(T) for _, T in segs]
+        for (a0, b0), (a1, _) in zip(ends, ends[1:]):
+            assert np.allclose(b0, a1, atol=POINT_TOL, rtol=0), f"{name}: drawn polyline is broken"
+        drawn[name] = [ends[0][0]] + [b for _, b in ends]
+    return drawn
+
+
+@pytest.mark.parametrize("page", ["rest", "raised"])
+def test_drawn_muscle_points_are_the_models_path_points(pages, page):
+    arm = load_arm()
+    html = pages[page].read_text()
+    euler = arm.rest_euler if page == "rest" else np.radians([-90, 120, 180, 30])
+    pin.forwardKinematics(arm.model, arm.data, arm.q_from_euler(euler))
+    x = arm.muscles.points_world(arm.data)
+    drawn = _drawn_points(html, arm)
+    for j, name in enumerate(arm.muscle_names):
+        start = arm.muscles.seg_start[j]
+        n_points = len(arm.muscle_file.muscles[j].path)
+        model = x[arm.muscles.seg_a[start] : arm.muscles.seg_a[start] + n_points]
+        assert np.allclose(np.array(drawn[name]), model, atol=POINT_TOL, rtol=0), name
+
+
+def test_root_transform_stands_the_arm_up(pages):
+    root = page_transforms(pages["rest"].read_text(), "/meshcat/pantomime")[""]
+    assert np.allclose(root, MESHCAT_T_INERTIAL)
+    # x_i (up) is meshcat's z (up); z_i (forward) points to meshcat's default camera (+x)
+    assert np.allclose(root[:3, 0], [0, 0, 1]) and np.allclose(root[:3, 2], [1, 0, 0])
+    assert np.isclose(np.linalg.det(root[:3, :3]), 1.0)
+
+
+def test_axes_labels_and_parts_are_in_the_page(pages):
+    html = pages["rest"].read_text()
+    texts = re.findall(r"x_i up|y_i right|z_i forward", json.dumps([str(c) for c in page_commands(html)]))
+    assert set(texts) == {"x_i up", "y_i right", "z_i forward"}
+    paths = {c["path"] for c in page_commands(html) if c.get("type") == "set_object"}
+    arm = load_arm()
+    for m in arm.muscle_names:
+        assert f"/meshcat/pantomime/skeleton/visuals/servo_{m}" in paths
+    assert "/meshcat/pantomime/skeleton/visuals/hand_point" in paths
+    assert any(p.startswith("/meshcat/pantomime/skeleton/visuals/upper_arm") for p in paths)
+
+
+def test_page_opens_offline(pages):
+    html = pages["rest"].read_text()
+    # nothing is loaded from elsewhere: no external script, stylesheet, image or fetch
+    assert not re.findall(r"""<(?:script|link|img|iframe)[^>]+(?:src|href)\s*=""", html, flags=re.I)
+    assert not re.findall(r"""(?:fetch|url)\(\s*["']?(?:https?:)?//""", html, flags=re.I)
+    assert "MeshCat.Viewer" in html  # the viewer library itself is inlined
+    # textures (panels) travel as data URIs
+    urls = re.findall(r"'url': '([^']{0,20})", str(page_commands(html)))
+    assert urls and all(u.startswith("data:image/png;") for u in urls)
+
+
+def test_segment_transform_round_trip():
+    rng = np.random.default_rng(6)
+    for _ in range(100):
+        a, b = rng.normal(size=3), rng.normal(size=3)
+        T = segment_transform(a, b)
+        assert np.allclose(segment_endpoints(T), (a, b), atol=1e-12)
+        R = T[:3, :3] / np.linalg.norm(T[:3, :3], axis=0)
+        assert np.allclose(R.T @ R, np.eye(3), atol=1e-12) and np.linalg.det(R) > 0
+
+
+def test_animation_tracks_follow_the_trajectory(traj_pair, tmp_path):
+    from pantomime.trajectory import Trajectory
+
+    solid, _ = traj_pair
+    html = write_page(tmp_path, "anim", "--trajectory", str(solid), "--fps", "10").read_text()
+    (anim,) = [c for c in page_commands(html) if c.get("type") == "set_animation"]
+    clips = {a["path"]: a["clip"] for a in anim["animations"]}
+    arm = load_arm()
+    traj = Trajectory.from_csv(solid)
+    name = arm.muscle_names[3]
+    clip = clips[f"/meshcat/pantomime/muscles/{name}/0"]
+    tracks = {t["name"]: t["keys"] for t in clip["tracks"]}
+    for key_p, key_q, key_s in zip(tracks[".position"], tracks[".quaternion"], tracks[".scale"]):
+        k = int(round(key_p["time"] / clip["fps"] / (traj.t[1] - traj.t[0])))
+        x_, y_, z_, w_ = key_q["value"]
+        T = np.eye(4)
+        T[:3, :3] = pin.Quaternion(w_, x_, y_, z_).toRotationMatrix() @ np.diag(key_s["value"])
+        T[:3, 3] = key_p["value"]
+        pin.forwardKinematics(arm.model, arm.data, arm.q_from_euler(traj.euler[k]))
+        x = arm.muscles.points_world(arm.data)
+        s = arm.muscles.seg_start[3]
+        a, b = segment_endpoints(T)
+        assert np.allclose(a, x[arm.muscles.seg_a[s]], atol=1e-6)
+        assert np.allclose(b, x[arm.muscles.seg_b[s]], atol=1e-6)
+    # slack muscle (tension 0 throughout) shows its thin grey variant
+    first = arm.muscle_names[0]
+    slack = clips[f"/meshcat/pantomime/muscles/{first}/0/slack"]["tracks"][0]["keys"]
+    assert all(k["value"] is True for k in slack)
