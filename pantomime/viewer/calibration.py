@@ -138,7 +138,6 @@ def panel_lines(pose: CalibrationPose, names: tuple[str, ...], kind: str) -> lis
             lines.append(f"{name:8s} {pose.tension[j]:6.1f} {'slack':>9s} {1000 * pose.model[j]:9.1f}")
         else:
             diff = 1000 * (pose.model[j] - pose.measured[j])
-            lines.append(
-                f"{name:8s} {pose.tension[j]:6.1f} {1000 * pose.measured[j]:9.1f} {1000 * pose.model[j]:9.1f} {diff:+6.1f}"
-            )
+            lengths = f"{1000 * pose.measured[j]:9.1f} {1000 * pose.model[j]:9.1f}"
+            lines.append(f"{name:8s} {pose.tension[j]:6.1f} {lengths} {diff:+6.1f}")
     return lines

@@ -45,7 +45,7 @@ AXIS_LENGTH = 0.25  # [m]
 AXIS_RADIUS = 0.002  # [m]
 #: Panels: centre (x_i, y_i, z_i) [m] and text line height [m].
 LEGEND_AT_I = (np.array([-0.62, -0.50, -0.05]), 0.022)
-PANEL_AT_I = (np.array([0.22, 0.62, 0.0]), 0.017)
+PANEL_AT_I = (np.array([0.12, 0.42, 0.0]), 0.015)
 GHOST_RGBA = (0.35, 0.55, 1.0, 0.35)
 BACKGROUND = ([0.98, 0.98, 0.98], [0.78, 0.80, 0.84])  # top, bottom RGB in [0, 1]
 #: Camera position [m] relative to the view centre, in frame i (in front, to the right, above).
@@ -176,7 +176,8 @@ class ArmScene:
             axes[f"{axis}_label"].set_object(text_label(label))
             axes[f"{axis}_label"].set_transform(pose)
         centre, line = LEGEND_AT_I
-        width, height = self.show_panel("legend", ["muscle tension", "(slack: thin grey)", *legend_lines()], centre, line)
+        lines = ["muscle tension", "(slack: thin grey)", *legend_lines()]
+        width, height = self.show_panel("legend", lines, centre, line)
         legend = self.root["legend_swatches"]
         for k, colour in enumerate(self.colours):
             T = np.eye(4)

@@ -24,7 +24,7 @@ def _drawn_points(html: str, arm) -> dict[str, list[np.ndarray]]:
     for name in arm.muscle_names:
         segs = sorted((int(p.split("/")[1]), T) for p, T in transforms.items() if p.split("/")[0] == name)
         ends = [segment_endpoints(T) for _, T in segs]
-        for (a0, b0), (a1, _) in zip(ends, ends[1:]):
+        for (_a0, b0), (a1, _) in zip(ends, ends[1:]):
             assert np.allclose(b0, a1, atol=POINT_TOL, rtol=0), f"{name}: drawn polyline is broken"
         drawn[name] = [ends[0][0]] + [b for _, b in ends]
     return drawn
@@ -114,3 +114,27 @@ def test_animation_tracks_follow_the_trajectory(traj_pair, tmp_path):
     first = arm.muscle_names[0]
     slack = clips[f"/meshcat/pantomime/muscles/{first}/0/slack"]["tracks"][0]["keys"]
     assert all(k["value"] is True for k in slack)
+
+
+def test_calibration_lengths_match_the_fit(tmp_path):
+    """The panel's 'fitted - measured' is the fit's own stretch residual (same model, same data)."""
+    from pantomime.calibrate.geometry import fit_geometry
+    from pantomime.calibrate.results import save_result
+    from pantomime.viewer.calibration import load_calibration
+
+    data = tmp_path / "geometry.csv"
+    source = load_arm().urdf_path.parent.parent / "calibration" / "data" / "geometry_tensions.csv"
+    lines = source.read_text().splitlines()
+    keep = [x for x in lines if x.startswith("#") or x.startswith("pose") or x.split(",")[0] <= "P24"]
+    data.write_text("\n".join(keep) + "\n")
+    result = save_result(fit_geometry(data, only=["BRA", "TRIlat"]), tmp_path / "geometry.result.json")
+    arm = load_arm()
+    poses, _, kind = load_calibration(result, arm)
+    assert kind == "fitted" and len(poses) == 24
+    by_pose = {p.name: p for p in poses}
+    rows = json.loads(result.read_text())["residuals"]["per_row"]
+    assert rows
+    for row in rows:
+        pose = by_pose[row["pose"]]
+        j = arm.muscle_names.index(row["muscle"])
+        assert np.isclose(pose.model[j] - pose.measured[j], row["stretch_residual_m"], atol=1e-9)
