@@ -20,6 +20,7 @@ COMMAND_MODULES = (
     "pantomime.calibrate.cli",
     "pantomime.driver.cli",
     "pantomime.observe.cli",
+    "pantomime.viewer.cli",
 )
 
 
