@@ -19,6 +19,8 @@ COMMAND_MODULES = (
     "pantomime.mjcf",
     "pantomime.calibrate.cli",
     "pantomime.driver.cli",
+    "pantomime.observe.cli",
+    "pantomime.viewer.cli",
 )
 
 
