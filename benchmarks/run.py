@@ -225,9 +225,14 @@ def mujoco_at_equal_error(arm, instructions, gravity, duration, target_error):
         sweep[h] = hand_error(hand, reference) if np.all(np.isfinite(hand)) else math.inf
     coarser = [h for h in steps if math.isfinite(sweep[h]) and sweep[h] > target_error]
     h_star = min(coarser) * (target_error / sweep[min(coarser)]) ** 0.25 if coarser else steps[0]
-    h = 0.01 / math.ceil(0.01 / h_star - 1e-9)
-    hand, _ = run(h)
-    return {"run": run, "h": h, "error": hand_error(hand, reference), "ref_change": hand_error(check, reference),
+    k = math.ceil(0.01 / h_star - 1e-9)
+    while True:  # the fit assumes a smooth solution: confirm, and refine where it is not
+        hand, _ = run(0.01 / k)
+        error = hand_error(hand, reference)
+        if error <= target_error or k >= 400:
+            break
+        k = math.ceil(1.25 * k)
+    return {"run": run, "h": 0.01 / k, "error": error, "ref_change": hand_error(check, reference),
             "sweep": sweep, "reference_hand": reference}
 
 
@@ -396,13 +401,15 @@ def main(argv=None) -> int:
     # 4. scaling
     table.section("4. scaling (1 g, default tolerance; cost per simulated second, ratio to the first)")
     set80 = InstructionSet.from_csv(SET80)
-    first = None
-    for duration, ins in ((5.0, set20), (20.0, set20), (80.0, set80)):
+    per_second_20 = None
+    for duration, ins in ((20.0, set20), (5.0, set20), (80.0, set80)):
         traj, wall = timed_simulate(arm, ins, 9.81, max(1, repeat // 2), duration=duration)
-        per_second = wall / duration
-        first = first or per_second
-        table.add(f"duration {duration:g} s", f"{wall:.3f} s, {traj.metadata['evaluations']} evaluations",
-                  f"linear: x{per_second / first:.2f} per s")
+        evaluations = int(traj.metadata["evaluations"])
+        per_second_20 = per_second_20 or wall / duration
+        table.add(f"duration {duration:g} s", f"{wall:.3f} s, {evaluations} evaluations, "
+                  f"{1e6 * wall / evaluations:.1f} us each",
+                  f"linear: x{wall / duration / per_second_20:.2f} per s vs 20 s")
+    table.add("  (the first 5 s are the slow start from rest: fewer evaluations per second)", "")
     first = None
     base_hand = None
     with tempfile.TemporaryDirectory() as tmp:
@@ -411,7 +418,7 @@ def main(argv=None) -> int:
             ins = set20 if times == 1 else widened(set20, a)
             d = ArmDynamics(a, ins, 9.81)
             q, y = a.rest_q(), d.initial_y(np.zeros(a.nv), ins(0.0))
-            per_eval = best_time(lambda d=d, q=q, y=y: d.derivative(1.0, q, y, 1.01), 2000, repeat)
+            per_eval = best_time(lambda d=d, q=q, y=y: d.derivative(1.0, q, y, 1.01), 2000, 2 * repeat)
             traj, wall = timed_simulate(a, ins, 9.81, max(1, repeat // 2))
             base_hand = traj.hand if base_hand is None else base_hand
             first = first or per_eval
