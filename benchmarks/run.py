@@ -399,7 +399,7 @@ def main(argv=None) -> int:
                 print(f"section 3 ({label}) done", flush=True)
 
     # 4. scaling
-    table.section("4. scaling (1 g, default tolerance; cost per simulated second, ratio to the first)")
+    table.section("4. scaling (1 g, default tolerance)")
     set80 = InstructionSet.from_csv(SET80)
     per_second_20 = None
     for duration, ins in ((20.0, set20), (5.0, set20), (80.0, set80)):
