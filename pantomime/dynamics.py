@@ -91,22 +91,25 @@ class ArmDynamics:
             [st.k, st.c, st.cone_half_angle, st.twist_lo, st.twist_hi, st.elbow_lo, st.elbow_hi]
         )
         self._zero6 = np.zeros(6)
-        # compiled-kernel inputs (pantomime.kernels.arm_forces), built once
-        self._tree = kernels.kinematic_tree(self.model)
-        layer = self.layer
+        self._inv_tubing = 1.0 / self.layer.tubing_rest_length
+        self._last_muscle = np.zeros((5, self.m))
+        if not reference:
+            self._build_kernel_inputs()
+
+    def _build_kernel_inputs(self) -> None:
+        """Constant inputs and output buffers of the compiled pass (kernels.arm_forces), built once."""
+        layer, st, model = self.layer, self.stops, self.model
+        self._tree = kernels.kinematic_tree(model)
         self._muscle_params = np.array([layer.slack_length, layer.horn_radius, layer.stiffness, layer.damping,
                                         self.servo_gain, self.servo_speed, self.stall_torque])
-        ins = self.instructions
         modes = {"linear": kernels.LINEAR, "previous": kernels.PREVIOUS}
-        self._command_mode = modes.get(ins.interpolation, kernels.PCHIP)
-        self._damping = np.array([self.shoulder_damping, self.elbow_damping])
+        self._command_mode = modes.get(self.instructions.interpolation, kernels.PCHIP)
+        self._damping = np.array([self.shoulder_damping, self.elbow_damping])  # [N m s/rad]
         self._tau = np.zeros(self.nv)
         self._muscle = np.zeros((9, self.m))  # see arm_forces: muscle rows, lambda, rate, command, rate
         self._stop_out = np.zeros(9)
         self._g = np.zeros(3)
         self._last_muscle = self._muscle
-        frame = self.model.frames[arm.hand_frame]
-        layer, st = self.layer, self.stops
         self._kernel_args = (  # everything but (t, segment_time, q, y, ydot): see arm_forces
             *self._tree, layer.point_local, layer.point_joint, layer.seg_a, layer.seg_b, layer.seg_muscle,
             self._muscle_params, self.instructions.t, self.instructions.values, self._command_mode,
@@ -115,16 +118,19 @@ class ArmDynamics:
             self._tau, self._muscle, self._stop_out, self._g,
         )
         self._packed = kernels.ArmKernelData(*self._kernel_args)
-        self._inv_tubing = 1.0 / self.layer.tubing_rest_length
+        frame = model.frames[self.arm.hand_frame]
         self._hand = (int(frame.parentJoint), np.array(frame.placement.translation))
-        inertias = [self.model.inertias[j] for j in range(self.model.njoints)]
-        self._mass = np.array([i.mass for i in inertias])
-        self._com = np.array([i.lever for i in inertias])
-        self._inertia = np.array([i.inertia for i in inertias])
+        inertias = [model.inertias[j] for j in range(model.njoints)]
+        self._mass = np.array([i.mass for i in inertias])  # [kg]
+        self._com = np.array([i.lever for i in inertias])  # [m], joint frames
+        self._inertia = np.array([i.inertia for i in inertias])  # [kg m^2] about the centre of mass
 
     @property
     def last_stretch(self) -> np.ndarray:
-        """Muscle stretch [m] at the most recent evaluation (what :meth:`check` tests)."""
+        """Muscle stretch [m] at the most recent evaluation (what :meth:`check` tests).
+
+        A view into the fast path's buffer: the next evaluation overwrites it (copy to keep).
+        """
         return self._last_muscle[2]
 
     # ------------------------------------------------------------------ state layout
