@@ -46,4 +46,4 @@ def test_over_stretched_tubing_stops_the_run_and_keeps_the_motion(tmp_path, rest
     assert partial is not None and 0 < partial.t[-1] < 2.0
     assert partial.metadata["status"].startswith("failed")
     failed_at = float(re.search(r"t = ([0-9.]+) s", str(info.value)).group(1))
-    assert failed_at == pytest.approx(info.value.time)
+    assert failed_at == pytest.approx(info.value.time, abs=1e-6)  # the message prints 6 decimals
