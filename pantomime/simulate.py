@@ -83,7 +83,8 @@ def simulate(
         if progress is not None:
             progress(t, t1)
         if partial_csv is not None and wallclock.monotonic() - last_write[0] > partial_interval:
-            build_trajectory(dynamics, samples, {**metadata, "status": f"running, reached {t:.3f} s"}).to_csv(partial_csv)
+            running = {**metadata, "status": f"running, reached {t:.3f} s"}
+            build_trajectory(dynamics, samples, running).to_csv(partial_csv)
             last_write[0] = wallclock.monotonic()
 
     def rhs(t, q_s, y_s, segment_time):
