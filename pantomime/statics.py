@@ -109,12 +109,11 @@ def stiffness_matrix(arm, q: np.ndarray, lam: np.ndarray, gravity=9.81) -> np.nd
     return 0.5 * (K + K.T)
 
 
-def holding_angles(arm, q: np.ndarray, gravity=9.81, pretension: float = DEFAULT_PRETENSION) -> Holding:
-    """Servo angles holding ``q`` still under ``gravity``, tensions >= ``pretension`` [N].
+def holding_tensions(arm, q: np.ndarray, gravity=9.81, pretension: float = DEFAULT_PRETENSION) -> np.ndarray:
+    """Least-squares tensions [N] holding ``q``: min sum f^2 s.t. A f = g(q), f >= pretension.
 
-    The tensions solve min sum f^2 subject to A f = g(q), f >= pretension (least squares
-    distribution). Raises :class:`StaticsError` when no such tensions exist or when the
-    angles they need lie outside a servo's range.
+    A linear program finds whether any such tensions exist (and a start point); SLSQP
+    then distributes them. Raises :class:`StaticsError` when none exist.
     """
     A = moment_arms(arm, q)
     b = gravity_torque(arm, q, gravity)
@@ -136,14 +135,28 @@ def holding_angles(arm, q: np.ndarray, gravity=9.81, pretension: float = DEFAULT
         options={"ftol": 1e-14, "maxiter": 500},
     )
     f = res.x if res.success and np.max(np.abs(A @ res.x - b)) < 1e-9 else lp.x
-    f = np.maximum(f, pretension)
-    residual = float(np.max(np.abs(A @ f - b)))
-    layer = arm.muscles
+    return np.maximum(f, pretension)
+
+
+def path_lengths(arm, q: np.ndarray) -> np.ndarray:
+    """Muscle path lengths [m] at configuration ``q``."""
+    m = len(arm.muscle_names)
     pin.forwardKinematics(arm.model, arm.data, q, np.zeros(arm.nv))
-    state, _, _ = layer.state(arm.data, np.zeros(m), np.zeros(m))
+    return arm.muscles.state(arm.data, np.zeros(m), np.zeros(m))[0].length
+
+
+def holding_angles(arm, q: np.ndarray, gravity=9.81, pretension: float = DEFAULT_PRETENSION) -> Holding:
+    """Servo angles holding ``q`` still under ``gravity``, tensions >= ``pretension`` [N].
+
+    The tensions are :func:`holding_tensions`. Raises :class:`StaticsError` when no such
+    tensions exist or when the angles they need lie outside a servo's range.
+    """
+    f = holding_tensions(arm, q, gravity, pretension)
+    residual = float(np.max(np.abs(moment_arms(arm, q) @ f - gravity_torque(arm, q, gravity))))
+    layer = arm.muscles
     stretch = f / layer.stiffness
     # stretch = L - slack + r lambda  ->  lambda = (stretch - L + slack) / r
-    lam = (stretch - state.length + layer.slack_length) / layer.horn_radius
+    lam = (stretch - path_lengths(arm, q) + layer.slack_length) / layer.horn_radius
     lo, hi = layer.servo_range.T
     bad = np.nonzero((lam < lo) | (lam > hi))[0]
     if bad.size:
@@ -160,22 +173,6 @@ def cord_lengths_holding(
     A rigging aid: after moving attachment points, pick the horn angles the rest pose
     should need (e.g. the middle of each servo's range) and solve for the cords.
     """
-    A = moment_arms(arm, q)
-    b = gravity_torque(arm, q, gravity)
-    m = A.shape[1]
-    lp = linprog(np.ones(m), A_eq=A, b_eq=b, bounds=[(pretension, None)] * m)
-    if lp.status != 0:
-        raise StaticsError(f"no tensions >= {pretension} N hold this pose")
-    res = minimize(
-        lambda f: 0.5 * f @ f,
-        lp.x,
-        jac=lambda f: f,
-        method="SLSQP",
-        bounds=[(pretension, None)] * m,
-        constraints=[{"type": "eq", "fun": lambda f: A @ f - b, "jac": lambda f: A}],
-        options={"ftol": 1e-14},
-    )
+    f = holding_tensions(arm, q, gravity, pretension)
     layer = arm.muscles
-    pin.forwardKinematics(arm.model, arm.data, q, np.zeros(arm.nv))
-    state, _, _ = layer.state(arm.data, np.zeros(m), np.zeros(m))
-    return state.length + layer.horn_radius * np.asarray(lam) - res.x / layer.stiffness - layer.tubing_rest_length
+    return path_lengths(arm, q) + layer.horn_radius * np.asarray(lam) - f / layer.stiffness - layer.tubing_rest_length
