@@ -6,6 +6,11 @@ not add up over a 25 s parabola. A frame whose successor is already due is dropp
 (logged with ``sent = 0``) rather than sent late. The deadline error of a frame is the
 clock when its bytes are handed to the port minus its deadline [s].
 
+Python's cyclic garbage collector is frozen and paused while frames stream: a full
+collection takes tens of milliseconds here (measured 51 ms), longer than a 20 ms frame,
+and dropped one frame in every 25 s benchmark run. Reference counting still frees
+everything the loop allocates; the collector runs again when streaming ends.
+
 On Ctrl-C or a :class:`~pantomime.driver.errors.DriverError` the stream stops, the rig's
 ``on_fault`` action (safe pose or release) is commanded if the link still works, and the
 log is finished; the caller closes the port.
@@ -13,9 +18,11 @@ log is finished; the caller closes the port.
 
 from __future__ import annotations
 
+import contextlib
+import gc
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -28,6 +35,21 @@ from .frame_log import FrameLog
 from .rig import Rig
 
 AT_END = ("hold", "safe_pose", "release")
+
+
+@contextlib.contextmanager
+def collector_paused() -> Iterator[None]:
+    """Collect once, freeze the survivors and pause the cyclic collector inside the block."""
+    was_enabled = gc.isenabled()
+    gc.collect()
+    gc.freeze()
+    gc.disable()
+    try:
+        yield
+    finally:
+        gc.unfreeze()
+        if was_enabled:
+            gc.enable()
 
 
 @dataclass
@@ -98,10 +120,12 @@ class Streamer:
         try:
             start = self._present_pose(report)
             a_times, a_values = self._approach(start, values[0])
-            self._phase("approach", a_times, a_values, None)
+            with collector_paused():
+                self._phase("approach", a_times, a_values, None)
             if self.trigger is not None:
                 self.trigger(self._health)
-            self._phase("stream", times, values, report)
+            with collector_paused():
+                self._phase("stream", times, values, report)
             report.outcome = (
                 f"completed: {report.frames_sent} frames sent, {report.frames_dropped} dropped"
             )
