@@ -6,7 +6,7 @@ not add up over a 25 s parabola. A frame whose successor is already due is dropp
 (logged with ``sent = 0``) rather than sent late. The deadline error of a frame is the
 clock when its bytes are handed to the port minus its deadline [s].
 
-Python's cyclic garbage collector is frozen and paused while frames stream: a full
+Python's cyclic garbage collector is frozen and paused while frames stream: a
 collection takes tens of milliseconds here (measured 51 ms), longer than a 20 ms frame,
 and dropped one frame in every 25 s benchmark run. Reference counting still frees
 everything the loop allocates; the collector runs again when streaming ends.
@@ -39,9 +39,12 @@ AT_END = ("hold", "safe_pose", "release")
 
 @contextlib.contextmanager
 def collector_paused() -> Iterator[None]:
-    """Collect once, freeze the survivors and pause the cyclic collector inside the block."""
+    """Freeze what exists and pause the cyclic collector inside the block.
+
+    No collection first: in a large process a full collection can hold the interpreter
+    for longer than a heartbeat timeout (seen in the test suite: 0.56 s).
+    """
     was_enabled = gc.isenabled()
-    gc.collect()
     gc.freeze()
     gc.disable()
     try:
