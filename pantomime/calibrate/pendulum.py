@@ -288,17 +288,8 @@ def fit_pendulum(path, plot: str | None = None) -> CalibrationResult:
             optional={"trial": None, "amplitude": "rad"},
             min_rows=MIN_TRIALS,
         )
-    for col in ("axis", "pivot"):
-        allowed = AXES if col == "axis" else PIVOTS
-        bad = ~np.isin(table.columns[col], allowed)
-        if np.any(bad):
-            i = int(np.argmax(bad))
-            raise CalibrationDataError(
-                table.path,
-                int(table.lines[i]),
-                f"{col} = {table.columns[col][i]!r}",
-                f"use one of {allowed}",
-            )
+    table.check_choices("axis", AXES)
+    table.check_choices("pivot", PIVOTS)
 
     link = str(table.param("link").value)
     mass = table.param("mass", "kg")

@@ -127,6 +127,16 @@ class Table:
                 fix,
             )
 
+    def check_choices(self, column: str, allowed) -> None:
+        """Raise naming the first row where ``column`` holds a value not in ``allowed``."""
+        values = self.columns[column]
+        bad = ~np.isin(values, allowed)
+        if np.any(bad):
+            i = int(np.argmax(bad))
+            raise CalibrationDataError(
+                self.path, int(self.lines[i]), f"{column} = {values[i]!r}", f"use one of {allowed}"
+            )
+
 
 def check_param_range(table: Table, p: Param, low: float, high: float, fix: str) -> None:
     """Raise naming the parameter's line unless low < value <= high."""

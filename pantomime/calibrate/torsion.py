@@ -62,15 +62,7 @@ def fit_torsion(path, plot: str | None = None) -> CalibrationResult:
         "a period must be a positive time in seconds (check the sign and unit)",
     )
     table.check_range("period_sigma", 0.0, limits.PERIOD[1], "give a 1-sigma timing error > 0 s")
-    bad = ~np.isin(table.columns["config"], CONFIGS)
-    if np.any(bad):
-        i = int(np.argmax(bad))
-        raise CalibrationDataError(
-            table.path,
-            int(table.lines[i]),
-            f"config = {table.columns['config'][i]!r}",
-            f"use one of {CONFIGS}",
-        )
+    table.check_choices("config", CONFIGS)
     link = str(table.param("link").value)
     mass = table.param("mass", "kg")
     tare = table.param("tare_mass", "kg")
