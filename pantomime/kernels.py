@@ -82,6 +82,20 @@ def forward_kinematics(q, v, tree, axes, lp_R, lp_p, R, p, w, vl):
 
 
 @njit(cache=True)
+def joint_kinematics(q, v, tree, axes, lp_R, lp_p):
+    """Fresh buffers filled by :func:`forward_kinematics`: (R, p, w, vl) of every joint, universe included."""
+    nj = tree.shape[0]
+    R = np.zeros((nj, 3, 3))
+    for r in range(3):
+        R[0, r, r] = 1.0
+    p = np.zeros((nj, 3))
+    w = np.zeros((nj, 3))
+    vl = np.zeros((nj, 3))
+    forward_kinematics(q, v, tree, axes, lp_R, lp_p, R, p, w, vl)
+    return R, p, w, vl
+
+
+@njit(cache=True)
 def add_generalized_force(j, f_local, m_local, tree, axes, R, p, tau):
     """Tau += J_j^T (f, m): a wrench on joint j's link (LOCAL frame, about its origin)."""
     f0 = R[j, 0, 0] * f_local[0] + R[j, 0, 1] * f_local[1] + R[j, 0, 2] * f_local[2]
@@ -375,13 +389,7 @@ def arm_forces(time, segment_time, q, y, out_ydot, tree, axes, lp_R, lp_p,
     nv = out_tau.shape[0]
     m = muscle_params.shape[1]
     v = y[:nv]
-    R = np.zeros((nj, 3, 3))
-    for r in range(3):
-        R[0, r, r] = 1.0
-    p = np.zeros((nj, 3))
-    w = np.zeros((nj, 3))
-    vl = np.zeros((nj, 3))
-    forward_kinematics(q, v, tree, axes, lp_R, lp_p, R, p, w, vl)
+    R, p, w, vl = joint_kinematics(q, v, tree, axes, lp_R, lp_p)
     gravity_at(time, gravity_t, gravity_g, out_g)
     if command_mode != PCHIP:
         commands(time, segment_time, command_t, command_values, command_mode, out_muscle[7], out_muscle[8])
@@ -484,13 +492,7 @@ def body_observables(q, v, tree, axes, lp_R, lp_p, mass, com, inertia, gravity, 
     the centre of mass in the joint frame (Pinocchio's ``model.inertias``).
     """
     nj = tree.shape[0]
-    R = np.zeros((nj, 3, 3))
-    for r in range(3):
-        R[0, r, r] = 1.0
-    p = np.zeros((nj, 3))
-    w = np.zeros((nj, 3))
-    vl = np.zeros((nj, 3))
-    forward_kinematics(q, v, tree, axes, lp_R, lp_p, R, p, w, vl)
+    R, p, w, vl = joint_kinematics(q, v, tree, axes, lp_R, lp_p)
     for r in range(3):
         out[r] = R[hand_joint, r, 0] * hand_local[0] + R[hand_joint, r, 1] * hand_local[1] + \
             R[hand_joint, r, 2] * hand_local[2] + p[hand_joint, r]
