@@ -15,7 +15,6 @@ fast path (``tests/test_kernels.py``).
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -24,6 +23,8 @@ import pinocchio as pin
 from . import kernels
 from .gravity import GravityProfile, as_gravity
 from .instructions import InstructionSet
+from .integrator import CompiledForces
+from .muscles import MAX_ELONGATION
 from .servo import SERVO_MODELS, servo_rate
 from .stops import Stops
 
@@ -91,7 +92,8 @@ class ArmDynamics:
             [st.k, st.c, st.cone_half_angle, st.twist_lo, st.twist_hi, st.elbow_lo, st.elbow_hi]
         )
         self._zero6 = np.zeros(6)
-        self._inv_tubing = 1.0 / self.layer.tubing_rest_length
+        self._inv_tubing = 1.0 / self.layer.tubing_rest_length  # [1/m]
+        self._limits = np.array([MAX_SPEED, MAX_ELONGATION])  # what check() allows
         self._last_muscle = np.zeros((5, self.m))
         if not reference:
             self._build_kernel_inputs()
@@ -117,13 +119,22 @@ class ArmDynamics:
             np.ascontiguousarray(self.upper_arm_rotation), self.shoulder, self._damping,
             self._tau, self._muscle, self._stop_out, self._g,
         )
-        self._packed = kernels.ArmKernelData(*self._kernel_args)
+        self._packed = kernels.ArmKernelData(*self._kernel_args, self._inv_tubing, self._limits)
         frame = model.frames[self.arm.hand_frame]
         self._hand = (int(frame.parentJoint), np.array(frame.placement.translation))
         inertias = [model.inertias[j] for j in range(model.njoints)]
         self._mass = np.array([i.mass for i in inertias])  # [kg]
         self._com = np.array([i.lever for i in inertias])  # [m], joint frames
         self._inertia = np.array([i.inertia for i in inertias])  # [kg m^2] about the centre of mass
+
+    def compiled_forces(self) -> CompiledForces | None:
+        """The fast path as the integrator's right-hand side; None on the reference path.
+
+        None too for pchip commands, which are evaluated in Python (use :meth:`derivative`).
+        """
+        if self.reference or self._command_mode == kernels.PCHIP:
+            return None
+        return CompiledForces(self._packed, self.data, self._tau, self._g, self.gravity.is_constant)
 
     @property
     def last_stretch(self) -> np.ndarray:
@@ -222,25 +233,25 @@ class ArmDynamics:
 
     def check(self, t: float, q: np.ndarray, y: np.ndarray) -> str | None:
         """A message if the state is not physical (after an accepted step), else None."""
-        v = y[: self.nv]
-        # cheap tests first (this runs after every step); the messages are built on failure
-        if not math.isfinite(float(q.sum()) + float(y.sum())):
+        code = kernels.state_check(q, y, self.nv, self.last_stretch, self._inv_tubing, self._limits)
+        if code == kernels.STATE_OK:
+            return None
+        if code == kernels.NOT_FINITE:
             return f"t = {t:.6f} s: the state is not finite (NaN or inf); the integration blew up"
-        if float(np.abs(v).max()) > MAX_SPEED:
+        if code == kernels.TOO_FAST:
+            v = y[: self.nv]
             k = int(np.argmax(np.abs(v)))
             return (
                 f"t = {t:.6f} s: velocity component {k} is {v[k]:.4g} rad/s, beyond {MAX_SPEED} rad/s; "
                 "the motion ran away (check stiffnesses, damping and the instruction set)"
             )
         elongation = self.last_stretch * self._inv_tubing
-        if float(elongation.max()) > 2.5:
-            j = int(np.argmax(elongation))
-            return (
-                f"t = {t:.6f} s: muscle '{self.layer.names[j]}' is stretched {100 * elongation[j]:.0f} % "
-                f"(stretch {self.last_stretch[j]:.4f} m on {self.layer.tubing_rest_length[j]:.3f} m of tubing), "
-                "past the tubing's safe 250 %"
-            )
-        return None
+        j = int(np.argmax(elongation))
+        return (
+            f"t = {t:.6f} s: muscle '{self.layer.names[j]}' is stretched {100 * elongation[j]:.0f} % "
+            f"(stretch {self.last_stretch[j]:.4f} m on {self.layer.tubing_rest_length[j]:.3f} m of tubing), "
+            f"past the tubing's safe {100 * MAX_ELONGATION:.0f} %"
+        )
 
     def observe(self, t: float, q: np.ndarray, y: np.ndarray) -> Sample:
         """Observable quantities at one state (hand, muscles, energies)."""

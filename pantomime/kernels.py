@@ -147,12 +147,15 @@ def muscle_forces(R, p, w, vl, point_local, point_joint, seg_a, seg_b, seg_muscl
         if j == 0:  # on the fixed torso
             x[i, 0], x[i, 1], x[i, 2] = pl0, pl1, pl2
             continue
-        lv0 = vl[j, 0] + w[j, 1] * pl2 - w[j, 2] * pl1  # point velocity, joint frame
-        lv1 = vl[j, 1] + w[j, 2] * pl0 - w[j, 0] * pl2
-        lv2 = vl[j, 2] + w[j, 0] * pl1 - w[j, 1] * pl0
+        # scalars, not array reads in the sums: the stores to x could alias R for the compiler
+        w0, w1, w2 = w[j, 0], w[j, 1], w[j, 2]
+        lv0 = vl[j, 0] + w1 * pl2 - w2 * pl1  # point velocity, joint frame
+        lv1 = vl[j, 1] + w2 * pl0 - w0 * pl2
+        lv2 = vl[j, 2] + w0 * pl1 - w1 * pl0
         for r in range(3):
-            x[i, r] = R[j, r, 0] * pl0 + R[j, r, 1] * pl1 + R[j, r, 2] * pl2 + p[j, r]
-            xd[i, r] = R[j, r, 0] * lv0 + R[j, r, 1] * lv1 + R[j, r, 2] * lv2
+            r0, r1, r2 = R[j, r, 0], R[j, r, 1], R[j, r, 2]
+            x[i, r] = r0 * pl0 + r1 * pl1 + r2 * pl2 + p[j, r]
+            xd[i, r] = r0 * lv0 + r1 * lv1 + r2 * lv2
     for r in range(5):
         out_muscle[r, :] = 0.0
     n_seg = seg_a.shape[0]
@@ -349,6 +352,34 @@ def stops_pass(R_i_u, omega_world, theta2, theta2_dot, R_rest, cone_axis, params
             out[8] += d
 
 
+# ---------------------------------------------------------------------- limits of a physical state
+STATE_OK, NOT_FINITE, TOO_FAST, OVERSTRETCHED = 0, 1, 2, 3
+
+
+@njit(cache=True)
+def state_check(q, y, nv, stretch, inv_tubing, limits):
+    """Which limit the state breaks, :data:`STATE_OK` if none.
+
+    NOT_FINITE: NaN or inf in q or y; TOO_FAST: a velocity ``|y[:nv]|`` beyond limits[0]
+    [rad/s]; OVERSTRETCHED: a muscle's stretch [m] times ``inv_tubing`` [1/m] (elongation
+    of its tubing) beyond limits[1].
+    """
+    total = 0.0
+    for i in range(q.shape[0]):
+        total += q[i]
+    for i in range(y.shape[0]):
+        total += y[i]
+    if not math.isfinite(total):
+        return NOT_FINITE
+    for i in range(nv):
+        if abs(y[i]) > limits[0]:
+            return TOO_FAST
+    for j in range(stretch.shape[0]):
+        if stretch[j] * inv_tubing[j] > limits[1]:
+            return OVERSTRETCHED
+    return STATE_OK
+
+
 # ---------------------------------------------------------------------- the whole pass
 PCHIP = 2  # command mode: the caller filled the command rows itself
 
@@ -449,7 +480,7 @@ ARM_FIELDS = (
     "tree", "axes", "lp_R", "lp_p", "point_local", "point_joint", "seg_a", "seg_b", "seg_muscle",
     "muscle_params", "command_t", "command_values", "command_mode", "servo_model", "gravity_t",
     "gravity_g", "stop_R_rest", "stop_cone_axis", "stop_params", "upper_arm_R", "shoulder", "damping",
-    "out_tau", "out_muscle", "out_stops", "out_g",
+    "out_tau", "out_muscle", "out_stops", "out_g", "inv_tubing", "limits",
 )
 
 
@@ -467,7 +498,8 @@ class ArmKernelData(structref.StructRefProxy):
 
     Why: the numba dispatcher costs about 0.15 us per argument here; passing these 26
     arrays one by one cost 4-5 us per evaluation, one object costs one argument. Fields
-    are :data:`ARM_FIELDS` (documented at :func:`arm_forces`).
+    are :data:`ARM_FIELDS` (documented at :func:`arm_forces`), then ``inv_tubing`` and
+    ``limits`` of :func:`state_check`.
     """
 
 

@@ -93,7 +93,7 @@ def simulate(
     started = wallclock.perf_counter()
     try:
         stats = integrate(
-            arm.model, rhs, q, y0, t_eval, breakpoints, tol,
+            arm.model, dynamics.compiled_forces() or rhs, q, y0, t_eval, breakpoints, tol,
             weights=dynamics.error_weights(), check=dynamics.check, on_sample=on_sample,
         )
     except StepFailure as failure:

@@ -15,8 +15,8 @@ import pinocchio as pin
 import pytest
 
 from pantomime import InstructionSet
+from pantomime.chart import chart_layout, chart_point, chart_rate
 from pantomime.dynamics import ArmDynamics
-from pantomime.integrator import Chart
 from pantomime.kernels import body_observables, forward_kinematics, kinematic_tree
 from pantomime.sets import set_path
 from pantomime.simulate import build_trajectory, simulate
@@ -163,18 +163,22 @@ def test_forward_kinematics_and_energies_equal_pinocchio(some_arm):
     assert_equal_scaled(fast, ref, "kinematics and energies")
 
 
-def test_compiled_chart_equals_pinocchio(arm):
-    chart, model = Chart(arm.model), arm.model
+@pytest.mark.parametrize("arm_fixture", ["arm", "euler_arm"])  # a quaternion joint, and vector joints only
+def test_compiled_chart_equals_pinocchio(arm_fixture, request):
+    arm = request.getfixturevalue(arm_fixture)
+    model = arm.model
+    layout = chart_layout(model)
     rng = np.random.default_rng(3)
     points, rates, ref_points, ref_rates = [], [], [], []
     for _ in range(N_STATES):
         q = arm.q_from_euler(rng.uniform(-3.0, 3.0, 4))
         delta = rng.normal(0.0, 10.0 ** rng.uniform(-7.0, 0.3), arm.nv)  # small-angle branch too
         v = rng.normal(0.0, 1.0, arm.nv)
-        out = np.empty(arm.nv)
-        chart.rate(delta, v, q, out)
-        points.append(chart.point(q, delta))
-        rates.append(out)
+        point, rate = np.empty(arm.nq), np.empty(arm.nv)
+        chart_point(q, delta, layout, point)
+        chart_rate(delta, v, layout, rate)
+        points.append(point)
+        rates.append(rate)
         ref_points.append(pin.integrate(model, q, delta))
         J = pin.dIntegrate(model, q, delta, pin.ArgumentPosition.ARG1)
         ref_rates.append(np.linalg.solve(J, v))
