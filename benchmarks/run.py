@@ -327,7 +327,7 @@ def main(argv=None) -> int:
     # 1. one evaluation
     m = micro(arm, set20, repeat, base)
     table.section("1. one evaluation (bundled arm, 12 muscles, mid-reach state)")
-    table.add("equations of motion (ArmDynamics.derivative)", f"{1e6 * m['eom']:.1f} us",
+    table.add("equations of motion, called from Python (ArmDynamics.derivative)", f"{1e6 * m['eom']:.1f} us",
               f"<= {EOM_TARGET_US:g} us", 1e6 * m["eom"] <= EOM_TARGET_US)
     table.add("  compiled force pass (muscles, stops, tau)", f"{1e6 * m['kernel']:.1f} us")
     table.add("  muscle layer alone (MuscleLayer.evaluate)", f"{1e6 * m['layer']:.1f} us")
@@ -348,7 +348,11 @@ def main(argv=None) -> int:
         ours[label] = {"wall": wall, "error": error, "ref_hand": ref_hand}
         table.section(f"2. 20 s set flight20.csv, {label}, default tolerance {DEFAULT_TOLERANCE:g}")
         table.add("wall time", f"{wall:.3f} s", f"<= {WALL_TARGET_S:g} s", wall <= WALL_TARGET_S)
-        table.add("evaluations", f"{traj.metadata['evaluations']} ({traj.metadata['steps']})")
+        evaluations = int(traj.metadata["evaluations"])
+        table.add("evaluations", f"{evaluations} ({traj.metadata['steps']})")
+        per_evaluation = 1e6 * wall / evaluations  # [us]
+        table.add("  wall time per evaluation (kernel + pin.aba + method + driver)", f"{per_evaluation:.1f} us",
+                  f"<= {EOM_TARGET_US:g} us", per_evaluation <= EOM_TARGET_US)
         table.add("hand error vs converged reference", f"{error:.2e} m", f"<= {HAND_TARGET_M:g} m",
                   error <= HAND_TARGET_M)
         table.add("  reference: tolerance, last change", f"{ref_tol:g}, {ref_change:.1e} m",
