@@ -85,6 +85,18 @@ class StepperState(structref.StructRefProxy):
 structref.define_proxy(StepperState, StepperStateType, list(FIELDS))
 
 
+@njit(cache=True)
+def new_state(layout, nv, cuts, t_eval, w_err, K, z0, z_req, z_dense, q, q_req, v_in, ydot_in, out_q, out_y,
+              clock, counters):
+    """A :class:`StepperState` (fields :data:`FIELDS`), built by a cached compiled function.
+
+    Why: ``StepperState(...)`` compiles its constructor in every process (~0.6 s; numba
+    does not cache it); this one is compiled once and loaded from numba's cache.
+    """
+    return StepperState(layout, nv, cuts, t_eval, w_err, K, z0, z_req, z_dense, q, q_req, v_in, ydot_in,
+                        out_q, out_y, clock, counters)
+
+
 # ---------------------------------------------------------------------- the method
 @njit(cache=True)
 def _request(S, s):

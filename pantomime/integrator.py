@@ -29,7 +29,7 @@ import pinocchio as pin
 
 from . import dopri5
 from .chart import chart_layout
-from .dopri5 import ACCEPTED, DONE, NEED, SAMPLES, StepperState
+from .dopri5 import ACCEPTED, DONE, NEED, SAMPLES
 
 
 class StepFailure(RuntimeError):
@@ -146,7 +146,7 @@ def integrate(
     z_req, q_req, v_in, ydot_in = np.zeros(n), np.zeros(nq), np.zeros(nv), np.zeros(n - nv)
     out_q, out_y = np.zeros((t_eval.size, nq)), np.zeros((t_eval.size, n - nv))
     q = np.array(q0, dtype=float)
-    state = StepperState(chart_layout(model), nv, cuts, t_eval, w_err, np.zeros((7, n)), z0, z_req, np.zeros(n),
+    state = dopri5.new_state(chart_layout(model), nv, cuts, t_eval, w_err, np.zeros((7, n)), z0, z_req, np.zeros(n),
                          q, q_req, v_in, ydot_in, out_q, out_y, clock, counters)
     emitted = 0
 
