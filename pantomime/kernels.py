@@ -39,46 +39,51 @@ LINEAR, PREVIOUS = 0, 1  # command interpolation (pchip is evaluated in Python)
 @njit(cache=True)
 def forward_kinematics(q, v, tree, axes, lp_R, lp_p, R, p, w, vl):
     """Fill R, p (world placement) and w, vl (LOCAL velocity) of every joint from q, v."""
-    Rj = np.empty((3, 3))
-    Rli = np.empty((3, 3))
+    # the joint's rotation Rj and its placement in the parent's frame lp_R Rj are scalars:
+    # two 3x3 arrays cost two allocations per call, and their stores could alias R for the compiler
     for j in range(1, tree.shape[0]):
         kind, parent, iq, iv = tree[j, 0], tree[j, 1], tree[j, 2], tree[j, 3]
         if kind == REVOLUTE:  # Rodrigues' formula about the unit axis
             e0, e1, e2 = axes[j, 0], axes[j, 1], axes[j, 2]
             c, s = math.cos(q[iq]), math.sin(q[iq])
             t = 1.0 - c
-            Rj[0, 0], Rj[0, 1], Rj[0, 2] = c + t * e0 * e0, t * e0 * e1 - s * e2, t * e0 * e2 + s * e1
-            Rj[1, 0], Rj[1, 1], Rj[1, 2] = t * e0 * e1 + s * e2, c + t * e1 * e1, t * e1 * e2 - s * e0
-            Rj[2, 0], Rj[2, 1], Rj[2, 2] = t * e0 * e2 - s * e1, t * e1 * e2 + s * e0, c + t * e2 * e2
+            j00, j01, j02 = c + t * e0 * e0, t * e0 * e1 - s * e2, t * e0 * e2 + s * e1
+            j10, j11, j12 = t * e0 * e1 + s * e2, c + t * e1 * e1, t * e1 * e2 - s * e0
+            j20, j21, j22 = t * e0 * e2 - s * e1, t * e1 * e2 + s * e0, c + t * e2 * e2
         else:  # unit quaternion (x, y, z, w), Pinocchio's order
             x, y, z, qw = q[iq], q[iq + 1], q[iq + 2], q[iq + 3]
-            Rj[0, 0], Rj[0, 1], Rj[0, 2] = 1 - 2 * (y * y + z * z), 2 * (x * y - z * qw), 2 * (x * z + y * qw)
-            Rj[1, 0], Rj[1, 1], Rj[1, 2] = 2 * (x * y + z * qw), 1 - 2 * (x * x + z * z), 2 * (y * z - x * qw)
-            Rj[2, 0], Rj[2, 1], Rj[2, 2] = 2 * (x * z - y * qw), 2 * (y * z + x * qw), 1 - 2 * (x * x + y * y)
+            j00, j01, j02 = 1 - 2 * (y * y + z * z), 2 * (x * y - z * qw), 2 * (x * z + y * qw)
+            j10, j11, j12 = 2 * (x * y + z * qw), 1 - 2 * (x * x + z * z), 2 * (y * z - x * qw)
+            j20, j21, j22 = 2 * (x * z - y * qw), 2 * (y * z + x * qw), 1 - 2 * (x * x + y * y)
         # parent -> joint: (lp_R Rj, lp_p); the joint's motion is a pure rotation
+        a0, a1, a2 = lp_R[j, 0, 0], lp_R[j, 0, 1], lp_R[j, 0, 2]
+        l00, l01, l02 = a0 * j00 + a1 * j10 + a2 * j20, a0 * j01 + a1 * j11 + a2 * j21, a0 * j02 + a1 * j12 + a2 * j22
+        a0, a1, a2 = lp_R[j, 1, 0], lp_R[j, 1, 1], lp_R[j, 1, 2]
+        l10, l11, l12 = a0 * j00 + a1 * j10 + a2 * j20, a0 * j01 + a1 * j11 + a2 * j21, a0 * j02 + a1 * j12 + a2 * j22
+        a0, a1, a2 = lp_R[j, 2, 0], lp_R[j, 2, 1], lp_R[j, 2, 2]
+        l20, l21, l22 = a0 * j00 + a1 * j10 + a2 * j20, a0 * j01 + a1 * j11 + a2 * j21, a0 * j02 + a1 * j12 + a2 * j22
+        o0, o1, o2 = lp_p[j, 0], lp_p[j, 1], lp_p[j, 2]
         for r in range(3):
-            for c_ in range(3):
-                Rli[r, c_] = lp_R[j, r, 0] * Rj[0, c_] + lp_R[j, r, 1] * Rj[1, c_] + lp_R[j, r, 2] * Rj[2, c_]
-        for r in range(3):
-            o = lp_p[j]
-            p[j, r] = p[parent, r] + R[parent, r, 0] * o[0] + R[parent, r, 1] * o[1] + R[parent, r, 2] * o[2]
-            for c_ in range(3):
-                R[j, r, c_] = R[parent, r, 0] * Rli[0, c_] + R[parent, r, 1] * Rli[1, c_] + R[parent, r, 2] * Rli[2, c_]
+            a0, a1, a2 = R[parent, r, 0], R[parent, r, 1], R[parent, r, 2]
+            p[j, r] = p[parent, r] + a0 * o0 + a1 * o1 + a2 * o2
+            R[j, r, 0] = a0 * l00 + a1 * l10 + a2 * l20
+            R[j, r, 1] = a0 * l01 + a1 * l11 + a2 * l21
+            R[j, r, 2] = a0 * l02 + a1 * l12 + a2 * l22
         # velocity: the parent's, carried to the joint frame, plus the joint's own motion
         pw0, pw1, pw2 = w[parent, 0], w[parent, 1], w[parent, 2]
-        o = lp_p[j]
-        a0 = vl[parent, 0] + pw1 * o[2] - pw2 * o[1]
-        a1 = vl[parent, 1] + pw2 * o[0] - pw0 * o[2]
-        a2 = vl[parent, 2] + pw0 * o[1] - pw1 * o[0]
-        for c_ in range(3):
-            w[j, c_] = Rli[0, c_] * pw0 + Rli[1, c_] * pw1 + Rli[2, c_] * pw2
-            vl[j, c_] = Rli[0, c_] * a0 + Rli[1, c_] * a1 + Rli[2, c_] * a2
+        a0 = vl[parent, 0] + pw1 * o2 - pw2 * o1
+        a1 = vl[parent, 1] + pw2 * o0 - pw0 * o2
+        a2 = vl[parent, 2] + pw0 * o1 - pw1 * o0
+        w0 = l00 * pw0 + l10 * pw1 + l20 * pw2
+        w1 = l01 * pw0 + l11 * pw1 + l21 * pw2
+        w2 = l02 * pw0 + l12 * pw1 + l22 * pw2
+        vl[j, 0] = l00 * a0 + l10 * a1 + l20 * a2
+        vl[j, 1] = l01 * a0 + l11 * a1 + l21 * a2
+        vl[j, 2] = l02 * a0 + l12 * a1 + l22 * a2
         if kind == REVOLUTE:
-            for c_ in range(3):
-                w[j, c_] += axes[j, c_] * v[iv]
+            w[j, 0], w[j, 1], w[j, 2] = w0 + axes[j, 0] * v[iv], w1 + axes[j, 1] * v[iv], w2 + axes[j, 2] * v[iv]
         else:
-            for c_ in range(3):
-                w[j, c_] += v[iv + c_]
+            w[j, 0], w[j, 1], w[j, 2] = w0 + v[iv], w1 + v[iv + 1], w2 + v[iv + 2]
 
 
 @njit(cache=True)
