@@ -118,6 +118,7 @@ class ArmDynamics:
             self.servo == "servo", self.gravity.t, self.gravity.g, st.R_rest, st.cone_axis, self._stop_params,
             np.ascontiguousarray(self.upper_arm_rotation), self.shoulder, self._damping,
             self._tau, self._muscle, self._stop_out, self._g,
+            kernels.work_buffers(model.njoints, len(layer.point_joint), len(layer.seg_a)),
         )
         self._packed = kernels.ArmKernelData(*self._kernel_args, self._inv_tubing, self._limits)
         frame = model.frames[self.arm.hand_frame]

@@ -21,6 +21,13 @@ Layout shared by the kernels (all SI units):
 The equations of motion then need only ``pin.aba(model, data, q, v, tau)``: the external
 wrenches are turned into generalised forces here, ``tau = sum_j J_j^T f_j`` (the same
 identity ABA applies to ``fext``).
+
+Speed notes. The hot functions allocate nothing (scratch lives in :func:`work_buffers`) and
+run without numba's runtime, ``_nrt=False`` (numba's switch for it; it has no public name):
+with the runtime, numba counts references to every array a function holds, an atomic
+increment and decrement of ~7 ns each, and its pruning pass keeps them in any function that
+calls another one; ``arm_forces`` alone held ~40 arrays, ~0.6 us per call. Without the
+runtime an allocation or an array copy (``a[:] = b``) does not compile: write loops.
 """
 
 from __future__ import annotations
@@ -143,14 +150,27 @@ def muscle_forces(R, p, w, vl, point_local, point_joint, seg_a, seg_b, seg_muscl
         out_wrench: (njoints, 6) filled with (force, moment) per joint, LOCAL frame, about
             the joint origin [N, N m].
     """
+    n_points, n_seg = point_local.shape[0], seg_a.shape[0]
+    _muscle_forces(R, p, w, vl, point_local, point_joint, seg_a, seg_b, seg_muscle, slack, horn, stiffness,
+                   damping, lam, lam_rate, out_muscle, out_wrench, np.empty((n_points, 3)), np.empty((n_points, 3)),
+                   np.empty((n_points, 3)), np.empty((n_seg, 3)))
+
+
+@njit(cache=True, _nrt=False)
+def _muscle_forces(R, p, w, vl, point_local, point_joint, seg_a, seg_b, seg_muscle, slack, horn, stiffness,
+                   damping, lam, lam_rate, out_muscle, out_wrench, x, xd, force, unit):
+    """:func:`muscle_forces` in the caller's scratch buffers (allocating them costs ~0.03 us each).
+
+    x, xd, force: (P, 3) world position [m], velocity [m/s], cord force [N] of every point;
+    unit: (segments, 3) unit vector of every segment; all overwritten.
+    """
     n_points = point_local.shape[0]
-    x = np.empty((n_points, 3))  # world positions [m]
-    xd = np.zeros((n_points, 3))  # world velocities [m/s]
     for i in range(n_points):  # (a helper call with array arguments costs ~0.25 us: inlined)
         j = point_joint[i]
         pl0, pl1, pl2 = point_local[i, 0], point_local[i, 1], point_local[i, 2]
         if j == 0:  # on the fixed torso
             x[i, 0], x[i, 1], x[i, 2] = pl0, pl1, pl2
+            xd[i, 0], xd[i, 1], xd[i, 2] = 0.0, 0.0, 0.0
             continue
         # scalars, not array reads in the sums: the stores to x could alias R for the compiler
         w0, w1, w2 = w[j, 0], w[j, 1], w[j, 2]
@@ -164,7 +184,6 @@ def muscle_forces(R, p, w, vl, point_local, point_joint, seg_a, seg_b, seg_muscl
     for r in range(5):
         out_muscle[r, :] = 0.0
     n_seg = seg_a.shape[0]
-    unit = np.empty((n_seg, 3))
     for s in range(n_seg):
         a, b = seg_a[s], seg_b[s]
         d0, d1, d2 = x[b, 0] - x[a, 0], x[b, 1] - x[a, 1], x[b, 2] - x[a, 2]
@@ -180,7 +199,7 @@ def muscle_forces(R, p, w, vl, point_local, point_joint, seg_a, seg_b, seg_muscl
         out_muscle[2, j] = stretch
         out_muscle[3, j] = stretch_rate
         out_muscle[4, j] = tension_of(stretch, stretch_rate, stiffness[j], damping[j])
-    force = np.zeros((n_points, 3))  # world force of the cords on each point [N]
+    force[:, :] = 0.0
     for s in range(n_seg):
         f = out_muscle[4, seg_muscle[s]]
         for r in range(3):
@@ -211,7 +230,7 @@ def tension_of(stretch, stretch_rate, k, c):
     return max(0.0, k * stretch + c * stretch_rate)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def servo_rates(command, lam, tension, horn, gain, speed, stall_torque, out):
     """Horn rates [rad/s] of the 'servo' model (same formula as :func:`pantomime.servo.servo_rate`)."""
     for j in range(lam.shape[0]):
@@ -222,43 +241,48 @@ def servo_rates(command, lam, tension, horn, gain, speed, stall_torque, out):
 
 
 # ---------------------------------------------------------------------- commands, gravity
-@njit(cache=True)
-def commands(time, segment_time, t, values, mode, out_lam, out_rate):
-    """Commanded horn angles [rad] and rates [rad/s]; same rules as InstructionSet.value_and_rate.
+@njit(cache=True, _nrt=False)
+def commands(time, segment_time, t, values, mode, out, row):
+    """Commanded horn angles [rad] into ``out[row]``, their rates [rad/s] into ``out[row + 1]``.
 
-    ``segment_time`` NaN means "the interval containing ``time``"; mode LINEAR or PREVIOUS.
+    Same rules as InstructionSet.value_and_rate. ``segment_time`` NaN means "the interval
+    containing ``time``"; mode LINEAR or PREVIOUS.
     """
     n = t.shape[0]
-    out_rate[:] = 0.0
+    hold = -1  # the sample held (rate 0), or -1: linear in interval i
+    i = 0
     if not math.isnan(segment_time) and n > 1:
         if segment_time < t[0] or segment_time > t[n - 1]:
-            out_lam[:] = values[0] if segment_time <= t[0] else values[n - 1]
-            return
-        i = min(np.searchsorted(t, segment_time, side="right") - 1, n - 2)
+            hold = 0 if segment_time <= t[0] else n - 1
+        else:
+            i = min(np.searchsorted(t, segment_time, side="right") - 1, n - 2)
+    elif n == 1 or time <= t[0]:
+        hold = 0
+    elif time >= t[n - 1]:
+        hold = n - 1
     else:
-        if n == 1 or time <= t[0]:
-            out_lam[:] = values[0]
-            return
-        if time >= t[n - 1]:
-            out_lam[:] = values[n - 1]
-            return
         i = np.searchsorted(t, time, side="right") - 1
-    if mode == PREVIOUS:
-        out_lam[:] = values[i]
-        return
-    dt = t[i + 1] - t[i]
-    for j in range(values.shape[1]):
-        rate = (values[i + 1, j] - values[i, j]) / dt
-        out_rate[j] = rate
-        out_lam[j] = values[i, j] + rate * (time - t[i])
+    if hold < 0 and mode == PREVIOUS:
+        hold = i
+    if hold >= 0:
+        for j in range(values.shape[1]):
+            out[row, j] = values[hold, j]
+            out[row + 1, j] = 0.0
+    else:
+        dt = t[i + 1] - t[i]
+        for j in range(values.shape[1]):
+            rate = (values[i + 1, j] - values[i, j]) / dt
+            out[row + 1, j] = rate
+            out[row, j] = values[i, j] + rate * (time - t[i])
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def gravity_at(time, t, g, out):
     """Gravity [m/s^2] at ``time``; same rule as GravityProfile.__call__ (piecewise linear)."""
     n = t.shape[0]
     if n == 1:
-        out[:] = g[0]
+        for r in range(3):
+            out[r] = g[0, r]
         return
     i = min(max(np.searchsorted(t, time, side="right") - 1, 0), n - 2)
     s = min(1.0, max(0.0, (time - t[i]) / (t[i + 1] - t[i])))
@@ -275,7 +299,7 @@ def _one_sided(k, c, penetration, rate):
     return magnitude, 0.5 * k * penetration * penetration, (magnitude - k * penetration) * rate
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def stops_pass(R_i_u, omega_world, theta2, theta2_dot, R_rest, cone_axis, params, out):
     """Bone-stop torques; same formulas as :meth:`pantomime.stops.Stops.evaluate`.
 
@@ -317,24 +341,32 @@ def stops_pass(R_i_u, omega_world, theta2, theta2_dot, R_rest, cone_axis, params
         out[5] = pen
         out[7] += e
         out[8] += d
-    # twist: quaternion of R_rest^T R_i_u (Shepperd's method)
-    Rr = np.empty((3, 3))
-    for r in range(3):
-        for c_ in range(3):
-            Rr[r, c_] = R_rest[0, r] * R_i_u[0, c_] + R_rest[1, r] * R_i_u[1, c_] + R_rest[2, r] * R_i_u[2, c_]
-    tr = Rr[0, 0] + Rr[1, 1] + Rr[2, 2]
+    # twist: quaternion of Rr = R_rest^T R_i_u (Shepperd's method); Rr in scalars (an array costs an allocation)
+    a0, a1, a2 = R_rest[0, 0], R_rest[1, 0], R_rest[2, 0]
+    r00 = a0 * R_i_u[0, 0] + a1 * R_i_u[1, 0] + a2 * R_i_u[2, 0]
+    r01 = a0 * R_i_u[0, 1] + a1 * R_i_u[1, 1] + a2 * R_i_u[2, 1]
+    r02 = a0 * R_i_u[0, 2] + a1 * R_i_u[1, 2] + a2 * R_i_u[2, 2]
+    a0, a1, a2 = R_rest[0, 1], R_rest[1, 1], R_rest[2, 1]
+    r10 = a0 * R_i_u[0, 0] + a1 * R_i_u[1, 0] + a2 * R_i_u[2, 0]
+    r11 = a0 * R_i_u[0, 1] + a1 * R_i_u[1, 1] + a2 * R_i_u[2, 1]
+    r12 = a0 * R_i_u[0, 2] + a1 * R_i_u[1, 2] + a2 * R_i_u[2, 2]
+    a0, a1, a2 = R_rest[0, 2], R_rest[1, 2], R_rest[2, 2]
+    r20 = a0 * R_i_u[0, 0] + a1 * R_i_u[1, 0] + a2 * R_i_u[2, 0]
+    r21 = a0 * R_i_u[0, 1] + a1 * R_i_u[1, 1] + a2 * R_i_u[2, 1]
+    r22 = a0 * R_i_u[0, 2] + a1 * R_i_u[1, 2] + a2 * R_i_u[2, 2]
+    tr = r00 + r11 + r22
     if tr > 0.0:
         s = math.sqrt(tr + 1.0) * 2.0
-        w, x, y, z = 0.25 * s, (Rr[2, 1] - Rr[1, 2]) / s, (Rr[0, 2] - Rr[2, 0]) / s, (Rr[1, 0] - Rr[0, 1]) / s
-    elif Rr[0, 0] > Rr[1, 1] and Rr[0, 0] > Rr[2, 2]:
-        s = math.sqrt(1.0 + Rr[0, 0] - Rr[1, 1] - Rr[2, 2]) * 2.0
-        w, x, y, z = (Rr[2, 1] - Rr[1, 2]) / s, 0.25 * s, (Rr[0, 1] + Rr[1, 0]) / s, (Rr[0, 2] + Rr[2, 0]) / s
-    elif Rr[1, 1] > Rr[2, 2]:
-        s = math.sqrt(1.0 + Rr[1, 1] - Rr[0, 0] - Rr[2, 2]) * 2.0
-        w, x, y, z = (Rr[0, 2] - Rr[2, 0]) / s, (Rr[0, 1] + Rr[1, 0]) / s, 0.25 * s, (Rr[1, 2] + Rr[2, 1]) / s
+        w, x, y, z = 0.25 * s, (r21 - r12) / s, (r02 - r20) / s, (r10 - r01) / s
+    elif r00 > r11 and r00 > r22:
+        s = math.sqrt(1.0 + r00 - r11 - r22) * 2.0
+        w, x, y, z = (r21 - r12) / s, 0.25 * s, (r01 + r10) / s, (r02 + r20) / s
+    elif r11 > r22:
+        s = math.sqrt(1.0 + r11 - r00 - r22) * 2.0
+        w, x, y, z = (r02 - r20) / s, (r01 + r10) / s, 0.25 * s, (r12 + r21) / s
     else:
-        s = math.sqrt(1.0 + Rr[2, 2] - Rr[0, 0] - Rr[1, 1]) * 2.0
-        w, x, y, z = (Rr[1, 0] - Rr[0, 1]) / s, (Rr[0, 2] + Rr[2, 0]) / s, (Rr[1, 2] + Rr[2, 1]) / s, 0.25 * s
+        s = math.sqrt(1.0 + r22 - r00 - r11) * 2.0
+        w, x, y, z = (r10 - r01) / s, (r02 + r20) / s, (r12 + r21) / s, 0.25 * s
     if w < 0.0:
         w, x, y, z = -w, -x, -y, -z
     nrm = w * w + x * x
@@ -389,12 +421,12 @@ def state_check(q, y, nv, stretch, inv_tubing, limits):
 PCHIP = 2  # command mode: the caller filled the command rows itself
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def arm_forces(time, segment_time, q, y, out_ydot, tree, axes, lp_R, lp_p,
                point_local, point_joint, seg_a, seg_b, seg_muscle, muscle_params,
                command_t, command_values, command_mode, servo_model, gravity_t, gravity_g,
                stop_R_rest, stop_cone_axis, stop_params, upper_arm_R, shoulder, damping,
-               out_tau, out_muscle, out_stops, out_g):
+               out_tau, out_muscle, out_stops, out_g, work):
     """Everything of one evaluation of the equations of motion except ABA itself.
 
     Same physics as ``ArmDynamics(reference=True)``: commands -> horn angles (and, for the
@@ -420,34 +452,37 @@ def arm_forces(time, segment_time, q, y, out_ydot, tree, axes, lp_R, lp_p,
         out_muscle: (9, m) rows of :func:`muscle_forces`, then lambda [rad], its rate
             [rad/s], command [rad], command rate [rad/s].
         out_stops: (9,) as :func:`stops_pass`. out_g: (3,) gravity [m/s^2].
+        work: scratch buffers from :func:`work_buffers` (overwritten).
     """
     nj = tree.shape[0]
     nv = out_tau.shape[0]
     m = muscle_params.shape[1]
     v = y[:nv]
-    R, p, w, vl = joint_kinematics(q, v, tree, axes, lp_R, lp_p)
+    # scratch held by the caller: a dozen small allocations cost ~0.4 us per call
+    R, p, w, vl, x, xd, force, unit, wrench, R_i_u, omega_world = work
+    forward_kinematics(q, v, tree, axes, lp_R, lp_p, R, p, w, vl)
     gravity_at(time, gravity_t, gravity_g, out_g)
     if command_mode != PCHIP:
-        commands(time, segment_time, command_t, command_values, command_mode, out_muscle[7], out_muscle[8])
+        commands(time, segment_time, command_t, command_values, command_mode, out_muscle, 7)
     slack, horn, k, c = muscle_params[0], muscle_params[1], muscle_params[2], muscle_params[3]
-    wrench = np.empty((nj, 6))
     lam, lam_rate = out_muscle[5], out_muscle[6]
     if servo_model:  # the slew rate depends on the tension (taken at zero horn rate)
-        lam[:] = y[nv:nv + m]
-        lam_rate[:] = 0.0
-        muscle_forces(R, p, w, vl, point_local, point_joint, seg_a, seg_b, seg_muscle,
-                      slack, horn, k, c, lam, lam_rate, out_muscle, wrench)
+        for j in range(m):  # (loops: array copies need numba's runtime)
+            lam[j] = y[nv + j]
+            lam_rate[j] = 0.0
+        _muscle_forces(R, p, w, vl, point_local, point_joint, seg_a, seg_b, seg_muscle,
+                       slack, horn, k, c, lam, lam_rate, out_muscle, wrench, x, xd, force, unit)
         servo_rates(out_muscle[7], lam, out_muscle[4], horn, muscle_params[4], muscle_params[5],
                     muscle_params[6], lam_rate)
     else:
-        lam[:] = out_muscle[7]
-        lam_rate[:] = out_muscle[8]
-    muscle_forces(R, p, w, vl, point_local, point_joint, seg_a, seg_b, seg_muscle,
-                  slack, horn, k, c, lam, lam_rate, out_muscle, wrench)
+        for j in range(m):
+            lam[j] = out_muscle[7, j]
+            lam_rate[j] = out_muscle[8, j]
+    _muscle_forces(R, p, w, vl, point_local, point_joint, seg_a, seg_b, seg_muscle,
+                   slack, horn, k, c, lam, lam_rate, out_muscle, wrench, x, xd, force, unit)
     # bone stops and bursa friction act on the upper arm as a torque
     Rs = R[shoulder]
-    R_i_u = np.empty((3, 3))  # upper-arm body frame in the world (explicit: BLAS calls cost ~1 us)
-    omega_world = np.empty(3)
+    # R_i_u: upper-arm body frame in the world (explicit: BLAS calls cost ~1 us)
     for r in range(3):
         omega_world[r] = Rs[r, 0] * w[shoulder, 0] + Rs[r, 1] * w[shoulder, 1] + Rs[r, 2] * w[shoulder, 2]
         for c_ in range(3):
@@ -474,7 +509,8 @@ def arm_forces(time, segment_time, q, y, out_ydot, tree, axes, lp_R, lp_p,
     ws = w[shoulder]
     friction_loss = damping[1] * v[nv - 1] ** 2 + damping[0] * (ws[0] ** 2 + ws[1] ** 2 + ws[2] ** 2)
     if servo_model:
-        out_ydot[nv:nv + m] = lam_rate
+        for j in range(m):
+            out_ydot[nv + j] = lam_rate[j]
     n = out_ydot.shape[0]
     out_ydot[n - 2] = servo_power
     out_ydot[n - 1] = muscle_loss + friction_loss + out_stops[8]
@@ -485,8 +521,22 @@ ARM_FIELDS = (
     "tree", "axes", "lp_R", "lp_p", "point_local", "point_joint", "seg_a", "seg_b", "seg_muscle",
     "muscle_params", "command_t", "command_values", "command_mode", "servo_model", "gravity_t",
     "gravity_g", "stop_R_rest", "stop_cone_axis", "stop_params", "upper_arm_R", "shoulder", "damping",
-    "out_tau", "out_muscle", "out_stops", "out_g", "inv_tubing", "limits",
+    "out_tau", "out_muscle", "out_stops", "out_g", "work", "inv_tubing", "limits",
 )
+
+
+def work_buffers(njoints, n_points, n_segments):
+    """Scratch buffers of :func:`arm_forces` (its ``work``), allocated once per arm.
+
+    (R, p, w, vl) joint kinematics (module docstring; row 0, the universe, is set here and
+    never written), x, xd, force (n_points, 3), unit (n_segments, 3) of the muscle paths
+    (:func:`muscle_forces`), wrench (njoints, 6), R_i_u (3, 3), omega_world (3,).
+    """
+    R = np.zeros((njoints, 3, 3))
+    R[0] = np.eye(3)
+    return (R, np.zeros((njoints, 3)), np.zeros((njoints, 3)), np.zeros((njoints, 3)),
+            np.zeros((n_points, 3)), np.zeros((n_points, 3)), np.zeros((n_points, 3)), np.zeros((n_segments, 3)),
+            np.zeros((njoints, 6)), np.zeros((3, 3)), np.zeros(3))
 
 
 @structref.register
@@ -499,7 +549,7 @@ class ArmKernelDataType(types.StructRef):
 
 
 class ArmKernelData(structref.StructRefProxy):
-    """The constant inputs and the output buffers of :func:`arm_forces`, as one object.
+    """The constant inputs and the output and scratch buffers of :func:`arm_forces`, as one object.
 
     Why: the numba dispatcher costs about 0.15 us per argument here; passing these 26
     arrays one by one cost 4-5 us per evaluation, one object costs one argument. Fields
@@ -518,7 +568,7 @@ def arm_forces_packed(time, segment_time, q, y, out_ydot, k):
                k.point_joint, k.seg_a, k.seg_b, k.seg_muscle, k.muscle_params, k.command_t,
                k.command_values, k.command_mode, k.servo_model, k.gravity_t, k.gravity_g,
                k.stop_R_rest, k.stop_cone_axis, k.stop_params, k.upper_arm_R, k.shoulder, k.damping,
-               k.out_tau, k.out_muscle, k.out_stops, k.out_g)
+               k.out_tau, k.out_muscle, k.out_stops, k.out_g, k.work)
 
 
 @njit(cache=True)
