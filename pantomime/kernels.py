@@ -151,18 +151,21 @@ def muscle_forces(R, p, w, vl, point_local, point_joint, seg_a, seg_b, seg_muscl
             the joint origin [N, N m].
     """
     n_points, n_seg = point_local.shape[0], seg_a.shape[0]
-    _muscle_forces(R, p, w, vl, point_local, point_joint, seg_a, seg_b, seg_muscle, slack, horn, stiffness,
-                   damping, lam, lam_rate, out_muscle, out_wrench, np.empty((n_points, 3)), np.empty((n_points, 3)),
-                   np.empty((n_points, 3)), np.empty((n_seg, 3)))
+    unit, force = np.empty((n_seg, 3)), np.empty((n_points, 3))
+    _muscle_paths(R, p, w, vl, point_local, point_joint, seg_a, seg_b, seg_muscle, out_muscle,
+                  np.empty((n_points, 3)), np.empty((n_points, 3)), unit)
+    _muscle_tension(R, point_local, point_joint, seg_a, seg_b, seg_muscle, slack, horn, stiffness, damping,
+                    lam, lam_rate, out_muscle, out_wrench, unit, force)
 
 
+# The two halves of muscle_forces, in the caller's scratch (allocating it costs ~0.03 us an
+# array): the servo model needs the tension twice for one geometry.
 @njit(cache=True, _nrt=False)
-def _muscle_forces(R, p, w, vl, point_local, point_joint, seg_a, seg_b, seg_muscle, slack, horn, stiffness,
-                   damping, lam, lam_rate, out_muscle, out_wrench, x, xd, force, unit):
-    """:func:`muscle_forces` in the caller's scratch buffers (allocating them costs ~0.03 us each).
+def _muscle_paths(R, p, w, vl, point_local, point_joint, seg_a, seg_b, seg_muscle, out_muscle, x, xd, unit):
+    """Rows 0-1 of :func:`muscle_forces`'s ``out_muscle`` (length [m], its rate [m/s]) and ``unit``.
 
-    x, xd, force: (P, 3) world position [m], velocity [m/s], cord force [N] of every point;
-    unit: (segments, 3) unit vector of every segment; all overwritten.
+    x, xd: (P, 3) scratch, world position [m] and velocity [m/s] of every point; unit:
+    (segments, 3) filled with the unit vector of every segment (from a to b).
     """
     n_points = point_local.shape[0]
     for i in range(n_points):  # (a helper call with array arguments costs ~0.25 us: inlined)
@@ -181,10 +184,9 @@ def _muscle_forces(R, p, w, vl, point_local, point_joint, seg_a, seg_b, seg_musc
             r0, r1, r2 = R[j, r, 0], R[j, r, 1], R[j, r, 2]
             x[i, r] = r0 * pl0 + r1 * pl1 + r2 * pl2 + p[j, r]
             xd[i, r] = r0 * lv0 + r1 * lv1 + r2 * lv2
-    for r in range(5):
-        out_muscle[r, :] = 0.0
-    n_seg = seg_a.shape[0]
-    for s in range(n_seg):
+    out_muscle[0, :] = 0.0
+    out_muscle[1, :] = 0.0
+    for s in range(seg_a.shape[0]):
         a, b = seg_a[s], seg_b[s]
         d0, d1, d2 = x[b, 0] - x[a, 0], x[b, 1] - x[a, 1], x[b, 2] - x[a, 2]
         length = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
@@ -193,6 +195,15 @@ def _muscle_forces(R, p, w, vl, point_local, point_joint, seg_a, seg_b, seg_musc
         out_muscle[0, seg_muscle[s]] += length
         rate = u0 * (xd[b, 0] - xd[a, 0]) + u1 * (xd[b, 1] - xd[a, 1]) + u2 * (xd[b, 2] - xd[a, 2])
         out_muscle[1, seg_muscle[s]] += rate
+
+
+@njit(cache=True, _nrt=False)
+def _muscle_tension(R, point_local, point_joint, seg_a, seg_b, seg_muscle, slack, horn, stiffness, damping,
+                    lam, lam_rate, out_muscle, out_wrench, unit, force):
+    """Rows 2-4 of :func:`muscle_forces`'s ``out_muscle`` and ``out_wrench``, from rows 0-1 and ``unit``.
+
+    force: (P, 3) scratch, world force [N] of the cords on every point.
+    """
     for j in range(slack.shape[0]):
         stretch = out_muscle[0, j] - slack[j] + horn[j] * lam[j]
         stretch_rate = out_muscle[1, j] + horn[j] * lam_rate[j]
@@ -200,13 +211,13 @@ def _muscle_forces(R, p, w, vl, point_local, point_joint, seg_a, seg_b, seg_musc
         out_muscle[3, j] = stretch_rate
         out_muscle[4, j] = tension_of(stretch, stretch_rate, stiffness[j], damping[j])
     force[:, :] = 0.0
-    for s in range(n_seg):
+    for s in range(seg_a.shape[0]):
         f = out_muscle[4, seg_muscle[s]]
         for r in range(3):
             force[seg_a[s], r] += f * unit[s, r]
             force[seg_b[s], r] -= f * unit[s, r]
     out_wrench[:, :] = 0.0
-    for i in range(n_points):
+    for i in range(point_local.shape[0]):
         j = point_joint[i]
         if j == 0:
             continue
@@ -465,21 +476,22 @@ def arm_forces(time, segment_time, q, y, out_ydot, tree, axes, lp_R, lp_p,
     if command_mode != PCHIP:
         commands(time, segment_time, command_t, command_values, command_mode, out_muscle, 7)
     slack, horn, k, c = muscle_params[0], muscle_params[1], muscle_params[2], muscle_params[3]
+    _muscle_paths(R, p, w, vl, point_local, point_joint, seg_a, seg_b, seg_muscle, out_muscle, x, xd, unit)
     lam, lam_rate = out_muscle[5], out_muscle[6]
     if servo_model:  # the slew rate depends on the tension (taken at zero horn rate)
         for j in range(m):  # (loops: array copies need numba's runtime)
             lam[j] = y[nv + j]
             lam_rate[j] = 0.0
-        _muscle_forces(R, p, w, vl, point_local, point_joint, seg_a, seg_b, seg_muscle,
-                       slack, horn, k, c, lam, lam_rate, out_muscle, wrench, x, xd, force, unit)
+        _muscle_tension(R, point_local, point_joint, seg_a, seg_b, seg_muscle, slack, horn, k, c,
+                        lam, lam_rate, out_muscle, wrench, unit, force)
         servo_rates(out_muscle[7], lam, out_muscle[4], horn, muscle_params[4], muscle_params[5],
                     muscle_params[6], lam_rate)
     else:
         for j in range(m):
             lam[j] = out_muscle[7, j]
             lam_rate[j] = out_muscle[8, j]
-    _muscle_forces(R, p, w, vl, point_local, point_joint, seg_a, seg_b, seg_muscle,
-                   slack, horn, k, c, lam, lam_rate, out_muscle, wrench, x, xd, force, unit)
+    _muscle_tension(R, point_local, point_joint, seg_a, seg_b, seg_muscle, slack, horn, k, c,
+                    lam, lam_rate, out_muscle, wrench, unit, force)
     # bone stops and bursa friction act on the upper arm as a torque
     Rs = R[shoulder]
     # R_i_u: upper-arm body frame in the world (explicit: BLAS calls cost ~1 us)
