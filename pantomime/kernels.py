@@ -469,8 +469,15 @@ def arm_forces(time, segment_time, q, y, out_ydot, tree, axes, lp_R, lp_p,
     nv = out_tau.shape[0]
     m = muscle_params.shape[1]
     v = y[:nv]
-    # scratch held by the caller: a dozen small allocations cost ~0.4 us per call
-    R, p, w, vl, x, xd, force, unit, wrench, R_i_u, omega_world = work
+    # scratch held by the caller (a dozen small allocations cost ~0.4 us per call); the
+    # 3-vectors share one array: every array argument costs ~15 ns in arm_forces_packed
+    R, rows, wrench = work
+    n_points, n_seg = point_local.shape[0], seg_a.shape[0]
+    p, w, vl = rows[0:nj], rows[nj:2 * nj], rows[2 * nj:3 * nj]
+    a = 3 * nj
+    x, xd, force = rows[a:a + n_points], rows[a + n_points:a + 2 * n_points], rows[a + 2 * n_points:a + 3 * n_points]
+    a += 3 * n_points
+    unit, R_i_u, omega_world = rows[a:a + n_seg], rows[a + n_seg:a + n_seg + 3], rows[a + n_seg + 3]
     forward_kinematics(q, v, tree, axes, lp_R, lp_p, R, p, w, vl)
     gravity_at(time, gravity_t, gravity_g, out_g)
     if command_mode != PCHIP:
@@ -540,15 +547,14 @@ ARM_FIELDS = (
 def work_buffers(njoints, n_points, n_segments):
     """Scratch buffers of :func:`arm_forces` (its ``work``), allocated once per arm.
 
-    (R, p, w, vl) joint kinematics (module docstring; row 0, the universe, is set here and
-    never written), x, xd, force (n_points, 3), unit (n_segments, 3) of the muscle paths
-    (:func:`muscle_forces`), wrench (njoints, 6), R_i_u (3, 3), omega_world (3,).
+    (R, rows, wrench): R (njoints, 3, 3) joint orientations (row 0, the universe, is set
+    here and never written), wrench (njoints, 6), and rows of 3-vectors, one after the
+    other: p, w, vl (njoints each, module docstring), x, xd, force (n_points each, see
+    :func:`_muscle_paths`), unit (n_segments), R_i_u (3), omega_world (1).
     """
     R = np.zeros((njoints, 3, 3))
     R[0] = np.eye(3)
-    return (R, np.zeros((njoints, 3)), np.zeros((njoints, 3)), np.zeros((njoints, 3)),
-            np.zeros((n_points, 3)), np.zeros((n_points, 3)), np.zeros((n_points, 3)), np.zeros((n_segments, 3)),
-            np.zeros((njoints, 6)), np.zeros((3, 3)), np.zeros(3))
+    return R, np.zeros((3 * njoints + 3 * n_points + n_segments + 4, 3)), np.zeros((njoints, 6))
 
 
 @structref.register
