@@ -213,9 +213,12 @@ def _muscle_tension(R, point_local, point_joint, seg_a, seg_b, seg_muscle, slack
     force[:, :] = 0.0
     for s in range(seg_a.shape[0]):
         f = out_muscle[4, seg_muscle[s]]
-        for r in range(3):
-            force[seg_a[s], r] += f * unit[s, r]
-            force[seg_b[s], r] -= f * unit[s, r]
+        a, b = seg_a[s], seg_b[s]
+        f0, f1, f2 = f * unit[s, 0], f * unit[s, 1], f * unit[s, 2]
+        # all loads of a point before its stores: a store to force[a] could alias force[b] for the
+        # compiler, which then serialised every += through memory
+        force[a, 0], force[a, 1], force[a, 2] = force[a, 0] + f0, force[a, 1] + f1, force[a, 2] + f2
+        force[b, 0], force[b, 1], force[b, 2] = force[b, 0] - f0, force[b, 1] - f1, force[b, 2] - f2
     out_wrench[:, :] = 0.0
     for i in range(point_local.shape[0]):
         j = point_joint[i]
