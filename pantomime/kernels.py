@@ -28,6 +28,8 @@ with the runtime, numba counts references to every array a function holds, an at
 increment and decrement of ~7 ns each, and its pruning pass keeps them in any function that
 calls another one; ``arm_forces`` alone held ~40 arrays, ~0.6 us per call. Without the
 runtime an allocation or an array copy (``a[:] = b``) does not compile: write loops.
+:func:`arm_forces_packed` needs the runtime to read :class:`ArmKernelData`, so each of its
+array fields still costs ~15 ns a call: prefer few, larger arrays there.
 """
 
 from __future__ import annotations
