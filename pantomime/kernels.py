@@ -21,6 +21,15 @@ Layout shared by the kernels (all SI units):
 The equations of motion then need only ``pin.aba(model, data, q, v, tau)``: the external
 wrenches are turned into generalised forces here, ``tau = sum_j J_j^T f_j`` (the same
 identity ABA applies to ``fext``).
+
+Speed notes. The hot functions allocate nothing (scratch lives in :func:`work_buffers`) and
+run without numba's runtime, ``_nrt=False`` (numba's switch for it; it has no public name):
+with the runtime, numba counts references to every array a function holds, an atomic
+increment and decrement of ~7 ns each, and its pruning pass keeps them in any function that
+calls another one; ``arm_forces`` alone held ~40 arrays, ~0.6 us per call. Without the
+runtime an allocation or an array copy (``a[:] = b``) does not compile: write loops.
+:func:`arm_forces_packed` needs the runtime to read :class:`ArmKernelData`, so each of its
+array fields still costs ~15 ns a call: prefer few, larger arrays there.
 """
 
 from __future__ import annotations
@@ -39,46 +48,51 @@ LINEAR, PREVIOUS = 0, 1  # command interpolation (pchip is evaluated in Python)
 @njit(cache=True)
 def forward_kinematics(q, v, tree, axes, lp_R, lp_p, R, p, w, vl):
     """Fill R, p (world placement) and w, vl (LOCAL velocity) of every joint from q, v."""
-    Rj = np.empty((3, 3))
-    Rli = np.empty((3, 3))
+    # the joint's rotation Rj and its placement in the parent's frame lp_R Rj are scalars:
+    # two 3x3 arrays cost two allocations per call, and their stores could alias R for the compiler
     for j in range(1, tree.shape[0]):
         kind, parent, iq, iv = tree[j, 0], tree[j, 1], tree[j, 2], tree[j, 3]
         if kind == REVOLUTE:  # Rodrigues' formula about the unit axis
             e0, e1, e2 = axes[j, 0], axes[j, 1], axes[j, 2]
             c, s = math.cos(q[iq]), math.sin(q[iq])
             t = 1.0 - c
-            Rj[0, 0], Rj[0, 1], Rj[0, 2] = c + t * e0 * e0, t * e0 * e1 - s * e2, t * e0 * e2 + s * e1
-            Rj[1, 0], Rj[1, 1], Rj[1, 2] = t * e0 * e1 + s * e2, c + t * e1 * e1, t * e1 * e2 - s * e0
-            Rj[2, 0], Rj[2, 1], Rj[2, 2] = t * e0 * e2 - s * e1, t * e1 * e2 + s * e0, c + t * e2 * e2
+            j00, j01, j02 = c + t * e0 * e0, t * e0 * e1 - s * e2, t * e0 * e2 + s * e1
+            j10, j11, j12 = t * e0 * e1 + s * e2, c + t * e1 * e1, t * e1 * e2 - s * e0
+            j20, j21, j22 = t * e0 * e2 - s * e1, t * e1 * e2 + s * e0, c + t * e2 * e2
         else:  # unit quaternion (x, y, z, w), Pinocchio's order
             x, y, z, qw = q[iq], q[iq + 1], q[iq + 2], q[iq + 3]
-            Rj[0, 0], Rj[0, 1], Rj[0, 2] = 1 - 2 * (y * y + z * z), 2 * (x * y - z * qw), 2 * (x * z + y * qw)
-            Rj[1, 0], Rj[1, 1], Rj[1, 2] = 2 * (x * y + z * qw), 1 - 2 * (x * x + z * z), 2 * (y * z - x * qw)
-            Rj[2, 0], Rj[2, 1], Rj[2, 2] = 2 * (x * z - y * qw), 2 * (y * z + x * qw), 1 - 2 * (x * x + y * y)
+            j00, j01, j02 = 1 - 2 * (y * y + z * z), 2 * (x * y - z * qw), 2 * (x * z + y * qw)
+            j10, j11, j12 = 2 * (x * y + z * qw), 1 - 2 * (x * x + z * z), 2 * (y * z - x * qw)
+            j20, j21, j22 = 2 * (x * z - y * qw), 2 * (y * z + x * qw), 1 - 2 * (x * x + y * y)
         # parent -> joint: (lp_R Rj, lp_p); the joint's motion is a pure rotation
+        a0, a1, a2 = lp_R[j, 0, 0], lp_R[j, 0, 1], lp_R[j, 0, 2]
+        l00, l01, l02 = a0 * j00 + a1 * j10 + a2 * j20, a0 * j01 + a1 * j11 + a2 * j21, a0 * j02 + a1 * j12 + a2 * j22
+        a0, a1, a2 = lp_R[j, 1, 0], lp_R[j, 1, 1], lp_R[j, 1, 2]
+        l10, l11, l12 = a0 * j00 + a1 * j10 + a2 * j20, a0 * j01 + a1 * j11 + a2 * j21, a0 * j02 + a1 * j12 + a2 * j22
+        a0, a1, a2 = lp_R[j, 2, 0], lp_R[j, 2, 1], lp_R[j, 2, 2]
+        l20, l21, l22 = a0 * j00 + a1 * j10 + a2 * j20, a0 * j01 + a1 * j11 + a2 * j21, a0 * j02 + a1 * j12 + a2 * j22
+        o0, o1, o2 = lp_p[j, 0], lp_p[j, 1], lp_p[j, 2]
         for r in range(3):
-            for c_ in range(3):
-                Rli[r, c_] = lp_R[j, r, 0] * Rj[0, c_] + lp_R[j, r, 1] * Rj[1, c_] + lp_R[j, r, 2] * Rj[2, c_]
-        for r in range(3):
-            o = lp_p[j]
-            p[j, r] = p[parent, r] + R[parent, r, 0] * o[0] + R[parent, r, 1] * o[1] + R[parent, r, 2] * o[2]
-            for c_ in range(3):
-                R[j, r, c_] = R[parent, r, 0] * Rli[0, c_] + R[parent, r, 1] * Rli[1, c_] + R[parent, r, 2] * Rli[2, c_]
+            a0, a1, a2 = R[parent, r, 0], R[parent, r, 1], R[parent, r, 2]
+            p[j, r] = p[parent, r] + a0 * o0 + a1 * o1 + a2 * o2
+            R[j, r, 0] = a0 * l00 + a1 * l10 + a2 * l20
+            R[j, r, 1] = a0 * l01 + a1 * l11 + a2 * l21
+            R[j, r, 2] = a0 * l02 + a1 * l12 + a2 * l22
         # velocity: the parent's, carried to the joint frame, plus the joint's own motion
         pw0, pw1, pw2 = w[parent, 0], w[parent, 1], w[parent, 2]
-        o = lp_p[j]
-        a0 = vl[parent, 0] + pw1 * o[2] - pw2 * o[1]
-        a1 = vl[parent, 1] + pw2 * o[0] - pw0 * o[2]
-        a2 = vl[parent, 2] + pw0 * o[1] - pw1 * o[0]
-        for c_ in range(3):
-            w[j, c_] = Rli[0, c_] * pw0 + Rli[1, c_] * pw1 + Rli[2, c_] * pw2
-            vl[j, c_] = Rli[0, c_] * a0 + Rli[1, c_] * a1 + Rli[2, c_] * a2
+        a0 = vl[parent, 0] + pw1 * o2 - pw2 * o1
+        a1 = vl[parent, 1] + pw2 * o0 - pw0 * o2
+        a2 = vl[parent, 2] + pw0 * o1 - pw1 * o0
+        w0 = l00 * pw0 + l10 * pw1 + l20 * pw2
+        w1 = l01 * pw0 + l11 * pw1 + l21 * pw2
+        w2 = l02 * pw0 + l12 * pw1 + l22 * pw2
+        vl[j, 0] = l00 * a0 + l10 * a1 + l20 * a2
+        vl[j, 1] = l01 * a0 + l11 * a1 + l21 * a2
+        vl[j, 2] = l02 * a0 + l12 * a1 + l22 * a2
         if kind == REVOLUTE:
-            for c_ in range(3):
-                w[j, c_] += axes[j, c_] * v[iv]
+            w[j, 0], w[j, 1], w[j, 2] = w0 + axes[j, 0] * v[iv], w1 + axes[j, 1] * v[iv], w2 + axes[j, 2] * v[iv]
         else:
-            for c_ in range(3):
-                w[j, c_] += v[iv + c_]
+            w[j, 0], w[j, 1], w[j, 2] = w0 + v[iv], w1 + v[iv + 1], w2 + v[iv + 2]
 
 
 @njit(cache=True)
@@ -138,14 +152,30 @@ def muscle_forces(R, p, w, vl, point_local, point_joint, seg_a, seg_b, seg_muscl
         out_wrench: (njoints, 6) filled with (force, moment) per joint, LOCAL frame, about
             the joint origin [N, N m].
     """
+    n_points, n_seg = point_local.shape[0], seg_a.shape[0]
+    unit, force = np.empty((n_seg, 3)), np.empty((n_points, 3))
+    _muscle_paths(R, p, w, vl, point_local, point_joint, seg_a, seg_b, seg_muscle, out_muscle,
+                  np.empty((n_points, 3)), np.empty((n_points, 3)), unit)
+    _muscle_tension(R, point_local, point_joint, seg_a, seg_b, seg_muscle, slack, horn, stiffness, damping,
+                    lam, lam_rate, out_muscle, out_wrench, unit, force)
+
+
+# The two halves of muscle_forces, in the caller's scratch (allocating it costs ~0.03 us an
+# array): the servo model needs the tension twice for one geometry.
+@njit(cache=True, _nrt=False)
+def _muscle_paths(R, p, w, vl, point_local, point_joint, seg_a, seg_b, seg_muscle, out_muscle, x, xd, unit):
+    """Rows 0-1 of :func:`muscle_forces`'s ``out_muscle`` (length [m], its rate [m/s]) and ``unit``.
+
+    x, xd: (P, 3) scratch, world position [m] and velocity [m/s] of every point; unit:
+    (segments, 3) filled with the unit vector of every segment (from a to b).
+    """
     n_points = point_local.shape[0]
-    x = np.empty((n_points, 3))  # world positions [m]
-    xd = np.zeros((n_points, 3))  # world velocities [m/s]
     for i in range(n_points):  # (a helper call with array arguments costs ~0.25 us: inlined)
         j = point_joint[i]
         pl0, pl1, pl2 = point_local[i, 0], point_local[i, 1], point_local[i, 2]
         if j == 0:  # on the fixed torso
             x[i, 0], x[i, 1], x[i, 2] = pl0, pl1, pl2
+            xd[i, 0], xd[i, 1], xd[i, 2] = 0.0, 0.0, 0.0
             continue
         # scalars, not array reads in the sums: the stores to x could alias R for the compiler
         w0, w1, w2 = w[j, 0], w[j, 1], w[j, 2]
@@ -156,11 +186,9 @@ def muscle_forces(R, p, w, vl, point_local, point_joint, seg_a, seg_b, seg_muscl
             r0, r1, r2 = R[j, r, 0], R[j, r, 1], R[j, r, 2]
             x[i, r] = r0 * pl0 + r1 * pl1 + r2 * pl2 + p[j, r]
             xd[i, r] = r0 * lv0 + r1 * lv1 + r2 * lv2
-    for r in range(5):
-        out_muscle[r, :] = 0.0
-    n_seg = seg_a.shape[0]
-    unit = np.empty((n_seg, 3))
-    for s in range(n_seg):
+    out_muscle[0, :] = 0.0
+    out_muscle[1, :] = 0.0
+    for s in range(seg_a.shape[0]):
         a, b = seg_a[s], seg_b[s]
         d0, d1, d2 = x[b, 0] - x[a, 0], x[b, 1] - x[a, 1], x[b, 2] - x[a, 2]
         length = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
@@ -169,20 +197,32 @@ def muscle_forces(R, p, w, vl, point_local, point_joint, seg_a, seg_b, seg_muscl
         out_muscle[0, seg_muscle[s]] += length
         rate = u0 * (xd[b, 0] - xd[a, 0]) + u1 * (xd[b, 1] - xd[a, 1]) + u2 * (xd[b, 2] - xd[a, 2])
         out_muscle[1, seg_muscle[s]] += rate
+
+
+@njit(cache=True, _nrt=False)
+def _muscle_tension(R, point_local, point_joint, seg_a, seg_b, seg_muscle, slack, horn, stiffness, damping,
+                    lam, lam_rate, out_muscle, out_wrench, unit, force):
+    """Rows 2-4 of :func:`muscle_forces`'s ``out_muscle`` and ``out_wrench``, from rows 0-1 and ``unit``.
+
+    force: (P, 3) scratch, world force [N] of the cords on every point.
+    """
     for j in range(slack.shape[0]):
         stretch = out_muscle[0, j] - slack[j] + horn[j] * lam[j]
         stretch_rate = out_muscle[1, j] + horn[j] * lam_rate[j]
         out_muscle[2, j] = stretch
         out_muscle[3, j] = stretch_rate
         out_muscle[4, j] = tension_of(stretch, stretch_rate, stiffness[j], damping[j])
-    force = np.zeros((n_points, 3))  # world force of the cords on each point [N]
-    for s in range(n_seg):
+    force[:, :] = 0.0
+    for s in range(seg_a.shape[0]):
         f = out_muscle[4, seg_muscle[s]]
-        for r in range(3):
-            force[seg_a[s], r] += f * unit[s, r]
-            force[seg_b[s], r] -= f * unit[s, r]
+        a, b = seg_a[s], seg_b[s]
+        f0, f1, f2 = f * unit[s, 0], f * unit[s, 1], f * unit[s, 2]
+        # all loads of a point before its stores: a store to force[a] could alias force[b] for the
+        # compiler, which then serialised every += through memory
+        force[a, 0], force[a, 1], force[a, 2] = force[a, 0] + f0, force[a, 1] + f1, force[a, 2] + f2
+        force[b, 0], force[b, 1], force[b, 2] = force[b, 0] - f0, force[b, 1] - f1, force[b, 2] - f2
     out_wrench[:, :] = 0.0
-    for i in range(n_points):
+    for i in range(point_local.shape[0]):
         j = point_joint[i]
         if j == 0:
             continue
@@ -206,7 +246,7 @@ def tension_of(stretch, stretch_rate, k, c):
     return max(0.0, k * stretch + c * stretch_rate)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def servo_rates(command, lam, tension, horn, gain, speed, stall_torque, out):
     """Horn rates [rad/s] of the 'servo' model (same formula as :func:`pantomime.servo.servo_rate`)."""
     for j in range(lam.shape[0]):
@@ -217,43 +257,48 @@ def servo_rates(command, lam, tension, horn, gain, speed, stall_torque, out):
 
 
 # ---------------------------------------------------------------------- commands, gravity
-@njit(cache=True)
-def commands(time, segment_time, t, values, mode, out_lam, out_rate):
-    """Commanded horn angles [rad] and rates [rad/s]; same rules as InstructionSet.value_and_rate.
+@njit(cache=True, _nrt=False)
+def commands(time, segment_time, t, values, mode, out, row):
+    """Commanded horn angles [rad] into ``out[row]``, their rates [rad/s] into ``out[row + 1]``.
 
-    ``segment_time`` NaN means "the interval containing ``time``"; mode LINEAR or PREVIOUS.
+    Same rules as InstructionSet.value_and_rate. ``segment_time`` NaN means "the interval
+    containing ``time``"; mode LINEAR or PREVIOUS.
     """
     n = t.shape[0]
-    out_rate[:] = 0.0
+    hold = -1  # the sample held (rate 0), or -1: linear in interval i
+    i = 0
     if not math.isnan(segment_time) and n > 1:
         if segment_time < t[0] or segment_time > t[n - 1]:
-            out_lam[:] = values[0] if segment_time <= t[0] else values[n - 1]
-            return
-        i = min(np.searchsorted(t, segment_time, side="right") - 1, n - 2)
+            hold = 0 if segment_time <= t[0] else n - 1
+        else:
+            i = min(np.searchsorted(t, segment_time, side="right") - 1, n - 2)
+    elif n == 1 or time <= t[0]:
+        hold = 0
+    elif time >= t[n - 1]:
+        hold = n - 1
     else:
-        if n == 1 or time <= t[0]:
-            out_lam[:] = values[0]
-            return
-        if time >= t[n - 1]:
-            out_lam[:] = values[n - 1]
-            return
         i = np.searchsorted(t, time, side="right") - 1
-    if mode == PREVIOUS:
-        out_lam[:] = values[i]
-        return
-    dt = t[i + 1] - t[i]
-    for j in range(values.shape[1]):
-        rate = (values[i + 1, j] - values[i, j]) / dt
-        out_rate[j] = rate
-        out_lam[j] = values[i, j] + rate * (time - t[i])
+    if hold < 0 and mode == PREVIOUS:
+        hold = i
+    if hold >= 0:
+        for j in range(values.shape[1]):
+            out[row, j] = values[hold, j]
+            out[row + 1, j] = 0.0
+    else:
+        dt = t[i + 1] - t[i]
+        for j in range(values.shape[1]):
+            rate = (values[i + 1, j] - values[i, j]) / dt
+            out[row + 1, j] = rate
+            out[row, j] = values[i, j] + rate * (time - t[i])
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def gravity_at(time, t, g, out):
     """Gravity [m/s^2] at ``time``; same rule as GravityProfile.__call__ (piecewise linear)."""
     n = t.shape[0]
     if n == 1:
-        out[:] = g[0]
+        for r in range(3):
+            out[r] = g[0, r]
         return
     i = min(max(np.searchsorted(t, time, side="right") - 1, 0), n - 2)
     s = min(1.0, max(0.0, (time - t[i]) / (t[i + 1] - t[i])))
@@ -270,7 +315,7 @@ def _one_sided(k, c, penetration, rate):
     return magnitude, 0.5 * k * penetration * penetration, (magnitude - k * penetration) * rate
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def stops_pass(R_i_u, omega_world, theta2, theta2_dot, R_rest, cone_axis, params, out):
     """Bone-stop torques; same formulas as :meth:`pantomime.stops.Stops.evaluate`.
 
@@ -312,24 +357,32 @@ def stops_pass(R_i_u, omega_world, theta2, theta2_dot, R_rest, cone_axis, params
         out[5] = pen
         out[7] += e
         out[8] += d
-    # twist: quaternion of R_rest^T R_i_u (Shepperd's method)
-    Rr = np.empty((3, 3))
-    for r in range(3):
-        for c_ in range(3):
-            Rr[r, c_] = R_rest[0, r] * R_i_u[0, c_] + R_rest[1, r] * R_i_u[1, c_] + R_rest[2, r] * R_i_u[2, c_]
-    tr = Rr[0, 0] + Rr[1, 1] + Rr[2, 2]
+    # twist: quaternion of Rr = R_rest^T R_i_u (Shepperd's method); Rr in scalars (an array costs an allocation)
+    a0, a1, a2 = R_rest[0, 0], R_rest[1, 0], R_rest[2, 0]
+    r00 = a0 * R_i_u[0, 0] + a1 * R_i_u[1, 0] + a2 * R_i_u[2, 0]
+    r01 = a0 * R_i_u[0, 1] + a1 * R_i_u[1, 1] + a2 * R_i_u[2, 1]
+    r02 = a0 * R_i_u[0, 2] + a1 * R_i_u[1, 2] + a2 * R_i_u[2, 2]
+    a0, a1, a2 = R_rest[0, 1], R_rest[1, 1], R_rest[2, 1]
+    r10 = a0 * R_i_u[0, 0] + a1 * R_i_u[1, 0] + a2 * R_i_u[2, 0]
+    r11 = a0 * R_i_u[0, 1] + a1 * R_i_u[1, 1] + a2 * R_i_u[2, 1]
+    r12 = a0 * R_i_u[0, 2] + a1 * R_i_u[1, 2] + a2 * R_i_u[2, 2]
+    a0, a1, a2 = R_rest[0, 2], R_rest[1, 2], R_rest[2, 2]
+    r20 = a0 * R_i_u[0, 0] + a1 * R_i_u[1, 0] + a2 * R_i_u[2, 0]
+    r21 = a0 * R_i_u[0, 1] + a1 * R_i_u[1, 1] + a2 * R_i_u[2, 1]
+    r22 = a0 * R_i_u[0, 2] + a1 * R_i_u[1, 2] + a2 * R_i_u[2, 2]
+    tr = r00 + r11 + r22
     if tr > 0.0:
         s = math.sqrt(tr + 1.0) * 2.0
-        w, x, y, z = 0.25 * s, (Rr[2, 1] - Rr[1, 2]) / s, (Rr[0, 2] - Rr[2, 0]) / s, (Rr[1, 0] - Rr[0, 1]) / s
-    elif Rr[0, 0] > Rr[1, 1] and Rr[0, 0] > Rr[2, 2]:
-        s = math.sqrt(1.0 + Rr[0, 0] - Rr[1, 1] - Rr[2, 2]) * 2.0
-        w, x, y, z = (Rr[2, 1] - Rr[1, 2]) / s, 0.25 * s, (Rr[0, 1] + Rr[1, 0]) / s, (Rr[0, 2] + Rr[2, 0]) / s
-    elif Rr[1, 1] > Rr[2, 2]:
-        s = math.sqrt(1.0 + Rr[1, 1] - Rr[0, 0] - Rr[2, 2]) * 2.0
-        w, x, y, z = (Rr[0, 2] - Rr[2, 0]) / s, (Rr[0, 1] + Rr[1, 0]) / s, 0.25 * s, (Rr[1, 2] + Rr[2, 1]) / s
+        w, x, y, z = 0.25 * s, (r21 - r12) / s, (r02 - r20) / s, (r10 - r01) / s
+    elif r00 > r11 and r00 > r22:
+        s = math.sqrt(1.0 + r00 - r11 - r22) * 2.0
+        w, x, y, z = (r21 - r12) / s, 0.25 * s, (r01 + r10) / s, (r02 + r20) / s
+    elif r11 > r22:
+        s = math.sqrt(1.0 + r11 - r00 - r22) * 2.0
+        w, x, y, z = (r02 - r20) / s, (r01 + r10) / s, 0.25 * s, (r12 + r21) / s
     else:
-        s = math.sqrt(1.0 + Rr[2, 2] - Rr[0, 0] - Rr[1, 1]) * 2.0
-        w, x, y, z = (Rr[1, 0] - Rr[0, 1]) / s, (Rr[0, 2] + Rr[2, 0]) / s, (Rr[1, 2] + Rr[2, 1]) / s, 0.25 * s
+        s = math.sqrt(1.0 + r22 - r00 - r11) * 2.0
+        w, x, y, z = (r10 - r01) / s, (r02 + r20) / s, (r12 + r21) / s, 0.25 * s
     if w < 0.0:
         w, x, y, z = -w, -x, -y, -z
     nrm = w * w + x * x
@@ -384,12 +437,12 @@ def state_check(q, y, nv, stretch, inv_tubing, limits):
 PCHIP = 2  # command mode: the caller filled the command rows itself
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def arm_forces(time, segment_time, q, y, out_ydot, tree, axes, lp_R, lp_p,
                point_local, point_joint, seg_a, seg_b, seg_muscle, muscle_params,
                command_t, command_values, command_mode, servo_model, gravity_t, gravity_g,
                stop_R_rest, stop_cone_axis, stop_params, upper_arm_R, shoulder, damping,
-               out_tau, out_muscle, out_stops, out_g):
+               out_tau, out_muscle, out_stops, out_g, work):
     """Everything of one evaluation of the equations of motion except ABA itself.
 
     Same physics as ``ArmDynamics(reference=True)``: commands -> horn angles (and, for the
@@ -415,34 +468,45 @@ def arm_forces(time, segment_time, q, y, out_ydot, tree, axes, lp_R, lp_p,
         out_muscle: (9, m) rows of :func:`muscle_forces`, then lambda [rad], its rate
             [rad/s], command [rad], command rate [rad/s].
         out_stops: (9,) as :func:`stops_pass`. out_g: (3,) gravity [m/s^2].
+        work: scratch buffers from :func:`work_buffers` (overwritten).
     """
     nj = tree.shape[0]
     nv = out_tau.shape[0]
     m = muscle_params.shape[1]
     v = y[:nv]
-    R, p, w, vl = joint_kinematics(q, v, tree, axes, lp_R, lp_p)
+    # scratch held by the caller (a dozen small allocations cost ~0.4 us per call); the
+    # 3-vectors share one array: every array argument costs ~15 ns in arm_forces_packed
+    R, rows, wrench = work
+    n_points, n_seg = point_local.shape[0], seg_a.shape[0]
+    p, w, vl = rows[0:nj], rows[nj:2 * nj], rows[2 * nj:3 * nj]
+    a = 3 * nj
+    x, xd, force = rows[a:a + n_points], rows[a + n_points:a + 2 * n_points], rows[a + 2 * n_points:a + 3 * n_points]
+    a += 3 * n_points
+    unit, R_i_u, omega_world = rows[a:a + n_seg], rows[a + n_seg:a + n_seg + 3], rows[a + n_seg + 3]
+    forward_kinematics(q, v, tree, axes, lp_R, lp_p, R, p, w, vl)
     gravity_at(time, gravity_t, gravity_g, out_g)
     if command_mode != PCHIP:
-        commands(time, segment_time, command_t, command_values, command_mode, out_muscle[7], out_muscle[8])
+        commands(time, segment_time, command_t, command_values, command_mode, out_muscle, 7)
     slack, horn, k, c = muscle_params[0], muscle_params[1], muscle_params[2], muscle_params[3]
-    wrench = np.empty((nj, 6))
+    _muscle_paths(R, p, w, vl, point_local, point_joint, seg_a, seg_b, seg_muscle, out_muscle, x, xd, unit)
     lam, lam_rate = out_muscle[5], out_muscle[6]
     if servo_model:  # the slew rate depends on the tension (taken at zero horn rate)
-        lam[:] = y[nv:nv + m]
-        lam_rate[:] = 0.0
-        muscle_forces(R, p, w, vl, point_local, point_joint, seg_a, seg_b, seg_muscle,
-                      slack, horn, k, c, lam, lam_rate, out_muscle, wrench)
+        for j in range(m):  # (loops: array copies need numba's runtime)
+            lam[j] = y[nv + j]
+            lam_rate[j] = 0.0
+        _muscle_tension(R, point_local, point_joint, seg_a, seg_b, seg_muscle, slack, horn, k, c,
+                        lam, lam_rate, out_muscle, wrench, unit, force)
         servo_rates(out_muscle[7], lam, out_muscle[4], horn, muscle_params[4], muscle_params[5],
                     muscle_params[6], lam_rate)
     else:
-        lam[:] = out_muscle[7]
-        lam_rate[:] = out_muscle[8]
-    muscle_forces(R, p, w, vl, point_local, point_joint, seg_a, seg_b, seg_muscle,
-                  slack, horn, k, c, lam, lam_rate, out_muscle, wrench)
+        for j in range(m):
+            lam[j] = out_muscle[7, j]
+            lam_rate[j] = out_muscle[8, j]
+    _muscle_tension(R, point_local, point_joint, seg_a, seg_b, seg_muscle, slack, horn, k, c,
+                    lam, lam_rate, out_muscle, wrench, unit, force)
     # bone stops and bursa friction act on the upper arm as a torque
     Rs = R[shoulder]
-    R_i_u = np.empty((3, 3))  # upper-arm body frame in the world (explicit: BLAS calls cost ~1 us)
-    omega_world = np.empty(3)
+    # R_i_u: upper-arm body frame in the world (explicit: BLAS calls cost ~1 us)
     for r in range(3):
         omega_world[r] = Rs[r, 0] * w[shoulder, 0] + Rs[r, 1] * w[shoulder, 1] + Rs[r, 2] * w[shoulder, 2]
         for c_ in range(3):
@@ -469,7 +533,8 @@ def arm_forces(time, segment_time, q, y, out_ydot, tree, axes, lp_R, lp_p,
     ws = w[shoulder]
     friction_loss = damping[1] * v[nv - 1] ** 2 + damping[0] * (ws[0] ** 2 + ws[1] ** 2 + ws[2] ** 2)
     if servo_model:
-        out_ydot[nv:nv + m] = lam_rate
+        for j in range(m):
+            out_ydot[nv + j] = lam_rate[j]
     n = out_ydot.shape[0]
     out_ydot[n - 2] = servo_power
     out_ydot[n - 1] = muscle_loss + friction_loss + out_stops[8]
@@ -480,8 +545,21 @@ ARM_FIELDS = (
     "tree", "axes", "lp_R", "lp_p", "point_local", "point_joint", "seg_a", "seg_b", "seg_muscle",
     "muscle_params", "command_t", "command_values", "command_mode", "servo_model", "gravity_t",
     "gravity_g", "stop_R_rest", "stop_cone_axis", "stop_params", "upper_arm_R", "shoulder", "damping",
-    "out_tau", "out_muscle", "out_stops", "out_g", "inv_tubing", "limits",
+    "out_tau", "out_muscle", "out_stops", "out_g", "work", "inv_tubing", "limits",
 )
+
+
+def work_buffers(njoints, n_points, n_segments):
+    """Scratch buffers of :func:`arm_forces` (its ``work``), allocated once per arm.
+
+    (R, rows, wrench): R (njoints, 3, 3) joint orientations (row 0, the universe, is set
+    here and never written), wrench (njoints, 6), and rows of 3-vectors, one after the
+    other: p, w, vl (njoints each, module docstring), x, xd, force (n_points each, see
+    :func:`_muscle_paths`), unit (n_segments), R_i_u (3), omega_world (1).
+    """
+    R = np.zeros((njoints, 3, 3))
+    R[0] = np.eye(3)
+    return R, np.zeros((3 * njoints + 3 * n_points + n_segments + 4, 3)), np.zeros((njoints, 6))
 
 
 @structref.register
@@ -494,7 +572,7 @@ class ArmKernelDataType(types.StructRef):
 
 
 class ArmKernelData(structref.StructRefProxy):
-    """The constant inputs and the output buffers of :func:`arm_forces`, as one object.
+    """The constant inputs and the output and scratch buffers of :func:`arm_forces`, as one object.
 
     Why: the numba dispatcher costs about 0.15 us per argument here; passing these 26
     arrays one by one cost 4-5 us per evaluation, one object costs one argument. Fields
@@ -513,7 +591,7 @@ def arm_forces_packed(time, segment_time, q, y, out_ydot, k):
                k.point_joint, k.seg_a, k.seg_b, k.seg_muscle, k.muscle_params, k.command_t,
                k.command_values, k.command_mode, k.servo_model, k.gravity_t, k.gravity_g,
                k.stop_R_rest, k.stop_cone_axis, k.stop_params, k.upper_arm_R, k.shoulder, k.damping,
-               k.out_tau, k.out_muscle, k.out_stops, k.out_g)
+               k.out_tau, k.out_muscle, k.out_stops, k.out_g, k.work)
 
 
 @njit(cache=True)
