@@ -120,7 +120,7 @@ class ArmDynamics:
             self._tau, self._muscle, self._stop_out, self._g,
             kernels.work_buffers(model.njoints, len(layer.point_joint), len(layer.seg_a)),
         )
-        self._packed = kernels.ArmKernelData(*self._kernel_args, self._inv_tubing, self._limits)
+        self._packed = kernels.new_kernel_data(*self._kernel_args, self._inv_tubing, self._limits)
         frame = model.frames[self.arm.hand_frame]
         self._hand = (int(frame.parentJoint), np.array(frame.placement.translation))
         inertias = [model.inertias[j] for j in range(model.njoints)]

@@ -574,7 +574,7 @@ class ArmKernelDataType(types.StructRef):
 class ArmKernelData(structref.StructRefProxy):
     """The constant inputs and the output and scratch buffers of :func:`arm_forces`, as one object.
 
-    Why: the numba dispatcher costs about 0.15 us per argument here; passing these 26
+    Why: the numba dispatcher costs about 0.15 us per argument here; passing these
     arrays one by one cost 4-5 us per evaluation, one object costs one argument. Fields
     are :data:`ARM_FIELDS` (documented at :func:`arm_forces`), then ``inv_tubing`` and
     ``limits`` of :func:`state_check`.
@@ -582,6 +582,22 @@ class ArmKernelData(structref.StructRefProxy):
 
 
 structref.define_proxy(ArmKernelData, ArmKernelDataType, list(ARM_FIELDS))
+
+
+@njit(cache=True)
+def new_kernel_data(tree, axes, lp_R, lp_p, point_local, point_joint, seg_a, seg_b, seg_muscle,
+                    muscle_params, command_t, command_values, command_mode, servo_model, gravity_t,
+                    gravity_g, stop_R_rest, stop_cone_axis, stop_params, upper_arm_R, shoulder, damping,
+                    out_tau, out_muscle, out_stops, out_g, work, inv_tubing, limits):
+    """An :class:`ArmKernelData` (fields :data:`ARM_FIELDS`), built by a cached compiled function.
+
+    Why: ``ArmKernelData(...)`` compiles its constructor in every process (~0.7 s; numba
+    does not cache it); this one is compiled once and loaded from numba's cache.
+    """
+    return ArmKernelData(tree, axes, lp_R, lp_p, point_local, point_joint, seg_a, seg_b, seg_muscle,
+                         muscle_params, command_t, command_values, command_mode, servo_model, gravity_t,
+                         gravity_g, stop_R_rest, stop_cone_axis, stop_params, upper_arm_R, shoulder, damping,
+                         out_tau, out_muscle, out_stops, out_g, work, inv_tubing, limits)
 
 
 @njit(cache=True)
