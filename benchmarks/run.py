@@ -28,6 +28,7 @@ printed so a loaded run can be recognised.
 from __future__ import annotations
 
 import argparse
+import functools
 import math
 import os
 import re
@@ -269,9 +270,14 @@ def widened(instructions: InstructionSet, arm) -> InstructionSet:
     return InstructionSet(instructions.t, names, instructions.values[:, index])
 
 
+@functools.cache
+def _ensemble_inputs():
+    """The arm and the set, loaded once per worker process (an ensemble shares them)."""
+    return load_arm(), InstructionSet.from_csv(SET20)
+
+
 def _ensemble_member(seed: int):
-    arm = load_arm()
-    instructions = InstructionSet.from_csv(SET20)
+    arm, instructions = _ensemble_inputs()
     rng = np.random.default_rng(seed)
     q0 = arm.q_from_euler(arm.rest_euler + rng.normal(0.0, 0.02, 4))  # a perturbed start
     start = time.perf_counter()
