@@ -1,0 +1,234 @@
+"""The whole compiled pass of one evaluation (all but ABA), its packed inputs, and the state check.
+
+See :mod:`pantomime.kernels` for the layout and the speed notes. All SI units.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, types
+from numba.experimental import structref
+
+from .cords import muscle_paths, muscle_tension, servo_rates
+from .kinematics import add_generalized_force, body_observables, forward_kinematics
+from .schedules import PCHIP, commands, gravity_at
+from .stops import stops_pass
+
+STATE_OK, NOT_FINITE, TOO_FAST, OVERSTRETCHED = 0, 1, 2, 3
+
+
+@njit(cache=True)
+def state_check(q, y, nv, stretch, inv_tubing, limits):
+    """Which limit the state breaks, :data:`STATE_OK` if none.
+
+    NOT_FINITE: NaN or inf in q or y; TOO_FAST: a velocity ``|y[:nv]|`` beyond limits[0]
+    [rad/s]; OVERSTRETCHED: a muscle's stretch [m] times ``inv_tubing`` [1/m] (elongation
+    of its tubing) beyond limits[1].
+    """
+    total = 0.0
+    for i in range(q.shape[0]):
+        total += q[i]
+    for i in range(y.shape[0]):
+        total += y[i]
+    if not math.isfinite(total):
+        return NOT_FINITE
+    for i in range(nv):
+        if abs(y[i]) > limits[0]:
+            return TOO_FAST
+    for j in range(stretch.shape[0]):
+        if stretch[j] * inv_tubing[j] > limits[1]:
+            return OVERSTRETCHED
+    return STATE_OK
+
+
+@njit(cache=True, _nrt=False)
+def arm_forces(time, segment_time, q, y, out_ydot, tree, axes, lp_R, lp_p,
+               point_local, point_joint, seg_a, seg_b, seg_muscle, muscle_params,
+               command_t, command_values, command_mode, servo_model, gravity_t, gravity_g,
+               stop_R_rest, stop_cone_axis, stop_params, upper_arm_R, shoulder, damping,
+               out_tau, out_muscle, out_stops, out_g, work):
+    """Everything of one evaluation of the equations of motion except ABA itself.
+
+    Same physics as ``ArmDynamics(reference=True)``: commands -> horn angles (and, for the
+    servo model, their slew rate) -> muscle state and cord wrenches -> bone stops and
+    bursa friction -> generalised forces ``tau`` and the energy-quadrature rates.
+
+    Args:
+        time, segment_time: [s]; segment_time NaN = the interval containing ``time``.
+        q, y: configuration and extra state (``y[:nv]`` = v).
+        out_ydot: d(y)/dt; the entries from nv on are filled (ABA gives the first nv).
+        tree, axes, lp_R, lp_p: the kinematic tree (module docstring).
+        point_local, point_joint, seg_a, seg_b, seg_muscle: muscle paths.
+        muscle_params: (7, m) cord slack length [m], horn radius [m], stiffness [N/m],
+            damping [N s/m], servo gain [1/s], speed [rad/s], stall torque [N m].
+        command_t, command_values, command_mode: the instruction set (LINEAR, PREVIOUS
+            or PCHIP: then rows 7 and 8 of ``out_muscle`` are already filled).
+        servo_model: False = ideal (lambda = command), True = servo (lambda in y).
+        gravity_t, gravity_g: gravity profile samples [s], [m/s^2].
+        stop_R_rest, stop_cone_axis, stop_params: bone stops (:func:`stops_pass`).
+        upper_arm_R: upper-arm body frame in the shoulder joint frame; shoulder: its joint.
+        damping: (shoulder bursa, elbow) friction [N m s/rad].
+        out_tau: (nv,) generalised forces [N m].
+        out_muscle: (9, m) rows of :func:`muscle_forces`, then lambda [rad], its rate
+            [rad/s], command [rad], command rate [rad/s].
+        out_stops: (9,) as :func:`stops_pass`. out_g: (3,) gravity [m/s^2].
+        work: scratch buffers from :func:`work_buffers` (overwritten).
+    """
+    nj = tree.shape[0]
+    nv = out_tau.shape[0]
+    m = muscle_params.shape[1]
+    v = y[:nv]
+    # scratch held by the caller (a dozen small allocations cost ~0.4 us per call); the
+    # 3-vectors share one array: every array argument costs ~15 ns in arm_forces_packed
+    R, rows, wrench = work
+    n_points, n_seg = point_local.shape[0], seg_a.shape[0]
+    p, w, vl = rows[0:nj], rows[nj:2 * nj], rows[2 * nj:3 * nj]
+    a = 3 * nj
+    x, xd, force = rows[a:a + n_points], rows[a + n_points:a + 2 * n_points], rows[a + 2 * n_points:a + 3 * n_points]
+    a += 3 * n_points
+    unit, R_i_u, omega_world = rows[a:a + n_seg], rows[a + n_seg:a + n_seg + 3], rows[a + n_seg + 3]
+    forward_kinematics(q, v, tree, axes, lp_R, lp_p, R, p, w, vl)
+    gravity_at(time, gravity_t, gravity_g, out_g)
+    if command_mode != PCHIP:
+        commands(time, segment_time, command_t, command_values, command_mode, out_muscle, 7)
+    slack, horn, k, c = muscle_params[0], muscle_params[1], muscle_params[2], muscle_params[3]
+    muscle_paths(R, p, w, vl, point_local, point_joint, seg_a, seg_b, seg_muscle, out_muscle, x, xd, unit)
+    lam, lam_rate = out_muscle[5], out_muscle[6]
+    if servo_model:  # the slew rate depends on the tension (taken at zero horn rate)
+        for j in range(m):  # (loops: array copies need numba's runtime)
+            lam[j] = y[nv + j]
+            lam_rate[j] = 0.0
+        muscle_tension(R, point_local, point_joint, seg_a, seg_b, seg_muscle, slack, horn, k, c,
+                        lam, lam_rate, out_muscle, wrench, unit, force)
+        servo_rates(out_muscle[7], lam, out_muscle[4], horn, muscle_params[4], muscle_params[5],
+                    muscle_params[6], lam_rate)
+    else:
+        for j in range(m):
+            lam[j] = out_muscle[7, j]
+            lam_rate[j] = out_muscle[8, j]
+    muscle_tension(R, point_local, point_joint, seg_a, seg_b, seg_muscle, slack, horn, k, c,
+                    lam, lam_rate, out_muscle, wrench, unit, force)
+    # bone stops and bursa friction act on the upper arm as a torque
+    Rs = R[shoulder]
+    # R_i_u: upper-arm body frame in the world (explicit: BLAS calls cost ~1 us)
+    for r in range(3):
+        omega_world[r] = Rs[r, 0] * w[shoulder, 0] + Rs[r, 1] * w[shoulder, 1] + Rs[r, 2] * w[shoulder, 2]
+        for c_ in range(3):
+            R_i_u[r, c_] = Rs[r, 0] * upper_arm_R[0, c_] + Rs[r, 1] * upper_arm_R[1, c_] + Rs[r, 2] * upper_arm_R[2, c_]
+    stops_pass(R_i_u, omega_world, q[q.shape[0] - 1], v[nv - 1], stop_R_rest, stop_cone_axis,
+               stop_params, out_stops)
+    for r in range(3):
+        torque = out_stops[r] - damping[0] * omega_world[r]
+        wrench[shoulder, 3] += Rs[r, 0] * torque
+        wrench[shoulder, 4] += Rs[r, 1] * torque
+        wrench[shoulder, 5] += Rs[r, 2] * torque
+    out_tau[:] = 0.0
+    for j in range(1, nj):
+        add_generalized_force(j, wrench[j, :3], wrench[j, 3:], tree, axes, R, p, out_tau)
+    out_tau[nv - 1] += out_stops[3] - damping[1] * v[nv - 1]
+    # energy quadratures: servo work, and the damper share of the tension (the elastic
+    # share k*stretch is stored, not lost), bursa and elbow friction, stop dampers
+    servo_power = 0.0
+    muscle_loss = 0.0
+    for j in range(m):
+        tension = out_muscle[4, j]
+        servo_power += tension * horn[j] * lam_rate[j]
+        muscle_loss += (tension - k[j] * max(out_muscle[2, j], 0.0)) * out_muscle[3, j]
+    ws = w[shoulder]
+    friction_loss = damping[1] * v[nv - 1] ** 2 + damping[0] * (ws[0] ** 2 + ws[1] ** 2 + ws[2] ** 2)
+    if servo_model:
+        for j in range(m):
+            out_ydot[nv + j] = lam_rate[j]
+    n = out_ydot.shape[0]
+    out_ydot[n - 2] = servo_power
+    out_ydot[n - 1] = muscle_loss + friction_loss + out_stops[8]
+
+
+#: fields of :class:`ArmKernelData`, in the order of :func:`arm_forces`'s arguments after out_ydot
+ARM_FIELDS = (
+    "tree", "axes", "lp_R", "lp_p", "point_local", "point_joint", "seg_a", "seg_b", "seg_muscle",
+    "muscle_params", "command_t", "command_values", "command_mode", "servo_model", "gravity_t",
+    "gravity_g", "stop_R_rest", "stop_cone_axis", "stop_params", "upper_arm_R", "shoulder", "damping",
+    "out_tau", "out_muscle", "out_stops", "out_g", "work", "inv_tubing", "limits",
+)
+
+
+def work_buffers(njoints, n_points, n_segments):
+    """Scratch buffers of :func:`arm_forces` (its ``work``), allocated once per arm.
+
+    (R, rows, wrench): R (njoints, 3, 3) joint orientations (row 0, the universe, is set
+    here and never written), wrench (njoints, 6), and rows of 3-vectors, one after the
+    other: p, w, vl (njoints each, module docstring), x, xd, force (n_points each, see
+    :func:`muscle_paths`), unit (n_segments), R_i_u (3), omega_world (1).
+    """
+    R = np.zeros((njoints, 3, 3))
+    R[0] = np.eye(3)
+    return R, np.zeros((3 * njoints + 3 * n_points + n_segments + 4, 3)), np.zeros((njoints, 6))
+
+
+@structref.register
+class ArmKernelDataType(types.StructRef):
+    """Numba type of :class:`ArmKernelData`."""
+
+    def preprocess_fields(self, fields):
+        """Plain (non-literal) field types, so every arm shares one compiled type."""
+        return tuple((name, types.unliteral(typ)) for name, typ in fields)
+
+
+class ArmKernelData(structref.StructRefProxy):
+    """The constant inputs and the output and scratch buffers of :func:`arm_forces`, as one object.
+
+    Why: the numba dispatcher costs about 0.15 us per argument here; passing these
+    arrays one by one cost 4-5 us per evaluation, one object costs one argument. Fields
+    are :data:`ARM_FIELDS` (documented at :func:`arm_forces`), then ``inv_tubing`` and
+    ``limits`` of :func:`state_check`.
+    """
+
+
+structref.define_proxy(ArmKernelData, ArmKernelDataType, list(ARM_FIELDS))
+
+
+@njit(cache=True)
+def new_kernel_data(tree, axes, lp_R, lp_p, point_local, point_joint, seg_a, seg_b, seg_muscle,
+                    muscle_params, command_t, command_values, command_mode, servo_model, gravity_t,
+                    gravity_g, stop_R_rest, stop_cone_axis, stop_params, upper_arm_R, shoulder, damping,
+                    out_tau, out_muscle, out_stops, out_g, work, inv_tubing, limits):
+    """An :class:`ArmKernelData` (fields :data:`ARM_FIELDS`), built by a cached compiled function.
+
+    Why: ``ArmKernelData(...)`` compiles its constructor in every process (~0.7 s; numba
+    does not cache it); this one is compiled once and loaded from numba's cache.
+    """
+    return ArmKernelData(tree, axes, lp_R, lp_p, point_local, point_joint, seg_a, seg_b, seg_muscle,
+                         muscle_params, command_t, command_values, command_mode, servo_model, gravity_t,
+                         gravity_g, stop_R_rest, stop_cone_axis, stop_params, upper_arm_R, shoulder, damping,
+                         out_tau, out_muscle, out_stops, out_g, work, inv_tubing, limits)
+
+
+@njit(cache=True)
+def arm_forces_packed(time, segment_time, q, y, out_ydot, k):
+    """:func:`arm_forces` with its constant inputs and buffers in one :class:`ArmKernelData`."""
+    arm_forces(time, segment_time, q, y, out_ydot, k.tree, k.axes, k.lp_R, k.lp_p, k.point_local,
+               k.point_joint, k.seg_a, k.seg_b, k.seg_muscle, k.muscle_params, k.command_t,
+               k.command_values, k.command_mode, k.servo_model, k.gravity_t, k.gravity_g,
+               k.stop_R_rest, k.stop_cone_axis, k.stop_params, k.upper_arm_R, k.shoulder, k.damping,
+               k.out_tau, k.out_muscle, k.out_stops, k.out_g, k.work)
+
+
+@njit(cache=True)
+def observe_batch(t, q, y, k, mass, com, inertia, hand_joint, hand_local, out_muscle, out_stops, out_body):
+    """:func:`arm_forces` and :func:`body_observables` at N samples (no segment time).
+
+    out_muscle (N, 4, m): lambda [rad], tension [N], stretch [m], length [m];
+    out_stops (N, 9) as :func:`stops_pass`; out_body (N, 5) as :func:`body_observables`.
+    """
+    nv = k.out_tau.shape[0]
+    ydot = np.empty(y.shape[1])
+    for i in range(t.shape[0]):
+        arm_forces_packed(t[i], np.nan, q[i], y[i], ydot, k)
+        body_observables(q[i], y[i, :nv], k.tree, k.axes, k.lp_R, k.lp_p, mass, com, inertia, k.out_g,
+                         hand_joint, hand_local, out_body[i])
+        for r, row in enumerate((5, 4, 2, 0)):
+            out_muscle[i, r] = k.out_muscle[row]
+        out_stops[i] = k.out_stops
