@@ -37,6 +37,7 @@ runtime an allocation or an array copy (``a[:] = b``) does not compile: write lo
 array fields still costs ~15 ns a call: prefer few, larger arrays there.
 """
 
+from .. import compiled_cache  # noqa: F401  (first: it refreshes numba's cache before anything loads)
 from .arm_pass import (
     ARM_FIELDS,
     NOT_FINITE,

@@ -1,0 +1,37 @@
+"""The guard that keeps numba's per-file cache consistent across the hot path's files."""
+
+from __future__ import annotations
+
+from pantomime import compiled_cache
+
+
+def make_tree(root):
+    (root / "kernels" / "__pycache__").mkdir(parents=True)
+    (root / "__pycache__").mkdir()
+    (root / "chart.py").write_text("x = 1\n")
+    (root / "dopri5.py").write_text("x = 2\n")
+    (root / "kernels" / "cords.py").write_text("x = 3\n")
+    cached = [root / "__pycache__" / "dopri5.advance-197.py311.1.nbc",
+              root / "__pycache__" / "dopri5.advance-197.py311.nbi",
+              root / "kernels" / "__pycache__" / "cords.muscle_paths-40.py311.1.nbc"]
+    other = root / "__pycache__" / "simulate.cpython-311.pyc"
+    for f in [*cached, other]:
+        f.write_bytes(b"compiled")
+    return cached, other
+
+
+def test_an_edit_in_one_file_drops_the_compiled_code_of_all(tmp_path):
+    cached, other = make_tree(tmp_path)
+    assert compiled_cache.refresh(tmp_path)  # first run: no stamp, so no trust in the cache
+    assert not any(f.exists() for f in cached) and other.exists()
+    for f in cached:
+        f.write_bytes(b"compiled again")
+    assert not compiled_cache.refresh(tmp_path)  # nothing changed: the cache stays
+    assert all(f.exists() for f in cached)
+    (tmp_path / "kernels" / "cords.py").write_text("x = 4\n")  # a callee edited, callers not
+    assert compiled_cache.refresh(tmp_path)
+    assert not any(f.exists() for f in cached) and other.exists()
+
+
+def test_the_package_stamp_matches_its_sources():
+    assert not compiled_cache.refresh()  # importing it refreshed already
