@@ -15,6 +15,7 @@ notices by itself. With ``NUMBA_CACHE_DIR`` set, clear that directory after edit
 from __future__ import annotations
 
 import hashlib
+import os
 from pathlib import Path
 
 PACKAGE = Path(__file__).resolve().parent
@@ -43,7 +44,9 @@ def refresh(package: Path = PACKAGE) -> bool:
             for cached in (f.parent / "__pycache__").glob(f"{f.stem}.*.nb[ic]"):
                 cached.unlink(missing_ok=True)
         stamp.parent.mkdir(exist_ok=True)
-        stamp.write_text(digest.hexdigest(), encoding="ascii")
+        partial = stamp.with_name(f"{STAMP}.{os.getpid()}")  # written whole, then renamed: processes race here
+        partial.write_text(digest.hexdigest(), encoding="ascii")
+        os.replace(partial, stamp)
     except OSError:
         return False  # not writable: numba caches elsewhere (see the module docstring)
     return True

@@ -39,7 +39,7 @@ from scipy.integrate import RK45
 from . import kernels
 from .chart import chart_point, chart_rate
 
-A = np.ascontiguousarray(RK45.A, dtype=np.float64)  # (6, 6) stage weights
+A = np.ascontiguousarray(RK45.A, dtype=np.float64)  # (6, 5) stage weights
 B = np.ascontiguousarray(RK45.B, dtype=np.float64)  # (6,) fifth-order weights
 C = np.append(np.asarray(RK45.C, dtype=np.float64), 1.0)  # (7,) stage times in units of h
 E = np.ascontiguousarray(RK45.E, dtype=np.float64)  # (7,) error weights of the embedded pair
@@ -258,6 +258,7 @@ def _arm_next(S, kernel, status):
     while status == ACCEPTED:
         y = S.z0[nv:]
         if kernels.state_check(S.q, y, nv, kernel.out_muscle[2], kernel.inv_tubing, kernel.limits) != kernels.STATE_OK:
+            S.counters[REPORTED] = S.counters[NEXT_SAMPLE]  # the driver hands on what passes its check
             return ACCEPTED
         if S.counters[NEXT_SAMPLE] > S.counters[REPORTED]:
             S.counters[REPORTED] = S.counters[NEXT_SAMPLE]

@@ -135,7 +135,7 @@ class ArmDynamics:
         """
         if self.reference or self._command_mode == kernels.PCHIP:
             return None
-        return CompiledForces(self._packed, self.data, self._tau, self._g, self.gravity.is_constant)
+        return CompiledForces(self._packed, self.data, self._tau, self._g, self.gravity.is_constant, self.check)
 
     @property
     def last_stretch(self) -> np.ndarray:

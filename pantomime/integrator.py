@@ -53,12 +53,17 @@ class Stats:
 class CompiledForces:
     """The arm's compiled force kernel as a right-hand side: ``a = pin.aba(model, data, q, v, tau)``.
 
+    On this path the state check after each step is compiled (:func:`pantomime.kernels.state_check`);
+    ``check`` is called only to name the limit a state broke.
+
     Attributes:
         kernel: the :class:`~pantomime.kernels.ArmKernelData` (its ``arm_forces`` fills
             ``tau`` [N m], ``gravity`` [m/s^2] and the non-velocity rates of y).
         data: the Pinocchio data ABA works in.
         tau, gravity: numpy views of the kernel's output buffers.
         constant_gravity: gravity is set on the model once, not at every evaluation.
+        check: ``check(t, q, y) -> message`` for a state the compiled check rejected
+            (:meth:`pantomime.dynamics.ArmDynamics.check`).
     """
 
     kernel: object
@@ -66,6 +71,7 @@ class CompiledForces:
     tau: np.ndarray
     gravity: np.ndarray
     constant_gravity: bool
+    check: Callable
 
 
 def _merge_close(cuts: np.ndarray) -> np.ndarray:
@@ -90,12 +96,10 @@ def _entry(dispatcher, *args):
 
     Why: numba's dispatcher types every argument on every call, 1.6 us for a structref
     against 0.4 us for the compiled wrapper itself; this loop calls it once per evaluation.
-    Every later call must pass arguments of the same types (here: the same objects).
+    The wrapper does not check types: every later call must pass arguments of exactly
+    these types (here the same objects, and ``pin.aba``'s float64 C-contiguous vector).
     """
-    signature = tuple(numba.typeof(a) for a in args)
-    dispatcher.compile(signature)
-    overload = dispatcher.overloads.get(signature)
-    return overload.entry_point if overload is not None else dispatcher
+    return dispatcher.compile(tuple(numba.typeof(a) for a in args))
 
 
 def integrate(
@@ -124,6 +128,7 @@ def integrate(
         weights: 0 for entries of y excluded from error control (quadratures).
         check: ``check(t, q, y) -> message | None`` after each accepted step; a message
             stops the integration with :class:`StepFailure`. q and y are valid during the call.
+            With :class:`CompiledForces` the check is compiled: pass None or ``rhs.check``.
         on_sample: ``on_sample(t, q, y)`` at each output time, in order (own copies).
         first_step: initial step [s]; default from the tolerance.
     """
@@ -167,19 +172,22 @@ def integrate(
         emit()
 
     if isinstance(rhs, CompiledForces):
+        if check is not None and check != rhs.check:
+            raise ValueError("with CompiledForces the state check is compiled (kernels.state_check): "
+                             "pass check=None or the right-hand side's own check")
+        check = rhs.check
         kernel, data, tau, gravity = rhs.kernel, rhs.data, rhs.tau, rhs.gravity
         start, resume = (_entry(f, state, kernel) for f in (dopri5.start_arm, dopri5.resume_arm))
         advance = _entry(dopri5.advance_arm, state, kernel, np.zeros(nv))
         v_req = z_req[nv : 2 * nv]
         status = start(state, kernel)
         emit()
-        constant_gravity = rhs.constant_gravity
-        if constant_gravity:
-            model.gravity.linear = gravity
+        constant_gravity, gravity_set = rhs.constant_gravity, False
         while True:
             if status == NEED:
-                if not constant_gravity:
+                if not gravity_set:  # the kernel filled it at this request
                     model.gravity.linear = gravity
+                    gravity_set = constant_gravity
                 status = advance(state, kernel, pin.aba(model, data, q_req, v_req, tau))
             elif status == SAMPLES:  # checked in the compiled loop
                 emit()

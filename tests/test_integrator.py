@@ -18,6 +18,7 @@ from pantomime.chart import chart_layout
 from pantomime.dynamics import ArmDynamics
 from pantomime.integrator import StepFailure, integrate
 from pantomime.sets import set_path
+from pantomime.simulate import simulate
 
 OMEGA = np.array([1.0, 2.0, 3.0, 5.0])  # [rad/s] oscillator frequencies, one per coordinate
 ROUNDING = 1e-12  # what an exact method leaves: 20 s of rounding on O(1) numbers
@@ -58,6 +59,24 @@ def test_oscillator_error_follows_the_tolerance(euler_arm):
     assert errors[1e-8] < errors[1e-6] / 20 and errors[1e-10] < errors[1e-8] / 20, errors
 
 
+def test_time_dependent_rate_is_integrated_to_the_tolerance(euler_arm):
+    """y' = cos(3 t): every stage must be evaluated at its own time (t + c_s h)."""
+
+    def rhs(t, q, y, segment_time):
+        return np.zeros(4), np.array([np.cos(3.0 * t)])
+
+    for tol in (1e-6, 1e-10):
+        t, _, y, _ = run(euler_arm.model, rhs, np.zeros(4), np.zeros(1), np.linspace(0.0, 5.0, 101), tol)
+        # a quadrature: each step may add its local error, ~16 tol over these ~20-100 steps
+        assert np.abs(y[:, 0] - np.sin(3.0 * t) / 3.0).max() < 20 * tol
+
+
+def test_step_sequence_is_the_established_one(arm):
+    """The controller's step sequence on wave in 1 g, as the Python integrator it replaced took it (55f9e16)."""
+    traj = simulate(arm, InstructionSet.from_csv(set_path("wave")), 9.81)
+    assert (traj.metadata["evaluations"], traj.metadata["steps"]) == ("7672", "1069 accepted, 183 rejected")
+
+
 def test_first_same_as_last_costs_six_evaluations_per_step(euler_arm):
     cuts = np.array([0.7, 1.3, 2.0])  # three breakpoints inside: four intervals
     _, _, _, stats = run(euler_arm.model, oscillator, np.ones(4), np.zeros(4), np.linspace(0, 3, 7), 1e-8, cuts)
@@ -96,12 +115,13 @@ def test_spin_at_constant_angular_velocity_is_exact_in_the_chart(arm):
     np.testing.assert_allclose(np.linalg.norm(q[:, :4], axis=1), 1.0, rtol=0, atol=ROUNDING)
 
 
-def test_compiled_forces_and_python_derivative_take_the_same_steps(arm):
+@pytest.mark.parametrize("gravity", [0.0, "parabola"])  # constant (set once), and changing at every evaluation
+def test_compiled_forces_and_python_derivative_take_the_same_steps(arm, gravity):
     instructions = InstructionSet.from_csv(set_path("wave"))
     t_eval = np.linspace(0.0, 3.0, 301)
     results = []
     for compiled in (True, False):
-        dynamics = ArmDynamics(arm, instructions, 0.0)
+        dynamics = ArmDynamics(arm, instructions, gravity)
         rhs = dynamics.compiled_forces() if compiled else dynamics.derivative
         y0 = dynamics.initial_y(np.zeros(arm.nv), instructions(0.0))
         results.append(run(arm.model, rhs, arm.rest_q(), y0, t_eval, 1e-7, instructions.breakpoints,
@@ -110,6 +130,13 @@ def test_compiled_forces_and_python_derivative_take_the_same_steps(arm):
     assert (s_fast.evaluations, s_fast.accepted, s_fast.rejected) == (s_py.evaluations, s_py.accepted, s_py.rejected)
     np.testing.assert_allclose(q_fast, q_py, rtol=0, atol=ROUNDING)
     np.testing.assert_allclose(y_fast, y_py, rtol=0, atol=ROUNDING * 10)  # energies reach ~10 J
+
+
+def test_compiled_forces_refuse_a_check_they_would_not_run(arm):
+    dynamics = ArmDynamics(arm, InstructionSet.from_csv(set_path("wave")), 9.81)
+    with pytest.raises(ValueError, match="state check is compiled"):
+        integrate(arm.model, dynamics.compiled_forces(), arm.rest_q(), dynamics.initial_y(np.zeros(arm.nv), None),
+                  np.linspace(0, 1, 11), np.empty(0), 1e-7, check=lambda t, q, y: None)
 
 
 def test_a_check_message_stops_the_run_after_its_samples(euler_arm):
