@@ -87,13 +87,10 @@ def simulate(
             build_trajectory(dynamics, samples, running).to_csv(partial_csv)
             last_write[0] = wallclock.monotonic()
 
-    def rhs(t, q_s, y_s, segment_time):
-        return dynamics.derivative(t, q_s, y_s, segment_time)
-
     started = wallclock.perf_counter()
     try:
         stats = integrate(
-            arm.model, dynamics.compiled_forces() or rhs, q, y0, t_eval, breakpoints, tol,
+            arm.model, dynamics.compiled_forces() or dynamics.derivative, q, y0, t_eval, breakpoints, tol,
             weights=dynamics.error_weights(), check=dynamics.check, on_sample=on_sample,
         )
     except StepFailure as failure:
