@@ -156,6 +156,15 @@ class _Group:
     records: tuple = ()  # (t, theta, SineFit) per trial, raw mode only
 
 
+def _axis_pivot_groups(table: Table):
+    """(axis, pivot, row mask) of every axis and pivot pair the table has rows for, in a fixed order."""
+    for axis in AXES:
+        for pivot in PIVOTS:
+            mask = (table.columns["axis"] == axis) & (table.columns["pivot"] == pivot)
+            if np.any(mask):
+                yield axis, pivot, mask
+
+
 def _groups_from_periods(table: Table) -> list[_Group]:
     table.check_range(
         "period",
@@ -172,29 +181,25 @@ def _groups_from_periods(table: Table) -> list[_Group]:
     if amp is not None:
         table.check_range("amplitude", *limits.AMPLITUDE, limits.DEG_HINT, low_inclusive=True)
     groups = []
-    for axis in AXES:
-        for pivot in PIVOTS:
-            mask = (table.columns["axis"] == axis) & (table.columns["pivot"] == pivot)
-            if not np.any(mask):
-                continue
-            sub = table.subset(mask)
-            if len(sub) < MIN_TRIALS:
-                raise CalibrationDataError(
-                    table.path,
-                    int(sub.lines[-1]),
-                    f"too few trials for axis {axis}, pivot {pivot}: {len(sub)}",
-                    f"time at least {MIN_TRIALS} swings (10 recommended)",
-                )
-            factor = amplitude_factor(sub.columns["amplitude"]) if amp is not None else 1.0
-            groups.append(
-                _Group(
-                    axis,
-                    pivot,
-                    sub.columns["period"] / factor,
-                    sub.columns["period_sigma"] / factor,
-                    sub.lines,
-                )
+    for axis, pivot, mask in _axis_pivot_groups(table):
+        sub = table.subset(mask)
+        if len(sub) < MIN_TRIALS:
+            raise CalibrationDataError(
+                table.path,
+                int(sub.lines[-1]),
+                f"too few trials for axis {axis}, pivot {pivot}: {len(sub)}",
+                f"time at least {MIN_TRIALS} swings (10 recommended)",
             )
+        factor = amplitude_factor(sub.columns["amplitude"]) if amp is not None else 1.0
+        groups.append(
+            _Group(
+                axis,
+                pivot,
+                sub.columns["period"] / factor,
+                sub.columns["period_sigma"] / factor,
+                sub.lines,
+            )
+        )
     return groups
 
 
@@ -206,46 +211,42 @@ def _groups_from_records(table: Table) -> list[_Group]:
     )
     trial = table.columns.get("trial", np.array(["1"] * len(table), dtype=object))
     groups = []
-    for axis in AXES:
-        for pivot in PIVOTS:
-            mask = (table.columns["axis"] == axis) & (table.columns["pivot"] == pivot)
-            if not np.any(mask):
-                continue
-            periods, sigmas, lines, records = [], [], [], []
-            for name in dict.fromkeys(trial[mask]):
-                sub = table.subset(mask & (trial == name))
-                where = f"{table.path}, lines {sub.lines[0]}-{sub.lines[-1]}"
-                if len(sub) < MIN_SAMPLES:
-                    raise CalibrationDataError(
-                        table.path,
-                        int(sub.lines[-1]),
-                        f"too few samples in record {axis}/{pivot}/{name}: {len(sub)}",
-                        f"record at least {MIN_SAMPLES} samples over >= {MIN_CYCLES:g} periods",
-                    )
-                t, theta = sub.columns["time"], sub.columns["angle"]
-                fit = fit_sine_period(t, theta, angle_sigma, where)
-                if t[-1] - t[0] < MIN_CYCLES * fit.period:
-                    raise CalibrationDataError(
-                        table.path,
-                        int(sub.lines[-1]),
-                        f"record {axis}/{pivot}/{name} spans {t[-1] - t[0]:.3g} s, "
-                        f"less than {MIN_CYCLES:g} periods of {fit.period:.3g} s",
-                        "record longer",
-                    )
-                periods.append(fit.period)
-                sigmas.append(fit.sigma)
-                lines.append(int(sub.lines[0]))
-                records.append((t, theta, fit))
-            groups.append(
-                _Group(
-                    axis,
-                    pivot,
-                    np.array(periods),
-                    np.array(sigmas),
-                    np.array(lines),
-                    tuple(records),
+    for axis, pivot, mask in _axis_pivot_groups(table):
+        periods, sigmas, lines, records = [], [], [], []
+        for name in dict.fromkeys(trial[mask]):
+            sub = table.subset(mask & (trial == name))
+            where = f"{table.path}, lines {sub.lines[0]}-{sub.lines[-1]}"
+            if len(sub) < MIN_SAMPLES:
+                raise CalibrationDataError(
+                    table.path,
+                    int(sub.lines[-1]),
+                    f"too few samples in record {axis}/{pivot}/{name}: {len(sub)}",
+                    f"record at least {MIN_SAMPLES} samples over >= {MIN_CYCLES:g} periods",
                 )
+            t, theta = sub.columns["time"], sub.columns["angle"]
+            fit = fit_sine_period(t, theta, angle_sigma, where)
+            if t[-1] - t[0] < MIN_CYCLES * fit.period:
+                raise CalibrationDataError(
+                    table.path,
+                    int(sub.lines[-1]),
+                    f"record {axis}/{pivot}/{name} spans {t[-1] - t[0]:.3g} s, "
+                    f"less than {MIN_CYCLES:g} periods of {fit.period:.3g} s",
+                    "record longer",
+                )
+            periods.append(fit.period)
+            sigmas.append(fit.sigma)
+            lines.append(int(sub.lines[0]))
+            records.append((t, theta, fit))
+        groups.append(
+            _Group(
+                axis,
+                pivot,
+                np.array(periods),
+                np.array(sigmas),
+                np.array(lines),
+                tuple(records),
             )
+        )
     return groups
 
 
