@@ -23,9 +23,18 @@ SIDE = (0.8, 1.1, 0.0, 1.4)
 #: (time [s], elevation, plane, twist, theta2 [rad]) over one 20 s window: slow enough
 #: that in 1 g the arm follows the poses without touching a stop
 FLIGHT = [
-    (0.0, *REST), (1.0, *REST), (4.0, *READY), (7.0, *REACH), (8.0, *REACH), (10.5, *SIDE),
-    (11.5, 0.8, 1.1, 0.2, 1.4), (12.5, 0.8, 1.1, -0.2, 1.4), (13.5, *SIDE),
-    (16.5, *READY), (19.0, *REST), (20.0, *REST),
+    (0.0, *REST),
+    (1.0, *REST),
+    (4.0, *READY),
+    (7.0, *REACH),
+    (8.0, *REACH),
+    (10.5, *SIDE),
+    (11.5, 0.8, 1.1, 0.2, 1.4),
+    (12.5, 0.8, 1.1, -0.2, 1.4),
+    (13.5, *SIDE),
+    (16.5, *READY),
+    (19.0, *REST),
+    (20.0, *REST),
 ]
 
 

@@ -46,10 +46,10 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent))
 
 from pantomime import InstructionSet, load_arm  # noqa: E402
-from pantomime.arm import bundled_model_dir  # noqa: E402
-from pantomime.dynamics import ArmDynamics  # noqa: E402
 from pantomime.errors import SimulationError  # noqa: E402
-from pantomime.simulate import DEFAULT_TOLERANCE, simulate  # noqa: E402
+from pantomime.model.arm import bundled_model_dir  # noqa: E402
+from pantomime.physics.dynamics import ArmDynamics  # noqa: E402
+from pantomime.simulation import DEFAULT_TOLERANCE, simulate  # noqa: E402
 
 SET20 = HERE / "sets" / "flight20.csv"
 SET80 = HERE / "sets" / "flight80.csv"
@@ -115,8 +115,9 @@ def load_baseline(commit: str, tmp: Path):
     if commit.lower() == "none":
         return None
     try:
-        archive = subprocess.run(["git", "-C", str(HERE.parent), "archive", commit, "pantomime"],
-                                 check=True, capture_output=True).stdout
+        archive = subprocess.run(
+            ["git", "-C", str(HERE.parent), "archive", commit, "pantomime"], check=True, capture_output=True
+        ).stdout
         subprocess.run(["tar", "-x", "-C", str(tmp)], input=archive, check=True)
     except (OSError, subprocess.CalledProcessError) as e:
         print(f"baseline {commit} unavailable: {e}")
@@ -168,7 +169,7 @@ def mujoco_prediction(arm, instructions, gravity, duration, sample_rate=100.0):
     import mujoco
     from mujoco import rollout
 
-    from pantomime import mjcf
+    from pantomime.model import mjcf
 
     ins = instructions.reorder(arm.muscle_names)
     q0 = arm.rest_q()
@@ -233,8 +234,14 @@ def mujoco_at_equal_error(arm, instructions, gravity, duration, target_error):
         if error <= target_error or k >= 400:
             break
         k = math.ceil(1.25 * k)
-    return {"run": run, "h": 0.01 / k, "error": error, "ref_change": hand_error(check, reference),
-            "sweep": sweep, "reference_hand": reference}
+    return {
+        "run": run,
+        "h": 0.01 / k,
+        "error": error,
+        "ref_change": hand_error(check, reference),
+        "sweep": sweep,
+        "reference_hand": reference,
+    }
 
 
 # ---------------------------------------------------------------------- 4. scaling
@@ -327,22 +334,35 @@ def main(argv=None) -> int:
     arm = load_arm()
     set20 = InstructionSet.from_csv(SET20)
     table = Table()
-    print(f"machine: {os.cpu_count()} cores, load average {os.getloadavg()[0]:.2f} at start; "
-          f"default tolerance {DEFAULT_TOLERANCE:g}", flush=True)
+    print(
+        f"machine: {os.cpu_count()} cores, load average {os.getloadavg()[0]:.2f} at start; "
+        f"default tolerance {DEFAULT_TOLERANCE:g}",
+        flush=True,
+    )
 
     # 1. one evaluation
     m = micro(arm, set20, repeat, base)
     table.section("1. one evaluation (bundled arm, 12 muscles, mid-reach state)")
-    table.add("equations of motion, called from Python (ArmDynamics.derivative)", f"{1e6 * m['eom']:.1f} us",
-              f"<= {EOM_TARGET_US:g} us", 1e6 * m["eom"] <= EOM_TARGET_US)
+    table.add(
+        "equations of motion, called from Python (ArmDynamics.derivative)",
+        f"{1e6 * m['eom']:.1f} us",
+        f"<= {EOM_TARGET_US:g} us",
+        1e6 * m["eom"] <= EOM_TARGET_US,
+    )
     table.add("  compiled force pass (muscles, stops, tau)", f"{1e6 * m['kernel']:.1f} us")
     table.add("  muscle layer alone (MuscleLayer.evaluate)", f"{1e6 * m['layer']:.1f} us")
     table.add("  pin.aba alone", f"{1e6 * m['aba']:.1f} us")
-    table.add("  numpy reference path (ArmDynamics(reference=True))", f"{1e6 * m['numpy']:.1f} us",
-              f"x{m['numpy'] / m['eom']:.1f} slower")
+    table.add(
+        "  numpy reference path (ArmDynamics(reference=True))",
+        f"{1e6 * m['numpy']:.1f} us",
+        f"x{m['numpy'] / m['eom']:.1f} slower",
+    )
     if "baseline" in m:
-        table.add(f"  baseline {args.baseline} (before issue 8), same process", f"{1e6 * m['baseline']:.1f} us",
-                  f"speed-up x{m['baseline'] / m['eom']:.1f}")
+        table.add(
+            f"  baseline {args.baseline} (before issue 8), same process",
+            f"{1e6 * m['baseline']:.1f} us",
+            f"speed-up x{m['baseline'] / m['eom']:.1f}",
+        )
     print("section 1 done", flush=True)
 
     # 2. the 20 s prediction
@@ -357,13 +377,21 @@ def main(argv=None) -> int:
         evaluations = int(traj.metadata["evaluations"])
         table.add("evaluations", f"{evaluations} ({traj.metadata['steps']})")
         per_evaluation = 1e6 * wall / evaluations  # [us]
-        table.add("  wall time per evaluation (kernel + pin.aba + method + driver)", f"{per_evaluation:.1f} us",
-                  f"<= {EOM_TARGET_US:g} us", per_evaluation <= EOM_TARGET_US)
-        table.add("hand error vs converged reference", f"{error:.2e} m", f"<= {HAND_TARGET_M:g} m",
-                  error <= HAND_TARGET_M)
-        table.add("  reference: tolerance, last change", f"{ref_tol:g}, {ref_change:.1e} m",
-                  f"< {CONVERGED:g} m or {CONVERGED_SHARE:.0%} of the error",
-                  ref_change < max(CONVERGED, CONVERGED_SHARE * error))
+        table.add(
+            "  wall time per evaluation (kernel + pin.aba + method + driver)",
+            f"{per_evaluation:.1f} us",
+            f"<= {EOM_TARGET_US:g} us",
+            per_evaluation <= EOM_TARGET_US,
+        )
+        table.add(
+            "hand error vs converged reference", f"{error:.2e} m", f"<= {HAND_TARGET_M:g} m", error <= HAND_TARGET_M
+        )
+        table.add(
+            "  reference: tolerance, last change",
+            f"{ref_tol:g}, {ref_change:.1e} m",
+            f"< {CONVERGED:g} m or {CONVERGED_SHARE:.0%} of the error",
+            ref_change < max(CONVERGED, CONVERGED_SHARE * error),
+        )
         table.add("  faster than real time", f"x{20.0 / wall:.0f}", "x70")
         if base is not None:
             old_ins = base.instructions.InstructionSet.from_csv(SET20)
@@ -371,8 +399,11 @@ def main(argv=None) -> int:
             old = base.simulate.simulate(baseline_arm(base), old_ins, g)
             base_wall = time.perf_counter() - start
             evaluations = old.metadata["evaluations"]
-            table.add(f"  baseline {args.baseline}, same process", f"{base_wall:.3f} s, {evaluations} evaluations",
-                      f"speed-up x{base_wall / wall:.1f}")
+            table.add(
+                f"  baseline {args.baseline}, same process",
+                f"{base_wall:.3f} s, {evaluations} evaluations",
+                f"speed-up x{base_wall / wall:.1f}",
+            )
         print(f"section 2 ({label}) done", flush=True)
 
     # 3. MuJoCo at equal hand error
@@ -380,7 +411,7 @@ def main(argv=None) -> int:
         try:
             import mujoco  # noqa: F401
 
-            from pantomime import mjcf  # noqa: F401
+            from pantomime.model import mjcf  # noqa: F401
         except ImportError as e:
             table.section(f"3. MuJoCo: skipped ({e}); pip install pantomime[mujoco]")
         else:
@@ -398,14 +429,18 @@ def main(argv=None) -> int:
                 table.add("our wall time (timed alternately with MuJoCo)", f"{ours_wall:.3f} s")
                 table.add("MuJoCo step for our hand error", f"{1e3 * mj['h']:.3g} ms (error {mj['error']:.1e} m)")
                 table.add("MuJoCo wall time", f"{mj['wall']:.3f} s")
-                table.add("ratio ours / MuJoCo", f"{ratio:.2f}", f"<= {MUJOCO_RATIO_TARGET:g}",
-                          ratio <= MUJOCO_RATIO_TARGET)
+                table.add(
+                    "ratio ours / MuJoCo", f"{ratio:.2f}", f"<= {MUJOCO_RATIO_TARGET:g}", ratio <= MUJOCO_RATIO_TARGET
+                )
                 sweep = ", ".join(f"{1e3 * h:.3g} ms {e:.0e}" for h, e in mj["sweep"].items())
                 table.add("  MuJoCo hand error by step", sweep)
                 table.add("  MuJoCo reference (25 us) vs 50 us", f"{mj['ref_change']:.1e} m")
                 gap = hand_error(mj["reference_hand"], ours[label]["ref_hand"])
-                table.add("  model gap: converged MuJoCo vs converged ours", f"{gap:.1e} m",
-                          "(stops not exported; slack-cord damping differs)")
+                table.add(
+                    "  model gap: converged MuJoCo vs converged ours",
+                    f"{gap:.1e} m",
+                    "(stops not exported; slack-cord damping differs)",
+                )
                 print(f"section 3 ({label}) done", flush=True)
 
     # 4. scaling
@@ -416,9 +451,11 @@ def main(argv=None) -> int:
         traj, wall = timed_simulate(arm, ins, 9.81, max(1, repeat // 2), duration=duration)
         evaluations = int(traj.metadata["evaluations"])
         per_second_20 = per_second_20 or wall / duration
-        table.add(f"duration {duration:g} s", f"{wall:.3f} s, {evaluations} evaluations, "
-                  f"{1e6 * wall / evaluations:.1f} us each",
-                  f"linear: x{wall / duration / per_second_20:.2f} per s vs 20 s")
+        table.add(
+            f"duration {duration:g} s",
+            f"{wall:.3f} s, {evaluations} evaluations, {1e6 * wall / evaluations:.1f} us each",
+            f"linear: x{wall / duration / per_second_20:.2f} per s vs 20 s",
+        )
     table.add("  (the first 5 s are the slow start from rest: fewer evaluations per second)", "")
     first = None
     base_hand = None
@@ -432,14 +469,19 @@ def main(argv=None) -> int:
             traj, wall = timed_simulate(a, ins, 9.81, max(1, repeat // 2))
             base_hand = traj.hand if base_hand is None else base_hand
             first = first or per_eval
-            table.add(f"{12 * times} muscles: one evaluation, 20 s prediction",
-                      f"{1e6 * per_eval:.1f} us, {wall:.3f} s (hand vs 12: {hand_error(traj.hand, base_hand):.0e} m)",
-                      f"x{per_eval / first:.2f} per evaluation")
+            table.add(
+                f"{12 * times} muscles: one evaluation, 20 s prediction",
+                f"{1e6 * per_eval:.1f} us, {wall:.3f} s (hand vs 12: {hand_error(traj.hand, base_hand):.0e} m)",
+                f"x{per_eval / first:.2f} per evaluation",
+            )
     if not (args.quick or args.no_ensemble):
         workers = os.cpu_count() or 1
         wall, mean_single = ensemble(64, workers)
-        table.add(f"ensemble of 64 x 20 s on {workers} processes", f"{wall:.2f} s ({wall / 64:.3f} s each)",
-                  f"parallel efficiency {64 * mean_single / (workers * wall):.0%}")
+        table.add(
+            f"ensemble of 64 x 20 s on {workers} processes",
+            f"{wall:.2f} s ({wall / 64:.3f} s each)",
+            f"parallel efficiency {64 * mean_single / (workers * wall):.0%}",
+        )
     print(f"load average {os.getloadavg()[0]:.2f} at the end\n", flush=True)
     table.print()
     return 0

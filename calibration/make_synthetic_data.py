@@ -32,9 +32,7 @@ def main(argv=None) -> int:
     rng = np.random.default_rng(args.seed)
     seed = args.seed
     written = [
-        S.write(
-            out / "pendulum_upper_arm.csv", S.pendulum_csv(S.UPPER_ARM, rng, seed, two_pivots=True)
-        ),
+        S.write(out / "pendulum_upper_arm.csv", S.pendulum_csv(S.UPPER_ARM, rng, seed, two_pivots=True)),
         S.write(out / "pendulum_forearm_record.csv", S.pendulum_record_csv(S.FOREARM, rng, seed)),
         S.write(out / "torsion_upper_arm.csv", S.torsion_csv(S.UPPER_ARM, rng, seed)),
         S.write(out / "torsion_forearm.csv", S.torsion_csv(S.FOREARM, rng, seed)),
@@ -48,20 +46,15 @@ def main(argv=None) -> int:
     written += [S.write(out / "servo_pulse.csv", pulse), S.write(out / "servo_horn.csv", horn)]
     # One consistent synthetic world: the muscles' true tubing stiffness (blue) and horn
     # radii are the ones the hooke and servo data sets are generated from.
-    true_muscles = S.perturbed_muscles(
-        S.with_true_tubing_and_horns(arm.muscle_file.muscles, S.BLUE, servo_truth), rng
-    )
-    written.append(
-        S.write(out / "geometry_tensions.csv", S.geometry_csv(arm, true_muscles, rng, seed))
-    )
+    true_muscles = S.perturbed_muscles(S.with_true_tubing_and_horns(arm.muscle_file.muscles, S.BLUE, servo_truth), rng)
+    written.append(S.write(out / "geometry_tensions.csv", S.geometry_csv(arm, true_muscles, rng, seed)))
     truth = {
         "seed": seed,
         "upper_arm": S.UPPER_ARM,
         "forearm": S.FOREARM,
         "blue_tubing": S.BLUE,
         "servo": {
-            n: {"pulse_at_zero": p0, "us_per_rad": spr, "horn_radius": r}
-            for n, (p0, spr, r) in servo_truth.items()
+            n: {"pulse_at_zero": p0, "us_per_rad": spr, "horn_radius": r} for n, (p0, spr, r) in servo_truth.items()
         },
         "paths": {m.name: [list(p.xyz) for p in m.path] for m in true_muscles},
     }

@@ -47,11 +47,21 @@ def draw(ax, arm, euler, view):
             d = length * R[:, k]
             if np.hypot(d[h], d[v]) < 0.02 * length:  # axis pointing at the reader
                 ax.plot(origin[h], origin[v], "o", mfc="none", color=COLOURS[k], ms=7)
-                ax.annotate(names[k], (origin[h], origin[v]), color=COLOURS[k], xytext=(4, -10),
-                            textcoords="offset points", fontsize=8)
+                ax.annotate(
+                    names[k],
+                    (origin[h], origin[v]),
+                    color=COLOURS[k],
+                    xytext=(4, -10),
+                    textcoords="offset points",
+                    fontsize=8,
+                )
                 continue
-            ax.annotate("", (origin[h] + d[h], origin[v] + d[v]), (origin[h], origin[v]),
-                        arrowprops={"arrowstyle": "->", "color": COLOURS[k], "lw": 1.5})
+            ax.annotate(
+                "",
+                (origin[h] + d[h], origin[v] + d[v]),
+                (origin[h], origin[v]),
+                arrowprops={"arrowstyle": "->", "color": COLOURS[k], "lw": 1.5},
+            )
             ax.text(origin[h] + 1.1 * d[h], origin[v] + 1.1 * d[v], names[k], color=COLOURS[k], fontsize=8)
     ax.plot(hand[h], hand[v], "o", color="m")
     ax.text(hand[h], hand[v], "  hand", color="m", fontsize=9)

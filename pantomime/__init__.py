@@ -2,9 +2,23 @@
 
 Frames: the seed's inertial frame i is the world frame (x_i up, y_i to the skeleton's
 right, z_i forward, origin at the shoulder centre). SI units throughout.
+
+The public names below load on first use, so ``import pantomime`` (and the command
+line's ``--help``) does not pay for Pinocchio, numba and SciPy until they are needed.
+
+Layout: :mod:`pantomime.model` (the arm and its files), :mod:`pantomime.physics` (forces,
+dynamics, statics), :mod:`pantomime.numerics` (integrator, compiled kernels), the entry
+points at the top (:func:`simulate`, :class:`InstructionSet`, :class:`Trajectory`,
+:mod:`pantomime.plots`), and the applications :mod:`pantomime.calibrate`,
+:mod:`pantomime.driver`, :mod:`pantomime.observe`, :mod:`pantomime.viewer`.
 """
 
-from .arm import Arm, bundled_model_dir, load_arm
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING
+
+from ._version import __version__
 from .errors import (
     GravityError,
     InstructionSetError,
@@ -14,11 +28,20 @@ from .errors import (
     StaticsError,
     TrajectoryFileError,
 )
-from .gravity import GravityProfile, parabolic_flight
-from .instructions import InstructionSet
-from .statics import holding_angles, moment_arms
 
-__version__ = "0.1.0"
+#: public name -> module that defines it (imported on first access)
+_LAZY = {
+    "Arm": "pantomime.model.arm",
+    "GravityProfile": "pantomime.physics.gravity",
+    "InstructionSet": "pantomime.instructions",
+    "Trajectory": "pantomime.trajectory",
+    "bundled_model_dir": "pantomime.model.arm",
+    "holding_angles": "pantomime.physics.statics",
+    "load_arm": "pantomime.model.arm",
+    "moment_arms": "pantomime.physics.statics",
+    "parabolic_flight": "pantomime.physics.gravity",
+    "simulate": "pantomime.simulation",
+}
 
 __all__ = [
     "Arm",
@@ -30,10 +53,36 @@ __all__ = [
     "PantomimeError",
     "SimulationError",
     "StaticsError",
+    "Trajectory",
     "TrajectoryFileError",
+    "__version__",
     "bundled_model_dir",
     "holding_angles",
     "load_arm",
     "moment_arms",
     "parabolic_flight",
+    "simulate",
 ]
+
+
+def __getattr__(name: str):
+    """Load a public name from its module on first access (PEP 562)."""
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module 'pantomime' has no attribute '{name}'")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value  # later accesses skip this function
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_LAZY))
+
+
+if TYPE_CHECKING:  # for type checkers and IDEs: the same names, eagerly
+    from .instructions import InstructionSet
+    from .model.arm import Arm, bundled_model_dir, load_arm
+    from .physics.gravity import GravityProfile, parabolic_flight
+    from .physics.statics import holding_angles, moment_arms
+    from .simulation import simulate
+    from .trajectory import Trajectory

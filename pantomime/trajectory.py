@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import TrajectoryFileError
-from .stops import STOP_NAMES
+from .physics.bone_stops import STOP_NAMES
 
 FORMAT = "pantomime-trajectory/1"
 EULER_NAMES = ("phi", "theta1", "psi", "theta2")

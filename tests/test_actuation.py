@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 
 from pantomime import InstructionSet, StaticsError, holding_angles
-from pantomime.poses import euler_from_anatomical
-from pantomime.simulate import simulate
-from pantomime.statics import gravity_torque, moment_arms, spanning_margin
+from pantomime.model.poses import euler_from_anatomical
+from pantomime.physics.statics import gravity_torque, moment_arms, spanning_margin
+from pantomime.simulation import simulate
 
 HOLD_TOL = 1e-6  # [m] hand drift over 2 s when held: integration error, not motion
 

@@ -2,18 +2,20 @@
 
 from __future__ import annotations
 
-from pantomime import compiled_cache
+from pantomime.numerics import compiled_cache
 
 
 def make_tree(root):
     (root / "kernels" / "__pycache__").mkdir(parents=True)
     (root / "__pycache__").mkdir()
-    (root / "chart.py").write_text("x = 1\n")
+    (root / "manifold_chart.py").write_text("x = 1\n")
     (root / "dopri5.py").write_text("x = 2\n")
     (root / "kernels" / "cords.py").write_text("x = 3\n")
-    cached = [root / "__pycache__" / "dopri5.advance-197.py311.1.nbc",
-              root / "__pycache__" / "dopri5.advance-197.py311.nbi",
-              root / "kernels" / "__pycache__" / "cords.muscle_paths-40.py311.1.nbc"]
+    cached = [
+        root / "__pycache__" / "dopri5.advance-197.py311.1.nbc",
+        root / "__pycache__" / "dopri5.advance-197.py311.nbi",
+        root / "kernels" / "__pycache__" / "cords.muscle_paths-40.py311.1.nbc",
+    ]
     other = root / "__pycache__" / "simulate.cpython-311.pyc"
     for f in [*cached, other]:
         f.write_bytes(b"compiled")

@@ -7,7 +7,7 @@ import pytest
 
 from pantomime import InstructionSet, SimulationError, load_arm
 from pantomime.sets import set_path
-from pantomime.simulate import simulate
+from pantomime.simulation import simulate
 from pantomime.trajectory import Trajectory
 
 

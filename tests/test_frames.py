@@ -4,7 +4,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from pantomime import frames
+from pantomime.model import frames
 from tests.conftest import random_states
 
 ROUNDING = 1e-12  # double-precision rounding on unit-size quantities

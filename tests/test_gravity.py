@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from pantomime import GravityError, parabolic_flight
-from pantomime.gravity import STANDARD_GRAVITY, as_gravity
+from pantomime.physics.gravity import STANDARD_GRAVITY, as_gravity
 
 
 def test_number_means_down_the_x_axis():

@@ -5,7 +5,7 @@ import pytest
 
 from pantomime import InstructionSet, InstructionSetError
 from pantomime.sets import SET_NAMES, set_path
-from pantomime.simulate import simulate
+from pantomime.simulation import simulate
 
 
 def write(tmp_path, text, name="set.csv"):

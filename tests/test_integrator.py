@@ -1,4 +1,4 @@
-"""The compiled Dormand-Prince method (pantomime.dopri5, driven by pantomime.integrator).
+"""The compiled Dormand-Prince method (pantomime.numerics.dopri5, driven by pantomime.numerics.integrator).
 
 Checked against closed-form solutions (an oscillator, a rigid spin, a kink at a
 breakpoint), its own invariants (first-same-as-last evaluation count), and the arm's
@@ -12,13 +12,14 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from pantomime import InstructionSet, kernels
-from pantomime.arm import bundled_model_dir
-from pantomime.chart import chart_layout
-from pantomime.dynamics import ArmDynamics
-from pantomime.integrator import StepFailure, integrate
+from pantomime import InstructionSet
+from pantomime.model.arm import bundled_model_dir
+from pantomime.numerics import kernels
+from pantomime.numerics.integrator import StepFailure, integrate
+from pantomime.numerics.manifold_chart import chart_layout
+from pantomime.physics.dynamics import ArmDynamics
 from pantomime.sets import set_path
-from pantomime.simulate import simulate
+from pantomime.simulation import simulate
 
 OMEGA = np.array([1.0, 2.0, 3.0, 5.0])  # [rad/s] oscillator frequencies, one per coordinate
 ROUNDING = 1e-12  # what an exact method leaves: 20 s of rounding on O(1) numbers
@@ -38,8 +39,9 @@ def oscillator_exact(t):
 def run(model, rhs, q0, y0, t_eval, tol, breakpoints=None, **kw):
     samples = []
     breakpoints = np.empty(0) if breakpoints is None else breakpoints
-    stats = integrate(model, rhs, q0, y0, t_eval, breakpoints, tol,
-                      on_sample=lambda t, q, y: samples.append((t, q, y)), **kw)
+    stats = integrate(
+        model, rhs, q0, y0, t_eval, breakpoints, tol, on_sample=lambda t, q, y: samples.append((t, q, y)), **kw
+    )
     t = np.array([s[0] for s in samples])
     return t, np.array([s[1] for s in samples]), np.array([s[2] for s in samples]), stats
 
@@ -124,8 +126,19 @@ def test_compiled_forces_and_python_derivative_take_the_same_steps(arm, gravity)
         dynamics = ArmDynamics(arm, instructions, gravity)
         rhs = dynamics.compiled_forces() if compiled else dynamics.derivative
         y0 = dynamics.initial_y(np.zeros(arm.nv), instructions(0.0))
-        results.append(run(arm.model, rhs, arm.rest_q(), y0, t_eval, 1e-7, instructions.breakpoints,
-                           weights=dynamics.error_weights(), check=dynamics.check))
+        results.append(
+            run(
+                arm.model,
+                rhs,
+                arm.rest_q(),
+                y0,
+                t_eval,
+                1e-7,
+                instructions.breakpoints,
+                weights=dynamics.error_weights(),
+                check=dynamics.check,
+            )
+        )
     (_, q_fast, y_fast, s_fast), (_, q_py, y_py, s_py) = results
     assert (s_fast.evaluations, s_fast.accepted, s_fast.rejected) == (s_py.evaluations, s_py.accepted, s_py.rejected)
     np.testing.assert_allclose(q_fast, q_py, rtol=0, atol=ROUNDING)
@@ -135,8 +148,16 @@ def test_compiled_forces_and_python_derivative_take_the_same_steps(arm, gravity)
 def test_compiled_forces_refuse_a_check_they_would_not_run(arm):
     dynamics = ArmDynamics(arm, InstructionSet.from_csv(set_path("wave")), 9.81)
     with pytest.raises(ValueError, match="state check is compiled"):
-        integrate(arm.model, dynamics.compiled_forces(), arm.rest_q(), dynamics.initial_y(np.zeros(arm.nv), None),
-                  np.linspace(0, 1, 11), np.empty(0), 1e-7, check=lambda t, q, y: None)
+        integrate(
+            arm.model,
+            dynamics.compiled_forces(),
+            arm.rest_q(),
+            dynamics.initial_y(np.zeros(arm.nv), None),
+            np.linspace(0, 1, 11),
+            np.empty(0),
+            1e-7,
+            check=lambda t, q, y: None,
+        )
 
 
 def test_a_check_message_stops_the_run_after_its_samples(euler_arm):
@@ -145,8 +166,17 @@ def test_a_check_message_stops_the_run_after_its_samples(euler_arm):
 
     samples = []
     with pytest.raises(StepFailure, match="stop here") as info:
-        integrate(euler_arm.model, oscillator, np.ones(4), np.zeros(4), np.linspace(0, 1, 101), np.empty(0), 1e-8,
-                  check=check, on_sample=lambda t, q, y: samples.append(t))
+        integrate(
+            euler_arm.model,
+            oscillator,
+            np.ones(4),
+            np.zeros(4),
+            np.linspace(0, 1, 101),
+            np.empty(0),
+            1e-8,
+            check=check,
+            on_sample=lambda t, q, y: samples.append(t),
+        )
     assert 0.3 < info.value.time < 0.4
     assert samples and max(samples) <= 0.3 + 1e-12  # the failing step's samples are not handed on
 

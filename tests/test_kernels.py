@@ -15,11 +15,11 @@ import pinocchio as pin
 import pytest
 
 from pantomime import InstructionSet
-from pantomime.chart import chart_layout, chart_point, chart_rate
-from pantomime.dynamics import ArmDynamics
-from pantomime.kernels import body_observables, forward_kinematics, kinematic_tree
+from pantomime.numerics.kernels import body_observables, forward_kinematics, kinematic_tree
+from pantomime.numerics.manifold_chart import chart_layout, chart_point, chart_rate
+from pantomime.physics.dynamics import ArmDynamics
 from pantomime.sets import set_path
-from pantomime.simulate import build_trajectory, simulate
+from pantomime.simulation import build_trajectory, simulate
 
 EQUAL = 1e-12  # the bound, relative to the scale above
 N_STATES = 150  # random states per combination
@@ -98,8 +98,18 @@ def test_observe_fast_equals_reference(some_arm, servo):
     q = np.array([s[1] for s in states])
     y = np.array([s[2] for s in states])
     many = fast.observe_many(t, q, y)
-    for field in ("hand", "lam", "tension", "stretch", "length", "kinetic", "gravitational",
-                  "elastic", "stop_energy", "stop_penetration"):
+    for field in (
+        "hand",
+        "lam",
+        "tension",
+        "stretch",
+        "length",
+        "kinetic",
+        "gravitational",
+        "elastic",
+        "stop_energy",
+        "stop_penetration",
+    ):
         ref = [getattr(reference.observe(*s[:3]), field) for s in states]
         one = [getattr(fast.observe(*s[:3]), field) for s in states]
         assert_equal_scaled(getattr(many, field), ref, f"observe_many {field}")
@@ -146,20 +156,26 @@ def test_forward_kinematics_and_energies_equal_pinocchio(some_arm):
         R[0] = np.eye(3)
         forward_kinematics(q, v, *tree, R, p, w, vl)
         out = np.empty(5)
-        body_observables(q, v, *tree, mass, com, inertia, gravity, int(frame.parentJoint),
-                         np.array(frame.placement.translation), out)
+        body_observables(
+            q, v, *tree, mass, com, inertia, gravity, int(frame.parentJoint), np.array(frame.placement.translation), out
+        )
         pin.forwardKinematics(model, data, q, v)
         pin.updateFramePlacements(model, data)
         fast.append(np.concatenate([R.ravel(), p.ravel(), w.ravel(), vl.ravel(), out]))
         kinetic = pin.computeKineticEnergy(model, data, q, v)
         potential = -mass[1:].sum() * gravity @ pin.centerOfMass(model, data, q)
-        ref.append(np.concatenate(
-            [np.ravel([data.oMi[j].rotation for j in range(nj)]),
-             np.ravel([data.oMi[j].translation for j in range(nj)]),
-             np.ravel([data.v[j].angular for j in range(nj)]),
-             np.ravel([data.v[j].linear for j in range(nj)]),
-             data.oMf[arm.hand_frame].translation, [kinetic, potential]]
-        ))
+        ref.append(
+            np.concatenate(
+                [
+                    np.ravel([data.oMi[j].rotation for j in range(nj)]),
+                    np.ravel([data.oMi[j].translation for j in range(nj)]),
+                    np.ravel([data.v[j].angular for j in range(nj)]),
+                    np.ravel([data.v[j].linear for j in range(nj)]),
+                    data.oMf[arm.hand_frame].translation,
+                    [kinetic, potential],
+                ]
+            )
+        )
     assert_equal_scaled(fast, ref, "kinematics and energies")
 
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from pantomime import ModelFileError, load_arm
-from pantomime.arm import bundled_model_dir
+from pantomime.model.arm import bundled_model_dir
 
 SOURCE = bundled_model_dir()
 
@@ -43,7 +43,7 @@ def test_every_body_satisfies_the_inertia_triangle_inequalities(arm):
 
 def test_servo_masses_are_added_to_their_links(arm):
     bare = load_arm(shoulder="spherical")
-    from pantomime.model_loading import load_euler_model
+    from pantomime.model.urdf import load_euler_model
 
     urdf_only = load_euler_model(SOURCE / "pantomime_arm.urdf")
     on_humerus = sum(m.servo.mass for m in arm.muscle_file.muscles if m.servo.link == "upper_arm")

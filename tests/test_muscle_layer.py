@@ -3,7 +3,7 @@
 import numpy as np
 import pinocchio as pin
 
-from pantomime.statics import moment_arms
+from pantomime.physics.statics import moment_arms
 from tests.conftest import random_states
 
 FD_STEP = 1e-6  # [rad] central differences: truncation ~1e-12, rounding ~1e-10 m/rad

@@ -5,7 +5,7 @@ import pytest
 
 from pantomime import InstructionSet, holding_angles, load_arm
 from pantomime.sets import set_path
-from pantomime.simulate import simulate
+from pantomime.simulation import simulate
 
 ENERGY_DRIFT = 1e-8  # relative to |E0|, over 10 s (issue requirement)
 BALANCE_TOL = 1e-6  # [J] energy balance with dampers and servos, at tol 1e-9

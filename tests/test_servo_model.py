@@ -3,8 +3,8 @@
 import numpy as np
 
 from pantomime import InstructionSet
-from pantomime.servo import servo_rate
-from pantomime.simulate import simulate
+from pantomime.physics.servo import servo_rate
+from pantomime.simulation import simulate
 
 SPEED = np.deg2rad(60) / 0.15  # [rad/s] 0.15 s per 60 deg
 

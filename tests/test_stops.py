@@ -4,8 +4,8 @@ import numpy as np
 import pinocchio as pin
 
 from pantomime import InstructionSet
-from pantomime.simulate import simulate
-from pantomime.stops import Stops
+from pantomime.physics.bone_stops import Stops
+from pantomime.simulation import simulate
 
 
 def test_twist_gradient_matches_finite_differences(arm):

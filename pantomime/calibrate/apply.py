@@ -91,10 +91,7 @@ def _current_inertial(urdf_text: str, link: str) -> dict:
             inertial = el.find("inertial")
             inertia = inertial.find("inertia")
             origin = inertial.find("origin")
-            xyz = [
-                float(v)
-                for v in (origin.get("xyz", "0 0 0") if origin is not None else "0 0 0").split()
-            ]
+            xyz = [float(v) for v in (origin.get("xyz", "0 0 0") if origin is not None else "0 0 0").split()]
             out = {"mass": float(inertial.find("mass").get("value")), "com_x": xyz[0]}
             for key in ("ixx", "iyy", "izz", "ixy", "ixz", "iyz"):
                 out[key] = float(inertia.get(key, "0"))
@@ -112,8 +109,7 @@ def _check_inertial(values: dict, sigmas: dict, link: str, sources: str) -> str 
     """
     if not values["mass"] > 0:
         raise CalibrationError(
-            f"{sources}: link '{link}' mass {values['mass']:.4g} kg is not "
-            "positive; refused (re-weigh the segment)"
+            f"{sources}: link '{link}' mass {values['mass']:.4g} kg is not positive; refused (re-weigh the segment)"
         )
     inertia = np.array(
         [
@@ -152,9 +148,7 @@ def _check_inertial(values: dict, sigmas: dict, link: str, sources: str) -> str 
     return None
 
 
-def apply_results(
-    results, urdf=None, muscles=None, records_dir="calibration/records"
-) -> ApplyReport:
+def apply_results(results, urdf=None, muscles=None, records_dir="calibration/records") -> ApplyReport:
     """Apply result files to the model files (in place), with backup and record.
 
     Args:
@@ -172,7 +166,7 @@ def apply_results(
     """
     import tomlkit
 
-    from ..arm import bundled_model_dir, load_arm
+    from ..model.arm import bundled_model_dir, load_arm
 
     urdf = Path(urdf) if urdf else bundled_model_dir() / "pantomime_arm.urdf"
     muscles = Path(muscles) if muscles else urdf.parent / "muscles.toml"
@@ -193,9 +187,7 @@ def apply_results(
             if u.get("file") != "urdf":
                 continue
             if u.get("field") not in URDF_FIELDS:
-                raise CalibrationError(
-                    f"{rpath}: unknown URDF field {u.get('field')!r}; expected one of {URDF_FIELDS}"
-                )
+                raise CalibrationError(f"{rpath}: unknown URDF field {u.get('field')!r}; expected one of {URDF_FIELDS}")
             per_link.setdefault(u["link"], {})[u["field"]] = (u, rpath, res)
     for link, fields in per_link.items():
         try:
@@ -257,16 +249,11 @@ def apply_results(
             if "muscle" in u:
                 if u["muscle"] not in by_name:
                     raise CalibrationError(
-                        f"{rpath}: muscle {u['muscle']!r} is not in {muscles}; "
-                        f"muscles are {sorted(by_name)}"
+                        f"{rpath}: muscle {u['muscle']!r} is not in {muscles}; muscles are {sorted(by_name)}"
                     )
                 targets = [by_name[u["muscle"]]]
             else:
-                targets = [
-                    m
-                    for m in by_name.values()
-                    if str(m.get("tubing", {}).get("colour", "")) == u.get("colour")
-                ]
+                targets = [m for m in by_name.values() if str(m.get("tubing", {}).get("colour", "")) == u.get("colour")]
                 if not targets:
                     changes.append(
                         {
@@ -286,9 +273,7 @@ def apply_results(
                 if match:
                     i = int(match.group(1))
                     if i >= len(m["path"]):
-                        raise CalibrationError(
-                            f"{rpath}: {name}.path[{i}] does not exist in {muscles}"
-                        )
+                        raise CalibrationError(f"{rpath}: {name}.path[{i}] does not exist in {muscles}")
                     point = m["path"][i]
                     if u.get("link") and point["link"] != u["link"]:
                         raise CalibrationError(
@@ -302,8 +287,7 @@ def apply_results(
                     value = float(u["value"])
                     if not value > 0:
                         raise CalibrationError(
-                            f"{rpath}: {name}.{field} = {value:.4g} is not "
-                            "positive; refused (unphysical)"
+                            f"{rpath}: {name}.{field} = {value:.4g} is not positive; refused (unphysical)"
                         )
                     table, key = field.split(".")
                     if table not in m:
@@ -314,8 +298,7 @@ def apply_results(
                     m[table][key] = value
                 else:
                     raise CalibrationError(
-                        f"{rpath}: unknown muscle-file field {field!r}; expected "
-                        f"one of {MUSCLE_FIELDS} or path[i].xyz"
+                        f"{rpath}: unknown muscle-file field {field!r}; expected one of {MUSCLE_FIELDS} or path[i].xyz"
                     )
                 changes.append(
                     {
@@ -339,9 +322,7 @@ def apply_results(
         try:
             checked = load_arm(tu, tm)
         except ModelFileError as e:
-            raise CalibrationError(
-                f"the calibrated model would not load ({e}); nothing written"
-            ) from e
+            raise CalibrationError(f"the calibrated model would not load ({e}); nothing written") from e
     # Stiffness is stored per measured piece; say what each muscle's tubing length makes of it.
     stiffened = {c["target"][7:] for c in changes if c["field"] == "tubing.k" and c.get("new")}
     for m in checked.muscle_file.muscles:

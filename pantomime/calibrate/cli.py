@@ -38,10 +38,7 @@ def _print_residuals(residuals: dict, indent: str = "  ", limit: int = 12) -> No
                 for row in shown:
                     print(
                         f"{indent}  "
-                        + ", ".join(
-                            f"{k}={v:.3g}" if isinstance(v, float) else f"{k}={v}"
-                            for k, v in row.items()
-                        )
+                        + ", ".join(f"{k}={v:.3g}" if isinstance(v, float) else f"{k}={v}" for k, v in row.items())
                     )
             else:
                 print(
@@ -128,9 +125,7 @@ def _sig(sigma) -> str:
 def _run_apply(args) -> int:
     from .apply import apply_results
 
-    report = apply_results(
-        args.results, urdf=args.urdf, muscles=args.muscles, records_dir=args.records
-    )
+    report = apply_results(args.results, urdf=args.urdf, muscles=args.muscles, records_dir=args.records)
     for c in report.changes:
         if c.get("new") is None:
             print(f"  {c['target']}: {c['field']}: {c['note']}")
@@ -172,9 +167,7 @@ def add_parser(subparsers) -> None:
         p.set_defaults(func=func)
         return p
 
-    fit_parser(
-        "pendulum", "transverse inertias (and centre of mass) from pendulum swings", _run_pendulum
-    )
+    fit_parser("pendulum", "transverse inertias (and centre of mass) from pendulum swings", _run_pendulum)
     fit_parser("torsion", "long-axis inertia from a bifilar suspension", _run_torsion)
     fit_parser("hooke", "tubing stiffness k from force versus elongation", _run_hooke)
     g = fit_parser("geometry", "muscle path points from tensions at many poses", _run_geometry)
@@ -192,14 +185,11 @@ def add_parser(subparsers) -> None:
     a = sub.add_parser(
         "apply",
         help="write result files into the URDF and muscle file",
-        description="Write fitted values into the model files; backups and a "
-        "provenance record go under --records.",
+        description="Write fitted values into the model files; backups and a provenance record go under --records.",
     )
     a.add_argument("results", nargs="+", help="*.result.json files from the fits")
     a.add_argument("--urdf", help="URDF to update (default: the bundled arm)")
-    a.add_argument(
-        "--muscles", help="muscle file to update (default: muscles.toml beside the URDF)"
-    )
+    a.add_argument("--muscles", help="muscle file to update (default: muscles.toml beside the URDF)")
     a.add_argument(
         "--records",
         default=DEFAULT_RECORDS,

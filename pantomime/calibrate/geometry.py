@@ -60,22 +60,17 @@ def _replace_points(muscle, indices, flat):
 
 def model_stretch(model, muscle, datas, lam) -> np.ndarray:
     """Stretch [m] of ``muscle`` at each pose (``datas`` after forwardKinematics) and lambda."""
-    from ..muscle_layer import MuscleLayer
+    from ..physics.muscle_layer import MuscleLayer
 
     layer = MuscleLayer(model, (muscle,), source="geometry fit")
     zero = np.zeros(1)
-    return np.array(
-        [
-            layer.state(d, np.array([l_]), zero)[0].stretch[0]
-            for d, l_ in zip(datas, lam, strict=True)
-        ]
-    )
+    return np.array([layer.state(d, np.array([l_]), zero)[0].stretch[0] for d, l_ in zip(datas, lam, strict=True)])
 
 
 class PoseKinematics:
     """Joint placements of every pose, so a muscle's stretch is evaluated for all poses at once.
 
-    Uses the real :class:`~pantomime.muscle_layer.MuscleLayer` of each trial muscle for its
+    Uses the real :class:`~pantomime.physics.muscle_layer.MuscleLayer` of each trial muscle for its
     point-to-joint mapping, local coordinates and rest lengths; equal to
     :func:`model_stretch` (tested), about 50x faster inside the fit.
     """
@@ -96,7 +91,7 @@ class PoseKinematics:
 
     def stretch(self, muscle, rows: np.ndarray, lam: np.ndarray) -> np.ndarray:
         """Stretch [m] of ``muscle`` at the poses ``rows`` with horn angles ``lam`` [rad]."""
-        from ..muscle_layer import MuscleLayer
+        from ..physics.muscle_layer import MuscleLayer
 
         layer = MuscleLayer(self.model, (muscle,), source="geometry fit")
         jid = layer.point_joint
@@ -132,7 +127,7 @@ def fit_geometry(
         The result: fitted path-point coordinates [m] with 1-sigma, residual per row,
         badly fitting poses.
     """
-    from ..arm import load_arm
+    from ..model.arm import load_arm
 
     table = read_table(
         path,
@@ -183,10 +178,7 @@ def fit_geometry(
         sF = table.columns["tension_sigma"][rows]
         taut = F >= SLACK_SIGMAS * sF
         if np.any(~taut):
-            notes.append(
-                f"{name}: {int(np.sum(~taut))} slack rows left out (tension < "
-                f"{SLACK_SIGMAS:g} sigma)"
-            )
+            notes.append(f"{name}: {int(np.sum(~taut))} slack rows left out (tension < {SLACK_SIGMAS:g} sigma)")
         rows, F, sF = rows[taut], F[taut], sF[taut]
         idx = free_points(muscle)
         n_par = 3 * len(idx)
@@ -237,9 +229,7 @@ def fit_geometry(
                 f"{name}: J^T J is ill-conditioned ({cond:.2g}) even with the prior: "
                 "some coordinates are not determined by these poses: add poses"
             )
-        at_bound = np.isclose(fit.x, x0 - bound, atol=1e-6 * bound) | np.isclose(
-            fit.x, x0 + bound, atol=1e-6 * bound
-        )
+        at_bound = np.isclose(fit.x, x0 - bound, atol=1e-6 * bound) | np.isclose(fit.x, x0 + bound, atol=1e-6 * bound)
         if np.any(at_bound):
             notes.append(
                 f"{name}: {int(np.sum(at_bound))} coordinates at the +/- {bound:g} m bound; "
@@ -281,10 +271,7 @@ def fit_geometry(
             "nfev": int(fit.nfev),
         }
     for b in bad:
-        notes.append(
-            f"line {b['line']}: pose {b['pose']} fits '{b['muscle']}' badly "
-            f"({b['normalized']:+.1f} sigma)"
-        )
+        notes.append(f"line {b['line']}: pose {b['pose']} fits '{b['muscle']}' badly ({b['normalized']:+.1f} sigma)")
     all_r = np.array([e["normalized"] for e in per_row]) if per_row else np.zeros(1)
     residuals = {
         "rms_normalized": float(np.sqrt(np.mean(all_r**2))),

@@ -3,7 +3,7 @@
 Thera-Band force depends on percent elongation, not on the piece's length
 (``../shared/reference/theraband.md``), so a stiffness is stored with the rest length
 L0 it was measured at (``tubing.k`` and ``tubing.k_measured_at`` in the muscle file)
-and each muscle scales it as k * L0 / rest_length (``pantomime.muscles``).
+and each muscle scales it as k * L0 / rest_length (``pantomime.model.muscle_file``).
 
 The tubing is stiffer below about 50 % elongation and nearly linear beyond, so the fit
 first finds the linear range: the longest run of consecutive points (sorted by
@@ -99,9 +99,7 @@ def fit_hooke(path, plot: str | None = None) -> CalibrationResult:
         The result: k [N/m] at rest length L0 [m], zero-force intercept [N], effective
         rest length [m], linear range, and a cubic force-strain curve (extra.curve).
     """
-    table = read_table(
-        path, {"elongation": "m", "force": "N", "force_sigma": "N"}, min_rows=MIN_POINTS
-    )
+    table = read_table(path, {"elongation": "m", "force": "N", "force_sigma": "N"}, min_rows=MIN_POINTS)
     colour = str(table.param("colour").value)
     L0 = table.param("rest_length", "m")
     check_param_range(table, L0, *limits.LENGTH, limits.CM_HINT)
@@ -110,14 +108,11 @@ def fit_hooke(path, plot: str | None = None) -> CalibrationResult:
         "elongation",
         0.0,
         min(limits.LENGTH[1], 1.1 * MAX_ELONGATION * float(L0.value)),
-        f"elongation beyond {MAX_ELONGATION:.0%} of the rest length: "
-        "give metres [m] (centimetres are 100x larger)",
+        f"elongation beyond {MAX_ELONGATION:.0%} of the rest length: give metres [m] (centimetres are 100x larger)",
         low_inclusive=True,
     )
     table.check_range("force", *limits.FORCE, "give newtons [N], > 0 (1 lbf = 4.448 N)")
-    table.check_range(
-        "force_sigma", 0.0, limits.FORCE[1], "give each force's 1-sigma error (> 0 N)"
-    )
+    table.check_range("force_sigma", 0.0, limits.FORCE[1], "give each force's 1-sigma error (> 0 N)")
     order = np.argsort(table.columns["elongation"], kind="stable")
     e = table.columns["elongation"][order]
     f = table.columns["force"][order]

@@ -74,9 +74,7 @@ def _sine(p, t):
     return p[0] * np.exp(-p[1] * t) * np.sin(p[2] * t + p[3]) + p[4]
 
 
-def fit_sine_period(
-    t: np.ndarray, theta: np.ndarray, angle_sigma: float | None, where: str = "record"
-) -> SineFit:
+def fit_sine_period(t: np.ndarray, theta: np.ndarray, angle_sigma: float | None, where: str = "record") -> SineFit:
     """Least-squares fit of theta(t) = A exp(-gamma t) sin(omega t + phi) + c.
 
     Args:
@@ -101,16 +99,12 @@ def fit_sine_period(
     f0 = float(freqs[1 + np.argmax(spectrum[1:])])
     amp0 = float(np.sqrt(2) * centred.std())
     omega0 = 2 * np.pi * f0
-    phase0 = math.atan2(
-        float(np.sum(centred * np.cos(omega0 * t))), float(np.sum(centred * np.sin(omega0 * t)))
-    )
+    phase0 = math.atan2(float(np.sum(centred * np.cos(omega0 * t))), float(np.sum(centred * np.sin(omega0 * t))))
     p0 = np.array([amp0, 0.01, omega0, phase0, float(theta.mean())])
     scale = np.array([max(amp0, 1e-3), 0.1, omega0, 1.0, max(amp0, 1e-3)])
     w = 1.0 / (angle_sigma if angle_sigma else 1.0)
     try:
-        fit = least_squares(
-            lambda p: (_sine(p, t) - theta) * w, p0, x_scale=scale, method="lm", max_nfev=2000
-        )
+        fit = least_squares(lambda p: (_sine(p, t) - theta) * w, p0, x_scale=scale, method="lm", max_nfev=2000)
     except (ValueError, np.linalg.LinAlgError) as e:
         raise CalibrationFitError(f"{where}: the sine fit failed ({e})") from e
     p = fit.x
@@ -130,11 +124,7 @@ def fit_sine_period(
     dof = n - 5
     jac = fit.jac / w
     if angle_sigma:
-        cov = (
-            np.linalg.pinv(jac.T @ jac)
-            * angle_sigma**2
-            * birge(float(np.sum((res / angle_sigma) ** 2)), dof) ** 2
-        )
+        cov = np.linalg.pinv(jac.T @ jac) * angle_sigma**2 * birge(float(np.sum((res / angle_sigma) ** 2)), dof) ** 2
     else:
         cov = np.linalg.pinv(jac.T @ jac) * float(np.sum(res**2)) / dof
     amp, gamma, omega = abs(p[0]), p[1], p[2]
@@ -206,9 +196,7 @@ def _groups_from_periods(table: Table) -> list[_Group]:
 def _groups_from_records(table: Table) -> list[_Group]:
     sigma_p = table.params.get("angle_sigma")
     angle_sigma = float(table.param("angle_sigma", "rad").value) if sigma_p else None
-    table.check_range(
-        "angle", -limits.AMPLITUDE[1], limits.AMPLITUDE[1], limits.DEG_HINT, low_inclusive=True
-    )
+    table.check_range("angle", -limits.AMPLITUDE[1], limits.AMPLITUDE[1], limits.DEG_HINT, low_inclusive=True)
     trial = table.columns.get("trial", np.array(["1"] * len(table), dtype=object))
     groups = []
     for axis, pivot, mask in _axis_pivot_groups(table):
@@ -337,9 +325,7 @@ def fit_pendulum(path, plot: str | None = None) -> CalibrationResult:
 
     means = {key: weighted_mean(gr.periods, gr.sigmas) for key, gr in by_key.items()}
     keys = [(a, p) for a in axes for p in (PIVOTS if two else ("A",))]
-    x = np.array(
-        [float(mass.value), float(dist.value), float(g.value)] + [means[k].mean for k in keys]
-    )
+    x = np.array([float(mass.value), float(dist.value), float(g.value)] + [means[k].mean for k in keys])
     cov = np.diag([mass.sigma, dist.sigma, g_sigma] + [means[k].sigma for k in keys]) ** 2
     four_pi2 = 4 * np.pi**2
 
@@ -438,27 +424,20 @@ def fit_pendulum(path, plot: str | None = None) -> CalibrationResult:
     else:
         notes.append("no pivot_A_x parameter: the centre of mass is not written to the URDF")
 
-    normalized = np.concatenate(
-        [(gr.periods - means[(gr.axis, gr.pivot)].mean) / gr.sigmas for gr in groups]
-    )
+    normalized = np.concatenate([(gr.periods - means[(gr.axis, gr.pivot)].mean) / gr.sigmas for gr in groups])
     residuals = {
         "rms_normalized": float(np.sqrt(np.mean(normalized**2))),
         "max_abs_normalized": float(np.max(np.abs(normalized))),
         "birge_scale": {f"{k[0]}/{k[1]}": m.scale for k, m in means.items()},
         "period_residuals_s": {
-            f"{gr.axis}/{gr.pivot}": (gr.periods - means[(gr.axis, gr.pivot)].mean).tolist()
-            for gr in groups
+            f"{gr.axis}/{gr.pivot}": (gr.periods - means[(gr.axis, gr.pivot)].mean).tolist() for gr in groups
         },
     }
     for gr in groups:
         bad = np.abs((gr.periods - means[(gr.axis, gr.pivot)].mean) / gr.sigmas) > 3
         for line in gr.lines[bad]:
-            notes.append(
-                f"line {line}: trial more than 3 sigma from the mean of {gr.axis}/{gr.pivot}"
-            )
-    estimates.update(
-        {f"T0_{k[0]}_{k[1]}": Estimate(means[k].mean, means[k].sigma, "s") for k in keys}
-    )
+            notes.append(f"line {line}: trial more than 3 sigma from the mean of {gr.axis}/{gr.pivot}")
+    estimates.update({f"T0_{k[0]}_{k[1]}": Estimate(means[k].mean, means[k].sigma, "s") for k in keys})
     result = CalibrationResult(
         "pendulum",
         str(table.path),
@@ -488,8 +467,7 @@ def _plot(groups, means, result, path):
     ax.set_xlabel("trial")
     ax.set_ylabel("small-amplitude period T0 [s]")
     ax.set_title(
-        "pendulum: "
-        + ", ".join(f"{k} = {v}" for k, v in result.estimates.items() if k.startswith("I_")),
+        "pendulum: " + ", ".join(f"{k} = {v}" for k, v in result.estimates.items() if k.startswith("I_")),
         fontsize=8,
     )
     ax.legend(fontsize=8)

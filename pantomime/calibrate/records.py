@@ -26,9 +26,7 @@ def unique_stamp(records_dir: Path) -> str:
     """A timestamp not used yet in ``records_dir`` (suffix -2, -3, ... within one second)."""
     base = stamp()
     candidate, n = base, 1
-    while (records_dir / f"{candidate}-apply.json").exists() or (
-        records_dir / "backups" / candidate
-    ).exists():
+    while (records_dir / f"{candidate}-apply.json").exists() or (records_dir / "backups" / candidate).exists():
         n += 1
         candidate = f"{base}-{n}"
     return candidate
@@ -50,7 +48,5 @@ def write_record(records_dir: Path, tag: str, record: dict) -> Path:
     """Write the provenance record JSON; returns its path."""
     records_dir.mkdir(parents=True, exist_ok=True)
     path = records_dir / f"{tag}-apply.json"
-    path.write_text(
-        json.dumps({"format": RECORD_FORMAT, **record}, indent=2) + "\n", encoding="utf-8"
-    )
+    path.write_text(json.dumps({"format": RECORD_FORMAT, **record}, indent=2) + "\n", encoding="utf-8")
     return path

@@ -102,15 +102,11 @@ def fit_servo(path, horn: str | None = None, plot: str | None = None) -> Calibra
             {"muscle": None, "turns": "turn", "paid_out": "m", "paid_out_sigma": "m"},
             min_rows=MIN_POINTS,
         )
-        htable.check_range(
-            "turns", *limits.TURNS, "give horn turns (1 turn = 2 pi rad)", low_inclusive=True
-        )
+        htable.check_range("turns", *limits.TURNS, "give horn turns (1 turn = 2 pi rad)", low_inclusive=True)
         htable.check_range("paid_out", -limits.LENGTH[1], limits.LENGTH[1], limits.CM_HINT)
         htable.check_range("paid_out_sigma", 0.0, 0.1, "give a 1-sigma length error > 0 m")
         for name, sub in _per_muscle(htable, MIN_POINTS):
-            fit = line_fit(
-                sub.columns["turns"], sub.columns["paid_out"], sub.columns["paid_out_sigma"]
-            )
+            fit = line_fit(sub.columns["turns"], sub.columns["paid_out"], sub.columns["paid_out_sigma"])
             r = Estimate(fit.slope / (2 * math.pi), math.sqrt(fit.cov[1, 1]) / (2 * math.pi), "m")
             if not 0 < r.value < 0.1:
                 raise CalibrationDataError(
@@ -131,9 +127,7 @@ def fit_servo(path, horn: str | None = None, plot: str | None = None) -> Calibra
                 }
             )
             rig.setdefault(name, {})["horn_radius"] = r.value
-            residuals.setdefault(name, {})["horn_rms_normalized"] = float(
-                np.sqrt(np.mean(fit.normalized**2))
-            )
+            residuals.setdefault(name, {})["horn_rms_normalized"] = float(np.sqrt(np.mean(fit.normalized**2)))
         data_files += f",{htable.path}"
     worst = max(v.get("rms_normalized", 0.0) for v in residuals.values())
     result = CalibrationResult(
@@ -179,9 +173,7 @@ def rig_toml(result: CalibrationResult) -> str:
     import tomlkit
 
     doc = tomlkit.document()
-    doc.add(
-        tomlkit.comment(f"Servo maps fitted by 'pantomime calibrate servo' from {result.data_file}")
-    )
+    doc.add(tomlkit.comment(f"Servo maps fitted by 'pantomime calibrate servo' from {result.data_file}"))
     doc.add(
         tomlkit.comment(
             f"on {result.date}: pulse [us] = pulse_at_zero [us] + us_per_rad "

@@ -88,9 +88,7 @@ def line_fit(x: np.ndarray, y: np.ndarray, sigma: np.ndarray) -> LineFit:
     chi2 = float(np.sum(normalized**2))
     dof = len(x) - 2
     scale = birge(chi2, dof)
-    return LineFit(
-        float(coef[0]), float(coef[1]), cov * scale**2, chi2, dof, scale, residuals, normalized
-    )
+    return LineFit(float(coef[0]), float(coef[1]), cov * scale**2, chi2, dof, scale, residuals, normalized)
 
 
 def propagate(

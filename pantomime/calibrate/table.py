@@ -84,8 +84,7 @@ class Table:
                 self.path,
                 None,
                 f"missing parameter '{name}'",
-                f"add a line '# param: {name}{f' [{unit}]' if unit else ''} = VALUE +/- SIGMA' "
-                "above the header",
+                f"add a line '# param: {name}{f' [{unit}]' if unit else ''} = VALUE +/- SIGMA' above the header",
             )
         p = self.params[name]
         if unit is not None and p.unit != unit:
@@ -111,9 +110,7 @@ class Table:
             self.comments,
         )
 
-    def check_range(
-        self, column: str, low: float, high: float, fix: str, low_inclusive: bool = False
-    ) -> None:
+    def check_range(self, column: str, low: float, high: float, fix: str, low_inclusive: bool = False) -> None:
         """Raise naming the first row where ``column`` is outside (low, high]."""
         values = self.columns[column]
         bad = (values < low if low_inclusive else values <= low) | (values > high)
@@ -144,8 +141,7 @@ def check_param_range(table: Table, p: Param, low: float, high: float, fix: str)
         raise CalibrationDataError(
             table.path,
             p.line,
-            f"parameter '{p.name}' = {p.value:g} [{p.unit}] is outside the plausible range "
-            f"({low:g}, {high:g}]",
+            f"parameter '{p.name}' = {p.value:g} [{p.unit}] is outside the plausible range ({low:g}, {high:g}]",
             fix,
         )
 
@@ -211,9 +207,7 @@ def read_table(
     try:
         text = path.read_text(encoding="utf-8")
     except OSError as e:
-        raise CalibrationDataError(
-            path, None, f"cannot read the file ({e.strerror})", "check the path"
-        ) from e
+        raise CalibrationDataError(path, None, f"cannot read the file ({e.strerror})", "check the path") from e
     params: dict[str, Param] = {}
     comments: list[str] = []
     header: list[tuple[str, str]] | None = None
@@ -259,9 +253,7 @@ def read_table(
     for name in columns:
         if name not in names:
             need = ", ".join(f"{n} [{u}]" if u else n for n, u in columns.items())
-            raise CalibrationDataError(
-                path, None, f"missing column '{name}'", f"the header needs: {need}"
-            )
+            raise CalibrationDataError(path, None, f"missing column '{name}'", f"the header needs: {need}")
     header_line = min([ln for ln, _ in rows], default=2) - 1
     for name, unit in header:
         if name in wanted:

@@ -123,9 +123,7 @@ def fit_torsion(path, plot: str | None = None) -> CalibrationResult:
 
     def model(v):
         m, m0, dd, L, gg, T, T0 = v
-        return np.array(
-            [bifilar_inertia(m + m0, gg, dd, T, L) - bifilar_inertia(m0, gg, dd, T0, L)]
-        )
+        return np.array([bifilar_inertia(m + m0, gg, dd, T, L) - bifilar_inertia(m0, gg, dd, T0, L)])
 
     y, ycov = propagate(model, x, cov)
     inertia, sigma = float(y[0]), math.sqrt(float(ycov[0, 0]))
@@ -136,10 +134,7 @@ def fit_torsion(path, plot: str | None = None) -> CalibrationResult:
             "are 'segment' and which 'tare'"
         )
     normalized = np.concatenate(
-        [
-            (subs[c].columns["period"] - means[c].mean) / subs[c].columns["period_sigma"]
-            for c in CONFIGS
-        ]
+        [(subs[c].columns["period"] - means[c].mean) / subs[c].columns["period_sigma"] for c in CONFIGS]
     )
     estimates = {
         "I_xx": Estimate(inertia, sigma, "kg m^2"),
@@ -176,9 +171,7 @@ def fit_torsion(path, plot: str | None = None) -> CalibrationResult:
         ax = axes[0, 0]
         for i, c in enumerate(CONFIGS):
             s = subs[c]
-            ax.errorbar(
-                np.arange(len(s)), s.columns["period"], s.columns["period_sigma"], fmt="o", label=c
-            )
+            ax.errorbar(np.arange(len(s)), s.columns["period"], s.columns["period_sigma"], fmt="o", label=c)
             ax.axhspan(
                 means[c].mean - means[c].sigma,
                 means[c].mean + means[c].sigma,

@@ -39,7 +39,5 @@ def make_emulator(rig: Rig, initial_pulses=None):
     modules = sorted({c.controller for c in rig.channels})
     positions = {a: [128] * 4 for a in modules}
     for c, p in zip(rig.channels, pulses, strict=True):
-        positions[c.controller][c.channel] = int(
-            round((p - link.pulse_at_position_0) / link.us_per_position)
-        )
+        positions[c.controller][c.channel] = int(round((p - link.pulse_at_position_0) / link.us_per_position))
     return BrainStemEmulator(modules, link.opcodes, link.heartbeat_period, positions)

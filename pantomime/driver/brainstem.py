@@ -85,9 +85,7 @@ class BrainStemBus(ServoBus):
         warn: called once at open with :data:`OPCODE_WARNING` (default: print to stderr).
     """
 
-    def __init__(
-        self, rig: Rig, port: str | None = None, warn: Callable[[str], None] | None = None
-    ):
+    def __init__(self, rig: Rig, port: str | None = None, warn: Callable[[str], None] | None = None):
         super().__init__(rig, port)
         self.op = rig.link.opcodes
         self.modules = tuple(sorted({c.controller for c in rig.channels}))
@@ -104,9 +102,7 @@ class BrainStemBus(ServoBus):
     def _setup(self) -> None:
         self._warn(OPCODE_WARNING.format(**vars(self.op)))
         self._stop.clear()
-        self._reader = threading.Thread(
-            target=self._read_loop, name="brainstem-reader", daemon=True
-        )
+        self._reader = threading.Thread(target=self._read_loop, name="brainstem-reader", daemon=True)
         self._reader.start()
         deadline = time.monotonic() + self.rig.link.heartbeat_timeout
         while time.monotonic() < deadline and len(self._last_heartbeat) < len(self.modules):
@@ -120,11 +116,7 @@ class BrainStemBus(ServoBus):
                 f"{self.rig.link.heartbeat_timeout} s; check power, cable, module addresses "
                 f"and [brainstem.opcodes] cmdHB = {self.op.cmdHB}"
             )
-        self._write(
-            b"".join(
-                servo_cfg(c.controller, c.channel, CFG_ENABLE, self.op) for c in self.rig.channels
-            )
-        )
+        self._write(b"".join(servo_cfg(c.controller, c.channel, CFG_ENABLE, self.op) for c in self.rig.channels))
 
     def close(self) -> None:
         """Stop the reader thread, then close the port."""
@@ -143,9 +135,7 @@ class BrainStemBus(ServoBus):
                 data = ser.read(ser.in_waiting or 1)
             except (serial.SerialException, OSError, TypeError, AttributeError) as e:
                 if not self._stop.is_set():
-                    self._failure = LinkError(
-                        f"read from {self.port} failed: {e}; the cable or port is gone"
-                    )
+                    self._failure = LinkError(f"read from {self.port} failed: {e}; the cable or port is gone")
                 return
             for byte in data:
                 buf.append(byte)
@@ -161,12 +151,7 @@ class BrainStemBus(ServoBus):
 
     def _packet(self, address: int, payload: bytes) -> None:
         op = self.op
-        if (
-            address in self.modules
-            and payload[0] == op.cmdHB
-            and len(payload) == 2
-            and payload[1] in HB_ANSWER
-        ):
+        if address in self.modules and payload[0] == op.cmdHB and len(payload) == 2 and payload[1] in HB_ANSWER:
             try:
                 self._write(heartbeat_answer(address, payload[1], op))
             except DriverError as e:
@@ -205,9 +190,7 @@ class BrainStemBus(ServoBus):
     def position(self, pulse: float) -> int:
         """Servo position 0-255 for a pulse width [us]."""
         link = self.rig.link
-        return int(
-            min(255, max(0, round((pulse - link.pulse_at_position_0) / link.us_per_position)))
-        )
+        return int(min(255, max(0, round((pulse - link.pulse_at_position_0) / link.us_per_position))))
 
     def set_targets(self, pulses: Sequence[float]) -> None:
         """One absolute-position packet per channel, in one write; ``pulses`` [us], rig order."""
@@ -234,9 +217,7 @@ class BrainStemBus(ServoBus):
             deadline = time.monotonic() + link.reply_timeout
             while True:
                 try:
-                    address, payload = self._replies.get(
-                        timeout=max(0.0, deadline - time.monotonic())
-                    )
+                    address, payload = self._replies.get(timeout=max(0.0, deadline - time.monotonic()))
                 except queue.Empty:
                     raise DeviceTimeout(
                         f"BrainStem module {c.controller} did not report servo {c.channel}'s "
@@ -268,19 +249,12 @@ class BrainStemBus(ServoBus):
         ``speed`` [us/s] is not used: the module's speed codes have no documented unit.
         """
         code = self.rig.link.safe_speed_code
-        self._write(
-            b"".join(
-                servo_cfg(c.controller, c.channel, CFG_ENABLE | code, self.op)
-                for c in self.rig.channels
-            )
-        )
+        self._write(b"".join(servo_cfg(c.controller, c.channel, CFG_ENABLE | code, self.op) for c in self.rig.channels))
         self.set_targets(pulses)
 
     def release(self) -> None:
         """Clear each servo's enable bit: the module stops its pulses."""
-        self._write(
-            b"".join(servo_cfg(c.controller, c.channel, 0, self.op) for c in self.rig.channels)
-        )
+        self._write(b"".join(servo_cfg(c.controller, c.channel, 0, self.op) for c in self.rig.channels))
 
     @classmethod
     def frame_bytes(cls, rig: Rig) -> tuple[int, int]:

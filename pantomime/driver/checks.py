@@ -33,9 +33,7 @@ def frame_times(instructions: InstructionSet, rate: float) -> np.ndarray:
 
 def frame_values(instructions: InstructionSet, times: np.ndarray) -> np.ndarray:
     """Commanded horn angles [rad] at ``times`` [s], shape (len(times), muscles)."""
-    return np.array([instructions(float(t)) for t in times]).reshape(
-        len(times), len(instructions.names)
-    )
+    return np.array([instructions(float(t)) for t in times]).reshape(len(times), len(instructions.names))
 
 
 def find_violations(rig: Rig, instructions: InstructionSet, rate: float) -> list[Violation]:
@@ -58,9 +56,7 @@ def find_violations(rig: Rig, instructions: InstructionSet, rate: float) -> list
                 key = round(float(t_set[i]), 9)
                 if key not in seen:
                     seen.add(key)
-                    violations.append(
-                        Violation(c.name, float(t_set[i]), "lambda", float(column[i]), limit)
-                    )
+                    violations.append(Violation(c.name, float(t_set[i]), "lambda", float(column[i]), limit))
         if len(times) > 1:
             slew = np.abs(np.diff(values[:, col])) / np.diff(times)  # [rad/s]
             for i in np.nonzero(slew > c.max_slew * (1 + 1e-9))[0]:
@@ -88,8 +84,7 @@ def check_limits(rig: Rig, instructions: InstructionSet, rate: float) -> None:
         lines.append(f"  ... and {len(violations) - MAX_LISTED} more")
     raise LimitViolationError(
         f"{where}: {len(violations)} sample(s) break the limits of rig {rig.source} at "
-        f"{rate:g} Hz; nothing was sent. Fix the set (or the rig's range / max_slew):\n"
-        + "\n".join(lines),
+        f"{rate:g} Hz; nothing was sent. Fix the set (or the rig's range / max_slew):\n" + "\n".join(lines),
         violations,
     )
 

@@ -22,9 +22,7 @@ def _rate(text: str) -> float:
     try:
         value = float(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(
-            f"{text!r} is not a number of frames per second [Hz]"
-        ) from None
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number of frames per second [Hz]") from None
     if not 0 < value <= 1000:
         raise argparse.ArgumentTypeError(f"{value} Hz: the rate must be in (0, 1000] Hz")
     return value
@@ -52,20 +50,14 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         "or device fault: stop, command the rig's safe pose (or release), close the port, finish "
         "the log and exit non-zero. See docs/driver.md.",
     )
-    p.add_argument(
-        "set", metavar="SET.csv", help="instruction set: t [s] and one column per muscle [rad]"
-    )
+    p.add_argument("set", metavar="SET.csv", help="instruction set: t [s] and one column per muscle [rad]")
     p.add_argument(
         "--rig",
         required=True,
         help="rig file (TOML), or a bundled rig: default_maestro, default_brainstem",
     )
-    p.add_argument(
-        "--port", help="serial port or pyserial URL of the controller (required without --dry-run)"
-    )
-    p.add_argument(
-        "--rate", type=_rate, default=50.0, metavar="HZ", help="frames per second [Hz] (default 50)"
-    )
+    p.add_argument("--port", help="serial port or pyserial URL of the controller (required without --dry-run)")
+    p.add_argument("--rate", type=_rate, default=50.0, metavar="HZ", help="frames per second [Hz] (default 50)")
     p.add_argument(
         "--dry-run",
         action="store_true",
@@ -126,14 +118,10 @@ def _drive(args: argparse.Namespace) -> int:
     check_limits(rig, instructions, args.rate)
     check_link_budget(rig, args.rate)
     if not args.dry_run and not args.port:
-        raise LinkError(
-            f"give --port PORT (the rig's [link] port is {rig.link.port!r}) or --dry-run"
-        )
+        raise LinkError(f"give --port PORT (the rig's [link] port is {rig.link.port!r}) or --dry-run")
     trigger = parse_trigger(args.trigger) if args.trigger else None
     log_path = (
-        Path(args.log)
-        if args.log
-        else Path(f"drive-{Path(args.set).stem}-{datetime.datetime.now():%Y%m%d-%H%M%S}.csv")
+        Path(args.log) if args.log else Path(f"drive-{Path(args.set).stem}-{datetime.datetime.now():%Y%m%d-%H%M%S}.csv")
     )
 
     emulator = None
@@ -142,8 +130,7 @@ def _drive(args: argparse.Namespace) -> int:
         emulator = make_emulator(rig).start()
         port = emulator.port
         print(
-            f"pantomime drive: dry run: a {rig.link.backend} emulator plays the controller "
-            f"on {port}",
+            f"pantomime drive: dry run: a {rig.link.backend} emulator plays the controller on {port}",
             file=sys.stderr,
         )
     try:

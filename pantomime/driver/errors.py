@@ -38,10 +38,7 @@ class Violation:
 
     def __str__(self) -> str:
         unit = "rad" if self.quantity == "lambda" else "rad/s"
-        return (
-            f"{self.muscle} at t = {self.time:.4f} s: {self.quantity} = {self.value:.6g} {unit}, "
-            f"limit {self.limit}"
-        )
+        return f"{self.muscle} at t = {self.time:.4f} s: {self.quantity} = {self.value:.6g} {unit}, limit {self.limit}"
 
 
 class LimitViolationError(PantomimeError, ValueError):

@@ -41,9 +41,7 @@ ERROR_BITS = (
 )
 
 
-def encode(
-    command: int, data: Sequence[int] = (), protocol: str = "compact", device: int = 12
-) -> bytes:
+def encode(command: int, data: Sequence[int] = (), protocol: str = "compact", device: int = 12) -> bytes:
     """One command in the compact or Pololu protocol; data bytes must be 7-bit."""
     if any(not 0 <= b <= 0x7F for b in data):
         raise ValueError(f"Maestro data bytes must be 0-127, got {list(data)}")
@@ -159,9 +157,7 @@ class MaestroBus(ServoBus):
         if self._contiguous:
             first = self.rig.channels[self._order[0]].channel
             return set_multiple_targets(first, [pulses[i] for i in self._order], **self._proto)
-        return b"".join(
-            set_target(self.rig.channels[i].channel, pulses[i], **self._proto) for i in self._order
-        )
+        return b"".join(set_target(self.rig.channels[i].channel, pulses[i], **self._proto) for i in self._order)
 
     def set_targets(self, pulses: Sequence[float]) -> None:
         """Command every channel in one write; ``pulses`` [us] in rig order."""
@@ -172,16 +168,13 @@ class MaestroBus(ServoBus):
         k = index % len(self.rig.channels)
         channel = self.rig.channels[k]
         self._write(
-            self._targets_bytes(pulses)
-            + get_position(channel.channel, **self._proto)
-            + get_errors(**self._proto)
+            self._targets_bytes(pulses) + get_position(channel.channel, **self._proto) + get_errors(**self._proto)
         )
         reply = self._read(4, f"Get Position/Get Errors of frame {index}")
         position, errors = decode_u16(reply[:2]) / 4.0, decode_u16(reply[2:])
         if errors:
             raise DeviceReportedError(
-                f"Maestro on {self.port} reports error 0x{errors:04X} ({describe_errors(errors)}) "
-                f"at frame {index}",
+                f"Maestro on {self.port} reports error 0x{errors:04X} ({describe_errors(errors)}) at frame {index}",
                 code=errors,
             )
         return f"{channel.name}={position:.2f}us errors=0x{errors:04X}"

@@ -68,9 +68,7 @@ class Channel:
                 "for a servo that turns the other way set inverted = true"
             )
         if not self.lambda_min < self.lambda_max:
-            raise RigFileError(
-                f"{where}: range = [{self.lambda_min}, {self.lambda_max}] must be increasing"
-            )
+            raise RigFileError(f"{where}: range = [{self.lambda_min}, {self.lambda_max}] must be increasing")
         if self.max_slew <= 0:
             raise RigFileError(f"{where}: max_slew = {self.max_slew} must be > 0 [rad/s]")
         if not self.lambda_min <= self.safe <= self.lambda_max:
@@ -159,9 +157,7 @@ class Link:
         if self.backend not in BACKENDS:
             raise RigFileError(f"[link] backend = {self.backend!r} unknown; choose from {BACKENDS}")
         if self.protocol not in PROTOCOLS:
-            raise RigFileError(
-                f"[link] protocol = {self.protocol!r} unknown; choose from {PROTOCOLS}"
-            )
+            raise RigFileError(f"[link] protocol = {self.protocol!r} unknown; choose from {PROTOCOLS}")
         if self.baud <= 0:
             raise RigFileError(f"[link] baud = {self.baud} must be > 0 [bit/s]")
         if not 0 <= self.device <= 127:
@@ -176,9 +172,7 @@ class Link:
             if not getattr(self, key) > 0:
                 raise RigFileError(f"[link] {key} = {getattr(self, key)} must be > 0")
         if not 1 <= self.safe_speed_code <= 15:
-            raise RigFileError(
-                f"[brainstem] safe_speed_code = {self.safe_speed_code} must be 1 (slowest) to 15"
-            )
+            raise RigFileError(f"[brainstem] safe_speed_code = {self.safe_speed_code} must be 1 (slowest) to 15")
         if not 0 < self.pulse_min < self.pulse_max:
             raise RigFileError(
                 f"[link] pulse_min = {self.pulse_min}, pulse_max = {self.pulse_max}: "
@@ -213,14 +207,10 @@ class Rig:
         if not self.channels:
             raise RigFileError(f"{where}: no [[muscle]] tables; add one per servo")
         if self.on_fault not in FAULT_ACTIONS:
-            raise RigFileError(
-                f"{where}: [safety] on_fault = {self.on_fault!r}; choose from {FAULT_ACTIONS}"
-            )
+            raise RigFileError(f"{where}: [safety] on_fault = {self.on_fault!r}; choose from {FAULT_ACTIONS}")
         for key in ("approach_speed", "safe_speed"):
             if not getattr(self, key) > 0:
-                raise RigFileError(
-                    f"{where}: [safety] {key} = {getattr(self, key)} must be > 0 [rad/s]"
-                )
+                raise RigFileError(f"{where}: [safety] {key} = {getattr(self, key)} must be > 0 [rad/s]")
         slowest = min(c.max_slew for c in self.channels)
         if self.approach_speed > slowest:
             raise RigFileError(
@@ -230,9 +220,7 @@ class Rig:
         names = [c.name for c in self.channels]
         dup = sorted({n for n in names if names.count(n) > 1})
         if dup:
-            raise RigFileError(
-                f"{where}: muscle(s) {dup} appear twice; give each muscle one [[muscle]]"
-            )
+            raise RigFileError(f"{where}: muscle(s) {dup} appear twice; give each muscle one [[muscle]]")
         slots = [(c.controller, c.channel) for c in self.channels]
         for c in self.channels:
             if slots.count((c.controller, c.channel)) > 1:
@@ -252,19 +240,12 @@ class Rig:
                     f"{link.device} drives the rig; set controller = {link.device} or leave it out"
                 )
             if not 0 <= c.channel < link.channels:
-                raise RigFileError(
-                    f"{where}: channel = {c.channel} must be 0-{link.channels - 1} on this Maestro"
-                )
+                raise RigFileError(f"{where}: channel = {c.channel} must be 0-{link.channels - 1} on this Maestro")
         else:
             if not (2 <= c.controller <= 254 and c.controller % 2 == 0):
-                raise RigFileError(
-                    f"{where}: controller = {c.controller}; a BrainStem module address "
-                    "is even, 2-254"
-                )
+                raise RigFileError(f"{where}: controller = {c.controller}; a BrainStem module address is even, 2-254")
             if not 0 <= c.channel <= 3:
-                raise RigFileError(
-                    f"{where}: channel = {c.channel}; a BrainStem GP 1.0 has servos 0-3"
-                )
+                raise RigFileError(f"{where}: channel = {c.channel}; a BrainStem GP 1.0 has servos 0-3")
         for lam in (c.lambda_min, c.lambda_max):
             p = float(c.pulse(lam))
             position = (p - link.pulse_at_position_0) / link.us_per_position
@@ -357,9 +338,7 @@ def load_rig(path: str | Path) -> Rig:
         text = path.read_text(encoding="utf-8")
     except OSError as e:
         bundled = sorted(p.stem for p in RIGS_DIR.glob("*.toml"))
-        raise RigFileError(
-            f"{path}: cannot read the rig file ({e.strerror}); bundled rigs: {bundled}"
-        ) from e
+        raise RigFileError(f"{path}: cannot read the rig file ({e.strerror}); bundled rigs: {bundled}") from e
     try:
         doc = tomlkit.parse(text).unwrap()
     except Exception as e:  # tomlkit raises several parse error types
@@ -373,14 +352,10 @@ def load_rig(path: str | Path) -> Rig:
 
 def _rig_from_dict(doc: Mapping, where: str) -> Rig:
     if doc.get("format") != FORMAT:
-        raise RigFileError(
-            f'format = {doc.get("format")!r}; put format = "{FORMAT}" on the first line'
-        )
+        raise RigFileError(f'format = {doc.get("format")!r}; put format = "{FORMAT}" on the first line')
     unknown = set(doc) - {"format", "link", "brainstem", "safety", "defaults", "muscle"}
     if unknown:
-        raise RigFileError(
-            f"unknown top-level key(s) {sorted(unknown)}; remove or fix the spelling"
-        )
+        raise RigFileError(f"unknown top-level key(s) {sorted(unknown)}; remove or fix the spelling")
     link_table = _table(doc, "link", _LINK_KEYS, required=True)
     if "backend" not in link_table:
         raise RigFileError(f"[link] backend is missing; set backend = one of {BACKENDS}")
@@ -391,8 +366,7 @@ def _rig_from_dict(doc: Mapping, where: str) -> Rig:
     extra = set(opcodes) - {"cmdSRV_ABS", "cmdSRV_CFG", "cmdSRV_LMT", "cmdHB"}
     if extra:
         raise RigFileError(
-            f"[brainstem.opcodes] unknown key(s) {sorted(extra)}; "
-            "known: cmdSRV_ABS, cmdSRV_CFG, cmdSRV_LMT, cmdHB"
+            f"[brainstem.opcodes] unknown key(s) {sorted(extra)}; known: cmdSRV_ABS, cmdSRV_CFG, cmdSRV_LMT, cmdHB"
         )
     link = _build(
         Link,
@@ -409,9 +383,7 @@ def _rig_from_dict(doc: Mapping, where: str) -> Rig:
         label = f"[[muscle]] number {k + 1} ({entry.get('name', 'no name')})"
         extra = set(table) - _CHANNEL_KEYS
         if extra:
-            raise RigFileError(
-                f"{label}: unknown key(s) {sorted(extra)}; known: {sorted(_CHANNEL_KEYS)}"
-            )
+            raise RigFileError(f"{label}: unknown key(s) {sorted(extra)}; known: {sorted(_CHANNEL_KEYS)}")
         for key in ("name", "channel", "pulse_at_zero", "us_per_rad", "range", "max_slew"):
             if key not in entry:
                 raise RigFileError(f"{label}: {key} is missing; set it here or in [defaults]")
@@ -481,9 +453,7 @@ def _build(cls, label: str, values: Mapping):
     try:
         return cls(**kwargs)
     except RigFileError as e:
-        raise RigFileError(
-            f"{label}: {e}" if not str(e).startswith(("[", "muscle")) else str(e)
-        ) from None
+        raise RigFileError(f"{label}: {e}" if not str(e).startswith(("[", "muscle")) else str(e)) from None
 
 
 def _is_number(x) -> bool:

@@ -21,9 +21,7 @@ class StatusLine:
         self._last = -float("inf")
         self._shown = False
 
-    def __call__(
-        self, phase: str, frame: int, frames: int, t: float, worst: float, force: bool = False
-    ) -> None:
+    def __call__(self, phase: str, frame: int, frames: int, t: float, worst: float, force: bool = False) -> None:
         """Show frame ``frame`` of ``frames``, set time ``t`` [s], worst deadline error [s]."""
         now = time.monotonic()
         if not force and now - self._last < self.period:

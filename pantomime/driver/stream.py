@@ -129,9 +129,7 @@ class Streamer:
                 self.trigger(self._health)
             with collector_paused():
                 self._phase("stream", times, values, report)
-            report.outcome = (
-                f"completed: {report.frames_sent} frames sent, {report.frames_dropped} dropped"
-            )
+            report.outcome = f"completed: {report.frames_sent} frames sent, {report.frames_dropped} dropped"
             self._end(report)
         except KeyboardInterrupt as e:
             report.fault = e
@@ -159,18 +157,14 @@ class Streamer:
         safe = self.rig.safe_pose
         unknown = [n for n, x in zip(self.rig.names, present, strict=True) if not math.isfinite(x)]
         if unknown:
-            report.notes.append(
-                f"present pose unknown for {unknown} (servo off): assumed the safe pose"
-            )
+            report.notes.append(f"present pose unknown for {unknown} (servo off): assumed the safe pose")
         present = np.where(np.isfinite(present), present, safe)
         lo = np.array([c.lambda_min for c in self.rig.channels])
         hi = np.array([c.lambda_max for c in self.rig.channels])
         rows = zip(self.rig.names, present, lo, hi, strict=True)
         outside = [n for n, x, a, b in rows if not a <= x <= b]
         if outside:
-            report.notes.append(
-                f"present pose outside the range for {outside}: approach starts at the range edge"
-            )
+            report.notes.append(f"present pose outside the range for {outside}: approach starts at the range edge")
         return np.clip(present, lo, hi)
 
     def _approach(self, start: np.ndarray, first: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -182,9 +176,7 @@ class Streamer:
         values = start + np.outer(k / n, first - start)
         return times, values
 
-    def _phase(
-        self, phase: str, times: np.ndarray, values: np.ndarray, report: StreamReport | None
-    ) -> None:
+    def _phase(self, phase: str, times: np.ndarray, values: np.ndarray, report: StreamReport | None) -> None:
         pulses = self.pulses(values)
         n = len(times)
         errors = np.full(n, np.nan)
@@ -253,9 +245,7 @@ class Streamer:
     def _health(self) -> None:
         code = self.bus.get_errors()
         if code:
-            raise DeviceReportedError(
-                f"controller on {self.bus.port} reports error 0x{code:04X}", code
-            )
+            raise DeviceReportedError(f"controller on {self.bus.port} reports error 0x{code:04X}", code)
 
     def _end(self, report: StreamReport) -> None:
         if self.at_end == "safe_pose":

@@ -37,17 +37,13 @@ def key_trigger(health: Callable[[], None], stream=None, poll: float = 0.1) -> N
         health()
 
 
-def serial_trigger(
-    port: str, health: Callable[[], None], baud: int = 9600, poll: float = 0.1
-) -> None:
+def serial_trigger(port: str, health: Callable[[], None], baud: int = 9600, poll: float = 0.1) -> None:
     """Wait for any byte on the serial line ``port``."""
     try:
         line = serial.serial_for_url(port, baudrate=baud, timeout=poll)
     except (serial.SerialException, OSError, ValueError) as e:
         raise LinkError(f"cannot open trigger port {port}: {e}; check --trigger serial:PORT") from e
-    print(
-        f"pantomime drive: at the first frame; waiting for the trigger on {port}", file=sys.stderr
-    )
+    print(f"pantomime drive: at the first frame; waiting for the trigger on {port}", file=sys.stderr)
     try:
         while True:
             try:

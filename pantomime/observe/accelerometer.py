@@ -47,7 +47,7 @@ def gravity_from_specific_force(f_s: np.ndarray, rotation_i_s: np.ndarray | None
 
 
 def write_gravity_csv(t: np.ndarray, g_i: np.ndarray, path: str | Path, source: str = "") -> Path:
-    """Write the core's gravity CSV (``pantomime.gravity.from_csv`` reads it back); returns the path."""
+    """Write the core's gravity CSV (``pantomime.physics.gravity.from_csv`` reads it back); returns the path."""
     path = Path(path)
     lines = [
         f"# gravity in the inertial frame i, = -(specific force) of {source or 'an accelerometer log'}",
@@ -64,7 +64,8 @@ def convert(log: str | Path, out: str | Path, units: str | None = None, rotation
     big = np.flatnonzero(np.linalg.norm(f_s, axis=1) > 5 * 9.80665)
     if big.size:
         raise ObservationError(
-            f"|a| = {np.linalg.norm(f_s[big[0]]):.3g} m/s^2 (> 5 g) at t = {t[big[0]]:g} s", log,
+            f"|a| = {np.linalg.norm(f_s[big[0]]):.3g} m/s^2 (> 5 g) at t = {t[big[0]]:g} s",
+            log,
             fix="check the unit (--accel-units g if the log is in g) or remove the spike",
         )
     return write_gravity_csv(t, gravity_from_specific_force(f_s, rotation_i_s), out, Path(log).name)

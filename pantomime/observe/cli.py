@@ -35,11 +35,11 @@ def run_accelerometer_gravity(args) -> int:
 
 def run_compare(args) -> int:
     """``pantomime compare``: predict (or read), register, align, score and report."""
-    from ..arm import load_arm
-    from ..commands import Progress
-    from ..gravity import as_gravity
+    from ..cli.predict import Progress
     from ..instructions import InstructionSet
-    from ..simulate import DEFAULT_TOLERANCE, simulate
+    from ..model.arm import load_arm
+    from ..physics.gravity import as_gravity
+    from ..simulation import DEFAULT_TOLERANCE, simulate
     from ..trajectory import Trajectory
     from .accelerometer import convert
     from .compare import compare
@@ -70,12 +70,17 @@ def run_compare(args) -> int:
         log = read_drive_log(args.drive_log)
         instructions = log.as_sent()
         sync_set = log.start
-        print(f"drive log: {log.t.size} frames sent, {log.dropped} dropped, worst deadline error "
-              f"{log.worst_late * 1e3:.1f} ms ({log.outcome}); predicting the commands as sent")
+        print(
+            f"drive log: {log.t.size} frames sent, {log.dropped} dropped, worst deadline error "
+            f"{log.worst_late * 1e3:.1f} ms ({log.outcome}); predicting the commands as sent"
+        )
     gravity_setting = args.gravity
     if args.accelerometer:
-        gravity_setting = str(convert(args.accelerometer, out / "gravity_from_accelerometer.csv", args.accel_units,
-                                      _rotation(args.mounting)))
+        gravity_setting = str(
+            convert(
+                args.accelerometer, out / "gravity_from_accelerometer.csv", args.accel_units, _rotation(args.mounting)
+            )
+        )
         print(f"gravity from the accelerometer log written to {gravity_setting}")
     gravity = as_gravity(gravity_setting)
     tol = args.tol or DEFAULT_TOLERANCE
@@ -84,19 +89,45 @@ def run_compare(args) -> int:
         prediction = str(args.trajectory)
     else:
         progress = Progress("prediction")
-        trajectory = simulate(arm, instructions, gravity, duration=args.duration, tol=tol, servo=args.servo,
-                              sample_rate=args.rate, progress=progress)
+        trajectory = simulate(
+            arm,
+            instructions,
+            gravity,
+            duration=args.duration,
+            tol=tol,
+            servo=args.servo,
+            sample_rate=args.rate,
+            progress=progress,
+        )
         progress.done()
         prediction = str(trajectory.to_csv(out / "prediction.csv"))
     ensemble = None
     uncertainty = from_records(arm, args.records)
     if args.ensemble:
-        ensemble = run_ensemble(arm, instructions, gravity, uncertainty, args.ensemble, args.seed, tol=tol,
-                                servo=args.servo, sample_rate=args.rate, duration=args.duration,
-                                workers=args.workers)
-    comparison = compare(observation, trajectory, transform=transform, registration=registration,
-                         sync_set=sync_set, offset=args.offset, max_lag=args.max_lag, ensemble=ensemble,
-                         measurement_sigma=args.noise)
+        ensemble = run_ensemble(
+            arm,
+            instructions,
+            gravity,
+            uncertainty,
+            args.ensemble,
+            args.seed,
+            tol=tol,
+            servo=args.servo,
+            sample_rate=args.rate,
+            duration=args.duration,
+            workers=args.workers,
+        )
+    comparison = compare(
+        observation,
+        trajectory,
+        transform=transform,
+        registration=registration,
+        sync_set=sync_set,
+        offset=args.offset,
+        max_lag=args.max_lag,
+        ensemble=ensemble,
+        measurement_sigma=args.noise,
+    )
     context = {
         "title": args.title or Path(args.observed).stem,
         "observed": str(args.observed),
@@ -110,13 +141,17 @@ def run_compare(args) -> int:
     files = write_report(comparison, out, context)
     e = comparison.errors
     scale, unit = (1e3, "mm") if e.unit == "m" else (57.29577951308232, "deg")
-    print(f"time offset ({comparison.alignment.method}): {comparison.alignment.offset:+.4f} s, "
-          f"resolution {comparison.alignment.resolution * 1e3:.1f} ms")
+    print(
+        f"time offset ({comparison.alignment.method}): {comparison.alignment.offset:+.4f} s, "
+        f"resolution {comparison.alignment.resolution * 1e3:.1f} ms"
+    )
     for name, rms, mx in zip(e.names, e.rms, e.max_abs):
         print(f"  {name:8s} RMS {rms * scale:8.2f} {unit}   max {mx * scale:8.2f} {unit}")
     if comparison.band is not None:
-        print(f"  inside the band (widened by measurement noise): {comparison.band.inside_all:.0%} of samples -> "
-              f"{'inside' if comparison.band.inside else 'NOT inside'}")
+        print(
+            f"  inside the band (widened by measurement noise): {comparison.band.inside_all:.0%} of samples -> "
+            f"{'inside' if comparison.band.inside else 'NOT inside'}"
+        )
     for name, path in files.items():
         print(f"{name}: {path}")
     return 0
@@ -124,11 +159,12 @@ def run_compare(args) -> int:
 
 def add_parser(subparsers) -> None:
     """Register ``compare`` and ``accelerometer-gravity``."""
-    from ..commands import _model_options
+    from ..cli.predict import _model_options
     from .compare import DEFAULT_MAX_LAG
 
     p = subparsers.add_parser(
-        "compare", help="score a prediction against an observed motion (video, sonic detector, angle sensors)",
+        "compare",
+        help="score a prediction against an observed motion (video, sonic detector, angle sensors)",
         description="Import an observed motion, register its frame, align it in time with the prediction and "
         "write error figures, plots and a Markdown report (docs/compare.md).",
     )

@@ -81,8 +81,14 @@ class Comparison:
         return self.predicted + self.errors.error
 
 
-def align(obs: Observable, trajectory, sync: float | None, sync_set: float, offset: float | None,
-          max_lag: float = DEFAULT_MAX_LAG) -> TimeAlignment:
+def align(
+    obs: Observable,
+    trajectory,
+    sync: float | None,
+    sync_set: float,
+    offset: float | None,
+    max_lag: float = DEFAULT_MAX_LAG,
+) -> TimeAlignment:
     """Time offset: given, from a sync event, or by cross-correlation.
 
     The sync event is seen at observation time ``sync`` [s] and happens at set time
@@ -108,14 +114,28 @@ def band_check(obs: Observable, errors: ErrorSeries, ensemble: Ensemble, measure
     widened = BAND_SIGMAS * np.sqrt(sigma**2 + measurement_sigma**2)
     inside_band = np.abs(errors.error) <= band
     inside_widened = np.abs(errors.error) <= widened
-    return BandCheck(ensemble.size, len(ensemble.failed), sigma, float(measurement_sigma),
-                     inside_band.mean(axis=0), inside_widened.mean(axis=0), float(inside_widened.all(axis=1).mean()))
+    return BandCheck(
+        ensemble.size,
+        len(ensemble.failed),
+        sigma,
+        float(measurement_sigma),
+        inside_band.mean(axis=0),
+        inside_widened.mean(axis=0),
+        float(inside_widened.all(axis=1).mean()),
+    )
 
 
 def compare(
-    observation, trajectory, *, transform: RigidTransform | None = None, registration: Registration | None = None,
-    sync_set: float | None = None, offset: float | None = None, max_lag: float = DEFAULT_MAX_LAG,
-    ensemble: Ensemble | None = None, measurement_sigma: float | None = None,
+    observation,
+    trajectory,
+    *,
+    transform: RigidTransform | None = None,
+    registration: Registration | None = None,
+    sync_set: float | None = None,
+    offset: float | None = None,
+    max_lag: float = DEFAULT_MAX_LAG,
+    ensemble: Ensemble | None = None,
+    measurement_sigma: float | None = None,
 ) -> Comparison:
     """Register, align and score an observation against a prediction.
 
@@ -141,8 +161,9 @@ def compare(
     alignment = align(obs, trajectory, observation.sync, sync_set, offset, max_lag)
     predicted_all = obs.predict(trajectory.hand, trajectory.euler)
     try:
-        errors = compare_series(trajectory.t, predicted_all, alignment.to_set_time(obs.t), obs.observed,
-                                obs.names, obs.unit, wrap=obs.wrap)
+        errors = compare_series(
+            trajectory.t, predicted_all, alignment.to_set_time(obs.t), obs.observed, obs.names, obs.unit, wrap=obs.wrap
+        )
     except ValueError as e:
         raise AlignmentError(f"{observation.source}: {e}") from None
     predicted = interpolate(trajectory.t, predicted_all, errors.t)
@@ -152,5 +173,14 @@ def compare(
             from_landmarks = registration is not None and obs.kind == "hand"
             measurement_sigma = registration.rms / np.sqrt(3) if from_landmarks else 0.0
         band = band_check(obs, errors, ensemble, measurement_sigma)
-    return Comparison(obs, trajectory, transform or RigidTransform.identity(), registration, alignment, errors,
-                      predicted, band, ensemble)
+    return Comparison(
+        obs,
+        trajectory,
+        transform or RigidTransform.identity(),
+        registration,
+        alignment,
+        errors,
+        predicted,
+        band,
+        ensemble,
+    )

@@ -63,7 +63,9 @@ def read_drive_log(path: str | Path) -> DriveLog:
     lines = read_lines(path)
     if not lines or not lines[0].startswith("# pantomime drive log"):
         raise ObservationError(
-            "not a drive log (first line is not '# pantomime drive log')", path, 1,
+            "not a drive log (first line is not '# pantomime drive log')",
+            path,
+            1,
             fix="pass the file written by 'pantomime drive --log'",
         )
     header, header_row, outcome = None, 0, "no end line (session cut off)"
@@ -78,21 +80,28 @@ def read_drive_log(path: str | Path) -> DriveLog:
             header, header_row = cells, number
             if tuple(header[: len(FIXED)]) != FIXED or header[-1] != "reply":
                 raise ObservationError(
-                    f"header {header[:len(FIXED)]} is not a drive log's", path, number,
+                    f"header {header[: len(FIXED)]} is not a drive log's",
+                    path,
+                    number,
                     fix=f"the header must start {list(FIXED)} and end 'reply'",
                 )
             continue
         if len(cells) != len(header):
-            raise ObservationError(f"{len(cells)} values for {len(header)} columns", path, number,
-                                   fix="the log was cut mid-line: delete the last line")
+            raise ObservationError(
+                f"{len(cells)} values for {len(header)} columns",
+                path,
+                number,
+                fix="the log was cut mid-line: delete the last line",
+            )
         if cells[1] != "stream":
             continue
         try:
             numbers = [float(c) for c in cells[2 : len(header) - 1]]
         except ValueError:
             bad = next(k for k, c in enumerate(cells[2:-1], start=2) if not _is_number(c))
-            raise ObservationError(f"'{cells[bad]}' is not a number", path, number, header[bad],
-                                   fix="repair or delete this row") from None
+            raise ObservationError(
+                f"'{cells[bad]}' is not a number", path, number, header[bad], fix="repair or delete this row"
+            ) from None
         if numbers[0] < 0.5:
             dropped += 1
             continue
@@ -101,8 +110,12 @@ def read_drive_log(path: str | Path) -> DriveLog:
         late = max(late, numbers[3])
         values.append(numbers[4:])
     if header is None or len(t) < 2:
-        raise ObservationError("fewer than 2 sent frames in the stream phase", path, header_row or None,
-                               fix="the session did not stream; pass the log of a completed drive")
+        raise ObservationError(
+            "fewer than 2 sent frames in the stream phase",
+            path,
+            header_row or None,
+            fix="the session did not stream; pass the log of a completed drive",
+        )
     names = tuple(h.split(" [")[0] for h in header[len(FIXED) : -1])
     return DriveLog(path, names, np.array(t), np.array(clock), np.array(values), dropped, late, outcome)
 

@@ -44,16 +44,23 @@ class MemberTask:
 
 def run_member(task: MemberTask):
     """One member: (t [s], hand [m] inertial (N, 3), euler [rad] (N, 4)) or an error string."""
-    from ..arm import load_arm
     from ..errors import PantomimeError
-    from ..simulate import simulate
+    from ..model.arm import load_arm
+    from ..simulation import simulate
     from .uncertainty import perturbed_arm
 
     rng = np.random.default_rng(task.seed)
     arm = perturbed_arm(load_arm(task.urdf, task.muscles, task.shoulder), task.uncertainty, rng)
     try:
-        traj = simulate(arm, task.instructions, task.gravity, duration=task.duration, tol=task.tol,
-                        servo=task.servo, sample_rate=task.sample_rate)
+        traj = simulate(
+            arm,
+            task.instructions,
+            task.gravity,
+            duration=task.duration,
+            tol=task.tol,
+            servo=task.servo,
+            sample_rate=task.sample_rate,
+        )
     except PantomimeError as e:
         return f"{type(e).__name__}: {e}"
     return traj.t, traj.hand, traj.euler
@@ -96,9 +103,19 @@ def _progress(done: int, total: int, stream=sys.stderr) -> None:
 
 
 def run_ensemble(
-    arm, instructions, gravity, uncertainty, members: int, seed: int = 0, *, tol: float = 1e-7,
-    servo: str = "ideal", sample_rate: float = 100.0, duration: float | None = None,
-    workers: int | None = None, progress: Callable[[int, int], None] | None = _progress,
+    arm,
+    instructions,
+    gravity,
+    uncertainty,
+    members: int,
+    seed: int = 0,
+    *,
+    tol: float = 1e-7,
+    servo: str = "ideal",
+    sample_rate: float = 100.0,
+    duration: float | None = None,
+    workers: int | None = None,
+    progress: Callable[[int, int], None] | None = _progress,
 ) -> Ensemble:
     """Predict ``members`` perturbed arms in parallel.
 
@@ -112,8 +129,22 @@ def run_ensemble(
         progress: ``progress(done, total)`` after each member, or None.
     """
     seeds = np.random.SeedSequence(seed).spawn(members)
-    tasks = [MemberTask(str(arm.urdf_path), str(arm.muscles_path), arm.shoulder, instructions, gravity, tol,
-                        servo, sample_rate, duration, uncertainty, s) for s in seeds]
+    tasks = [
+        MemberTask(
+            str(arm.urdf_path),
+            str(arm.muscles_path),
+            arm.shoulder,
+            instructions,
+            gravity,
+            tol,
+            servo,
+            sample_rate,
+            duration,
+            uncertainty,
+            s,
+        )
+        for s in seeds
+    ]
     results: list = [None] * members
     with ProcessPoolExecutor(max_workers=workers or os.cpu_count() or 1) as pool:
         futures = {pool.submit(run_member, task): k for k, task in enumerate(tasks)}

@@ -67,9 +67,14 @@ def plot_components(comparison: Comparison, path: str | Path) -> Path:
         top.plot(traj.t, predicted_all[:, j] * scale, color="C0", label="predicted")
         if band is not None:
             half = BAND_SIGMAS * band.sigma[:, j]
-            top.fill_between(err.t, (comparison.predicted[:, j] - half) * scale,
-                             (comparison.predicted[:, j] + half) * scale, color="C0", alpha=0.25,
-                             label=f"band (+/-{BAND_SIGMAS:g} sigma, {band.members} members)")
+            top.fill_between(
+                err.t,
+                (comparison.predicted[:, j] - half) * scale,
+                (comparison.predicted[:, j] + half) * scale,
+                color="C0",
+                alpha=0.25,
+                label=f"band (+/-{BAND_SIGMAS:g} sigma, {band.members} members)",
+            )
             bottom.fill_between(err.t, -half * err_scale, half * err_scale, color="C0", alpha=0.25)
         top.plot(err.t, comparison.observed[:, j] * scale, ".", color="C3", markersize=2.5, label="observed")
         label = f"{name}_i" if obs.kind == "hand" else name

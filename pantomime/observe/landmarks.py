@@ -51,7 +51,10 @@ def _pose(text: str, arm, path, row) -> np.ndarray:
             raise ValueError
     except ValueError:
         raise ObservationError(
-            f"pose '{text}' is neither 'rest' nor four angles", path, row, "pose",
+            f"pose '{text}' is neither 'rest' nor four angles",
+            path,
+            row,
+            "pose",
             fix="write 'rest' or 'phi theta1 psi theta2' in degrees separated by spaces",
         ) from None
     return np.radians(values)
@@ -88,7 +91,10 @@ def read_landmarks(path: str | Path, arm, units: str | None = None) -> Registrat
     f = factor(unit, "length") if unit else None
     if f is None:
         raise ObservationError(
-            f"no known length unit ({unit!r})", path, rows[0][0], "x",
+            f"no known length unit ({unit!r})",
+            path,
+            rows[0][0],
+            "x",
             fix=f"write it in the header, e.g. 'x (cm)', or pass --units ({choices('length')})",
         )
     measured, model, names = [], [], []

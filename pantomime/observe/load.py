@@ -35,8 +35,12 @@ def load_observation(
     table = read_table(path)
     kind = kind or table.meta_value("kind")
     if kind is None:
-        kind = "hand" if video.is_video(table) else "distance" if sonic.is_sonic(table) else (
-            "angles" if angle_sensors.is_angles(table) else None
+        kind = (
+            "hand"
+            if video.is_video(table)
+            else "distance"
+            if sonic.is_sonic(table)
+            else ("angles" if angle_sensors.is_angles(table) else None)
         )
     if kind == "hand":
         return video.from_table(table, units, frame, sync)
@@ -46,7 +50,8 @@ def load_observation(
         return angle_sensors.from_table(table, units, sync)
     raise ObservationError(
         f"cannot tell what was observed (kind {kind!r}; columns {[c.label for c in table.columns]})",
-        path, table.header_row,
+        path,
+        table.header_row,
         fix=f"use x, y, z (video), distance (sonic) or phi/theta1/psi/theta2 (angle sensors) columns, "
         f"or pass --kind one of {KINDS}",
     )

@@ -56,15 +56,34 @@ def observable(observation, transform: RigidTransform | None = None) -> Observab
     else:
         transform = RigidTransform.identity()
     if isinstance(observation, HandObservation):
-        return Observable("hand", ("x", "y", "z"), "m", observation.t, transform.apply(observation.hand),
-                          lambda hand, euler: np.asarray(hand))
+        return Observable(
+            "hand",
+            ("x", "y", "z"),
+            "m",
+            observation.t,
+            transform.apply(observation.hand),
+            lambda hand, euler: np.asarray(hand),
+        )
     if isinstance(observation, DistanceObservation):
         origin = transform.apply(observation.origin)
         direction = transform.rotate(observation.direction)
-        return Observable("distance", ("distance",), "m", observation.t, observation.distance[:, None],
-                          lambda hand, euler: ((np.asarray(hand) - origin) @ direction)[:, None])
+        return Observable(
+            "distance",
+            ("distance",),
+            "m",
+            observation.t,
+            observation.distance[:, None],
+            lambda hand, euler: ((np.asarray(hand) - origin) @ direction)[:, None],
+        )
     if isinstance(observation, AngleObservation):
         index = [ANGLE_NAMES.index(n) for n in observation.names]
-        return Observable("angles", observation.names, "rad", observation.t, observation.angles,
-                          lambda hand, euler: np.asarray(euler)[:, index], wrap=True)
+        return Observable(
+            "angles",
+            observation.names,
+            "rad",
+            observation.t,
+            observation.angles,
+            lambda hand, euler: np.asarray(euler)[:, index],
+            wrap=True,
+        )
     raise TypeError(f"not an observation: {type(observation).__name__}")

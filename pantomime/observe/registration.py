@@ -165,13 +165,15 @@ def read_transform(path: str | Path) -> RigidTransform:
     f = factor(str(unit), "length")
     if not isinstance(d, dict) or "rotation" not in d or "translation" not in d or f is None:
         raise ObservationError(
-            "needs keys 'rotation' (3x3) and 'translation' (3) and an optional length 'unit'", path,
-            fix=f"write {{\"rotation\": [[1,0,0],[0,1,0],[0,0,1]], \"translation\": [0,0,0], \"unit\": \"m\"}}; "
+            "needs keys 'rotation' (3x3) and 'translation' (3) and an optional length 'unit'",
+            path,
+            fix=f'write {{"rotation": [[1,0,0],[0,1,0],[0,0,1]], "translation": [0,0,0], "unit": "m"}}; '
             f"units: {choices('length')}",
         )
     try:
-        return RigidTransform(np.array(d["rotation"], dtype=float), np.array(d["translation"], dtype=float) * f,
-                              f"given ({path.name})")
+        return RigidTransform(
+            np.array(d["rotation"], dtype=float), np.array(d["translation"], dtype=float) * f, f"given ({path.name})"
+        )
     except (TypeError, ValueError) as e:
         raise ObservationError(f"rotation or translation is not numbers ({e})", path, fix="see docs/compare.md") from e
     except RegistrationError as e:

@@ -20,22 +20,41 @@ from .figures import plot_components, plot_paths_3d
 def summary(comparison: Comparison, context: dict) -> dict:
     """JSON-ready figures of a comparison; ``context`` adds inputs (files, gravity, ...)."""
     c = comparison
-    out = {"format": "pantomime-comparison/1", **context, "kind": c.observable.kind,
-           "errors": c.errors.summary(),
-           "alignment": {"offset_s": c.alignment.offset, "resolution_s": c.alignment.resolution,
-                         "method": c.alignment.method, "correlation": c.alignment.correlation},
-           "transform": {"label": c.transform.label, "rotation": c.transform.rotation.tolist(),
-                         "translation_m": c.transform.translation.tolist()}}
+    out = {
+        "format": "pantomime-comparison/1",
+        **context,
+        "kind": c.observable.kind,
+        "errors": c.errors.summary(),
+        "alignment": {
+            "offset_s": c.alignment.offset,
+            "resolution_s": c.alignment.resolution,
+            "method": c.alignment.method,
+            "correlation": c.alignment.correlation,
+        },
+        "transform": {
+            "label": c.transform.label,
+            "rotation": c.transform.rotation.tolist(),
+            "translation_m": c.transform.translation.tolist(),
+        },
+    }
     if c.registration is not None:
-        out["registration"] = {"rms_m": c.registration.rms, "max_m": c.registration.max_residual,
-                               "landmarks": list(c.registration.names),
-                               "residuals_m": c.registration.residuals.tolist()}
+        out["registration"] = {
+            "rms_m": c.registration.rms,
+            "max_m": c.registration.max_residual,
+            "landmarks": list(c.registration.names),
+            "residuals_m": c.registration.residuals.tolist(),
+        }
     if c.band is not None:
-        out["band"] = {"members": c.band.members, "failed": c.band.failed, "sigmas": BAND_SIGMAS,
-                       "measurement_sigma": c.band.measurement_sigma,
-                       "inside_band": dict(zip(c.observable.names, map(float, c.band.inside_band))),
-                       "inside_widened": dict(zip(c.observable.names, map(float, c.band.inside_widened))),
-                       "inside_all": c.band.inside_all, "inside": c.band.inside}
+        out["band"] = {
+            "members": c.band.members,
+            "failed": c.band.failed,
+            "sigmas": BAND_SIGMAS,
+            "measurement_sigma": c.band.measurement_sigma,
+            "inside_band": dict(zip(c.observable.names, map(float, c.band.inside_band))),
+            "inside_widened": dict(zip(c.observable.names, map(float, c.band.inside_widened))),
+            "inside_all": c.band.inside_all,
+            "inside": c.band.inside,
+        }
     return out
 
 
@@ -74,18 +93,26 @@ def write_report(comparison: Comparison, out_dir: str | Path, context: dict) -> 
     files["json"].write_text(json.dumps(data, indent=2) + "\n", encoding="utf-8")
 
     lines = [f"# Observed versus predicted: {context.get('title', c.observable.kind)}", ""]
-    lines += [f"- Observation: `{context.get('observed', '?')}` ({c.observable.kind}, {e.t.size} samples compared"
-              + (f", {e.left_out} outside the prediction's span" if e.left_out else "") + ")"]
+    lines += [
+        f"- Observation: `{context.get('observed', '?')}` ({c.observable.kind}, {e.t.size} samples compared"
+        + (f", {e.left_out} outside the prediction's span" if e.left_out else "")
+        + ")"
+    ]
     lines += [f"- Prediction: `{context.get('prediction', '?')}`; gravity: {context.get('gravity', '?')}"]
     if c.registration is not None:
-        lines += [f"- Registration: {c.transform.label}; RMS residual {_fmt(c.registration.rms, 'm')}, "
-                  f"largest {_fmt(c.registration.max_residual, 'm')}"]
+        lines += [
+            f"- Registration: {c.transform.label}; RMS residual {_fmt(c.registration.rms, 'm')}, "
+            f"largest {_fmt(c.registration.max_residual, 'm')}"
+        ]
     else:
         lines += [f"- Frame: {c.transform.label}"]
     a = c.alignment
     corr = f", peak correlation {a.correlation:.3f}" if a.correlation is not None else ""
-    lines += [f"- Time alignment ({a.method}): set time = observation time {a.offset:+.4f} s "
-              f"(resolution {a.resolution * 1e3:.1f} ms{corr})", ""]
+    lines += [
+        f"- Time alignment ({a.method}): set time = observation time {a.offset:+.4f} s "
+        f"(resolution {a.resolution * 1e3:.1f} ms{corr})",
+        "",
+    ]
     lines += ["| component | RMS error | max abs error |", "|---|---|---|"]
     for j, n in enumerate(c.observable.names):
         label = f"{n}_i" if c.observable.kind == "hand" else n
@@ -97,21 +124,29 @@ def write_report(comparison: Comparison, out_dir: str | Path, context: dict) -> 
     if c.band is not None:
         b = c.band
         verdict = "lies inside" if b.inside else "does NOT lie inside"
-        lines += [f"Prediction band: {b.members} ensemble members ({b.failed} failed) over the calibrated "
-                  f"parameters' uncertainties ({'; '.join(context.get('uncertainty', []))}); band = prediction "
-                  f"+/- {BAND_SIGMAS:g} sigma of the members. Widened by the measurement noise "
-                  f"({_fmt(b.measurement_sigma, u)} per component), the observation {verdict} the band: "
-                  f"{b.inside_all:.0%} of samples inside on every component (criterion {INSIDE_FRACTION:.0%}); "
-                  "per component " + ", ".join(f"{n} {f:.0%}" for n, f in zip(c.observable.names, b.inside_widened))
-                  + " (band alone: " + ", ".join(f"{n} {f:.0%}" for n, f in zip(c.observable.names, b.inside_band))
-                  + ").", ""]
+        lines += [
+            f"Prediction band: {b.members} ensemble members ({b.failed} failed) over the calibrated "
+            f"parameters' uncertainties ({'; '.join(context.get('uncertainty', []))}); band = prediction "
+            f"+/- {BAND_SIGMAS:g} sigma of the members. Widened by the measurement noise "
+            f"({_fmt(b.measurement_sigma, u)} per component), the observation {verdict} the band: "
+            f"{b.inside_all:.0%} of samples inside on every component (criterion {INSIDE_FRACTION:.0%}); "
+            "per component "
+            + ", ".join(f"{n} {f:.0%}" for n, f in zip(c.observable.names, b.inside_widened))
+            + " (band alone: "
+            + ", ".join(f"{n} {f:.0%}" for n, f in zip(c.observable.names, b.inside_band))
+            + ").",
+            "",
+        ]
     else:
         lines += ["No ensemble was run (`--ensemble 0`): no prediction band.", ""]
     if "paths" in files:
         lines += ["![hand paths, inertial frame](paths_3d.png)", ""]
     lines += ["![components versus time, with residuals](components.png)", ""]
-    lines += ["Frames: inertial frame i of the arm (x up, y to the skeleton's right, z forward, origin at the shoulder "
-              "centre). Files: `errors.csv` (every compared sample), `comparison.json` (these figures).", ""]
+    lines += [
+        "Frames: inertial frame i of the arm (x up, y to the skeleton's right, z forward, origin at the shoulder "
+        "centre). Files: `errors.csv` (every compared sample), `comparison.json` (these figures).",
+        "",
+    ]
     files["report"] = out / "report.md"
     files["report"].write_text("\n".join(lines), encoding="utf-8")
     return files

@@ -35,14 +35,18 @@ def from_table(table: Table, units: str | None = None, frame: str | None = None,
     for key, value in (("origin", origin), ("direction", direction)):
         if value is None:
             raise ObservationError(
-                f"no '# {key}:' line", table.path, table.header_row,
+                f"no '# {key}:' line",
+                table.path,
+                table.header_row,
                 fix="declare the detector's position ('# origin: x y z m') and beam direction "
                 "('# direction: ux uy uz') in the file's frame",
             )
     frame = frame or table.meta_value("frame")
     if not frame:
         raise ObservationError(
-            "the frame of origin and direction is not declared", table.path, table.header_row,
+            "the frame of origin and direction is not declared",
+            table.path,
+            table.header_row,
             fix="add '# frame: inertial' or '# frame: camera', or pass --frame",
         )
     if not abs(direction).sum() > 0:

@@ -27,19 +27,35 @@ def random_rotation(rng: np.random.Generator) -> np.ndarray:
 
 def with_stiffness(arm, muscle: str, factor: float):
     """A copy of ``arm`` whose muscle ``muscle`` has its tubing stiffness k times ``factor``."""
-    from ..arm import Arm
-    from ..muscle_layer import MuscleLayer
+    from ..model.arm import Arm
+    from ..physics.muscle_layer import MuscleLayer
 
-    muscles = tuple(replace(m, k_measured=m.k_measured * factor) if m.name == muscle else m
-                    for m in arm.muscle_file.muscles)
+    muscles = tuple(
+        replace(m, k_measured=m.k_measured * factor) if m.name == muscle else m for m in arm.muscle_file.muscles
+    )
     model = arm.model.copy()
     layer = MuscleLayer(model, muscles, source=f"{arm.muscles_path} ({muscle} k x {factor:g})")
-    return Arm(model, model.createData(), arm.shoulder, replace(arm.muscle_file, muscles=muscles), layer,
-               arm.urdf_path, arm.muscles_path)
+    return Arm(
+        model,
+        model.createData(),
+        arm.shoulder,
+        replace(arm.muscle_file, muscles=muscles),
+        layer,
+        arm.urdf_path,
+        arm.muscles_path,
+    )
 
 
-def camera_track(t_truth, hand_i, camera_to_i: RigidTransform, rate: float, start_obs: float, offset: float,
-                 noise: float, rng: np.random.Generator):
+def camera_track(
+    t_truth,
+    hand_i,
+    camera_to_i: RigidTransform,
+    rate: float,
+    start_obs: float,
+    offset: float,
+    noise: float,
+    rng: np.random.Generator,
+):
     """Observation times [s] on the camera clock and hand positions [m] in the camera frame.
 
     Args:

@@ -80,8 +80,9 @@ class Table:
             have = [c.label for c in self.columns]
             raise ObservationError(
                 f"no {what} column (looked for {list(aliases)}; the header has {have})",
-                self.path, self.header_row, fix=f"name the {what} column '{aliases[0]}' with its unit, e.g. "
-                f"'{aliases[0]} (m)'",
+                self.path,
+                self.header_row,
+                fix=f"name the {what} column '{aliases[0]}' with its unit, e.g. '{aliases[0]} (m)'",
             )
         return col
 
@@ -99,8 +100,11 @@ class Table:
         unit = col.unit
         if unit is not None and override is not None and _units.factor(unit, kind) != _units.factor(override, kind):
             raise ObservationError(
-                f"the header says [{unit}] but the command line says --units {override}", self.path,
-                self.header_row, col.label, fix="drop --units or correct the header",
+                f"the header says [{unit}] but the command line says --units {override}",
+                self.path,
+                self.header_row,
+                col.label,
+                fix="drop --units or correct the header",
             )
         if unit is None:
             unit = override if kind != "time" and override else None
@@ -110,14 +114,20 @@ class Table:
             unit = "s"
         if unit is None:
             raise ObservationError(
-                f"no {kind} unit declared", self.path, self.header_row, col.label,
+                f"no {kind} unit declared",
+                self.path,
+                self.header_row,
+                col.label,
                 fix=f"write it in the header, e.g. '{col.name} ({'m' if kind == 'length' else 'deg'})', "
                 f"or pass --units ({_units.choices(kind)})",
             )
         f = _units.factor(unit, kind)
         if f is None:
             raise ObservationError(
-                f"unknown {kind} unit '{unit}'", self.path, self.header_row, col.label,
+                f"unknown {kind} unit '{unit}'",
+                self.path,
+                self.header_row,
+                col.label,
                 fix=f"use one of {_units.choices(kind)}",
             )
         return self.data[:, col.index] * f
@@ -143,7 +153,9 @@ class Table:
         except ValueError:
             pass
         raise ObservationError(
-            f"'# sync: {text}' is not a time", self.path, self.meta["sync"][1],
+            f"'# sync: {text}' is not a time",
+            self.path,
+            self.meta["sync"][1],
             fix="write the observation time of the sync event, e.g. '# sync: 0.84 s'",
         )
 
@@ -160,7 +172,9 @@ class Table:
                 raise ValueError
         except ValueError:
             raise ObservationError(
-                f"'# {key}: {text}' is not three numbers", self.path, self.meta[key][1],
+                f"'# {key}: {text}' is not three numbers",
+                self.path,
+                self.meta[key][1],
                 fix=f"write e.g. '# {key}: 0.1 0.0 0.5{' m' if kind else ''}'",
             ) from None
         if kind is None:
@@ -168,7 +182,9 @@ class Table:
         f = _units.factor(unit, kind) if unit else None
         if f is None:
             raise ObservationError(
-                f"'# {key}: {text}' has no known {kind} unit", self.path, self.meta[key][1],
+                f"'# {key}: {text}' has no known {kind} unit",
+                self.path,
+                self.meta[key][1],
                 fix=f"end the line with one of {_units.choices(kind)}",
             )
         return values * f
@@ -181,7 +197,10 @@ class Table:
             k = bad[0] + 1
             raise ObservationError(
                 f"time {values[k]:g} does not increase (previous row {values[k - 1]:g})",
-                self.path, int(self.rows[k]), col.label, fix="sort the rows by time and remove duplicated frames",
+                self.path,
+                int(self.rows[k]),
+                col.label,
+                fix="sort the rows by time and remove duplicated frames",
             )
 
 
@@ -240,12 +259,16 @@ def parse_table(lines: list[str], path: Path, min_rows: int = 2) -> Table:
             except ValueError:
                 continue
             raise ObservationError(
-                "the first non-comment line is numbers, not a header", path, number,
+                "the first non-comment line is numbers, not a header",
+                path,
+                number,
                 fix="add a header line such as 'Time (s),x (m),y (m),z (m)'",
             )
         if len(cells) != len(header):
             raise ObservationError(
-                f"{len(cells)} values for {len(header)} header columns", path, number,
+                f"{len(cells)} values for {len(header)} header columns",
+                path,
+                number,
                 fix="every row needs one value per header column (check for a missing or extra delimiter)",
             )
         values = []
@@ -255,7 +278,10 @@ def parse_table(lines: list[str], path: Path, min_rows: int = 2) -> Table:
             except ValueError:
                 what = "blank" if not cell else f"'{cell}' is not a number"
                 raise ObservationError(
-                    what, path, number, col.label,
+                    what,
+                    path,
+                    number,
+                    col.label,
                     fix="re-digitise or delete this frame (a lost track must be removed, not left blank)",
                 ) from None
             if not math.isfinite(value):
@@ -267,7 +293,9 @@ def parse_table(lines: list[str], path: Path, min_rows: int = 2) -> Table:
         raise ObservationError("no header line and no data", path, fix="export the data with its column names")
     if len(data) < min_rows:
         raise ObservationError(
-            f"{len(data)} data rows; at least {min_rows} are needed", path, header_row,
+            f"{len(data)} data rows; at least {min_rows} are needed",
+            path,
+            header_row,
             fix="export the whole digitised clip",
         )
     array = np.array(data, dtype=float)

@@ -112,8 +112,8 @@ def perturbed_arm(arm, uncertainty: ParameterUncertainty, rng: np.random.Generat
     """A copy of ``arm`` with parameters drawn from ``uncertainty`` (``arm`` is not changed)."""
     import pinocchio as pin
 
-    from ..arm import Arm
-    from ..muscle_layer import MuscleLayer
+    from ..model.arm import Arm
+    from ..physics.muscle_layer import MuscleLayer
 
     model = arm.model.copy()
     for link in SEGMENTS:
@@ -124,15 +124,19 @@ def perturbed_arm(arm, uncertainty: ParameterUncertainty, rng: np.random.Generat
     muscles = []
     for m in arm.muscle_file.muscles:
         points = tuple(
-            replace(p, xyz=tuple(np.asarray(p.xyz) + uncertainty.path_sigma.get((m.name, i), 0.0)
-                                 * rng.standard_normal(3)))
+            replace(
+                p, xyz=tuple(np.asarray(p.xyz) + uncertainty.path_sigma.get((m.name, i), 0.0) * rng.standard_normal(3))
+            )
             for i, p in enumerate(m.path)
         )
-        muscles.append(replace(
-            m, path=points,
-            k_measured=m.k_measured * _factor(rng, uncertainty.k_rel.get(m.name, 0.0)),
-            damping=m.damping * _factor(rng, uncertainty.damping_rel.get(m.name, 0.0)),
-        ))
+        muscles.append(
+            replace(
+                m,
+                path=points,
+                k_measured=m.k_measured * _factor(rng, uncertainty.k_rel.get(m.name, 0.0)),
+                damping=m.damping * _factor(rng, uncertainty.damping_rel.get(m.name, 0.0)),
+            )
+        )
     muscles = tuple(muscles)
     muscle_file = replace(arm.muscle_file, muscles=muscles)
     layer = MuscleLayer(model, muscles, source=f"{arm.muscles_path} (perturbed)")

@@ -37,7 +37,9 @@ def from_table(table: Table, units: str | None = None, frame: str | None = None,
     frame = frame or table.meta_value("frame")
     if not frame:
         raise ObservationError(
-            "the frame of x, y, z is not declared", table.path, table.header_row,
+            "the frame of x, y, z is not declared",
+            table.path,
+            table.header_row,
             fix="add '# frame: camera' (or '# frame: inertial' if already in the arm's frame) or pass --frame",
         )
     return HandObservation(t, hand, frame, str(table.path), table.sync(sync))

@@ -2,7 +2,7 @@
 
 ``reach.csv``, ``wave.csv`` and ``salute.csv`` are made by :mod:`pantomime.sets.build`
 from key poses: at each key pose the servo angles that hold it still in 1 g
-(:func:`pantomime.statics.holding_angles`), blended smoothly in time between poses.
+(:func:`pantomime.physics.statics.holding_angles`), blended smoothly in time between poses.
 Rebuild them after calibrating the arm: ``python -m pantomime.sets.build``.
 """
 

@@ -1,7 +1,7 @@
 """Build the bundled instruction sets from key poses: ``python -m pantomime.sets.build``.
 
 A key pose is (time [s], elevation, plane, twist, theta2 [rad]) in the anatomical terms
-of :mod:`pantomime.poses`. At each one, the servo angles that hold it still in 1 g with
+of :mod:`pantomime.model.poses`. At each one, the servo angles that hold it still in 1 g with
 every tension >= PRETENSION are solved for; between key poses the angles are blended
 with a smoothstep (zero slope at both ends, so the servos start and stop gently) and
 sampled every SAMPLE_INTERVAL seconds.
@@ -14,10 +14,10 @@ from pathlib import Path
 
 import numpy as np
 
-from ..arm import load_arm
 from ..instructions import InstructionSet
-from ..poses import euler_from_anatomical
-from ..statics import holding_angles
+from ..model.arm import load_arm
+from ..model.poses import euler_from_anatomical
+from ..physics.statics import holding_angles
 from . import SET_NAMES
 
 PRETENSION = 2.0  # [N] keeps every cord taut without destabilising the poses

@@ -69,7 +69,7 @@ def load_calibration(path: str | Path, arm) -> tuple[list[CalibrationPose], obje
     """
     from ..calibrate.geometry import SLACK_SIGMAS
     from ..calibrate.table import read_table
-    from ..muscle_layer import MuscleLayer
+    from ..physics.muscle_layer import MuscleLayer
 
     path = Path(path)
     if path.suffix.lower() == ".json":
@@ -90,8 +90,17 @@ def load_calibration(path: str | Path, arm) -> tuple[list[CalibrationPose], obje
         csv_path, layer, kind = found, MuscleLayer(arm.model, fitted_muscles(arm, result)), "fitted"
     else:
         csv_path, layer, kind = path, arm.muscles, "nominal"
-    units = {"pose": None, "phi": "rad", "theta1": "rad", "psi": "rad", "theta2": "rad", "muscle": None,
-             "lambda": "rad", "tension": "N", "tension_sigma": "N"}
+    units = {
+        "pose": None,
+        "phi": "rad",
+        "theta1": "rad",
+        "psi": "rad",
+        "theta2": "rad",
+        "muscle": None,
+        "lambda": "rad",
+        "tension": "N",
+        "tension_sigma": "N",
+    }
     table = read_table(csv_path, units, min_rows=1)
     cols = table.columns
     names = list(arm.muscles.names)

@@ -34,20 +34,38 @@ def add_parser(subparsers) -> None:
         "in a meshcat viewer served on 127.0.0.1 only, or write it as a self-contained HTML page.",
     )
     what = p.add_mutually_exclusive_group()
-    what.add_argument("--pose", type=_pose_deg, metavar="PHI,THETA1,PSI,THETA2",
-                      help="one pose, the seed's Euler angles in degrees (default: the rest pose)")
-    what.add_argument("--poses", type=Path, metavar="CSV",
-                      help="poses to step through: columns phi, theta1, psi, theta2 with [deg] or [rad], "
-                      "optional 'pose' label")
-    what.add_argument("--calibration", type=Path, metavar="RESULT.json|CSV",
-                      help="calibration poses of `calibrate geometry`: measured vs fitted (JSON) or nominal "
-                      "(CSV) muscle lengths")
+    what.add_argument(
+        "--pose",
+        type=_pose_deg,
+        metavar="PHI,THETA1,PSI,THETA2",
+        help="one pose, the seed's Euler angles in degrees (default: the rest pose)",
+    )
+    what.add_argument(
+        "--poses",
+        type=Path,
+        metavar="CSV",
+        help="poses to step through: columns phi, theta1, psi, theta2 with [deg] or [rad], optional 'pose' label",
+    )
+    what.add_argument(
+        "--calibration",
+        type=Path,
+        metavar="RESULT.json|CSV",
+        help="calibration poses of `calibrate geometry`: measured vs fitted (JSON) or nominal (CSV) muscle lengths",
+    )
     what.add_argument("--trajectory", type=Path, metavar="TRAJ.csv", help="animate a predicted motion")
-    p.add_argument("--ghost", type=Path, metavar="TRAJ.csv",
-                   help="with --trajectory: a second motion drawn as a translucent ghost arm")
+    p.add_argument(
+        "--ghost",
+        type=Path,
+        metavar="TRAJ.csv",
+        help="with --trajectory: a second motion drawn as a translucent ghost arm",
+    )
     p.add_argument("--html", type=Path, metavar="FILE", help="write a self-contained offline page and exit")
-    p.add_argument("--gravity", type=float, default=9.81,
-                   help="gravity [m/s^2] for the tensions that hold --pose/--poses still (default 9.81)")
+    p.add_argument(
+        "--gravity",
+        type=float,
+        default=9.81,
+        help="gravity [m/s^2] for the tensions that hold --pose/--poses still (default 9.81)",
+    )
     p.add_argument("--fps", type=int, default=30, help="animation frames per second [Hz] (default 30)")
     p.add_argument("--urdf", type=Path, help="arm URDF (default: the trajectory's, else the bundled arm)")
     p.add_argument("--muscles", type=Path, help="muscle file (default: muscles.toml beside the URDF)")
@@ -87,7 +105,7 @@ def read_poses(path: Path) -> list[tuple[str, np.ndarray]]:
 
 def _holding_pose(arm, label: str, euler: np.ndarray, gravity: float):
     from ..errors import StaticsError
-    from ..statics import holding_angles
+    from ..physics.statics import holding_angles
     from .scene import Pose
 
     q = arm.q_from_euler(euler)
@@ -118,7 +136,7 @@ def _trajectory_poses(arm, traj, times: np.ndarray):
 
 
 def _arm_for(args, traj=None):
-    from ..arm import load_arm
+    from ..model.arm import load_arm
 
     urdf, muscles = args.urdf, args.muscles
     if urdf is None and traj is not None and traj.metadata.get("urdf") and Path(traj.metadata["urdf"]).is_file():
@@ -167,8 +185,7 @@ def build(args, vis) -> tuple[object, list, str]:
 
         arm = _arm_for(args)
         cal, layer, kind = load_calibration(args.calibration, arm)
-        poses = [Pose(arm.q_from_euler(c.euler), c.tension, tuple(panel_lines(c, arm.muscle_names, kind)))
-                 for c in cal]
+        poses = [Pose(arm.q_from_euler(c.euler), c.tension, tuple(panel_lines(c, arm.muscle_names, kind))) for c in cal]
         scene = ArmScene(vis, arm, muscles=layer)
         summary = f"{len(poses)} calibration poses, measured vs {kind} muscle lengths"
     else:
@@ -237,4 +254,3 @@ def _quiet_visualizer(zmq_url: str):
 
     with contextlib.redirect_stdout(io.StringIO()):
         return meshcat.Visualizer(zmq_url=zmq_url)
-

@@ -78,8 +78,16 @@ def text_png(lines: list[str], font_size: float = 13.0) -> tuple[bytes, float]:
     height_px = int((len(lines) + 1) * line_px)
     fig = plt.figure(figsize=(width_px / dpi, height_px / dpi), dpi=dpi)
     fig.patch.set_facecolor((1, 1, 1, 0.85))
-    fig.text(0.5 * line_px / width_px, 1 - 0.5 / (len(lines) + 1), "\n".join(lines), family="monospace",
-             fontsize=font_size, va="top", ha="left", linespacing=1.2)
+    fig.text(
+        0.5 * line_px / width_px,
+        1 - 0.5 / (len(lines) + 1),
+        "\n".join(lines),
+        family="monospace",
+        fontsize=font_size,
+        va="top",
+        ha="left",
+        linespacing=1.2,
+    )
     buffer = io.BytesIO()
     fig.savefig(buffer, format="png", dpi=dpi, facecolor=fig.get_facecolor())
     plt.close(fig)

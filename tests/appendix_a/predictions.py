@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from pantomime import appendix_a as aa
+from pantomime.derivations import appendix_a as aa
 from pantomime.instructions import InstructionSet
-from pantomime.integrator import integrate
-from pantomime.statics import holding_angles
+from pantomime.numerics.integrator import integrate
+from pantomime.physics.statics import holding_angles
 
 SAMPLE_INTERVAL = 0.05  # [s] between command samples (linear interpolation between them)
 AMPLITUDE = 0.03  # [rad] horn-angle excursion about the holding angles
@@ -55,7 +55,7 @@ def wiggle_set(arm, gravity: float, duration: float, seed: int = 7) -> Instructi
 def appendix_a_hand_path(arm, instructions, gravity: float, t_eval, tol: float):
     """Hand path [m] (len(t_eval) x 3) predicted by Appendix A with muscle torques from (2).
 
-    Integrated by the core's Dormand-Prince (``pantomime.integrator.integrate``) on the
+    Integrated by the core's Dormand-Prince (``pantomime.numerics.integrator.integrate``) on the
     Euler-form model's coordinates (nq == nv, the classical method on R^4), from
     :func:`start_pose` at rest. Returns the hand path and the smallest muscle stretch seen [m].
     """

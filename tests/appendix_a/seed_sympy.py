@@ -69,9 +69,7 @@ def compile_expr(expr):
     """A numpy function f(q, qd, qdd, params) of a sympy expression (scalar or matrix)."""
     f = sp.lambdify((Q, QD, QDD, PARAMS), expr, modules="numpy", cse=True)
     zero = np.zeros(4)
-    return lambda q, qd=zero, qdd=zero, params=None: np.array(
-        f(q, qd, qdd, params), dtype=float
-    ).squeeze()
+    return lambda q, qd=zero, qdd=zero, params=None: np.array(f(q, qd, qdd, params), dtype=float).squeeze()
 
 
 @cache
@@ -94,8 +92,6 @@ def random_states(n: int, seed: int):
                 rng.uniform(0.0, 2.5),
             ]
         )
-        params = np.array(
-            [0.3, 4e-5, 6e-3, 6e-3, 0.13, 0.29, 0.2, 4e-5, 2.8e-3, 2.8e-3, 0.17, 9.81]
-        )
+        params = np.array([0.3, 4e-5, 6e-3, 6e-3, 0.13, 0.29, 0.2, 4e-5, 2.8e-3, 2.8e-3, 0.17, 9.81])
         params = params * rng.uniform(0.5, 1.5, params.size)
         yield q, rng.normal(0.0, 2.0, 4), rng.normal(0.0, 5.0, 4), params

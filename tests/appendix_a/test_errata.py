@@ -2,7 +2,7 @@
 
 For every erratum the printed form is transcribed (``printed_*``), evaluated, shown to
 disagree with the definitions (``seed_sympy``), and the corrected form that
-``pantomime.appendix_a`` uses is shown to agree. Printed expressions that are right are
+``pantomime.derivations.appendix_a`` uses is shown to agree. Printed expressions that are right are
 checked too, so that the errata list (docs/appendix-a-errata.md) is complete.
 """
 
@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from pantomime import appendix_a as aa
+from pantomime.derivations import appendix_a as aa
 from tests.appendix_a import seed_sympy as S
 
 N_STATES = 25  # seeded random states per check
@@ -62,9 +62,7 @@ def test_A5_elbow_is_along_x_u_not_z_u():
     printed_text = R_iu @ np.array([0.0, 0.0, l1])  # "translation ... along the z_u-axis"
     vector_A5 = R_iu @ np.array([l1, 0.0, 0.0])
     assert np.linalg.norm(np.cross(humerus_axis, vector_A5)) < AGREE
-    assert (
-        abs(humerus_axis @ printed_text) < AGREE
-    )  # perpendicular: the elbow would be off the bone
+    assert abs(humerus_axis @ printed_text) < AGREE  # perpendicular: the elbow would be off the bone
 
 
 def test_theta2_turns_about_z_u_not_x_u():
@@ -166,14 +164,7 @@ def printed_B2(q, qd, qdd, theta_dd):
         - t1d * t2d * sp_ * s2
         - pd * t2d * c2
     )
-    w3 = (
-        fdd * s1 * sp_
-        + t1dd * cp
-        + theta_dd
-        + fd * t1d * c1 * sp_
-        + fd * pd * s1 * cp
-        - t1d * pd * sp_
-    )
+    w3 = fdd * s1 * sp_ + t1dd * cp + theta_dd + fd * t1d * c1 * sp_ + fd * pd * s1 * cp - t1d * pd * sp_
     return np.array([w1, w2, w3])
 
 
@@ -186,13 +177,8 @@ def omega_dot_refs():
 
 def test_B1_sign_of_phi_ddot_in_omega3u_dot():
     ref_u, _ = omega_dot_refs()
-    assert (
-        worst(lambda q, qd, qdd, p: printed_B1_rest(q, qd, qdd), lambda *s: ref_u(*s)[:2]) < AGREE
-    )
-    assert (
-        worst(lambda q, qd, qdd, p: printed_B1_omega3u_dot(q, qd, qdd), lambda *s: ref_u(*s)[2])
-        > DISAGREE
-    )
+    assert worst(lambda q, qd, qdd, p: printed_B1_rest(q, qd, qdd), lambda *s: ref_u(*s)[:2]) < AGREE
+    assert worst(lambda q, qd, qdd, p: printed_B1_omega3u_dot(q, qd, qdd), lambda *s: ref_u(*s)[2]) > DISAGREE
     ours = lambda q, qd, qdd, p: aa._omega_rates(q, qd, qdd)[0]  # noqa: E731
     assert worst(ours, ref_u) < AGREE
 
@@ -200,24 +186,12 @@ def test_B1_sign_of_phi_ddot_in_omega3u_dot():
 def test_B2_sign_of_phi_dot_theta1_dot_in_omega2f_dot_and_theta2_ddot():
     _, ref_f = omega_dot_refs()
     # omega_1f_dot is right as printed
-    assert (
-        worst(lambda q, qd, qdd, p: printed_B2(q, qd, qdd, qdd[3])[0], lambda *s: ref_f(*s)[0])
-        < AGREE
-    )
+    assert worst(lambda q, qd, qdd, p: printed_B2(q, qd, qdd, qdd[3])[0], lambda *s: ref_f(*s)[0]) < AGREE
     # omega_2f_dot: the phi_dot theta1_dot term has the wrong sign
-    assert (
-        worst(lambda q, qd, qdd, p: printed_B2(q, qd, qdd, qdd[3])[1], lambda *s: ref_f(*s)[1])
-        > DISAGREE
-    )
+    assert worst(lambda q, qd, qdd, p: printed_B2(q, qd, qdd, qdd[3])[1], lambda *s: ref_f(*s)[1]) > DISAGREE
     # omega_3f_dot: the unsubscripted theta-double-dot must be theta2_ddot, not theta1_ddot
-    assert (
-        worst(lambda q, qd, qdd, p: printed_B2(q, qd, qdd, qdd[1])[2], lambda *s: ref_f(*s)[2])
-        > DISAGREE
-    )
-    assert (
-        worst(lambda q, qd, qdd, p: printed_B2(q, qd, qdd, qdd[3])[2], lambda *s: ref_f(*s)[2])
-        < AGREE
-    )
+    assert worst(lambda q, qd, qdd, p: printed_B2(q, qd, qdd, qdd[1])[2], lambda *s: ref_f(*s)[2]) > DISAGREE
+    assert worst(lambda q, qd, qdd, p: printed_B2(q, qd, qdd, qdd[3])[2], lambda *s: ref_f(*s)[2]) < AGREE
     ours = lambda q, qd, qdd, p: aa._omega_rates(q, qd, qdd)[1]  # noqa: E731
     assert worst(ours, ref_f) < AGREE
 
@@ -237,9 +211,7 @@ def test_B3_to_B8_velocity_jacobians_are_right():
 def test_B9_needs_theta1_dot():
     """B9 prints d/dt(d omega_1u / d phi_dot) = -theta_dot sin(theta1): the rate is theta1_dot."""
     ref = S.compile_expr(S.time_derivative(jac(S.OMEGA_U)[0, 0]))
-    assert (
-        worst(lambda q, qd, qdd, p: -qd[3] * sin(q[1]), ref) > DISAGREE
-    )  # theta_dot read as theta2_dot
+    assert worst(lambda q, qd, qdd, p: -qd[3] * sin(q[1]), ref) > DISAGREE  # theta_dot read as theta2_dot
     assert worst(lambda q, qd, qdd, p: -qd[1] * sin(q[1]), ref) < AGREE
     assert worst(lambda q, qd, qdd, p: aa.jacobian_u_rate(q, qd)[0, 0], ref) < AGREE
 
@@ -276,9 +248,7 @@ def printed_A14(q, qd, p, c, half=True):
 def test_A14_A15_kinetic_energy():
     ref = S.compile_expr(S.T_DEF)
     # A7 + A9 + A11-A13 as written are right
-    assert (
-        worst(lambda q, qd, qdd, p: aa.kinetic_energy_definition(params_of(p), q, qd), ref) < AGREE
-    )
+    assert worst(lambda q, qd, qdd, p: aa.kinetic_energy_definition(params_of(p), q, qd), ref) < AGREE
 
     # printed A14 with A15 as printed: wrong for the best constant c (fitted state by state)
     def best_c(q, qd, qdd, p, half):
@@ -293,14 +263,9 @@ def test_A14_A15_kinetic_energy():
     cs = np.array([best_c(*s, half=False) for s in states()]) / np.array(
         [s[3][6] * s[3][5] * s[3][10] for s in states()]
     )
-    assert (
-        np.ptp(cs) > DISAGREE
-    )  # even with A15's halves removed: the omega_3 product needs cos(theta2)
+    assert np.ptp(cs) > DISAGREE  # even with A15's halves removed: the omega_3 product needs cos(theta2)
     # printed with halves removed and c = M_f l1 R_fcm: still wrong (the cos(theta2))
-    assert (
-        worst(lambda q, qd, qdd, p: printed_A14(q, qd, p, p[6] * p[5] * p[10], half=False), ref)
-        > DISAGREE
-    )
+    assert worst(lambda q, qd, qdd, p: printed_A14(q, qd, p, p[6] * p[5] * p[10], half=False), ref) > DISAGREE
     # corrected
     assert worst(lambda q, qd, qdd, p: aa.kinetic_energy(params_of(p), q, qd), ref) < AGREE
 
@@ -315,14 +280,10 @@ def test_A18_to_A22_and_B18_are_right():
 
     def printed_A21(q, qd, qdd, p):
         phi, t1, psi, t2 = q
-        return p[5] * np.array([sin(t1) * sin(phi), -sin(t1) * cos(phi), cos(t1)]) + p[
-            10
-        ] * np.array(
+        return p[5] * np.array([sin(t1) * sin(phi), -sin(t1) * cos(phi), cos(t1)]) + p[10] * np.array(
             [
-                cos(phi) * sin(psi) * sin(t2)
-                + sin(phi) * (cos(psi) * cos(t1) * sin(t2) + sin(t1) * cos(t2)),
-                sin(phi) * sin(psi) * sin(t2)
-                - cos(phi) * (cos(psi) * cos(t1) * sin(t2) + sin(t1) * cos(t2)),
+                cos(phi) * sin(psi) * sin(t2) + sin(phi) * (cos(psi) * cos(t1) * sin(t2) + sin(t1) * cos(t2)),
+                sin(phi) * sin(psi) * sin(t2) - cos(phi) * (cos(psi) * cos(t1) * sin(t2) + sin(t1) * cos(t2)),
                 -cos(psi) * sin(t1) * sin(t2) + cos(t1) * cos(t2),
             ]
         )
@@ -419,11 +380,7 @@ def test_A25_A26_lagrange_equations():
 
     def ours(q, qd, qdd, p):
         prm = params_of(p)
-        return (
-            aa.lagrange_lhs(prm, q, qd, qdd)
-            - aa.kinetic_partials(prm, q, qd)
-            + aa.gravity_torques(prm, q)
-        )
+        return aa.lagrange_lhs(prm, q, qd, qdd) - aa.kinetic_partials(prm, q, qd) + aa.gravity_torques(prm, q)
 
     assert worst(ours, ref) < AGREE
 

@@ -6,7 +6,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from pantomime import appendix_a as aa
+from pantomime.derivations import appendix_a as aa
 
 N_STATES = 1000  # the count of random states
 RELATIVE = 1e-10  # the bound on each quantity's relative error (norm-wise)
@@ -75,9 +75,7 @@ def test_hand_and_muscle_lengths_match_the_core(seed_arm):
     rng = np.random.default_rng(5)
     for _ in range(50):
         q, _, _ = random_state(rng)
-        np.testing.assert_allclose(
-            aa.hand_position(p, q), seed_arm.hand_position(q), atol=1e-15 * 10
-        )
+        np.testing.assert_allclose(aa.hand_position(p, q), seed_arm.hand_position(q), atol=1e-15 * 10)
         pin.forwardKinematics(model, data, q, np.zeros(4))
         state, _, _ = seed_arm.muscles.state(data, np.zeros(12), np.zeros(12))
         np.testing.assert_allclose(paths.lengths(p, q), state.length, atol=1e-15 * 10)

@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from pantomime import appendix_a as aa
+from pantomime.derivations import appendix_a as aa
 
 N_STATES = 50  # seeded random planar states per shoulder direction
 AGREE = 1e-12  # relative: double-precision rounding of a few dozen terms
@@ -48,17 +48,11 @@ def test_planar_reduction(params, phi):
     for _ in range(N_STATES):
         q = np.array([phi, rng.uniform(0.2, np.pi - 0.2), 0.0, rng.uniform(0.0, 2.5)])
         qd = np.array([0.0, rng.normal(0, 3), 0.0, rng.normal(0, 3)])
-        M_planar, C_planar = planar_two_link(
-            p.M_f, p.l1, p.R_fcm, p.I_3u, p.I_3f, q[3], qd[1], qd[3]
-        )
+        M_planar, C_planar = planar_two_link(p.M_f, p.l1, p.R_fcm, p.I_3u, p.I_3f, q[3], qd[1], qd[3])
         M = aa.mass_matrix(p, q)
-        np.testing.assert_allclose(
-            M[np.ix_(in_plane, in_plane)], M_planar, rtol=AGREE, atol=AGREE * np.abs(M).max()
-        )
+        np.testing.assert_allclose(M[np.ix_(in_plane, in_plane)], M_planar, rtol=AGREE, atol=AGREE * np.abs(M).max())
         b = aa.bias(p, q, qd)
-        np.testing.assert_allclose(
-            b[in_plane], C_planar, rtol=AGREE, atol=AGREE * np.abs(C_planar).max()
-        )
+        np.testing.assert_allclose(b[in_plane], C_planar, rtol=AGREE, atol=AGREE * np.abs(C_planar).max())
         # in 0 g with torques only in the plane, the motion stays in the plane
         tau = np.zeros(4)
         tau[in_plane] = rng.normal(0, 0.1, 2)

@@ -7,9 +7,9 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from pantomime import appendix_a as aa
 from pantomime import load_arm
-from pantomime.simulate import simulate
+from pantomime.derivations import appendix_a as aa
+from pantomime.simulation import simulate
 from tests.appendix_a.predictions import appendix_a_hand_path, start_pose, wiggle_set
 
 DURATION = 5.0  # [s] the issue's prediction span
@@ -22,9 +22,7 @@ TORQUE_AGREE = 1e-9  # relative: the 5-point difference of the path length is go
 @pytest.mark.parametrize("gravity", [9.81, 0.0])
 def test_prediction_matches_appendix_a(seed_arm, gravity):
     instructions = wiggle_set(seed_arm, gravity, DURATION)
-    core = simulate(
-        seed_arm, instructions, gravity, tol=TOLERANCE, q0=start_pose(seed_arm, gravity)
-    )
+    core = simulate(seed_arm, instructions, gravity, tol=TOLERANCE, q0=start_pose(seed_arm, gravity))
     assert np.all(core.stop_penetration == 0.0), "a stop was touched: Appendix A has no stops"
     assert np.all(core.stretch > 0.0), "a muscle went slack"
     hand, min_stretch = appendix_a_hand_path(seed_arm, instructions, gravity, core.t, TOLERANCE)
@@ -42,8 +40,8 @@ def test_prediction_matches_appendix_a(seed_arm, gravity):
 def test_muscle_torques_of_equation_2_match_the_core(seed_arm):
     """(2) with finite-difference d(Delta l)/dq against tau = -dL/dq^T f of the core, and the
     full right-hand side (the core's external wrenches through ABA) against Appendix A."""
-    from pantomime.dynamics import ArmDynamics
     from pantomime.instructions import InstructionSet
+    from pantomime.physics.dynamics import ArmDynamics
 
     model, data = seed_arm.model, seed_arm.data
     p = aa.parameters_from_model(model, g=9.81)
@@ -60,14 +58,10 @@ def test_muscle_torques_of_equation_2_match_the_core(seed_arm):
         assert np.all(state.stretch > 0)
         core_tau = -seed_arm.muscles.length_jacobian(data).T @ state.tension
         ours = paths.torques(p, q, lam)
-        np.testing.assert_allclose(
-            ours, core_tau, rtol=0, atol=TORQUE_AGREE * np.abs(core_tau).max()
-        )
+        np.testing.assert_allclose(ours, core_tau, rtol=0, atol=TORQUE_AGREE * np.abs(core_tau).max())
         _, ydot = dyn.derivative(0.5, q, dyn.initial_y(v, lam))
         expected = aa.accelerations(p, q, v, ours)
-        np.testing.assert_allclose(
-            ydot[:4], expected, rtol=0, atol=TORQUE_AGREE * np.abs(expected).max() * 10
-        )
+        np.testing.assert_allclose(ydot[:4], expected, rtol=0, atol=TORQUE_AGREE * np.abs(expected).max() * 10)
 
 
 def idealised(arm):
@@ -76,12 +70,8 @@ def idealised(arm):
     upper = arm.model.frames[arm.upper_arm_frame]
     psi_joint, elbow = upper.parentJoint, arm.elbow_joint
     Iu = np.diag([p.I_1u, p.I_2u - p.M_u * p.R_ucm**2, p.I_3u - p.M_u * p.R_ucm**2])
-    arm.model.inertias[psi_joint] = upper.placement.act(
-        pin.Inertia(p.M_u, np.array([p.R_ucm, 0, 0]), Iu)
-    )
-    arm.model.inertias[elbow] = pin.Inertia(
-        p.M_f, np.array([p.R_fcm, 0, 0]), np.diag([p.I_1f, p.I_2f, p.I_3f])
-    )
+    arm.model.inertias[psi_joint] = upper.placement.act(pin.Inertia(p.M_u, np.array([p.R_ucm, 0, 0]), Iu))
+    arm.model.inertias[elbow] = pin.Inertia(p.M_f, np.array([p.R_fcm, 0, 0]), np.diag([p.I_1f, p.I_2f, p.I_3f]))
     return arm
 
 

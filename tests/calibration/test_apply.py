@@ -48,15 +48,11 @@ def test_round_trip(tmp_path, rng, model_copy):
     # A long thin bone sits near the triangle boundary; apply may move one moment onto it
     # within its error, so compare at 1e-2 relative (the fits' sigma is ~1 %).
     assert inertia[1, 1] == pytest.approx(fitted["I_yy"]["value"], rel=1e-2)
-    assert inertia[0, 0] == pytest.approx(
-        json.loads(res[1].read_text())["estimates"]["I_xx"]["value"], rel=1e-5
-    )
+    assert inertia[0, 0] == pytest.approx(json.loads(res[1].read_text())["estimates"]["I_xx"]["value"], rel=1e-5)
     assert com[0] == pytest.approx(fitted["com_x"]["value"], rel=1e-5)
     blue = [m for m in arm.muscle_file.muscles if m.colour == "blue"]
     assert blue and all(
-        m.k_measured
-        == pytest.approx(json.loads(res[2].read_text())["estimates"]["k"]["value"], rel=1e-5)
-        for m in blue
+        m.k_measured == pytest.approx(json.loads(res[2].read_text())["estimates"]["k"]["value"], rel=1e-5) for m in blue
     )
     assert all(m.k_measured_at == 0.19 for m in blue)
 

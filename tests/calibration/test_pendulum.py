@@ -125,9 +125,7 @@ def test_centimetres_where_metres_expected(tmp_path, rng):
 
 def test_wrong_unit_in_header(tmp_path, good):
     csv = write(tmp_path, "ms.csv", good.replace("period [s],", "period [ms],"))
-    with pytest.raises(
-        CalibrationDataError, match=r"column 'period' is in \[ms\]; give it in \[s\]"
-    ):
+    with pytest.raises(CalibrationDataError, match=r"column 'period' is in \[ms\]; give it in \[s\]"):
         fit_pendulum(csv)
 
 

@@ -11,9 +11,7 @@ RECOVERY_SIGMAS = 3.0  # see test_pendulum.py
 def test_recovers_pulse_maps_and_horn_radii(tmp_path, rng):
     truth = S.servo_truth(["DELT1", "BIClong", "BRA"], rng)
     pulse, horn = S.servo_csvs(truth, rng)
-    r = fit_servo(
-        write(tmp_path, "p.csv", pulse), write(tmp_path, "h.csv", horn), plot=tmp_path / "s.png"
-    )
+    r = fit_servo(write(tmp_path, "p.csv", pulse), write(tmp_path, "h.csv", horn), plot=tmp_path / "s.png")
     for name, (p0, spr, radius) in truth.items():
         for key, value in (("pulse_at_zero", p0), ("us_per_rad", spr), ("horn_radius", radius)):
             est = r.estimates[f"{name}.{key}"]

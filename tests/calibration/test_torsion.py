@@ -35,9 +35,7 @@ def test_too_few_tare_trials(tmp_path, rng):
 
 
 def test_thread_separation_in_centimetres(tmp_path, rng):
-    text = S.torsion_csv(S.UPPER_ARM, rng).replace(
-        "thread_separation [m] = 0.08", "thread_separation [m] = 8.0"
-    )
+    text = S.torsion_csv(S.UPPER_ARM, rng).replace("thread_separation [m] = 0.08", "thread_separation [m] = 8.0")
     csv = write(tmp_path, "cm.csv", text)
     with pytest.raises(CalibrationDataError, match=r"cm.csv, line 6: .*centimetres"):
         fit_torsion(csv)

@@ -64,9 +64,7 @@ def test_link_budget_maestro(tmp_path):
     assert link_budget(rig, 50.0) == (30 * 50 * 10, 115200)
     slow = load_rig(write_rig(tmp_path, "maestro", **{"baud = 115200": "baud = 9600"}))
     assert best_rate(slow) == 32.0
-    pololu = load_rig(
-        write_rig(tmp_path, "maestro", **{'protocol = "compact"': 'protocol = "pololu"'})
-    )
+    pololu = load_rig(write_rig(tmp_path, "maestro", **{'protocol = "compact"': 'protocol = "pololu"'}))
     assert link_budget(pololu, 1.0)[0] == (29 + 4 + 3) * 10  # AA 0C prefixes each command
 
 

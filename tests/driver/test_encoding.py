@@ -13,9 +13,7 @@ def test_set_target_documented_example():
 
 
 def test_pololu_protocol_wraps_command():
-    assert m.set_target(2, 1500.0, protocol="pololu", device=12) == bytes.fromhex(
-        "AA 0C 04 02 70 2E"
-    )
+    assert m.set_target(2, 1500.0, protocol="pololu", device=12) == bytes.fromhex("AA 0C 04 02 70 2E")
     assert m.get_errors(protocol="pololu", device=12) == bytes.fromhex("AA 0C 21")
 
 

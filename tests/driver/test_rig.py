@@ -29,10 +29,7 @@ def test_inverted_channel_maps_the_other_way(tmp_path):
     path = write_rig(
         tmp_path,
         "maestro",
-        **{
-            'name = "BRA"\nchannel = 10\n': 'name = "BRA"\nchannel = 10\ninverted = true\n'
-            "pulse_at_zero = 2400.0\n"
-        },
+        **{'name = "BRA"\nchannel = 10\n': 'name = "BRA"\nchannel = 10\ninverted = true\npulse_at_zero = 2400.0\n'},
     )
     bra = load_rig(path).channels[10]
     assert bra.pulse(0.0) == 2400.0 and bra.pulse(1.0) == pytest.approx(2400.0 - 286.479)

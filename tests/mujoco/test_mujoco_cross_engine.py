@@ -8,8 +8,9 @@ import pytest
 
 mujoco = pytest.importorskip("mujoco", reason="install the extra: pip install pantomime[mujoco]")
 
-from pantomime import load_arm, mjcf  # noqa: E402
-from pantomime.simulate import simulate  # noqa: E402
+from pantomime import load_arm  # noqa: E402
+from pantomime.model import mjcf  # noqa: E402
+from pantomime.simulation import simulate  # noqa: E402
 from tests.appendix_a.predictions import start_pose, wiggle_set  # noqa: E402
 
 DURATION = 2.0  # [s] the cross-engine span
@@ -41,9 +42,7 @@ def test_export_geometry_and_inertia(arm):
     rng = np.random.default_rng(4)
     hand = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, "hand")
     for _ in range(20):
-        q = arm.q_from_euler(
-            [rng.uniform(-3, 3), rng.uniform(0.3, 2.8), rng.uniform(-3, 3), rng.uniform(0, 2.5)]
-        )
+        q = arm.q_from_euler([rng.uniform(-3, 3), rng.uniform(0.3, 2.8), rng.uniform(-3, 3), rng.uniform(0, 2.5)])
         d = mj_state(m, arm, q)
         np.testing.assert_allclose(d.site_xpos[hand], arm.hand_position(q), atol=GEOMETRY_AGREE)
         pin.forwardKinematics(arm.model, arm.data, q, np.zeros(4))
@@ -103,9 +102,7 @@ def test_hand_paths_agree_with_mujoco(arm, gravity):
     instructions = wiggle_set(arm, gravity, DURATION)
     q0 = arm.q_from_euler(start_pose(arm, gravity))
     core = simulate(arm, instructions, gravity, tol=CORE_TOLERANCE, q0=q0)
-    assert np.all(core.stop_penetration == 0.0), (
-        "stops are not exported: the motion must not touch them"
-    )
+    assert np.all(core.stop_penetration == 0.0), "stops are not exported: the motion must not touch them"
     assert np.all(core.stretch > 0.0), "a slack muscle with damping is where the two laws differ"
     hand = run_mujoco(arm, instructions, gravity, q0, core.t)
     difference = np.max(np.linalg.norm(hand - core.hand, axis=1))
@@ -119,15 +116,9 @@ def test_hand_paths_agree_with_mujoco(arm, gravity):
 
 
 def test_export_mjcf_command(tmp_path):
-    import argparse
+    from pantomime.cli import main
 
-    parser = argparse.ArgumentParser()
-    mjcf.add_parser(parser.add_subparsers())
     out = tmp_path / "arm.xml"
-    args = parser.parse_args(["export-mjcf", "--out", str(out), "--gravity", "0"])
-    assert args.func(args) == 0
+    assert main(["export-mjcf", "--out", str(out), "--gravity", "0"]) == 0
     m = mujoco.MjModel.from_xml_path(str(out))
     np.testing.assert_allclose(m.opt.gravity, 0.0)
-    from pantomime.cli import COMMAND_MODULES
-
-    assert "pantomime.mjcf" in COMMAND_MODULES

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from pantomime import InstructionSet, load_arm
-from pantomime.simulate import simulate
+from pantomime.simulation import simulate
 
 ROOT = Path(__file__).resolve().parents[2]
 EXAMPLES = ROOT / "pantomime" / "observe" / "examples"

@@ -22,27 +22,59 @@ SHORT = 1.0  # [s] of the reach set per member
 def test_ensemble_runs_in_parallel_and_is_seeded(arm, reach):
     uncertainty = from_records(arm, None)
     seen = []
-    ens = run_ensemble(arm, reach, 9.81, uncertainty, MEMBERS, seed=3, duration=SHORT, sample_rate=50.0,
-                       workers=2, progress=lambda done, total: seen.append((done, total)))
+    ens = run_ensemble(
+        arm,
+        reach,
+        9.81,
+        uncertainty,
+        MEMBERS,
+        seed=3,
+        duration=SHORT,
+        sample_rate=50.0,
+        workers=2,
+        progress=lambda done, total: seen.append((done, total)),
+    )
     assert ens.size == MEMBERS and not ens.failed
     assert seen[-1] == (MEMBERS, MEMBERS)
     assert ens.hand.shape == (MEMBERS, 51, 3)
     assert np.all(ens.hand_sigma()[-1] > 0)  # members differ by the end
     # Member 2 re-run alone from its own seed gives the same motion (independent of scheduling).
     seed = np.random.SeedSequence(3).spawn(MEMBERS)[2]
-    again = run_member(MemberTask(str(arm.urdf_path), str(arm.muscles_path), arm.shoulder, reach, 9.81, 1e-7,
-                                  "ideal", 50.0, SHORT, uncertainty, seed))
+    again = run_member(
+        MemberTask(
+            str(arm.urdf_path),
+            str(arm.muscles_path),
+            arm.shoulder,
+            reach,
+            9.81,
+            1e-7,
+            "ideal",
+            50.0,
+            SHORT,
+            uncertainty,
+            seed,
+        )
+    )
     np.testing.assert_allclose(again[1], ens.hand[2], atol=1e-12)
 
 
 def test_uncertainties_come_from_records_with_documented_defaults(arm, tmp_path):
     defaults = from_records(arm, tmp_path)
     assert defaults.k_rel["DELT1"] == DEFAULT_K_REL and "default" in defaults.sources[1]
-    record = {"format": "pantomime-calibration-record/1", "changes": [
-        {"file": str(arm.muscles_path), "target": "muscle DELT1", "field": "tubing.k", "new": 200.0, "sigma": 4.0},
-        {"file": str(arm.urdf_path), "target": "link forearm", "field": "iyy", "new": 2e-3, "sigma": 4e-5},
-        {"file": "/elsewhere/muscles.toml", "target": "muscle BRA", "field": "tubing.k", "new": 100.0, "sigma": 50.0},
-    ]}
+    record = {
+        "format": "pantomime-calibration-record/1",
+        "changes": [
+            {"file": str(arm.muscles_path), "target": "muscle DELT1", "field": "tubing.k", "new": 200.0, "sigma": 4.0},
+            {"file": str(arm.urdf_path), "target": "link forearm", "field": "iyy", "new": 2e-3, "sigma": 4e-5},
+            {
+                "file": "/elsewhere/muscles.toml",
+                "target": "muscle BRA",
+                "field": "tubing.k",
+                "new": 100.0,
+                "sigma": 50.0,
+            },
+        ],
+    }
     (tmp_path / "20260101T000000Z-apply.json").write_text(json.dumps(record))
     u = from_records(arm, tmp_path)
     assert u.k_rel["DELT1"] == pytest.approx(0.02) and u.inertia_rel["forearm"] == pytest.approx(0.02)
@@ -66,9 +98,30 @@ def test_band_check_counts_samples_inside():
 
 def test_compare_command_writes_the_report(tmp_path, capsys):
     out = tmp_path / "cmp"
-    code = main(["compare", str(EXAMPLES / "reach_video.csv"), "--set", str(REACH), "--landmarks",
-                 str(EXAMPLES / "reach_landmarks.csv"), "--duration", "3", "--rate", "50", "--ensemble", "2",
-                 "--workers", "2", "--max-lag", "2", "--records", str(tmp_path), "--out", str(out)])
+    code = main(
+        [
+            "compare",
+            str(EXAMPLES / "reach_video.csv"),
+            "--set",
+            str(REACH),
+            "--landmarks",
+            str(EXAMPLES / "reach_landmarks.csv"),
+            "--duration",
+            "3",
+            "--rate",
+            "50",
+            "--ensemble",
+            "2",
+            "--workers",
+            "2",
+            "--max-lag",
+            "2",
+            "--records",
+            str(tmp_path),
+            "--out",
+            str(out),
+        ]
+    )
     assert code == 0
     printed = capsys.readouterr().out
     assert "registration" in printed and "time offset (cross-correlation)" in printed
@@ -82,8 +135,20 @@ def test_compare_command_writes_the_report(tmp_path, capsys):
 
 
 def test_compare_command_refuses_camera_data_without_registration(tmp_path, capsys):
-    code = main(["compare", str(EXAMPLES / "reach_video.csv"), "--set", str(REACH), "--duration", "1",
-                 "--ensemble", "0", "--out", str(tmp_path)])
+    code = main(
+        [
+            "compare",
+            str(EXAMPLES / "reach_video.csv"),
+            "--set",
+            str(REACH),
+            "--duration",
+            "1",
+            "--ensemble",
+            "0",
+            "--out",
+            str(tmp_path),
+        ]
+    )
     assert code == 1
     assert "--landmarks" in capsys.readouterr().err
 

@@ -5,12 +5,12 @@ import pytest
 
 from pantomime.driver.frame_log import FrameLog
 from pantomime.errors import PantomimeError
-from pantomime.gravity import from_csv as read_gravity
 from pantomime.observe import AngleObservation, DistanceObservation, HandObservation, ObservationError
 from pantomime.observe.accelerometer import convert, gravity_from_specific_force
 from pantomime.observe.drive_log import read_drive_log
 from pantomime.observe.landmarks import read_landmarks
 from pantomime.observe.load import load_observation
+from pantomime.physics.gravity import from_csv as read_gravity
 
 from .conftest import EXAMPLES
 
@@ -31,8 +31,13 @@ def test_example_files_are_read_in_si_and_marked_synthetic():
     sonic = load_observation(EXAMPLES / "reach_sonic.csv")
     assert isinstance(sonic, DistanceObservation)
     np.testing.assert_allclose(sonic.direction, [0, 0, -1])
-    for name in ("reach_video.csv", "reach_landmarks.csv", "reach_elbow_angle.csv", "reach_sonic.csv",
-                 "flight_accelerometer.csv"):
+    for name in (
+        "reach_video.csv",
+        "reach_landmarks.csv",
+        "reach_elbow_angle.csv",
+        "reach_sonic.csv",
+        "flight_accelerometer.csv",
+    ):
         assert "SYNTHETIC" in (EXAMPLES / name).read_text().splitlines()[0]
 
 
@@ -50,10 +55,20 @@ def test_videopoint_tab_export_with_units_on_the_command_line(tmp_path):
         ("# frame: camera\nTime (s),x (m),y (m),z (m)\n0,1,2,3\n0.1,1,2\n", {}, 4, None, "3 values for 4"),
         ("# frame: camera\nTime (s),x (m),y (m),z (m)\n0,1,2,3\n0,1,2,3\n", {}, 4, "Time (s)", "does not increase"),
         ("# frame: camera\nTime (s),x,y,z\n0,1,2,3\n0.1,1,2,3\n", {}, 2, "x", "no length unit"),
-        ("# frame: camera\nTime (s),x (furlong),y (m),z (m)\n0,1,2,3\n0.1,1,2,3\n", {}, 2, "x (furlong)",
-         "unknown length unit"),
-        ("# frame: camera\nTime (s),x (m),y (m),z (m)\n0,1,2,3\n0.1,1,2,3\n", {"units": "cm"}, 2, "x (m)",
-         "command line says"),
+        (
+            "# frame: camera\nTime (s),x (furlong),y (m),z (m)\n0,1,2,3\n0.1,1,2,3\n",
+            {},
+            2,
+            "x (furlong)",
+            "unknown length unit",
+        ),
+        (
+            "# frame: camera\nTime (s),x (m),y (m),z (m)\n0,1,2,3\n0.1,1,2,3\n",
+            {"units": "cm"},
+            2,
+            "x (m)",
+            "command line says",
+        ),
         ("Time (s),x (m),y (m),z (m)\n0,1,2,3\n0.1,1,2,3\n", {}, 1, None, "frame of x, y, z is not declared"),
         ("0,1,2,3\n0.1,1,2,3\n", {}, 1, None, "numbers, not a header"),
         ("# frame: inertial\nTime (s),Distance (m)\n0,1\n0.1,1\n", {}, 2, None, "no '# origin:'"),
@@ -106,8 +121,7 @@ def test_accelerometer_log_becomes_gravity_with_the_right_sign(tmp_path):
     np.testing.assert_allclose(gravity_from_specific_force(np.array([[9.81, 0, 0]])), [[-9.81, 0, 0]])
     # A sensor mounted with its x axis forward (z_i): R_i_s columns are its axes in i.
     r = np.column_stack([[0, 0, 1], [0, 1, 0], [-1, 0, 0]]).astype(float)  # x_s = z_i, y_s = y_i, z_s = -x_i
-    np.testing.assert_allclose(gravity_from_specific_force(np.array([[0, 0, -9.81]]), r), [[-9.81, 0, 0]],
-                               atol=1e-12)
+    np.testing.assert_allclose(gravity_from_specific_force(np.array([[0, 0, -9.81]]), r), [[-9.81, 0, 0]], atol=1e-12)
     out = convert(EXAMPLES / "flight_accelerometer.csv", tmp_path / "g.csv")
     profile = read_gravity(out)  # the core reads it back
     assert profile.g[0, 0] == pytest.approx(-1.8 * 9.80665, abs=0.2)  # pull-up: 1.8 g down

@@ -9,7 +9,7 @@ from pantomime.observe.landmarks import model_landmarks
 from pantomime.observe.registration import RigidTransform, kabsch
 from pantomime.observe.scoring import interpolate
 from pantomime.observe.synthetic import camera_landmarks, camera_track, random_rotation, with_stiffness
-from pantomime.simulate import simulate
+from pantomime.simulation import simulate
 
 from .conftest import DURATION, RATE
 
@@ -70,13 +70,15 @@ def test_elbow_angle_and_sonic_range_are_scored(nominal, truth, rng):
     theta2 = np.interp(t, truth.t, truth.euler[:, 3]) + sigma_angle * rng.standard_normal(t.size)
     c = compare(AngleObservation(t, ("theta2",), theta2[:, None], "goniometer"), nominal, offset=0.0)
     expected = np.interp(t, truth.t, truth.euler[:, 3]) - np.interp(t, nominal.t, nominal.euler[:, 3])
-    assert c.errors.rms[0] == pytest.approx(np.sqrt(np.mean(expected**2) + sigma_angle**2),
-                                            abs=SIGMAS * sigma_angle / np.sqrt(2 * t.size))
+    assert c.errors.rms[0] == pytest.approx(
+        np.sqrt(np.mean(expected**2) + sigma_angle**2), abs=SIGMAS * sigma_angle / np.sqrt(2 * t.size)
+    )
 
     sigma_d, origin, direction = 0.001, np.array([-0.3, 0.0, 1.0]), np.array([0.0, 0.0, -1.0])
     hand = interpolate(truth.t, truth.hand, t)
     d = (hand - origin) @ direction + sigma_d * rng.standard_normal(t.size)
     c = compare(DistanceObservation(t, d, origin, direction, "inertial", "sonic"), nominal, offset=0.0)
     expected = (hand - interpolate(nominal.t, nominal.hand, t)) @ direction
-    assert c.errors.rms[0] == pytest.approx(np.sqrt(np.mean(expected**2) + sigma_d**2),
-                                            abs=SIGMAS * sigma_d / np.sqrt(2 * t.size))
+    assert c.errors.rms[0] == pytest.approx(
+        np.sqrt(np.mean(expected**2) + sigma_d**2), abs=SIGMAS * sigma_d / np.sqrt(2 * t.size)
+    )

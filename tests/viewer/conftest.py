@@ -44,8 +44,14 @@ def screenshot(html: Path, out: Path, size=(800, 600)) -> np.ndarray:
     from PIL import Image
 
     with tempfile.TemporaryDirectory() as profile:
-        cmd = [chromium_path(), *CHROMIUM_FLAGS, f"--user-data-dir={profile}", f"--screenshot={out}",
-               f"--window-size={size[0]},{size[1]}", html.resolve().as_uri()]
+        cmd = [
+            chromium_path(),
+            *CHROMIUM_FLAGS,
+            f"--user-data-dir={profile}",
+            f"--screenshot={out}",
+            f"--window-size={size[0]},{size[1]}",
+            html.resolve().as_uri(),
+        ]
         done = subprocess.run(cmd, capture_output=True, timeout=60)
     if not out.is_file():
         raise AssertionError(f"Chromium wrote no screenshot (exit {done.returncode}): {done.stderr[-2000:]!r}")
@@ -65,7 +71,7 @@ def page_transforms(html: str, prefix: str) -> dict[str, np.ndarray]:
     out = {}
     for cmd in page_commands(html):
         if cmd.get("type") == "set_transform" and cmd["path"].startswith(prefix):
-            out[cmd["path"][len(prefix):]] = np.array(cmd["matrix"], dtype=float).reshape(4, 4).T
+            out[cmd["path"][len(prefix) :]] = np.array(cmd["matrix"], dtype=float).reshape(4, 4).T
     return out
 
 
@@ -102,11 +108,23 @@ def make_trajectory(arm, path: Path, theta1_end: float, duration: float = 1.0) -
     tension = np.outer(s, np.linspace(0.0, 30.0, m))  # [N]; the first muscle stays slack
     zeros = np.zeros((len(t), m))
     traj = Trajectory(
-        t=t, q=q, v=np.zeros((len(t), arm.nv)), euler=euler, hand=hand, muscle_names=arm.muscle_names,
-        lam=zeros, tension=tension, stretch=zeros, length=zeros, servo_torque=zeros,
-        energy={n: np.zeros(len(t)) for n in ("kinetic", "gravitational", "elastic", "stops", "servo_work",
-                                              "dissipated")},
-        stop_penetration=np.zeros((len(t), 3)), servo_stalled=zeros > 0, metadata={"shoulder": "spherical"},
+        t=t,
+        q=q,
+        v=np.zeros((len(t), arm.nv)),
+        euler=euler,
+        hand=hand,
+        muscle_names=arm.muscle_names,
+        lam=zeros,
+        tension=tension,
+        stretch=zeros,
+        length=zeros,
+        servo_torque=zeros,
+        energy={
+            n: np.zeros(len(t)) for n in ("kinetic", "gravitational", "elastic", "stops", "servo_work", "dissipated")
+        },
+        stop_penetration=np.zeros((len(t), 3)),
+        servo_stalled=zeros > 0,
+        metadata={"shoulder": "spherical"},
     )
     return traj.to_csv(path)
 

@@ -63,9 +63,7 @@ class PtyDevice:
         self._schedule: list[tuple[int, str]] = []
         self._stop = threading.Event()
         self._lock = threading.Lock()
-        self._thread = threading.Thread(
-            target=self._serve, name=f"{self.kind}-emulator", daemon=True
-        )
+        self._thread = threading.Thread(target=self._serve, name=f"{self.kind}-emulator", daemon=True)
 
     # ------------------------------------------------------------------ lifecycle
     def start(self) -> PtyDevice:
@@ -137,9 +135,7 @@ class PtyDevice:
             for n, kind in list(self._schedule):
                 if n == self.target_commands:
                     self._schedule.remove((n, kind))
-                    {"mute": self.mute, "disappear": self.disappear, "error": self.report_error}[
-                        kind
-                    ]()
+                    {"mute": self.mute, "disappear": self.disappear, "error": self.report_error}[kind]()
 
     def commands(self, name: str | None = None) -> list[Received]:
         """A snapshot of the recorded commands, optionally only those called ``name``."""

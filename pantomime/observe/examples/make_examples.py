@@ -35,7 +35,7 @@ from pantomime.observe.synthetic import (
     write_landmarks_csv,
     write_video_csv,
 )
-from pantomime.simulate import simulate
+from pantomime.simulation import simulate
 
 HERE = Path(__file__).resolve().parent
 SEED = 7
@@ -57,49 +57,87 @@ def main() -> None:
 
     t_v, hand_c = camera_track(truth.t, truth.hand, camera_to_i, VIDEO_RATE, 0.0, VIDEO_OFFSET, VIDEO_NOISE, rng)
     t_v = t_v[t_v <= 8.0]
-    write_video_csv(HERE / "reach_video.csv", t_v, hand_c[: t_v.size],
-                    [BANNER, f"truth: reach set, {MUSCLE} k x {FACTOR}, 1 g; 30 fps, 2 mm noise per axis",
-                     "frame: camera", "units: cm"])
+    write_video_csv(
+        HERE / "reach_video.csv",
+        t_v,
+        hand_c[: t_v.size],
+        [
+            BANNER,
+            f"truth: reach set, {MUSCLE} k x {FACTOR}, 1 g; 30 fps, 2 mm noise per axis",
+            "frame: camera",
+            "units: cm",
+        ],
+    )
 
     rest = arm.rest_euler
     poses = [rest, np.radians([-90.0, 60.0, 180.0, 45.0]), np.radians([-60.0, 45.0, 150.0, 80.0])]
     names, pose_of, points = camera_landmarks(arm, poses, camera_to_i, VIDEO_NOISE, rng)
-    write_landmarks_csv(HERE / "reach_landmarks.csv", names, pose_of, points, rest,
-                        [BANNER, "landmarks measured in the camera frame, 2 mm noise; poses in degrees",
-                         "frame: camera"])
+    write_landmarks_csv(
+        HERE / "reach_landmarks.csv",
+        names,
+        pose_of,
+        points,
+        rest,
+        [BANNER, "landmarks measured in the camera frame, 2 mm noise; poses in degrees", "frame: camera"],
+    )
 
     t_a = np.arange(0.0, 7.0, 1 / ANGLE_RATE)
     theta2 = np.interp(t_a + ANGLE_OFFSET, truth.t, truth.euler[:, 3]) + ANGLE_NOISE * rng.standard_normal(t_a.size)
-    lines = [f"# {BANNER}", "# sensor: elbow goniometer, theta2 (flexion positive, 0 = straight)",
-             f"# sync: {-ANGLE_OFFSET:.3f} s", "Time (s),theta2 (deg)"]
+    lines = [
+        f"# {BANNER}",
+        "# sensor: elbow goniometer, theta2 (flexion positive, 0 = straight)",
+        f"# sync: {-ANGLE_OFFSET:.3f} s",
+        "Time (s),theta2 (deg)",
+    ]
     lines += [f"{t:.3f},{np.degrees(v):.3f}" for t, v in zip(t_a, theta2)]
     (HERE / "reach_elbow_angle.csv").write_text("\n".join(lines) + "\n", encoding="utf-8")
 
     t_s = np.arange(0.0, 7.0, 1 / SONIC_RATE)
     hand = np.column_stack([np.interp(t_s + SONIC_OFFSET, truth.t, truth.hand[:, k]) for k in range(3)])
     d = (hand - SONIC_ORIGIN) @ SONIC_DIRECTION + SONIC_NOISE * rng.standard_normal(t_s.size)
-    lines = [f"# {BANNER}", "# frame: inertial", "# origin: -0.3 0.0 1.0 m", "# direction: 0 0 -1",
-             f"# sync: {-SONIC_OFFSET:.3f} s", "Time (s),Distance (m)"]
+    lines = [
+        f"# {BANNER}",
+        "# frame: inertial",
+        "# origin: -0.3 0.0 1.0 m",
+        "# direction: 0 0 -1",
+        f"# sync: {-SONIC_OFFSET:.3f} s",
+        "Time (s),Distance (m)",
+    ]
     lines += [f"{t:.3f},{v:.4f}" for t, v in zip(t_s, d)]
     (HERE / "reach_sonic.csv").write_text("\n".join(lines) + "\n", encoding="utf-8")
 
     profile = parabolic_flight(seed=3)
     t_f = np.arange(profile.t[0], profile.t[-1], 0.1)
     f_g = -np.array([profile(t) for t in t_f]) / 9.80665 + 0.005 * rng.standard_normal((t_f.size, 3))
-    lines = [f"# {BANNER}", "# accelerometer axes = arm axes (x up, y right, z forward); specific force in g",
-             "Time (s),ax (g),ay (g),az (g)"]
+    lines = [
+        f"# {BANNER}",
+        "# accelerometer axes = arm axes (x up, y right, z forward); specific force in g",
+        "Time (s),ax (g),ay (g),az (g)",
+    ]
     lines += [f"{t:.2f},{a[0]:.5f},{a[1]:.5f},{a[2]:.5f}" for t, a in zip(t_f, f_g)]
     (HERE / "flight_accelerometer.csv").write_text("\n".join(lines) + "\n", encoding="utf-8")
 
     truth_record = {
-        "synthetic": BANNER, "set": "pantomime/sets/reach.csv", "gravity_m_s2": 9.81,
+        "synthetic": BANNER,
+        "set": "pantomime/sets/reach.csv",
+        "gravity_m_s2": 9.81,
         "perturbation": {"muscle": MUSCLE, "field": "tubing.k", "factor": FACTOR},
-        "camera_to_inertial": {"rotation": camera_to_i.rotation.tolist(),
-                               "translation_m": camera_to_i.translation.tolist()},
-        "offsets_s (set time - observation time)": {"video": VIDEO_OFFSET, "elbow_angle": ANGLE_OFFSET,
-                                                    "sonic": SONIC_OFFSET},
-        "noise": {"video_m": VIDEO_NOISE, "landmarks_m": VIDEO_NOISE, "angle_rad": float(ANGLE_NOISE),
-                  "sonic_m": SONIC_NOISE, "accelerometer_g": 0.005},
+        "camera_to_inertial": {
+            "rotation": camera_to_i.rotation.tolist(),
+            "translation_m": camera_to_i.translation.tolist(),
+        },
+        "offsets_s (set time - observation time)": {
+            "video": VIDEO_OFFSET,
+            "elbow_angle": ANGLE_OFFSET,
+            "sonic": SONIC_OFFSET,
+        },
+        "noise": {
+            "video_m": VIDEO_NOISE,
+            "landmarks_m": VIDEO_NOISE,
+            "angle_rad": float(ANGLE_NOISE),
+            "sonic_m": SONIC_NOISE,
+            "accelerometer_g": 0.005,
+        },
     }
     (HERE / "truth.json").write_text(json.dumps(truth_record, indent=2) + "\n", encoding="utf-8")
     print(f"wrote the synthetic examples to {HERE}")

@@ -1,6 +1,6 @@
 """Compiled muscle-tendon cords: path lengths and rates, Kelvin-Voigt tensions, wrenches, servo slew.
 
-Same formulas as :class:`~pantomime.muscle_layer.MuscleLayer` and :func:`pantomime.servo.servo_rate`
+Same formulas as :class:`~pantomime.physics.muscle_layer.MuscleLayer` and :func:`pantomime.physics.servo.servo_rate`
 (tested equal to 1e-12). All SI units.
 """
 
@@ -13,8 +13,25 @@ from numba import njit
 
 
 @njit(cache=True)
-def muscle_forces(R, p, w, vl, point_local, point_joint, seg_a, seg_b, seg_muscle,
-                  slack, horn, stiffness, damping, lam, lam_rate, out_muscle, out_wrench):
+def muscle_forces(
+    R,
+    p,
+    w,
+    vl,
+    point_local,
+    point_joint,
+    seg_a,
+    seg_b,
+    seg_muscle,
+    slack,
+    horn,
+    stiffness,
+    damping,
+    lam,
+    lam_rate,
+    out_muscle,
+    out_wrench,
+):
     """Muscle state and the wrench of the cords on every joint's link.
 
     Args:
@@ -29,10 +46,39 @@ def muscle_forces(R, p, w, vl, point_local, point_joint, seg_a, seg_b, seg_muscl
     """
     n_points, n_seg = point_local.shape[0], seg_a.shape[0]
     unit, force = np.empty((n_seg, 3)), np.empty((n_points, 3))
-    muscle_paths(R, p, w, vl, point_local, point_joint, seg_a, seg_b, seg_muscle, out_muscle,
-                  np.empty((n_points, 3)), np.empty((n_points, 3)), unit)
-    muscle_tension(R, point_local, point_joint, seg_a, seg_b, seg_muscle, slack, horn, stiffness, damping,
-                    lam, lam_rate, out_muscle, out_wrench, unit, force)
+    muscle_paths(
+        R,
+        p,
+        w,
+        vl,
+        point_local,
+        point_joint,
+        seg_a,
+        seg_b,
+        seg_muscle,
+        out_muscle,
+        np.empty((n_points, 3)),
+        np.empty((n_points, 3)),
+        unit,
+    )
+    muscle_tension(
+        R,
+        point_local,
+        point_joint,
+        seg_a,
+        seg_b,
+        seg_muscle,
+        slack,
+        horn,
+        stiffness,
+        damping,
+        lam,
+        lam_rate,
+        out_muscle,
+        out_wrench,
+        unit,
+        force,
+    )
 
 
 # The two halves of muscle_forces, in the caller's scratch (allocating it costs ~0.03 us an
@@ -75,8 +121,24 @@ def muscle_paths(R, p, w, vl, point_local, point_joint, seg_a, seg_b, seg_muscle
 
 
 @njit(cache=True, _nrt=False)
-def muscle_tension(R, point_local, point_joint, seg_a, seg_b, seg_muscle, slack, horn, stiffness, damping,
-                    lam, lam_rate, out_muscle, out_wrench, unit, force):
+def muscle_tension(
+    R,
+    point_local,
+    point_joint,
+    seg_a,
+    seg_b,
+    seg_muscle,
+    slack,
+    horn,
+    stiffness,
+    damping,
+    lam,
+    lam_rate,
+    out_muscle,
+    out_wrench,
+    unit,
+    force,
+):
     """Rows 2-4 of :func:`muscle_forces`'s ``out_muscle`` and ``out_wrench``, from rows 0-1 and ``unit``.
 
     force: (P, 3) scratch, world force [N] of the cords on every point.
@@ -123,7 +185,7 @@ def tension_of(stretch, stretch_rate, k, c):
 
 @njit(cache=True, _nrt=False)
 def servo_rates(command, lam, tension, horn, gain, speed, stall_torque, out):
-    """Horn rates [rad/s] of the 'servo' model (same formula as :func:`pantomime.servo.servo_rate`)."""
+    """Horn rates [rad/s] of the 'servo' model (same formula as :func:`pantomime.physics.servo.servo_rate`)."""
     for j in range(lam.shape[0]):
         rate = min(speed[j], max(-speed[j], gain[j] * (command[j] - lam[j])))
         if rate > 0.0:

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import SimulationError
+from ..errors import SimulationError
 
 
 def _model_options(parser: argparse.ArgumentParser) -> None:
@@ -55,9 +55,9 @@ class Progress:
 
 
 def _predict(args, gravity, label, out_dir: Path, stem: str):
-    from .arm import load_arm
-    from .instructions import InstructionSet
-    from .simulate import DEFAULT_TOLERANCE, simulate
+    from ..instructions import InstructionSet
+    from ..model.arm import load_arm
+    from ..simulation import DEFAULT_TOLERANCE, simulate
 
     arm = load_arm(args.urdf, args.muscles, shoulder=args.shoulder)
     instructions = InstructionSet.from_csv(args.set)
@@ -111,7 +111,7 @@ def _summary(traj, label: str) -> str:
 
 def run_simulate(args) -> int:
     """``pantomime simulate``: one prediction, CSV and PNG plots."""
-    from .plots import plot_trajectory
+    from ..plots import plot_trajectory
 
     out_dir = Path(args.out)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -126,7 +126,7 @@ def run_simulate(args) -> int:
 
 def run_gravity_compare(args) -> int:
     """``pantomime gravity-compare``: the same set in 1 g and 0 g, and their difference."""
-    from .plots import plot_comparison, plot_trajectory
+    from ..plots import plot_comparison, plot_trajectory
 
     out_dir = Path(args.out)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -153,7 +153,7 @@ def run_gravity_compare(args) -> int:
 
 def run_demo(args) -> int:
     """``pantomime demo``: predict every bundled set in 1 g and 0 g."""
-    from .sets import SET_NAMES, set_path
+    from ..sets import SET_NAMES, set_path
 
     out_root = Path(args.out)
     for name in SET_NAMES:

@@ -1,4 +1,4 @@
-"""Compiled bone stops: same formulas as :meth:`pantomime.stops.Stops.evaluate` (SI units)."""
+"""Compiled bone stops: same formulas as :meth:`pantomime.physics.bone_stops.Stops.evaluate` (SI units)."""
 
 from __future__ import annotations
 
@@ -17,13 +17,20 @@ def _one_sided(k, c, penetration, rate):
 
 @njit(cache=True, _nrt=False)
 def stops_pass(R_i_u, omega_world, theta2, theta2_dot, R_rest, cone_axis, params, out):
-    """Bone-stop torques; same formulas as :meth:`pantomime.stops.Stops.evaluate`.
+    """Bone-stop torques; same formulas as :meth:`pantomime.physics.bone_stops.Stops.evaluate`.
 
     params = (k, c, cone_half_angle, twist_lo, twist_hi, elbow_lo, elbow_hi).
     out (9,): shoulder torque (world, 3), elbow torque, penetrations (3), energy, dissipation.
     """
     k, c, half_angle, twist_lo, twist_hi, elbow_lo, elbow_hi = (
-        params[0], params[1], params[2], params[3], params[4], params[5], params[6])
+        params[0],
+        params[1],
+        params[2],
+        params[3],
+        params[4],
+        params[5],
+        params[6],
+    )
     for i in range(9):
         out[i] = 0.0
     # elbow

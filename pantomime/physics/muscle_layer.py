@@ -22,9 +22,9 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from .errors import ModelFileError
-from .kernels import muscle_forces
-from .muscles import Muscle
+from ..errors import ModelFileError
+from ..model.muscle_file import Muscle
+from ..numerics.kernels import muscle_forces
 
 
 def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -93,7 +93,7 @@ class MuscleLayer:
         self.slack_length = np.array([m.cord_length + m.tubing_rest_length for m in muscles])  # [m]
         self.tubing_rest_length = np.array([m.tubing_rest_length for m in muscles])  # [m]
         self.servo_range = np.array([m.servo.range for m in muscles])  # [rad]
-        # compiled-kernel layout (pantomime.kernels): int64 indices, one row per model joint
+        # compiled-kernel layout (pantomime.numerics.kernels): int64 indices, one row per model joint
         self.point_joint = self.point_joint.astype(np.int64)
         self.seg_muscle = np.array(seg_muscle, dtype=np.int64)
         self.seg_a = self.seg_a.astype(np.int64)
@@ -133,8 +133,7 @@ class MuscleLayer:
             bad = int(np.argmin(seg_len))
             muscle = int(np.searchsorted(self.seg_start, bad, side="right") - 1)
             raise ModelFileError(
-                f"muscle '{self.names[muscle]}': two consecutive path points coincide; "
-                "separate them or remove one"
+                f"muscle '{self.names[muscle]}': two consecutive path points coincide; separate them or remove one"
             )
         return seg_len, d / seg_len[:, None]
 
@@ -172,10 +171,23 @@ class MuscleLayer:
             self._w[jid] = motion.angular
             self._vl[jid] = motion.linear
         muscle_forces(
-            self._R, self._p, self._w, self._vl, self.point_local, self.point_joint,
-            self.seg_a, self.seg_b, self.seg_muscle, self.slack_length, self.horn_radius,
-            self.stiffness, self.damping, np.asarray(lam, dtype=float), np.asarray(lam_rate, dtype=float),
-            self._out_muscle, self._out_wrench,
+            self._R,
+            self._p,
+            self._w,
+            self._vl,
+            self.point_local,
+            self.point_joint,
+            self.seg_a,
+            self.seg_b,
+            self.seg_muscle,
+            self.slack_length,
+            self.horn_radius,
+            self.stiffness,
+            self.damping,
+            np.asarray(lam, dtype=float),
+            np.asarray(lam_rate, dtype=float),
+            self._out_muscle,
+            self._out_wrench,
         )
         return self._out_muscle, self._out_wrench[self._rows]
 

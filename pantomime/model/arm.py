@@ -20,17 +20,17 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
+from ..errors import ModelFileError
+from ..physics.muscle_layer import MuscleLayer
 from . import frames
-from .errors import ModelFileError
-from .model_loading import (
+from .muscle_file import MuscleFile, load_muscle_file
+from .urdf import (
     ELBOW_JOINT,
     HAND_FRAME,
     UPPER_ARM_LINK,
     load_euler_model,
     spherical_from_euler,
 )
-from .muscle_layer import MuscleLayer
-from .muscles import MuscleFile, load_muscle_file
 
 SERVO_BOX = (0.040, 0.020, 0.037)  # [m] the seed's servo case, for its rotational inertia
 SHOULDER_FORMS = ("spherical", "euler")
@@ -38,8 +38,8 @@ SHOULDER_FORMS = ("spherical", "euler")
 
 def bundled_model_dir() -> Path:
     """Directory of the bundled default arm (``urdf/`` of the source tree or the wheel's copy)."""
-    here = Path(__file__).resolve().parent
-    for candidate in (here / "_bundled_urdf", here.parent / "urdf"):
+    package = Path(__file__).resolve().parents[1]
+    for candidate in (package / "_bundled_urdf", package.parent / "urdf"):
         if (candidate / "pantomime_arm.urdf").is_file():
             return candidate
     raise ModelFileError(

@@ -5,7 +5,7 @@ unchanged, even when a compiled function it calls from another file was edited: 
 ``git pull`` that changed only ``kernels/cords.py``, ``dopri5.advance_arm`` would go on
 running the old cords. :func:`refresh` drops the cached code of every compiled module
 of the package when any of their sources changed (a digest kept beside the cache). It
-runs when this module is imported, first thing in :mod:`pantomime.kernels`, before
+runs when this module is imported, first thing in :mod:`pantomime.numerics.kernels`, before
 anything compiled is loaded.
 
 A read-only install caches elsewhere and is rewritten whole by a reinstall, which numba
@@ -20,7 +20,7 @@ from pathlib import Path
 
 PACKAGE = Path(__file__).resolve().parent
 #: the modules with compiled functions (they call each other across files)
-COMPILED_SOURCES = ("chart.py", "dopri5.py", "kernels/*.py")
+COMPILED_SOURCES = ("manifold_chart.py", "dopri5.py", "kernels/*.py")
 STAMP = "compiled-sources.sha256"
 
 

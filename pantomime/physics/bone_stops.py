@@ -52,7 +52,7 @@ class Stops:
         self.twist_lo, self.twist_hi = params.twist_range
         self.elbow_lo = float(arm.model.lowerPositionLimit[-1])
         self.elbow_hi = float(arm.model.upperPositionLimit[-1])
-        from .frames import R_i_u
+        from ..model.frames import R_i_u
 
         self.R_rest = R_i_u(*arm.rest_euler[:3])
 

@@ -13,8 +13,6 @@ effective rest length :func:`control`. Stops are not exported (no joint limits).
 
 from __future__ import annotations
 
-import argparse
-from pathlib import Path
 from xml.sax.saxutils import quoteattr
 
 import numpy as np
@@ -36,10 +34,7 @@ def _quat_wxyz(R: np.ndarray) -> str:
 def _inertial(inertia) -> str:
     inertia_com = inertia.inertia  # about the centre of mass, body axes [kg m^2]
     full = [inertia_com[i, j] for i, j in ((0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2))]
-    return (
-        f'<inertial pos="{_vec(inertia.lever)}" mass="{inertia.mass:.17g}" '
-        f'fullinertia="{_vec(full)}"/>'
-    )
+    return f'<inertial pos="{_vec(inertia.lever)}" mass="{inertia.mass:.17g}" fullinertia="{_vec(full)}"/>'
 
 
 def to_mjcf(arm, gravity: float = 9.81, timestep: float = 1e-4) -> str:
@@ -60,9 +55,7 @@ def to_mjcf(arm, gravity: float = 9.81, timestep: float = 1e-4) -> str:
                 f'<site name="{name}_{k}" pos="{_vec(layer.point_local[pidx])}" size="0.004"/>'
             )
     hand = model.frames[arm.hand_frame]
-    sites[hand.parentJoint].append(
-        f'<site name="hand" pos="{_vec(hand.placement.translation)}" size="0.01"/>'
-    )
+    sites[hand.parentJoint].append(f'<site name="hand" pos="{_vec(hand.placement.translation)}" size="0.01"/>')
     elbow_placement = model.jointPlacements[elbow]
     d_shoulder, d_elbow = float(model.damping[0]), float(model.damping[-1])
     tendons, actuators = [], []
@@ -79,22 +72,19 @@ def to_mjcf(arm, gravity: float = 9.81, timestep: float = 1e-4) -> str:
     nl = "\n        "
     visual = 'contype="0" conaffinity="0"'  # drawing only: contacts are disabled anyway
     humerus_geom = (
-        f'<geom type="capsule" fromto="0 0 0 0 0 {elbow_placement.translation[2]:.6g}" '
-        f'size="0.014" {visual}/>'
+        f'<geom type="capsule" fromto="0 0 0 0 0 {elbow_placement.translation[2]:.6g}" size="0.014" {visual}/>'
     )
     forearm_geom = (
-        f'<geom type="capsule" fromto="0 0 0 {hand.placement.translation[0]:.6g} 0 0" '
-        f'size="0.012" {visual}/>'
+        f'<geom type="capsule" fromto="0 0 0 {hand.placement.translation[0]:.6g} 0 0" size="0.012" {visual}/>'
     )
     forearm_open = (
-        f'<body name="forearm" pos="{_vec(elbow_placement.translation)}" '
-        f'quat="{_quat_wxyz(elbow_placement.rotation)}">'
+        f'<body name="forearm" pos="{_vec(elbow_placement.translation)}" quat="{_quat_wxyz(elbow_placement.rotation)}">'
     )
     return f"""<mujoco model={quoteattr(model.name or "pantomime_arm")}>
   <!-- PANTOMIME arm exported by `pantomime export-mjcf` (docs/mujoco.md). SI units.
        World = inertial frame i: x up, y to the skeleton's right, z forward.
        Ball qpos (w, x, y, z) = R_i_t; Pinocchio stores the same quaternion (x, y, z, w).
-       Actuator control = effective rest length [m], pantomime.mjcf.control(). -->
+       Actuator control = effective rest length [m], pantomime.model.mjcf.control(). -->
   <compiler angle="radian" inertiafromgeom="false" autolimits="true"/>
   <option timestep="{timestep:g}" integrator="RK4" gravity="{-gravity:.17g} 0 0">
     <flag contact="disable"/>
@@ -136,30 +126,3 @@ def control(arm, lam: np.ndarray, lam_rate: np.ndarray) -> np.ndarray:
     lam, lam_rate = np.asarray(lam, dtype=float), np.asarray(lam_rate, dtype=float)
     rest = layer.slack_length - layer.horn_radius * lam
     return rest - layer.damping / layer.stiffness * layer.horn_radius * lam_rate
-
-
-def add_parser(subparsers) -> None:
-    """Register ``pantomime export-mjcf``."""
-    parser = subparsers.add_parser(
-        "export-mjcf",
-        help="write the arm as a MuJoCo MJCF file (ball shoulder, tendons, actuators)",
-    )
-    parser.add_argument("--out", required=True, type=Path, help="MJCF file to write")
-    parser.add_argument(
-        "--gravity", type=float, default=9.81, help="gravity [m/s^2] along -x_i (0 for 0 g)"
-    )
-    parser.add_argument("--timestep", type=float, default=1e-4, help="MuJoCo RK4 step [s]")
-    parser.add_argument("--urdf", type=Path, default=None, help="URDF (default: the bundled arm)")
-    parser.add_argument(
-        "--muscles", type=Path, default=None, help="muscle file (default: beside the URDF)"
-    )
-    parser.set_defaults(func=_run)
-
-
-def _run(args: argparse.Namespace) -> int:
-    from .arm import load_arm
-
-    arm = load_arm(args.urdf, args.muscles)
-    args.out.write_text(to_mjcf(arm, args.gravity, args.timestep), encoding="utf-8")
-    print(f"wrote {args.out}")
-    return 0

@@ -7,7 +7,7 @@ The two energies are integrated alongside so that the energy balance
 (constant gravity).
 
 Two implementations of the same equations: the fast path (default) does everything but
-ABA in one compiled kernel (:func:`pantomime.kernels.arm_forces`) and hands ABA the
+ABA in one compiled kernel (:func:`pantomime.numerics.kernels.arm_forces`) and hands ABA the
 generalised forces ``tau``; ``reference=True`` is the plain numpy/Pinocchio version
 (muscle layer, stops, external wrenches ``fext``), kept readable and tested equal to the
 fast path (``tests/test_kernels.py``).
@@ -20,13 +20,13 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from . import kernels
+from ..instructions import InstructionSet
+from ..model.muscle_file import MAX_ELONGATION
+from ..numerics import kernels
+from ..numerics.integrator import CompiledForces
+from .bone_stops import Stops
 from .gravity import GravityProfile, as_gravity
-from .instructions import InstructionSet
-from .integrator import CompiledForces
-from .muscles import MAX_ELONGATION
 from .servo import SERVO_MODELS, servo_rate
-from .stops import Stops
 
 MAX_SPEED = 200.0  # [rad/s] a joint turning faster than this has blown up (~32 rev/s)
 
@@ -52,10 +52,10 @@ class ArmDynamics:
     """Right-hand side of the equations of motion for one instruction set and gravity.
 
     Args:
-        arm: the :class:`~pantomime.arm.Arm`.
+        arm: the :class:`~pantomime.model.arm.Arm`.
         instructions: commands, columns in any order (reordered to the arm's muscles).
-        gravity: any gravity setting (:func:`pantomime.gravity.as_gravity`).
-        servo: 'ideal' or 'servo' (:mod:`pantomime.servo`).
+        gravity: any gravity setting (:func:`pantomime.physics.gravity.as_gravity`).
+        servo: 'ideal' or 'servo' (:mod:`pantomime.physics.servo`).
         reference: use the plain numpy muscle layer and stops instead of the compiled
             kernels (slower; the kernels are tested equal to it).
     """
@@ -102,8 +102,17 @@ class ArmDynamics:
         """Constant inputs and output buffers of the compiled pass (kernels.arm_forces), built once."""
         layer, st, model = self.layer, self.stops, self.model
         self._tree = kernels.kinematic_tree(model)
-        self._muscle_params = np.array([layer.slack_length, layer.horn_radius, layer.stiffness, layer.damping,
-                                        self.servo_gain, self.servo_speed, self.stall_torque])
+        self._muscle_params = np.array(
+            [
+                layer.slack_length,
+                layer.horn_radius,
+                layer.stiffness,
+                layer.damping,
+                self.servo_gain,
+                self.servo_speed,
+                self.stall_torque,
+            ]
+        )
         modes = {"linear": kernels.LINEAR, "previous": kernels.PREVIOUS}
         self._command_mode = modes.get(self.instructions.interpolation, kernels.PCHIP)
         self._damping = np.array([self.shoulder_damping, self.elbow_damping])  # [N m s/rad]
@@ -113,11 +122,29 @@ class ArmDynamics:
         self._g = np.zeros(3)
         self._last_muscle = self._muscle
         self._kernel_args = (  # everything but (t, segment_time, q, y, ydot): see arm_forces
-            *self._tree, layer.point_local, layer.point_joint, layer.seg_a, layer.seg_b, layer.seg_muscle,
-            self._muscle_params, self.instructions.t, self.instructions.values, self._command_mode,
-            self.servo == "servo", self.gravity.t, self.gravity.g, st.R_rest, st.cone_axis, self._stop_params,
-            np.ascontiguousarray(self.upper_arm_rotation), self.shoulder, self._damping,
-            self._tau, self._muscle, self._stop_out, self._g,
+            *self._tree,
+            layer.point_local,
+            layer.point_joint,
+            layer.seg_a,
+            layer.seg_b,
+            layer.seg_muscle,
+            self._muscle_params,
+            self.instructions.t,
+            self.instructions.values,
+            self._command_mode,
+            self.servo == "servo",
+            self.gravity.t,
+            self.gravity.g,
+            st.R_rest,
+            st.cone_axis,
+            self._stop_params,
+            np.ascontiguousarray(self.upper_arm_rotation),
+            self.shoulder,
+            self._damping,
+            self._tau,
+            self._muscle,
+            self._stop_out,
+            self._g,
             kernels.work_buffers(model.njoints, len(layer.point_joint), len(layer.seg_a)),
         )
         self._packed = kernels.new_kernel_data(*self._kernel_args, self._inv_tubing, self._limits)
@@ -193,8 +220,9 @@ class ArmDynamics:
         R_i_u = R_s @ self.upper_arm_rotation
         omega_world = R_s @ data.v[self.shoulder].angular
         stops = self.stops.evaluate(R_i_u, omega_world, float(q[-1]), float(v[-1]))
-        stop_out = np.concatenate([stops.shoulder_torque_world, [stops.elbow_torque], stops.penetration,
-                                   [stops.energy, stops.dissipation]])
+        stop_out = np.concatenate(
+            [stops.shoulder_torque_world, [stops.elbow_torque], stops.penetration, [stops.energy, stops.dissipation]]
+        )
         shoulder_torque = R_s.T @ (stop_out[:3] - self.shoulder_damping * omega_world)
         for jid in range(1, model.njoints):
             force = wrench_by_joint.get(jid, self._zero6).copy()
@@ -258,9 +286,19 @@ class ArmDynamics:
         """Observable quantities at one state (hand, muscles, energies)."""
         if not self.reference:
             s = self.observe_many(np.array([t]), np.asarray(q)[None, :], np.asarray(y)[None, :])
-            return Sample(s.hand[0], s.lam[0], s.tension[0], s.stretch[0], s.length[0], float(s.kinetic[0]),
-                          float(s.gravitational[0]), float(s.elastic[0]), float(s.stop_energy[0]),
-                          s.stop_penetration[0], s.servo_stalled[0])
+            return Sample(
+                s.hand[0],
+                s.lam[0],
+                s.tension[0],
+                s.stretch[0],
+                s.length[0],
+                float(s.kinetic[0]),
+                float(s.gravitational[0]),
+                float(s.elastic[0]),
+                float(s.stop_energy[0]),
+                s.stop_penetration[0],
+                s.servo_stalled[0],
+            )
         model, data = self.model, self.data
         v = y[: self.nv]
         g = self.gravity(t)
@@ -275,8 +313,17 @@ class ArmDynamics:
         elastic = 0.5 * float(np.sum(self.layer.stiffness * np.maximum(muscle[2], 0.0) ** 2))
         stalled = muscle[4] * self.layer.horn_radius >= self.stall_torque
         return Sample(
-            hand, lam.copy(), muscle[4].copy(), muscle[2].copy(), muscle[0].copy(),
-            kinetic, gravitational, elastic, float(stop_out[7]), stop_out[4:7].copy(), stalled,
+            hand,
+            lam.copy(),
+            muscle[4].copy(),
+            muscle[2].copy(),
+            muscle[0].copy(),
+            kinetic,
+            gravitational,
+            elastic,
+            float(stop_out[7]),
+            stop_out[4:7].copy(),
+            stalled,
         )
 
     def observe_many(self, t: np.ndarray, q: np.ndarray, y: np.ndarray) -> Sample:
@@ -295,18 +342,40 @@ class ArmDynamics:
         hand_joint, hand_local = self._hand
         if self._command_mode != kernels.PCHIP:  # one compiled pass over all samples
             t, q, y = (np.ascontiguousarray(a, dtype=float) for a in (t, q, y))
-            kernels.observe_batch(t, q, y, self._packed, self._mass, self._com, self._inertia,
-                                  hand_joint, hand_local, muscle, stops, body)
+            kernels.observe_batch(
+                t, q, y, self._packed, self._mass, self._com, self._inertia, hand_joint, hand_local, muscle, stops, body
+            )
         else:
             ydot = np.empty(self.y_size)
             for i in range(n):
                 self._kernel(float(t[i]), q[i], y[i], None, ydot)
-                kernels.body_observables(q[i], y[i, : self.nv], *self._tree, self._mass, self._com,
-                                         self._inertia, self._g, hand_joint, hand_local, body[i])
+                kernels.body_observables(
+                    q[i],
+                    y[i, : self.nv],
+                    *self._tree,
+                    self._mass,
+                    self._com,
+                    self._inertia,
+                    self._g,
+                    hand_joint,
+                    hand_local,
+                    body[i],
+                )
                 muscle[i] = self._muscle[[5, 4, 2, 0]]
                 stops[i] = self._stop_out
         tension, stretch = muscle[:, 1], muscle[:, 2]
         elastic = 0.5 * np.sum(self.layer.stiffness * np.maximum(stretch, 0.0) ** 2, axis=1)
         stalled = tension * self.layer.horn_radius >= self.stall_torque
-        return Sample(body[:, :3], muscle[:, 0], tension, stretch, muscle[:, 3], body[:, 3], body[:, 4],
-                      elastic, stops[:, 7], stops[:, 4:7], stalled)
+        return Sample(
+            body[:, :3],
+            muscle[:, 0],
+            tension,
+            stretch,
+            muscle[:, 3],
+            body[:, 3],
+            body[:, 4],
+            elastic,
+            stops[:, 7],
+            stops[:, 4:7],
+            stalled,
+        )

@@ -1,6 +1,6 @@
 """Compiled forward kinematics of a revolute/spherical tree, generalised forces, energies.
 
-Layout: see :mod:`pantomime.kernels`. All SI units; world = the inertial frame.
+Layout: see :mod:`pantomime.numerics.kernels`. All SI units; world = the inertial frame.
 """
 
 from __future__ import annotations
@@ -114,8 +114,12 @@ def body_observables(q, v, tree, axes, lp_R, lp_p, mass, com, inertia, gravity, 
     nj = tree.shape[0]
     R, p, w, vl = joint_kinematics(q, v, tree, axes, lp_R, lp_p)
     for r in range(3):
-        out[r] = R[hand_joint, r, 0] * hand_local[0] + R[hand_joint, r, 1] * hand_local[1] + \
-            R[hand_joint, r, 2] * hand_local[2] + p[hand_joint, r]
+        out[r] = (
+            R[hand_joint, r, 0] * hand_local[0]
+            + R[hand_joint, r, 1] * hand_local[1]
+            + R[hand_joint, r, 2] * hand_local[2]
+            + p[hand_joint, r]
+        )
     kinetic = 0.0
     gravitational = 0.0
     for j in range(1, nj):

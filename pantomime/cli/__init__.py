@@ -11,12 +11,12 @@ import argparse
 import importlib
 import sys
 
-from .errors import PantomimeError
+from ..errors import PantomimeError
 
 #: Modules that contribute subcommands, in the order ``--help`` lists them.
 COMMAND_MODULES = (
-    "pantomime.commands",
-    "pantomime.mjcf",
+    "pantomime.cli.predict",
+    "pantomime.cli.export",
     "pantomime.calibrate.cli",
     "pantomime.driver.cli",
     "pantomime.observe.cli",
@@ -31,7 +31,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="Predict, drive and check the motion of the PANTOMIME muscle-driven arm. "
         "SI units: seconds, metres, radians, newtons (degrees only where an option says so).",
     )
-    from . import __version__
+    from .. import __version__
 
     parser.add_argument("--version", action="version", version=f"pantomime {__version__}")
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")

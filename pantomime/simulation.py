@@ -8,10 +8,10 @@ from pathlib import Path
 
 import numpy as np
 
-from .dynamics import ArmDynamics
 from .errors import SimulationError
 from .instructions import InstructionSet
-from .integrator import StepFailure, integrate
+from .numerics.integrator import StepFailure, integrate
+from .physics.dynamics import ArmDynamics
 from .trajectory import Trajectory
 
 DEFAULT_TOLERANCE = 1e-7  # relative local error per step; see docs/prediction.md
@@ -36,7 +36,7 @@ def simulate(
     """Predict the arm's motion under ``instructions``.
 
     Args:
-        arm: a loaded :class:`~pantomime.arm.Arm` (either shoulder form).
+        arm: a loaded :class:`~pantomime.model.arm.Arm` (either shoulder form).
         instructions: servo commands; columns matched to the arm's muscles by name.
         gravity: any gravity setting (9.81, 0, a 3-vector, 'parabola', a CSV path).
         duration: simulated time [s] from the first command sample; default the set's span.
@@ -90,8 +90,16 @@ def simulate(
     started = wallclock.perf_counter()
     try:
         stats = integrate(
-            arm.model, dynamics.compiled_forces() or dynamics.derivative, q, y0, t_eval, breakpoints, tol,
-            weights=dynamics.error_weights(), check=dynamics.check, on_sample=on_sample,
+            arm.model,
+            dynamics.compiled_forces() or dynamics.derivative,
+            q,
+            y0,
+            t_eval,
+            breakpoints,
+            tol,
+            weights=dynamics.error_weights(),
+            check=dynamics.check,
+            on_sample=on_sample,
         )
     except StepFailure as failure:
         metadata["status"] = f"failed: {failure}"
@@ -128,10 +136,18 @@ def build_trajectory(dynamics: ArmDynamics, samples, metadata) -> Trajectory:
     }
     tension = obs.tension.reshape(n, m)
     return Trajectory(
-        t=t, q=q, v=y[:, :nv].copy(), euler=euler, hand=obs.hand.reshape(n, 3),
-        muscle_names=arm.muscle_names, lam=obs.lam.reshape(n, m), tension=tension,
-        stretch=obs.stretch.reshape(n, m), length=obs.length.reshape(n, m),
-        servo_torque=tension * dynamics.layer.horn_radius, energy=energy,
+        t=t,
+        q=q,
+        v=y[:, :nv].copy(),
+        euler=euler,
+        hand=obs.hand.reshape(n, 3),
+        muscle_names=arm.muscle_names,
+        lam=obs.lam.reshape(n, m),
+        tension=tension,
+        stretch=obs.stretch.reshape(n, m),
+        length=obs.length.reshape(n, m),
+        servo_torque=tension * dynamics.layer.horn_radius,
+        energy=energy,
         stop_penetration=obs.stop_penetration.reshape(n, 3),
         servo_stalled=obs.servo_stalled.reshape(n, m).astype(bool),
         metadata=dict(metadata),

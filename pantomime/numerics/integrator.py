@@ -1,10 +1,10 @@
 """Adaptive Dormand-Prince 5(4) Runge-Kutta on the configuration manifold: the driver.
 
 The seed asks for Runge-Kutta integration. Each step is taken in a local chart around
-the step's starting configuration (:mod:`pantomime.chart`), so the quaternion of a
+the step's starting configuration (:mod:`pantomime.numerics.manifold_chart`), so the quaternion of a
 spherical joint stays unit to rounding with no renormalisation; for an all-revolute
 model (the seed's Euler form) this is the classical method. The method itself is
-compiled (:mod:`pantomime.dopri5`: tableau, step-size control, breakpoints, dense
+compiled (:mod:`pantomime.numerics.dopri5`: tableau, step-size control, breakpoints, dense
 output); this module feeds it derivatives, runs the per-step check and hands the output
 samples on.
 
@@ -28,8 +28,8 @@ import numpy as np
 import pinocchio as pin
 
 from . import dopri5
-from .chart import chart_layout
 from .dopri5 import ACCEPTED, DONE, NEED, SAMPLES
+from .manifold_chart import chart_layout
 
 
 class StepFailure(RuntimeError):
@@ -53,17 +53,17 @@ class Stats:
 class CompiledForces:
     """The arm's compiled force kernel as a right-hand side: ``a = pin.aba(model, data, q, v, tau)``.
 
-    On this path the state check after each step is compiled (:func:`pantomime.kernels.state_check`);
+    On this path the state check after each step is compiled (:func:`pantomime.numerics.kernels.state_check`);
     ``check`` is called only to name the limit a state broke.
 
     Attributes:
-        kernel: the :class:`~pantomime.kernels.ArmKernelData` (its ``arm_forces`` fills
+        kernel: the :class:`~pantomime.numerics.kernels.ArmKernelData` (its ``arm_forces`` fills
             ``tau`` [N m], ``gravity`` [m/s^2] and the non-velocity rates of y).
         data: the Pinocchio data ABA works in.
         tau, gravity: numpy views of the kernel's output buffers.
         constant_gravity: gravity is set on the model once, not at every evaluation.
         check: ``check(t, q, y) -> message`` for a state the compiled check rejected
-            (:meth:`pantomime.dynamics.ArmDynamics.check`).
+            (:meth:`pantomime.physics.dynamics.ArmDynamics.check`).
     """
 
     kernel: object
@@ -151,8 +151,25 @@ def integrate(
     z_req, q_req, v_in, ydot_in = np.zeros(n), np.zeros(nq), np.zeros(nv), np.zeros(n - nv)
     out_q, out_y = np.zeros((t_eval.size, nq)), np.zeros((t_eval.size, n - nv))
     q = np.array(q0, dtype=float)
-    state = dopri5.new_state(chart_layout(model), nv, cuts, t_eval, w_err, np.zeros((7, n)), z0, z_req, np.zeros(n),
-                         q, q_req, v_in, ydot_in, out_q, out_y, clock, counters)
+    state = dopri5.new_state(
+        chart_layout(model),
+        nv,
+        cuts,
+        t_eval,
+        w_err,
+        np.zeros((7, n)),
+        z0,
+        z_req,
+        np.zeros(n),
+        q,
+        q_req,
+        v_in,
+        ydot_in,
+        out_q,
+        out_y,
+        clock,
+        counters,
+    )
     emitted = 0
 
     def emit() -> None:
@@ -173,8 +190,10 @@ def integrate(
 
     if isinstance(rhs, CompiledForces):
         if check is not None and check != rhs.check:
-            raise ValueError("with CompiledForces the state check is compiled (kernels.state_check): "
-                             "pass check=None or the right-hand side's own check")
+            raise ValueError(
+                "with CompiledForces the state check is compiled (kernels.state_check): "
+                "pass check=None or the right-hand side's own check"
+            )
         check = rhs.check
         kernel, data, tau, gravity = rhs.kernel, rhs.data, rhs.tau, rhs.gravity
         start, resume = (_entry(f, state, kernel) for f in (dopri5.start_arm, dopri5.resume_arm))

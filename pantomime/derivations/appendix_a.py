@@ -81,12 +81,8 @@ class SegmentParameters:
 
         Corrected: the parallel-axis terms carry no factor 1/2 (erratum A15).
         """
-        Iu = np.array(
-            [self.I_1u, self.I_2u + self.M_f * self.l1**2, self.I_3u + self.M_f * self.l1**2]
-        )
-        If = np.array(
-            [self.I_1f, self.I_2f + self.M_f * self.R_fcm**2, self.I_3f + self.M_f * self.R_fcm**2]
-        )
+        Iu = np.array([self.I_1u, self.I_2u + self.M_f * self.l1**2, self.I_3u + self.M_f * self.l1**2])
+        If = np.array([self.I_1f, self.I_2f + self.M_f * self.R_fcm**2, self.I_3f + self.M_f * self.R_fcm**2])
         return Iu, If
 
 
@@ -173,9 +169,7 @@ def _lambda_theta2_prime(theta2: float) -> np.ndarray:
 
 def jacobian_f_rate(q: np.ndarray, qd: np.ndarray) -> np.ndarray:
     """(B12-B14) d/dt (d omega_if / d qdot), by the product rule on Lambda_theta2 (B3-B5)."""
-    return lambda_theta2(q[3]) @ jacobian_u_rate(q, qd) + qd[3] * _lambda_theta2_prime(
-        q[3]
-    ) @ jacobian_u(q)
+    return lambda_theta2(q[3]) @ jacobian_u_rate(q, qd) + qd[3] * _lambda_theta2_prime(q[3]) @ jacobian_u(q)
 
 
 def omega_u_partials(q: np.ndarray, qd: np.ndarray) -> np.ndarray:
@@ -216,9 +210,7 @@ def kinetic_energy_definition(p: SegmentParameters, q: np.ndarray, qd: np.ndarra
     wu, wf = omega_u(q, qd), omega_f(q, qd)
     T_u = 0.5 * (p.I_1u * wu[0] ** 2 + p.I_2u * wu[1] ** 2 + p.I_3u * wu[2] ** 2)  # (A7)
     v = forearm_com_velocity_f(p, q, qd)
-    T_f = 0.5 * p.M_f * v @ v + 0.5 * (
-        p.I_1f * wf[0] ** 2 + p.I_2f * wf[1] ** 2 + p.I_3f * wf[2] ** 2
-    )  # (A9)
+    T_f = 0.5 * p.M_f * v @ v + 0.5 * (p.I_1f * wf[0] ** 2 + p.I_2f * wf[1] ** 2 + p.I_3f * wf[2] ** 2)  # (A9)
     return float(T_u + T_f)
 
 
@@ -271,8 +263,7 @@ def gravity_torques(p: SegmentParameters, q: np.ndarray) -> np.ndarray:
             p.l1 * s1 * cf + R * (-sf * s2 * sp + cf * (c1 * s2 * cp + s1 * c2)),
             p.l1 * c1 * sf + R * sf * (-s1 * s2 * cp + c1 * c2),
             R * (cf * s2 * cp - sf * c1 * s2 * sp),
-            R
-            * (cf * c2 * sp + sf * (c1 * c2 * cp - s1 * s2)),  # erratum: sin(psi), printed cos(psi)
+            R * (cf * c2 * sp + sf * (c1 * c2 * cp - s1 * s2)),  # erratum: sin(psi), printed cos(psi)
         ]
     )
     return dU_gu + dU_gf
@@ -286,9 +277,7 @@ def _omega_rates(q, qd, qdd):
     return wu_dot, wf_dot
 
 
-def lagrange_lhs(
-    p: SegmentParameters, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray
-) -> np.ndarray:
+def lagrange_lhs(p: SegmentParameters, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
     """(A25) d/dt (dL/d qdot) [N m] for each coordinate, with the corrected coupling."""
     Iu, If = p.primed()
     wu, wf = omega_u(q, qd), omega_f(q, qd)
@@ -334,9 +323,7 @@ def bias(p: SegmentParameters, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
     return lagrange_lhs(p, q, qd, np.zeros(4)) - kinetic_partials(p, q, qd)
 
 
-def accelerations(
-    p: SegmentParameters, q: np.ndarray, qd: np.ndarray, tau: np.ndarray
-) -> np.ndarray:
+def accelerations(p: SegmentParameters, q: np.ndarray, qd: np.ndarray, tau: np.ndarray) -> np.ndarray:
     """Qddot [rad/s^2] from (A24): M qddot + bias + dU_g/dq = tau (tau = -dU_e/dq + others)."""
     q, qd, tau = (np.asarray(x, dtype=float) for x in (q, qd, tau))
     return np.linalg.solve(mass_matrix(p, q), tau - bias(p, q, qd) - gravity_torques(p, q))
@@ -373,14 +360,12 @@ class MusclePaths:
 
     @classmethod
     def from_muscles(cls, muscles) -> MusclePaths:
-        """From :class:`pantomime.muscles.Muscle` records with points on torso/upper_arm/forearm."""
+        """From :class:`pantomime.model.muscle_file.Muscle` records with points on torso/upper_arm/forearm."""
         links, points = [], []
         for m in muscles:
             bad = [pt.link for pt in m.path if pt.link not in LINK_FRAMES]
             if bad:
-                raise SeedAssumptionError(
-                    f"muscle '{m.name}' has points on {bad}; the seed knows only {LINK_FRAMES}"
-                )
+                raise SeedAssumptionError(f"muscle '{m.name}' has points on {bad}; the seed knows only {LINK_FRAMES}")
             links.append(np.array([LINK_FRAMES.index(pt.link) for pt in m.path]))
             points.append(np.array([pt.xyz for pt in m.path], dtype=float))
         return cls(
@@ -415,9 +400,7 @@ class MusclePaths:
             out[n] = cum[ends - 1] - cum[starts]  # segments inside each muscle only
         return out.reshape(q.shape[:-1] + (len(self.names),))
 
-    def length_gradient(
-        self, p: SegmentParameters, q: np.ndarray, h: float = FD_STEP
-    ) -> np.ndarray:
+    def length_gradient(self, p: SegmentParameters, q: np.ndarray, h: float = FD_STEP) -> np.ndarray:
         """d(Delta l_j)/dq (muscles x 4) [m/rad]: 5-point central difference of :meth:`lengths`."""
         q = np.asarray(q, dtype=float)
         offsets = np.array([2.0, 1.0, -1.0, -2.0])[:, None, None] * h * np.eye(4)[None]  # (4, 4, 4)
@@ -441,9 +424,7 @@ class MusclePaths:
 
 
 # ---------------------------------------------------------------------- from a model
-def parameters_from_model(
-    model, g: float = 9.81, hand_frame: str = "hand", strict: bool = True
-) -> SegmentParameters:
+def parameters_from_model(model, g: float = 9.81, hand_frame: str = "hand", strict: bool = True) -> SegmentParameters:
     """The seed's parameters of a Pinocchio Euler-form model (``load_arm(..., shoulder="euler")``).
 
     Args:
@@ -469,9 +450,7 @@ def parameters_from_model(
         not np.allclose(elbow.rotation, np.eye(3), atol=SEED_TOLERANCE)
         or np.linalg.norm(elbow.translation[1:]) > SEED_TOLERANCE
     ):
-        problems.append(
-            f"the elbow frame must be u shifted along x_u (A5); it is at {elbow.translation} m"
-        )
+        problems.append(f"the elbow frame must be u shifted along x_u (A5); it is at {elbow.translation} m")
     if not np.allclose(upper.placement.translation, 0.0, atol=SEED_TOLERANCE) or not np.allclose(
         R_tu, [[0, 0, 1], [0, -1, 0], [1, 0, 0]], atol=SEED_TOLERANCE
     ):
@@ -487,15 +466,10 @@ def parameters_from_model(
             problems.append(f"{name}: centre of mass {com} m is off the x axis")
         off = I_com - np.diag(np.diag(I_com))
         if np.max(np.abs(off)) > SEED_TOLERANCE:
-            problems.append(
-                f"{name}: products of inertia {off[[0, 0, 1], [1, 2, 2]]} kg m^2 are not zero"
-            )
+            problems.append(f"{name}: products of inertia {off[[0, 0, 1], [1, 2, 2]]} kg m^2 are not zero")
         parts.append((float(inertia.mass), float(com[0]), np.diag(I_com).astype(float)))
     hand = model.frames[model.getFrameId(hand_frame)]
-    if (
-        hand.parentJoint != elbow_joint
-        or np.linalg.norm(hand.placement.translation[1:]) > SEED_TOLERANCE
-    ):
+    if hand.parentJoint != elbow_joint or np.linalg.norm(hand.placement.translation[1:]) > SEED_TOLERANCE:
         problems.append(f"the hand point must lie on x_f; it is at {hand.placement.translation} m")
     if strict and problems:
         raise SeedAssumptionError(

@@ -15,7 +15,7 @@ import numpy as np
 import pinocchio as pin
 from scipy.optimize import linprog, minimize
 
-from .errors import StaticsError
+from ..errors import StaticsError
 from .gravity import as_gravity
 
 

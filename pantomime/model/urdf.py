@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from .errors import ModelFileError
+from ..errors import ModelFileError
 
 SHOULDER_JOINTS = ("shoulder_phi", "shoulder_theta1", "shoulder_psi")
 SHOULDER_AXES = ("JointModelRZ", "JointModelRX", "JointModelRZ")

@@ -6,9 +6,9 @@ gravity), :mod:`.stops`, and :mod:`.arm_pass` (the whole pass, its packed inputs
 state check).
 
 These compute exactly what the readable numpy reference computes
-(:meth:`~pantomime.muscle_layer.MuscleLayer.state`, ``point_forces``, ``joint_wrenches``,
-:meth:`~pantomime.stops.Stops.evaluate`, the external wrenches ``fext`` of
-:class:`~pantomime.dynamics.ArmDynamics` with ``reference=True``), tested equal to
+(:meth:`~pantomime.physics.muscle_layer.MuscleLayer.state`, ``point_forces``, ``joint_wrenches``,
+:meth:`~pantomime.physics.bone_stops.Stops.evaluate`, the external wrenches ``fext`` of
+:class:`~pantomime.physics.dynamics.ArmDynamics` with ``reference=True``), tested equal to
 1e-12 in ``tests/test_kernels.py``. Why compiled: a numpy expression on 3-vectors costs
 about 2 us of interpreter overhead on the target machine and one evaluation of the
 equations of motion needs about a hundred of them; the whole pass below takes ~2 us.
@@ -52,6 +52,7 @@ from .arm_pass import (
     state_check,
     work_buffers,
 )
+from .bone_stops import stops_pass
 from .cords import muscle_forces, servo_rates, tension_of
 from .kinematics import (
     REVOLUTE,
@@ -63,11 +64,34 @@ from .kinematics import (
     kinematic_tree,
 )
 from .schedules import LINEAR, PCHIP, PREVIOUS, commands, gravity_at
-from .stops import stops_pass
 
 __all__ = [
-    "ARM_FIELDS", "LINEAR", "NOT_FINITE", "OVERSTRETCHED", "PCHIP", "PREVIOUS", "REVOLUTE", "SPHERICAL", "STATE_OK",
-    "TOO_FAST", "ArmKernelData", "add_generalized_force", "arm_forces", "arm_forces_packed", "body_observables",
-    "commands", "forward_kinematics", "gravity_at", "joint_kinematics", "kinematic_tree", "muscle_forces",
-    "new_kernel_data", "observe_batch", "servo_rates", "state_check", "stops_pass", "tension_of", "work_buffers",
+    "ARM_FIELDS",
+    "LINEAR",
+    "NOT_FINITE",
+    "OVERSTRETCHED",
+    "PCHIP",
+    "PREVIOUS",
+    "REVOLUTE",
+    "SPHERICAL",
+    "STATE_OK",
+    "TOO_FAST",
+    "ArmKernelData",
+    "add_generalized_force",
+    "arm_forces",
+    "arm_forces_packed",
+    "body_observables",
+    "commands",
+    "forward_kinematics",
+    "gravity_at",
+    "joint_kinematics",
+    "kinematic_tree",
+    "muscle_forces",
+    "new_kernel_data",
+    "observe_batch",
+    "servo_rates",
+    "state_check",
+    "stops_pass",
+    "tension_of",
+    "work_buffers",
 ]

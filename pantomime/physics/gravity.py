@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import GravityError
+from ..errors import GravityError
 
 STANDARD_GRAVITY = 9.80665  # [m/s^2] used to express the flight profile in g
 

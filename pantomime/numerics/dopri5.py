@@ -3,7 +3,7 @@
 Why a state machine: the right-hand side ends in ``pin.aba``, a Python call, so the
 method cannot run wholly compiled. Instead :func:`advance` runs the method until it needs
 the derivative at a new stage point, and returns. The driver
-(:func:`pantomime.integrator.integrate`) evaluates the derivative there and calls
+(:func:`pantomime.numerics.integrator.integrate`) evaluates the derivative there and calls
 :func:`advance` again. One compiled call per evaluation replaces the dozen Python
 operations of a step written in Python (the stage sums, the chart, the error norm, the
 dense output).
@@ -11,7 +11,7 @@ dense output).
 The method (all times [s]):
 
 - the state is ``z = (delta, y)``: chart coordinates delta (size nv) around the step's
-  starting configuration q (see :mod:`pantomime.chart`) and the extra state y;
+  starting configuration q (see :mod:`pantomime.numerics.manifold_chart`) and the extra state y;
 - Dormand & Prince's 5(4) pair with SciPy's ``RK45`` tableau and Shampine's dense output
   at the output times;
 - error norm: RMS of ``w_err * e / (1 + |z|)`` (Hairer's), accepted when <= 1;
@@ -37,7 +37,7 @@ from numba.experimental import structref
 from scipy.integrate import RK45
 
 from . import kernels
-from .chart import chart_point, chart_rate
+from .manifold_chart import chart_point, chart_rate
 
 A = np.ascontiguousarray(RK45.A, dtype=np.float64)  # (6, 5) stage weights
 B = np.ascontiguousarray(RK45.B, dtype=np.float64)  # (6,) fifth-order weights
@@ -59,8 +59,23 @@ T, H, PROPOSAL, SEG_END, T_REQ, SEG_MID = range(6)
 STAGE, SEGMENT, NEXT_SAMPLE, EVALUATIONS, N_ACCEPTED, N_REJECTED, REJECTED_LAST, LAST_STEP, REPORTED = range(9)
 
 FIELDS = (
-    "layout", "nv", "cuts", "t_eval", "w_err", "K", "z0", "z_req", "z_dense", "q", "q_req",
-    "v_in", "ydot_in", "out_q", "out_y", "clock", "counters",
+    "layout",
+    "nv",
+    "cuts",
+    "t_eval",
+    "w_err",
+    "K",
+    "z0",
+    "z_req",
+    "z_dense",
+    "q",
+    "q_req",
+    "v_in",
+    "ydot_in",
+    "out_q",
+    "out_y",
+    "clock",
+    "counters",
 )
 
 
@@ -86,15 +101,17 @@ structref.define_proxy(StepperState, StepperStateType, list(FIELDS))
 
 
 @njit(cache=True)
-def new_state(layout, nv, cuts, t_eval, w_err, K, z0, z_req, z_dense, q, q_req, v_in, ydot_in, out_q, out_y,
-              clock, counters):
+def new_state(
+    layout, nv, cuts, t_eval, w_err, K, z0, z_req, z_dense, q, q_req, v_in, ydot_in, out_q, out_y, clock, counters
+):
     """A :class:`StepperState` (fields :data:`FIELDS`), built by a cached compiled function.
 
     Why: ``StepperState(...)`` compiles its constructor in every process (~0.6 s; numba
     does not cache it); this one is compiled once and loaded from numba's cache.
     """
-    return StepperState(layout, nv, cuts, t_eval, w_err, K, z0, z_req, z_dense, q, q_req, v_in, ydot_in,
-                        out_q, out_y, clock, counters)
+    return StepperState(
+        layout, nv, cuts, t_eval, w_err, K, z0, z_req, z_dense, q, q_req, v_in, ydot_in, out_q, out_y, clock, counters
+    )
 
 
 # ---------------------------------------------------------------------- the method
@@ -160,7 +177,7 @@ def start(S):
     while S.counters[NEXT_SAMPLE] < S.t_eval.shape[0] and S.t_eval[S.counters[NEXT_SAMPLE]] <= t0:
         row = S.counters[NEXT_SAMPLE]
         S.out_q[row] = S.q
-        S.out_y[row] = S.z0[S.nv:]
+        S.out_y[row] = S.z0[S.nv :]
         S.counters[NEXT_SAMPLE] += 1
     S.clock[T] = t0
     S.clock[SEG_END] = t0
@@ -242,7 +259,7 @@ def _arm_forces(S, kernel):
     Fills ydot_in from nv on, v_in (the velocity in the stage state), and the kernel's
     ``out_tau`` and ``out_g`` for the driver's ``pin.aba``.
     """
-    y = S.z_req[S.nv:]
+    y = S.z_req[S.nv :]
     kernels.arm_forces_packed(S.clock[T_REQ], S.clock[SEG_MID], S.q_req, y, S.ydot_in, kernel)
     S.v_in[:] = y[: S.nv]
 

@@ -1,6 +1,6 @@
 """The whole compiled pass of one evaluation (all but ABA), its packed inputs, and the state check.
 
-See :mod:`pantomime.kernels` for the layout and the speed notes. All SI units.
+See :mod:`pantomime.numerics.kernels` for the layout and the speed notes. All SI units.
 """
 
 from __future__ import annotations
@@ -11,10 +11,10 @@ import numpy as np
 from numba import njit, types
 from numba.experimental import structref
 
+from .bone_stops import stops_pass
 from .cords import muscle_paths, muscle_tension, servo_rates
 from .kinematics import add_generalized_force, body_observables, forward_kinematics
 from .schedules import PCHIP, commands, gravity_at
-from .stops import stops_pass
 
 STATE_OK, NOT_FINITE, TOO_FAST, OVERSTRETCHED = 0, 1, 2, 3
 
@@ -44,11 +44,40 @@ def state_check(q, y, nv, stretch, inv_tubing, limits):
 
 
 @njit(cache=True, _nrt=False)
-def arm_forces(time, segment_time, q, y, out_ydot, tree, axes, lp_R, lp_p,
-               point_local, point_joint, seg_a, seg_b, seg_muscle, muscle_params,
-               command_t, command_values, command_mode, servo_model, gravity_t, gravity_g,
-               stop_R_rest, stop_cone_axis, stop_params, upper_arm_R, shoulder, damping,
-               out_tau, out_muscle, out_stops, out_g, work):
+def arm_forces(
+    time,
+    segment_time,
+    q,
+    y,
+    out_ydot,
+    tree,
+    axes,
+    lp_R,
+    lp_p,
+    point_local,
+    point_joint,
+    seg_a,
+    seg_b,
+    seg_muscle,
+    muscle_params,
+    command_t,
+    command_values,
+    command_mode,
+    servo_model,
+    gravity_t,
+    gravity_g,
+    stop_R_rest,
+    stop_cone_axis,
+    stop_params,
+    upper_arm_R,
+    shoulder,
+    damping,
+    out_tau,
+    out_muscle,
+    out_stops,
+    out_g,
+    work,
+):
     """Everything of one evaluation of the equations of motion except ABA itself.
 
     Same physics as ``ArmDynamics(reference=True)``: commands -> horn angles (and, for the
@@ -84,11 +113,15 @@ def arm_forces(time, segment_time, q, y, out_ydot, tree, axes, lp_R, lp_p,
     # 3-vectors share one array: every array argument costs ~15 ns in arm_forces_packed
     R, rows, wrench = work
     n_points, n_seg = point_local.shape[0], seg_a.shape[0]
-    p, w, vl = rows[0:nj], rows[nj:2 * nj], rows[2 * nj:3 * nj]
+    p, w, vl = rows[0:nj], rows[nj : 2 * nj], rows[2 * nj : 3 * nj]
     a = 3 * nj
-    x, xd, force = rows[a:a + n_points], rows[a + n_points:a + 2 * n_points], rows[a + 2 * n_points:a + 3 * n_points]
+    x, xd, force = (
+        rows[a : a + n_points],
+        rows[a + n_points : a + 2 * n_points],
+        rows[a + 2 * n_points : a + 3 * n_points],
+    )
     a += 3 * n_points
-    unit, R_i_u, omega_world = rows[a:a + n_seg], rows[a + n_seg:a + n_seg + 3], rows[a + n_seg + 3]
+    unit, R_i_u, omega_world = rows[a : a + n_seg], rows[a + n_seg : a + n_seg + 3], rows[a + n_seg + 3]
     forward_kinematics(q, v, tree, axes, lp_R, lp_p, R, p, w, vl)
     gravity_at(time, gravity_t, gravity_g, out_g)
     if command_mode != PCHIP:
@@ -100,16 +133,49 @@ def arm_forces(time, segment_time, q, y, out_ydot, tree, axes, lp_R, lp_p,
         for j in range(m):  # (loops: array copies need numba's runtime)
             lam[j] = y[nv + j]
             lam_rate[j] = 0.0
-        muscle_tension(R, point_local, point_joint, seg_a, seg_b, seg_muscle, slack, horn, k, c,
-                        lam, lam_rate, out_muscle, wrench, unit, force)
-        servo_rates(out_muscle[7], lam, out_muscle[4], horn, muscle_params[4], muscle_params[5],
-                    muscle_params[6], lam_rate)
+        muscle_tension(
+            R,
+            point_local,
+            point_joint,
+            seg_a,
+            seg_b,
+            seg_muscle,
+            slack,
+            horn,
+            k,
+            c,
+            lam,
+            lam_rate,
+            out_muscle,
+            wrench,
+            unit,
+            force,
+        )
+        servo_rates(
+            out_muscle[7], lam, out_muscle[4], horn, muscle_params[4], muscle_params[5], muscle_params[6], lam_rate
+        )
     else:
         for j in range(m):
             lam[j] = out_muscle[7, j]
             lam_rate[j] = out_muscle[8, j]
-    muscle_tension(R, point_local, point_joint, seg_a, seg_b, seg_muscle, slack, horn, k, c,
-                    lam, lam_rate, out_muscle, wrench, unit, force)
+    muscle_tension(
+        R,
+        point_local,
+        point_joint,
+        seg_a,
+        seg_b,
+        seg_muscle,
+        slack,
+        horn,
+        k,
+        c,
+        lam,
+        lam_rate,
+        out_muscle,
+        wrench,
+        unit,
+        force,
+    )
     # bone stops and bursa friction act on the upper arm as a torque
     Rs = R[shoulder]
     # R_i_u: upper-arm body frame in the world (explicit: BLAS calls cost ~1 us)
@@ -117,8 +183,7 @@ def arm_forces(time, segment_time, q, y, out_ydot, tree, axes, lp_R, lp_p,
         omega_world[r] = Rs[r, 0] * w[shoulder, 0] + Rs[r, 1] * w[shoulder, 1] + Rs[r, 2] * w[shoulder, 2]
         for c_ in range(3):
             R_i_u[r, c_] = Rs[r, 0] * upper_arm_R[0, c_] + Rs[r, 1] * upper_arm_R[1, c_] + Rs[r, 2] * upper_arm_R[2, c_]
-    stops_pass(R_i_u, omega_world, q[q.shape[0] - 1], v[nv - 1], stop_R_rest, stop_cone_axis,
-               stop_params, out_stops)
+    stops_pass(R_i_u, omega_world, q[q.shape[0] - 1], v[nv - 1], stop_R_rest, stop_cone_axis, stop_params, out_stops)
     for r in range(3):
         torque = out_stops[r] - damping[0] * omega_world[r]
         wrench[shoulder, 3] += Rs[r, 0] * torque
@@ -148,10 +213,35 @@ def arm_forces(time, segment_time, q, y, out_ydot, tree, axes, lp_R, lp_p,
 
 #: fields of :class:`ArmKernelData`, in the order of :func:`arm_forces`'s arguments after out_ydot
 ARM_FIELDS = (
-    "tree", "axes", "lp_R", "lp_p", "point_local", "point_joint", "seg_a", "seg_b", "seg_muscle",
-    "muscle_params", "command_t", "command_values", "command_mode", "servo_model", "gravity_t",
-    "gravity_g", "stop_R_rest", "stop_cone_axis", "stop_params", "upper_arm_R", "shoulder", "damping",
-    "out_tau", "out_muscle", "out_stops", "out_g", "work", "inv_tubing", "limits",
+    "tree",
+    "axes",
+    "lp_R",
+    "lp_p",
+    "point_local",
+    "point_joint",
+    "seg_a",
+    "seg_b",
+    "seg_muscle",
+    "muscle_params",
+    "command_t",
+    "command_values",
+    "command_mode",
+    "servo_model",
+    "gravity_t",
+    "gravity_g",
+    "stop_R_rest",
+    "stop_cone_axis",
+    "stop_params",
+    "upper_arm_R",
+    "shoulder",
+    "damping",
+    "out_tau",
+    "out_muscle",
+    "out_stops",
+    "out_g",
+    "work",
+    "inv_tubing",
+    "limits",
 )
 
 
@@ -191,29 +281,112 @@ structref.define_proxy(ArmKernelData, ArmKernelDataType, list(ARM_FIELDS))
 
 
 @njit(cache=True)
-def new_kernel_data(tree, axes, lp_R, lp_p, point_local, point_joint, seg_a, seg_b, seg_muscle,
-                    muscle_params, command_t, command_values, command_mode, servo_model, gravity_t,
-                    gravity_g, stop_R_rest, stop_cone_axis, stop_params, upper_arm_R, shoulder, damping,
-                    out_tau, out_muscle, out_stops, out_g, work, inv_tubing, limits):
+def new_kernel_data(
+    tree,
+    axes,
+    lp_R,
+    lp_p,
+    point_local,
+    point_joint,
+    seg_a,
+    seg_b,
+    seg_muscle,
+    muscle_params,
+    command_t,
+    command_values,
+    command_mode,
+    servo_model,
+    gravity_t,
+    gravity_g,
+    stop_R_rest,
+    stop_cone_axis,
+    stop_params,
+    upper_arm_R,
+    shoulder,
+    damping,
+    out_tau,
+    out_muscle,
+    out_stops,
+    out_g,
+    work,
+    inv_tubing,
+    limits,
+):
     """An :class:`ArmKernelData` (fields :data:`ARM_FIELDS`), built by a cached compiled function.
 
     Why: ``ArmKernelData(...)`` compiles its constructor in every process (~0.7 s; numba
     does not cache it); this one is compiled once and loaded from numba's cache.
     """
-    return ArmKernelData(tree, axes, lp_R, lp_p, point_local, point_joint, seg_a, seg_b, seg_muscle,
-                         muscle_params, command_t, command_values, command_mode, servo_model, gravity_t,
-                         gravity_g, stop_R_rest, stop_cone_axis, stop_params, upper_arm_R, shoulder, damping,
-                         out_tau, out_muscle, out_stops, out_g, work, inv_tubing, limits)
+    return ArmKernelData(
+        tree,
+        axes,
+        lp_R,
+        lp_p,
+        point_local,
+        point_joint,
+        seg_a,
+        seg_b,
+        seg_muscle,
+        muscle_params,
+        command_t,
+        command_values,
+        command_mode,
+        servo_model,
+        gravity_t,
+        gravity_g,
+        stop_R_rest,
+        stop_cone_axis,
+        stop_params,
+        upper_arm_R,
+        shoulder,
+        damping,
+        out_tau,
+        out_muscle,
+        out_stops,
+        out_g,
+        work,
+        inv_tubing,
+        limits,
+    )
 
 
 @njit(cache=True)
 def arm_forces_packed(time, segment_time, q, y, out_ydot, k):
     """:func:`arm_forces` with its constant inputs and buffers in one :class:`ArmKernelData`."""
-    arm_forces(time, segment_time, q, y, out_ydot, k.tree, k.axes, k.lp_R, k.lp_p, k.point_local,
-               k.point_joint, k.seg_a, k.seg_b, k.seg_muscle, k.muscle_params, k.command_t,
-               k.command_values, k.command_mode, k.servo_model, k.gravity_t, k.gravity_g,
-               k.stop_R_rest, k.stop_cone_axis, k.stop_params, k.upper_arm_R, k.shoulder, k.damping,
-               k.out_tau, k.out_muscle, k.out_stops, k.out_g, k.work)
+    arm_forces(
+        time,
+        segment_time,
+        q,
+        y,
+        out_ydot,
+        k.tree,
+        k.axes,
+        k.lp_R,
+        k.lp_p,
+        k.point_local,
+        k.point_joint,
+        k.seg_a,
+        k.seg_b,
+        k.seg_muscle,
+        k.muscle_params,
+        k.command_t,
+        k.command_values,
+        k.command_mode,
+        k.servo_model,
+        k.gravity_t,
+        k.gravity_g,
+        k.stop_R_rest,
+        k.stop_cone_axis,
+        k.stop_params,
+        k.upper_arm_R,
+        k.shoulder,
+        k.damping,
+        k.out_tau,
+        k.out_muscle,
+        k.out_stops,
+        k.out_g,
+        k.work,
+    )
 
 
 @njit(cache=True)
@@ -227,8 +400,21 @@ def observe_batch(t, q, y, k, mass, com, inertia, hand_joint, hand_local, out_mu
     ydot = np.empty(y.shape[1])
     for i in range(t.shape[0]):
         arm_forces_packed(t[i], np.nan, q[i], y[i], ydot, k)
-        body_observables(q[i], y[i, :nv], k.tree, k.axes, k.lp_R, k.lp_p, mass, com, inertia, k.out_g,
-                         hand_joint, hand_local, out_body[i])
+        body_observables(
+            q[i],
+            y[i, :nv],
+            k.tree,
+            k.axes,
+            k.lp_R,
+            k.lp_p,
+            mass,
+            com,
+            inertia,
+            k.out_g,
+            hand_joint,
+            hand_local,
+            out_body[i],
+        )
         for r, row in enumerate((5, 4, 2, 0)):
             out_muscle[i, r] = k.out_muscle[row]
         out_stops[i] = k.out_stops
