@@ -43,3 +43,14 @@ class SimulationError(PantomimeError, RuntimeError):
 
 class StaticsError(PantomimeError, ValueError):
     """No servo angles hold the requested pose within the muscles' constraints."""
+
+
+class DesignError(PantomimeError, ValueError):
+    """No instruction set can make the arm follow the target (unreachable, past a stop, beyond the servos).
+
+    The message names the times [s] and the reason; ``problems`` lists them one per line.
+    """
+
+    def __init__(self, message: str, problems: tuple[str, ...] = ()):
+        super().__init__(message)
+        self.problems = problems

@@ -56,6 +56,26 @@ class Stops:
 
         self.R_rest = R_i_u(*arm.rest_euler[:3])
 
+    def clearance(self, R_i_u: np.ndarray, theta2: np.ndarray) -> np.ndarray:
+        """Signed distance [rad] of poses to each stop, order of STOP_NAMES; negative = penetrating.
+
+        Args:
+            R_i_u: upper-arm orientations, (N, 3, 3). theta2: elbow angles [rad], (N,).
+
+        Returns:
+            (N, 3): elbow (to the nearer limit), shoulder cone, shoulder twist (nearer limit).
+        """
+        R_i_u = np.asarray(R_i_u, dtype=float).reshape(-1, 3, 3)
+        theta2 = np.asarray(theta2, dtype=float).reshape(-1)
+        elbow = np.minimum(theta2 - self.elbow_lo, self.elbow_hi - theta2)
+        alpha = np.arccos(np.clip(R_i_u[:, :, 0] @ self.cone_axis, -1.0, 1.0))
+        # twist of R_rel = R_rest^T R_i_u about x_u: 2 atan2(q_x, q_w) = 2 atan2(R21 - R12, 1 + trace)
+        rel = np.einsum("ji,njk->nik", self.R_rest, R_i_u)
+        twist = 2.0 * np.arctan2(rel[:, 2, 1] - rel[:, 1, 2], 1.0 + np.trace(rel, axis1=1, axis2=2))
+        return np.column_stack(
+            [elbow, self.cone_half_angle - alpha, np.minimum(twist - self.twist_lo, self.twist_hi - twist)]
+        )
+
     def _one_sided(self, penetration: float, rate: float) -> tuple[float, float, float]:
         """Magnitude, stored energy and dissipated power of one touching stop."""
         if penetration <= 0.0:

@@ -31,6 +31,15 @@ from .servo import SERVO_MODELS, servo_rate
 MAX_SPEED = 200.0  # [rad/s] a joint turning faster than this has blown up (~32 rev/s)
 
 
+def joint_damping(arm) -> tuple[float, float]:
+    """Bursa friction (shoulder, elbow) [N m s/rad]: an isotropic -d omega on the upper arm, -d theta2_dot.
+
+    Read from the URDF's ``<dynamics damping>`` of ``shoulder_psi`` and ``elbow``.
+    """
+    damping = arm.model.damping
+    return float(damping[arm.model.nv - 2]), float(damping[-1])
+
+
 @dataclass(frozen=True)
 class Sample:
     """Everything observable at one instant (SI units, inertial frame)."""
@@ -79,8 +88,7 @@ class ArmDynamics:
         self.servo_speed = np.array([mu.servo.speed for mu in muscles])
         self.stall_torque = np.array([mu.servo.stall_torque for mu in muscles])
         self.shoulder = arm.shoulder_joint
-        self.elbow_damping = float(arm.model.damping[-1])
-        self.shoulder_damping = float(arm.model.damping[self.nv - 2])  # isotropic bursa friction
+        self.shoulder_damping, self.elbow_damping = joint_damping(arm)  # isotropic bursa friction
         self.upper_arm_rotation = arm.model.frames[arm.upper_arm_frame].placement.rotation
         self.fext = pin.StdVec_Force()
         for _ in range(arm.model.njoints):

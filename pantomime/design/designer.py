@@ -1,0 +1,291 @@
+"""The designer: from a target motion to an instruction set, verified by forward prediction.
+
+Pipeline (each step its own module)::
+
+    target (hand path, joint path, key poses, gesture)        targets.py, gestures.py
+      -> joint path q(t), C2, inside the stops               inverse_kinematics.py, joint_path.py
+      -> joint torques by RNEA under the gravity setting     inverse_dynamics.py
+      -> cord tensions: QP (and a stiffness LMI)             tensions.py, stiffness.py
+      -> horn angles lambda_j(t) by inverting the tension law servo_commands.py
+      -> instruction set; forward prediction and its error   verification.py
+      -> refinement by shooting until the hand follows        refinement.py
+
+:func:`design` runs it for one arm, target and gravity setting and returns a
+:class:`Design` holding every intermediate result. Designs start from the arm's rest
+pose at rest (the pose ``simulate`` starts from): a target that starts elsewhere gets a
+minimum-jerk lead-in from the rest pose.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from ..errors import DesignError
+from ..instructions import InstructionSet
+from ..model import frames
+from ..physics.gravity import GravityProfile, as_gravity
+from ..physics.statics import DEFAULT_PRETENSION, moment_arms
+from .inverse_dynamics import muscle_torques
+from .inverse_kinematics import DEFAULT_STOP_MARGIN, solve_hand_path
+from .joint_path import JointPath
+from .servo_commands import ServoPlan, servo_plan
+from .stiffness import stiffness_terms
+from .targets import HandTarget, JointTarget, joint_key_poses
+from .tensions import TensionPlan, distribute_tensions
+from .timeline import sample_times, time_ranges
+from .verification import Tracking, predict, score
+
+DEFAULT_RATE = 50.0  # [Hz] command samples: the Maestro's 20 ms frame
+DEFAULT_STIFFNESS_MARGIN = 0.1  # [N m/rad] smallest stiffness eigenvalue asked of every pose
+LEAD_IN = 1.5  # [s] minimum-jerk move from the rest pose to a target that starts elsewhere
+REST_TOLERANCE = 1e-6  # [rad] a path start this close to the rest pose needs no lead-in
+
+
+@dataclass(frozen=True)
+class DesignOptions:
+    """How to design (every field has the CLI's default).
+
+    Attributes:
+        objective: "min-tension" or "min-tension-rate" (:mod:`.tensions`).
+        pretension: tension floor [N] (cords stay taut).
+        stiffness_margin: smallest stiffness eigenvalue [N m/rad] asked at every sample;
+            None = no stability requirement.
+        servo: servo model the set is designed for, "ideal" or "servo".
+        swivel: redundancy criterion (:data:`.inverse_kinematics.SWIVEL_CRITERIA`) or an
+            angle from elbow-down [rad].
+        stop_margin: clearance from every bone stop [rad].
+        rate: command samples per second [Hz].
+        refine: refine by shooting after the first prediction.
+        tolerance: hand RMS error [m] at which refinement stops.
+        max_iterations: refinement budget (Gauss-Newton iterations).
+        verify: run the forward prediction at all.
+    """
+
+    objective: str = "min-tension"
+    pretension: float = DEFAULT_PRETENSION
+    stiffness_margin: float | None = DEFAULT_STIFFNESS_MARGIN
+    servo: str = "ideal"
+    swivel: object = "elbow-down"
+    stop_margin: float = DEFAULT_STOP_MARGIN
+    rate: float = DEFAULT_RATE
+    refine: bool = True
+    tolerance: float = 0.5e-3
+    max_iterations: int = 6
+    verify: bool = True
+
+
+@dataclass
+class Design:
+    """Everything a design produced.
+
+    Attributes:
+        arm: the arm it is for (spherical shoulder). target: what it aims at.
+        gravity: the gravity profile. options: the :class:`DesignOptions`.
+        path: the joint path. t: command sample times [s].
+        q, v, a: planned states at ``t``. torque: muscle torques [N m] (N, nv).
+        tensions: the :class:`~.tensions.TensionPlan`. servo: the :class:`~.servo_commands.ServoPlan`.
+        instructions: the designed set. target_hand: the planned hand [m] at ``t``.
+        prediction, tracking: forward prediction and its score (None without verification).
+        refinement: what refinement did (None if it did not run).
+    """
+
+    arm: object
+    target: HandTarget | JointTarget
+    gravity: GravityProfile
+    options: DesignOptions
+    path: JointPath
+    t: np.ndarray
+    q: np.ndarray
+    v: np.ndarray
+    a: np.ndarray
+    torque: np.ndarray
+    tensions: TensionPlan
+    servo: ServoPlan
+    instructions: InstructionSet
+    target_hand: np.ndarray
+    prediction: object = None
+    tracking: Tracking | None = None
+    refinement: object = None
+    notes: list[str] = field(default_factory=list)
+
+    def hand_at(self, t: np.ndarray) -> np.ndarray:
+        """The planned hand [m], inertial frame, at times ``t`` [s] (from the joint path)."""
+        q, _, _ = self.path.state(t)
+        return np.array([self.arm.hand_position(qk) for qk in q])
+
+
+def tension_limits(arm, pretension: float) -> tuple[np.ndarray, np.ndarray]:
+    """Tension bounds [N]: the floor, and the least of stall torque / horn radius and the tubing's safe limit."""
+    from ..model.muscle_file import MAX_ELONGATION
+
+    layer = arm.muscles
+    stall = np.array([mu.servo.stall_torque for mu in arm.muscle_file.muscles]) / layer.horn_radius
+    tubing = layer.elastic_force(MAX_ELONGATION * layer.tubing_rest_length)
+    upper = np.minimum(stall, tubing)
+    if np.any(upper <= pretension):
+        j = int(np.argmin(upper))
+        raise DesignError(
+            f"pretension {pretension} N is above what muscle '{layer.names[j]}' can carry ({upper[j]:.2f} N)"
+        )
+    return np.full(len(layer.names), float(pretension)), upper
+
+
+def _rest_pose(arm) -> tuple[np.ndarray, float]:
+    rest = arm.rest_euler
+    return frames.R_i_u(*rest[:3]), float(rest[3])
+
+
+def _starts_at_rest_pose(arm, R_i_u: np.ndarray, theta2: float) -> bool:
+    import pinocchio as pin
+
+    rest_R, rest_theta2 = _rest_pose(arm)
+    return np.linalg.norm(pin.log3(rest_R.T @ R_i_u)) < REST_TOLERANCE and abs(theta2 - rest_theta2) < REST_TOLERANCE
+
+
+def _joint_samples(arm, target, gravity, options, t) -> tuple[np.ndarray, np.ndarray, tuple[bool, bool]]:
+    """R_i_u (N, 3, 3) and theta2 (N,) of the target at the sample times ``t``."""
+    if isinstance(target, HandTarget):
+        from .joint_path import _spline
+
+        hand = _spline(target.t, target.hand, target.at_rest)(t)
+        rest_R, _ = _rest_pose(arm)
+        start_hand = arm.hand_position(arm.rest_q())
+        start_pose = rest_R if np.linalg.norm(hand[0] - start_hand) < 1e-9 else None
+        path = solve_hand_path(arm, t, hand, gravity, options.swivel, options.stop_margin, start_pose, target.at_rest)
+    else:
+        path = JointPath.from_samples(target.t, target.R_i_u, target.theta2, target.at_rest)
+    return path.R_i_u(t), path.theta2(t), target.at_rest
+
+
+def _with_lead_in(arm, t, R_i_u, theta2, at_rest):
+    """Prepend a minimum-jerk move from the rest pose if the samples start elsewhere."""
+    if _starts_at_rest_pose(arm, R_i_u[0], theta2[0]):
+        return t, R_i_u, theta2
+    if not at_rest[0]:
+        raise DesignError(
+            "the target starts away from the arm's rest pose and not at rest: a set starts from the rest pose "
+            "(where simulate starts), so start the target at rest (a lead-in is then added) or at the rest pose"
+        )
+    rest_R, rest_theta2 = _rest_pose(arm)
+    lead = joint_key_poses(
+        np.array([t[0] - LEAD_IN, t[0]]), np.array([rest_R, R_i_u[0]]), np.array([rest_theta2, theta2[0]])
+    )
+    step = np.median(np.diff(t)) if t.size > 1 else 0.02
+    lead_t = sample_times(lead.t[0], lead.t[-1], 1.0 / step)[:-1]
+    lead_path = JointPath.from_samples(lead.t, lead.R_i_u, lead.theta2)
+    return (
+        np.concatenate([lead_t, t]),
+        np.concatenate([lead_path.R_i_u(lead_t), R_i_u]),
+        np.concatenate([lead_path.theta2(lead_t), theta2]),
+    )
+
+
+def _check_path_stops(arm, t, R_i_u, theta2, margin) -> None:
+    from ..physics.bone_stops import STOP_NAMES, Stops
+
+    clearance = Stops(arm).clearance(R_i_u, theta2)
+    close = clearance.min(axis=1) < 0.5 * margin
+    if close.any():
+        k = int(np.argmin(clearance.min(axis=1)))
+        stop = STOP_NAMES[int(np.argmin(clearance[k]))]
+        raise DesignError(
+            f"the joint path passes within {np.degrees(clearance[k].min()):.1f} deg of the {stop} bone stop "
+            f"(margin {np.degrees(margin):.1f} deg) at t = {time_ranges(t, close)} s; move the target inside "
+            "the stops ([stops] in the muscle file)",
+            ("stops",),
+        )
+
+
+def plan_tensions(arm, t, q, torque, gravity: GravityProfile, options: DesignOptions) -> TensionPlan:
+    """The tension plan for planned states (moment arms, bounds, stiffness terms when asked)."""
+    layer = arm.muscles
+    A = np.array([moment_arms(arm, qk) for qk in q])
+    lower, upper = tension_limits(arm, options.pretension)
+    stiffness = None
+    if options.stiffness_margin is not None:
+        stiffness = [stiffness_terms(arm, qk, gravity(tk)) for tk, qk in zip(t, q)]
+
+    def tubing_slope(f):
+        return layer.elastic_stiffness(layer.stretch_for_force(f))
+
+    return distribute_tensions(
+        t, A, torque, lower, upper, layer.names, options.objective, stiffness, options.stiffness_margin, tubing_slope
+    )
+
+
+def design_open_loop(arm, target, gravity=9.81, options: DesignOptions | None = None) -> Design:
+    """Steps up to the instruction set (no forward prediction): the set the model says is exact."""
+    options = options or DesignOptions()
+    if arm.shoulder != "spherical":
+        arm = arm.with_shoulder("spherical")
+    gravity = as_gravity(gravity)
+    t = sample_times(float(target.t[0]), float(target.t[-1]), options.rate)
+    R_i_u, theta2, at_rest = _joint_samples(arm, target, gravity, options, t)
+    t, R_i_u, theta2 = _with_lead_in(arm, t, R_i_u, theta2, at_rest)
+    _check_path_stops(arm, t, R_i_u, theta2, options.stop_margin)
+    path = JointPath.from_samples(t, R_i_u, theta2, at_rest)
+    q, v, a = path.state(t)
+    torque = muscle_torques(arm, t, q, v, a, gravity)
+    tensions = plan_tensions(arm, t, q, torque, gravity, options)
+    servo = servo_plan(arm, t, q, v, tensions.tension, options.servo)
+    if servo.violations:
+        raise DesignError(
+            "the servos cannot make this motion:\n  " + "\n  ".join(servo.violations), tuple(servo.violations)
+        )
+    instructions = InstructionSet(t, arm.muscle_names, servo.command, source=f"design of {target.label}")
+    target_hand = np.array([arm.hand_position(qk) for qk in q])
+    return Design(arm, target, gravity, options, path, t, q, v, a, torque, tensions, servo, instructions, target_hand)
+
+
+def verify(design: Design) -> Design:
+    """Predict the designed set forward and score the hand against the planned path."""
+    prediction = predict(design.arm, design.instructions, design.gravity, design.options.servo, design.q[0])
+    tracking = score(prediction, design.hand_at(prediction.t))
+    return replace(design, prediction=prediction, tracking=tracking)
+
+
+def design(
+    arm,
+    target,
+    gravity=9.81,
+    options: DesignOptions | None = None,
+    progress: Callable[[str], None] | None = None,
+    **overrides,
+) -> Design:
+    """Design an instruction set that makes ``arm`` follow ``target`` under ``gravity``.
+
+    Args:
+        arm: a loaded arm (either shoulder form; the design uses the spherical one).
+        target: a :class:`~.targets.HandTarget` or :class:`~.targets.JointTarget`
+            (:func:`~.gestures.gesture` makes the named ones).
+        gravity: any gravity setting (9.81, 0, a 3-vector, 'parabola', a CSV path).
+        options: :class:`DesignOptions`; keyword ``overrides`` replace single fields.
+        progress: called with a line of text as each stage starts.
+
+    Returns:
+        The :class:`Design` (``.instructions`` is the set; ``.tracking`` its verification).
+
+    Raises:
+        DesignError: an unreachable or stop-violating target, or one the servos cannot
+            produce, naming the times and the reason.
+    """
+    options = replace(options or DesignOptions(), **overrides)
+    say = progress or (lambda text: None)
+    say(f"designing {target.label}: inverse kinematics, dynamics, tensions, servo angles")
+    result = design_open_loop(arm, target, gravity, options)
+    if not options.verify:
+        return result
+    say("forward prediction of the designed set")
+    result = verify(result)
+    say(result.tracking.summary())
+    if options.refine and result.tracking.rms > options.tolerance:
+        from .refinement import refine
+
+        result = refine(result, say)
+    return result
+
+
+__all__ = ["DEFAULT_RATE", "DEFAULT_STIFFNESS_MARGIN", "Design", "DesignOptions", "design", "tension_limits"]

@@ -1,0 +1,179 @@
+"""What a design aims at: a hand path, a joint path, or key poses joined by minimum-jerk moves.
+
+- :class:`HandTarget`: the hand point [m] in the inertial frame versus time [s]; the
+  designer's inverse kinematics chooses the joint path (:mod:`.inverse_kinematics`).
+- :class:`JointTarget`: the humerus orientation and elbow angle versus time (from the
+  seed's angles phi, theta1, psi, theta2 [rad], or anatomical poses).
+- Key poses: poses (hand points or joint poses) at given times, joined by
+  minimum-jerk moves (Flash and Hogan 1985: ``s = 10 tau^3 - 15 tau^4 + 6 tau^5``, zero
+  velocity and acceleration at every key pose), in hand space along straight lines for
+  hand points and along the shortest rotation of the humerus for joint poses.
+
+CSV files (``docs/design.md``): ``t [s], x [m], y [m], z [m]`` (a hand path) or
+``t [s], phi [rad], theta1 [rad], psi [rad], theta2 [rad]`` (a joint path; [deg] accepted);
+a ``# target: key-poses`` line makes the rows key poses instead of path samples. A path
+starts and ends at rest unless ``# at_rest: no`` says otherwise.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import DesignError
+from ..model import frames
+
+KEY_POSE_RATE = 100.0  # [Hz] samples of a minimum-jerk move between key poses
+HAND_COLUMNS = ("x", "y", "z")
+JOINT_COLUMNS = ("phi", "theta1", "psi", "theta2")
+
+
+def minimum_jerk(tau: np.ndarray) -> np.ndarray:
+    """Minimum-jerk progress s(tau) for tau in [0, 1]: s(0) = 0, s(1) = 1, s', s'' = 0 at both ends."""
+    tau = np.clip(tau, 0.0, 1.0)
+    return tau**3 * (10.0 - 15.0 * tau + 6.0 * tau**2)
+
+
+@dataclass(frozen=True)
+class HandTarget:
+    """A desired hand path.
+
+    Attributes:
+        t: times [s] (N,), increasing. hand: hand point [m], inertial frame, (N, 3).
+        at_rest: (starts at rest, ends at rest).
+        label: what it is (for file headers and plots).
+    """
+
+    t: np.ndarray
+    hand: np.ndarray
+    at_rest: tuple[bool, bool] = (True, True)
+    label: str = "hand path"
+
+
+@dataclass(frozen=True)
+class JointTarget:
+    """A desired joint path: upper-arm axes R_i_u (N, 3, 3) and elbow theta2 [rad] (N,) at times t [s]."""
+
+    t: np.ndarray
+    R_i_u: np.ndarray
+    theta2: np.ndarray
+    at_rest: tuple[bool, bool] = (True, True)
+    label: str = "joint path"
+
+    @classmethod
+    def from_euler(cls, t, euler, at_rest=(True, True), label="joint path") -> JointTarget:
+        """From the seed's angles (phi, theta1, psi, theta2) [rad], (N, 4)."""
+        euler = np.asarray(euler, dtype=float)
+        R = np.array([frames.R_i_u(*row[:3]) for row in euler])
+        return cls(np.asarray(t, dtype=float), R, euler[:, 3].copy(), at_rest, label)
+
+    def hand(self, arm) -> np.ndarray:
+        """The hand path [m] (inertial) this joint path gives on ``arm``, (N, 3)."""
+        q = [arm.q_from_euler(np.concatenate([frames.euler_from_rotation(R @ frames.LAMBDA_TU), [e]]))
+             for R, e in zip(self.R_i_u, self.theta2)]  # fmt: skip
+        return np.array([arm.hand_position(qk) for qk in q])
+
+
+def _key_times(times: np.ndarray, where: str) -> np.ndarray:
+    times = np.asarray(times, dtype=float)
+    if times.ndim != 1 or times.size < 2 or np.any(np.diff(times) <= 0):
+        raise DesignError(f"{where}: key pose times must be at least two, strictly increasing (got {times})")
+    return times
+
+
+def _dense_times(times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Dense sample times, and for each the key segment index and its minimum-jerk progress."""
+    n = max(2, int(np.ceil((times[-1] - times[0]) * KEY_POSE_RATE)) + 1)
+    t = np.unique(np.concatenate([np.linspace(times[0], times[-1], n), times]))
+    seg = np.clip(np.searchsorted(times, t, side="right") - 1, 0, times.size - 2)
+    return t, seg, minimum_jerk((t - times[seg]) / (times[seg + 1] - times[seg]))
+
+
+def hand_key_poses(times, points, label: str = "hand key poses") -> HandTarget:
+    """Hand points [m] (K, 3) at ``times`` [s] (K,), joined by straight minimum-jerk moves."""
+    times = _key_times(times, label)
+    points = np.asarray(points, dtype=float)
+    t, seg, s = _dense_times(times)
+    hand = points[seg] + s[:, None] * (points[seg + 1] - points[seg])
+    return HandTarget(t, hand, (True, True), label)
+
+
+def joint_key_poses(times, R_i_u, theta2, label: str = "joint key poses") -> JointTarget:
+    """Joint poses (R_i_u (K, 3, 3), theta2 (K,) [rad]) at ``times`` [s], joined by minimum-jerk moves.
+
+    The humerus turns about the fixed axis of the shortest rotation between key poses.
+    """
+    import pinocchio as pin
+
+    times = _key_times(times, label)
+    R_i_u, theta2 = np.asarray(R_i_u, dtype=float), np.asarray(theta2, dtype=float)
+    t, seg, s = _dense_times(times)
+    turns = [pin.log3(R_i_u[k].T @ R_i_u[k + 1]) for k in range(times.size - 1)]
+    R = np.array([R_i_u[k] @ pin.exp3(sk * turns[k]) for k, sk in zip(seg, s)])
+    return JointTarget(t, R, theta2[seg] + s * (theta2[seg + 1] - theta2[seg]), (True, True), label)
+
+
+def read_target(path: str | Path) -> HandTarget | JointTarget:
+    """Read a target CSV (module docstring); errors name the file, line and column."""
+    from ..observe.errors import ObservationError
+    from ..observe.table import read_table
+
+    path = Path(path)
+    try:
+        table = read_table(path, min_rows=2)
+        time_col = table.need("time", "t", "time")
+        t = table.si(time_col, "time")
+        if table.find(*HAND_COLUMNS[:1]) is not None:
+            values = np.column_stack([table.si(table.need(c, c), "length") for c in HAND_COLUMNS])
+            kind = "hand"
+        elif table.find(JOINT_COLUMNS[0]) is not None:
+            values = np.column_stack([table.si(table.need(c, c), "angle") for c in JOINT_COLUMNS])
+            kind = "joint"
+        else:
+            have = [c.label for c in table.columns]
+            raise DesignError(
+                f"{path}, line {table.header_row}: a target needs columns 'x [m], y [m], z [m]' (hand) or "
+                f"'phi [rad], theta1 [rad], psi [rad], theta2 [rad]' (joints) after 't [s]'; the header has {have}"
+            )
+        kind_line = (table.meta_value("target", "path") or "path").strip().lower()
+        at_rest_value = (table.meta_value("at_rest", "yes") or "yes").strip().lower()
+    except ObservationError as e:
+        raise DesignError(str(e)) from None
+    if kind_line not in ("path", "key-poses"):
+        raise DesignError(f"{path}: '# target: {kind_line}' unknown; write '# target: path' or '# target: key-poses'")
+    if np.any(np.diff(t) <= 0):
+        row = int(table.rows[int(np.argmax(np.diff(t) <= 0)) + 1])
+        raise DesignError(f"{path}, line {row}: time does not increase; sort the rows or remove the duplicate")
+    at_rest = (at_rest_value not in ("no", "false", "0"),) * 2
+    label = f"{kind} {'key poses' if kind_line == 'key-poses' else 'path'} {path.name}"
+    if kind == "hand":
+        return hand_key_poses(t, values, label) if kind_line == "key-poses" else HandTarget(t, values, at_rest, label)
+    if kind_line == "key-poses":
+        R = np.array([frames.R_i_u(*row[:3]) for row in values])
+        return joint_key_poses(t, R, values[:, 3], label)
+    return JointTarget.from_euler(t, values, at_rest, label)
+
+
+def write_hand_target(target: HandTarget, path: str | Path) -> Path:
+    """Write a hand path as CSV ``t [s], x [m], y [m], z [m]`` (inertial frame)."""
+    path = Path(path)
+    lines = [f"# PANTOMIME design target: {target.label}", "# frame: inertial (x up, y right, z forward)",
+             "t [s],x [m],y [m],z [m]"]  # fmt: skip
+    lines += [f"{ti:.6f},{x:.9f},{y:.9f},{z:.9f}" for ti, (x, y, z) in zip(target.t, target.hand)]
+    tmp = path.with_suffix(path.suffix + ".tmp")
+    tmp.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    tmp.replace(path)
+    return path
+
+
+__all__ = [
+    "HandTarget",
+    "JointTarget",
+    "hand_key_poses",
+    "joint_key_poses",
+    "minimum_jerk",
+    "read_target",
+    "write_hand_target",
+]
