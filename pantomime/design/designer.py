@@ -62,6 +62,8 @@ class DesignOptions:
         tolerance: hand RMS error [m] at which refinement stops.
         max_iterations: refinement budget (Gauss-Newton iterations).
         verify: run the forward prediction at all.
+        flight: place the target in the gravity profile's 0 g window with holds before and
+            after (:mod:`.flight`); None = when the gravity setting is ``"parabola"``.
     """
 
     objective: str = "min-tension"
@@ -75,6 +77,7 @@ class DesignOptions:
     tolerance: float = 0.5e-3
     max_iterations: int = 6
     verify: bool = True
+    flight: bool | None = None
 
 
 @dataclass
@@ -199,6 +202,16 @@ def _check_path_stops(arm, t, R_i_u, theta2, margin) -> None:
         )
 
 
+def design_times(target, rate: float) -> np.ndarray:
+    """Command sample times [s]: ``rate`` [Hz] where the target moves, its own samples in padded holds."""
+    t = sample_times(float(target.t[0]), float(target.t[-1]), rate)
+    if target.active is None:
+        return t
+    a, b = target.active
+    inside = sample_times(a, b, rate)
+    return np.unique(np.concatenate([target.t[target.t < a - 1e-9], inside, target.t[target.t > b + 1e-9]]))
+
+
 def plan_tensions(arm, t, q, torque, gravity: GravityProfile, options: DesignOptions) -> TensionPlan:
     """The tension plan for planned states (moment arms, bounds, stiffness terms when asked)."""
     layer = arm.muscles
@@ -222,7 +235,7 @@ def design_open_loop(arm, target, gravity=9.81, options: DesignOptions | None = 
     if arm.shoulder != "spherical":
         arm = arm.with_shoulder("spherical")
     gravity = as_gravity(gravity)
-    t = sample_times(float(target.t[0]), float(target.t[-1]), options.rate)
+    t = design_times(target, options.rate)
     R_i_u, theta2, at_rest = _joint_samples(arm, target, gravity, options, t)
     t, R_i_u, theta2 = _with_lead_in(arm, t, R_i_u, theta2, at_rest)
     _check_path_stops(arm, t, R_i_u, theta2, options.stop_margin)
@@ -274,6 +287,11 @@ def design(
     """
     options = replace(options or DesignOptions(), **overrides)
     say = progress or (lambda text: None)
+    if options.flight or (options.flight is None and isinstance(gravity, str) and gravity == "parabola"):
+        from .flight import flight_target
+
+        gravity = as_gravity(gravity)
+        target = flight_target(target, gravity)
     say(f"designing {target.label}: inverse kinematics, dynamics, tensions, servo angles")
     result = design_open_loop(arm, target, gravity, options)
     if not options.verify:

@@ -318,7 +318,10 @@ def solve_hand_path(
         )
     swivels = _smooth_swivel(t, costs, path, start is not None)
     R_i_u = np.array(
-        [shoulder_rotations(geometry, n[k], refs[k], theta2[k], swivels[k])[0] @ frames.LAMBDA_TU for k in range(t.size)]
+        [
+            shoulder_rotations(geometry, n[k], refs[k], theta2[k], swivels[k])[0] @ frames.LAMBDA_TU
+            for k in range(t.size)
+        ]
     )
     if start_pose is not None:
         R_i_u[0] = start_pose

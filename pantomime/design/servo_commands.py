@@ -4,11 +4,11 @@ A taut muscle's tension is ``f = F(s) + c s_dot`` (Kelvin-Voigt: the tubing law 
 stretch s plus the sheath damping c) with ``s = L - (cord + tubing rest - r lambda)``
 (:mod:`pantomime.physics.muscle_layer`). Along a planned path the length L(t) is known, so:
 
-1. the stretch that carries the planned tension solves the first-order equation
-   ``c s_dot = f(t) - F(s)`` from the quasi-static start ``F(s(t0)) = f(t0)``: the damping
-   is not dropped but taken into account exactly (time constant c / F', ~5 ms on the
-   bundled arm); with c = 0 it is ``s = F^-1(f)``;
-2. ``lambda = (s - L + cord + tubing rest) / r`` and ``lambda_dot = (s_dot - L_dot) / r``;
+1. the stretch that carries the planned tension solves ``c s_dot = f(t) - F(s)``, the
+   damping not dropped but taken into account the way the prediction will see it: with
+   the set's horn angles linear between samples, the law holds on average over every
+   sample interval (:func:`stretch_carrying`; with c = 0 it is ``s = F^-1(f)``);
+2. ``lambda = (s - L + cord + tubing rest) / r``;
 3. for the ``servo`` model (a position loop of gain G slewing at most ``speed``, slowed by
    the load when spooling in, :mod:`pantomime.physics.servo`), the command that makes the
    horn move at lambda_dot is ``lambda + lambda_dot / (G load)``.
@@ -22,13 +22,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.integrate import solve_ivp
-from scipy.interpolate import CubicSpline
 
 from .timeline import time_ranges
 
 SERVO_MODELS = ("ideal", "servo")
-ODE_TOLERANCE = 1e-10  # relative tolerance of the stretch equation (absolute: this x 1 m)
+NEWTON_ITERATIONS = 30  # at most, per sample of the stretch equation
+NEWTON_TOLERANCE = 1e-12  # [N] tension residual at which Newton stops
 
 
 @dataclass(frozen=True)
@@ -67,45 +66,44 @@ def path_lengths(arm, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndar
     return L, Ld
 
 
-def stretch_carrying(layer, t: np.ndarray, tension: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Stretch s [m] and its rate [m/s] with ``F(s) + c s_dot = f(t)`` (f interpolated by a cubic spline)."""
-    t, tension = np.asarray(t, dtype=float), np.asarray(tension, dtype=float)
-    s0 = layer.stretch_for_force(tension[0])
-    damped = layer.damping > 0
-    s = np.empty_like(tension)
-    s_rate = np.empty_like(tension)
-    static = ~damped
-    if static.any():  # no damper: the stretch follows the tension at once
-        s[:, static] = np.array([layer.stretch_for_force(f) for f in tension])[:, static]
-        s_rate[:, static] = CubicSpline(t, s[:, static], axis=0)(t, 1)
-    if damped.any():
-        f_of_t = CubicSpline(t, tension, axis=0)
-        c = layer.damping[damped]
+def stretch_carrying(layer, t: np.ndarray, tension: np.ndarray) -> np.ndarray:
+    """Stretch s [m] per sample whose tension ``F(s) + c s_dot`` follows ``tension`` (N, m) [N].
 
-        def rate(time, x):
-            full = np.zeros(len(layer.damping))
-            full[damped] = x
-            return (f_of_t(time)[damped] - layer.elastic_force(full)[damped]) / c
-
-        solution = solve_ivp(
-            rate, (t[0], t[-1]), s0[damped], method="Radau", t_eval=t, rtol=ODE_TOLERANCE, atol=ODE_TOLERANCE
-        )
-        if not solution.success:
-            raise RuntimeError(f"the stretch equation failed: {solution.message}")
-        s[:, damped] = solution.y.T
-        s_rate[:, damped] = np.array([rate(time, x) for time, x in zip(t, solution.y.T)])
-    return s, s_rate
+    The set's horn angles are linear between samples (how ``simulate`` reads a set), so the
+    stretch moves at a steady rate across each interval; the law is kept on average over it
+    (the trapezoidal rule, second order): ``(F(s_k) + F(s_k+1)) / 2 + c (s_k+1 - s_k) / h =
+    (f_k + f_k+1) / 2``, solved for s_k+1 by Newton (monotone in s), from the quasi-static
+    start ``F(s_0) = f_0``.
+    """
+    t, f = np.asarray(t, dtype=float), np.asarray(tension, dtype=float)
+    c = layer.damping
+    s = np.empty_like(f)
+    s[0] = layer.stretch_for_force(f[0])
+    for k in range(len(t) - 1):
+        h = t[k + 1] - t[k]
+        known = 0.5 * (f[k] + f[k + 1]) - 0.5 * layer.elastic_force(s[k]) + c * s[k] / h
+        x = layer.stretch_for_force(f[k + 1])  # the quasi-static stretch: a start near the root
+        for _ in range(NEWTON_ITERATIONS):
+            residual = 0.5 * layer.elastic_force(x) + c * x / h - known
+            x = x - residual / (0.5 * layer.elastic_stiffness(x) + c / h)
+            if np.max(np.abs(residual)) < NEWTON_TOLERANCE:
+                break
+        s[k + 1] = x
+    return s
 
 
-def servo_plan(arm, t, q, v, tension, servo: str = "ideal") -> ServoPlan:
-    """Horn angles and commands that produce ``tension`` (N, m) [N] along the states (q, v)."""
+def servo_plan(arm, t, q, v, tension, servo: str = "ideal", lengths=None) -> ServoPlan:
+    """Horn angles and commands that produce ``tension`` (N, m) [N] along the states (q, v).
+
+    ``lengths``: the (L, L_dot) of :func:`path_lengths` for these states, if already known.
+    """
     if servo not in SERVO_MODELS:
         raise ValueError(f"servo model {servo!r} unknown: choose from {SERVO_MODELS}")
     layer = arm.muscles
-    L, Ld = path_lengths(arm, q, v)
-    s, s_rate = stretch_carrying(layer, t, tension)
+    L, Ld = lengths if lengths is not None else path_lengths(arm, q, v)
+    s = stretch_carrying(layer, t, tension)
     lam = (s - L + layer.slack_length) / layer.horn_radius
-    lam_rate = (s_rate - Ld) / layer.horn_radius
+    lam_rate = np.gradient(lam, t, axis=0)  # the set's own rate, for the slew checks and the servo model
     command = lam.copy()
     servos = [mu.servo for mu in arm.muscle_file.muscles]
     load = np.ones_like(lam)

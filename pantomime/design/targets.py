@@ -44,23 +44,30 @@ class HandTarget:
         t: times [s] (N,), increasing. hand: hand point [m], inertial frame, (N, 3).
         at_rest: (starts at rest, ends at rest).
         label: what it is (for file headers and plots).
+        active: (start, end) [s] of the motion when the target is padded with still holds
+            (a flight); the designer samples the holds more sparsely. None: all of it moves.
     """
 
     t: np.ndarray
     hand: np.ndarray
     at_rest: tuple[bool, bool] = (True, True)
     label: str = "hand path"
+    active: tuple[float, float] | None = None
 
 
 @dataclass(frozen=True)
 class JointTarget:
-    """A desired joint path: upper-arm axes R_i_u (N, 3, 3) and elbow theta2 [rad] (N,) at times t [s]."""
+    """A desired joint path: upper-arm axes R_i_u (N, 3, 3) and elbow theta2 [rad] (N,) at times t [s].
+
+    ``at_rest``, ``label`` and ``active`` as for :class:`HandTarget`.
+    """
 
     t: np.ndarray
     R_i_u: np.ndarray
     theta2: np.ndarray
     at_rest: tuple[bool, bool] = (True, True)
     label: str = "joint path"
+    active: tuple[float, float] | None = None
 
     @classmethod
     def from_euler(cls, t, euler, at_rest=(True, True), label="joint path") -> JointTarget:
@@ -86,7 +93,9 @@ def _key_times(times: np.ndarray, where: str) -> np.ndarray:
 def _dense_times(times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Dense sample times, and for each the key segment index and its minimum-jerk progress."""
     n = max(2, int(np.ceil((times[-1] - times[0]) * KEY_POSE_RATE)) + 1)
-    t = np.unique(np.concatenate([np.linspace(times[0], times[-1], n), times]))
+    grid = np.linspace(times[0], times[-1], n)
+    grid = grid[np.min(np.abs(grid[:, None] - times[None, :]), axis=1) > 1e-9]  # no near-duplicates of key times
+    t = np.sort(np.concatenate([grid, times]))
     seg = np.clip(np.searchsorted(times, t, side="right") - 1, 0, times.size - 2)
     return t, seg, minimum_jerk((t - times[seg]) / (times[seg + 1] - times[seg]))
 

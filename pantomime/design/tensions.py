@@ -147,8 +147,8 @@ def _clarabel_settings():
     return settings
 
 
-def _solve_qp(P, A_blocks, tau, lower, upper) -> np.ndarray:
-    """The tension QP over all samples (Clarabel through qpsolvers): F (N, m)."""
+def _solve_qp(P, A_blocks, tau, lower, upper) -> np.ndarray | None:
+    """The tension QP over all samples (Clarabel through qpsolvers): F (N, m), None if infeasible."""
     from qpsolvers import solve_qp
 
     n, m = len(A_blocks), A_blocks[0].shape[1]
@@ -157,9 +157,7 @@ def _solve_qp(P, A_blocks, tau, lower, upper) -> np.ndarray:
         lb=np.tile(lower, n), ub=np.tile(upper, n), solver="clarabel",
         tol_gap_abs=SOLVER_TOLERANCE, tol_gap_rel=SOLVER_TOLERANCE, tol_feas=SOLVER_TOLERANCE,
     )  # fmt: skip
-    if x is None:
-        raise DesignError("the tension QP found no solution although every sample is feasible (solver failure)")
-    return x.reshape(n, m)
+    return None if x is None else x.reshape(n, m)
 
 
 def _conic(P, q, blocks, cones):
@@ -210,7 +208,10 @@ def _solve_stable(P, A_blocks, tau, lower, upper, K0s, Kjs, margins) -> np.ndarr
     blocks = [
         (sparse.block_diag(A_blocks, format="csc"), tau.reshape(-1)),
         (sparse.block_diag([bounds] * n, format="csc"), np.tile(np.concatenate([-lower, upper]), n)),
-        (sparse.block_diag([sparse.csc_matrix(G) for G, _ in rows], format="csc"), np.concatenate([h for _, h in rows])),
+        (
+            sparse.block_diag([sparse.csc_matrix(G) for G, _ in rows], format="csc"),
+            np.concatenate([h for _, h in rows]),
+        ),
     ]
     cones = [clarabel.ZeroConeT(n * nv), clarabel.NonnegativeConeT(2 * m * n)] + [clarabel.PSDTriangleConeT(nv)] * n
     x = _conic(P, np.zeros(n * m), blocks, cones)
@@ -247,13 +248,15 @@ def distribute_tensions(
     if objective not in OBJECTIVES:
         raise ValueError(f"objective {objective!r} unknown: choose from {OBJECTIVES}")
     t, A, tau = np.asarray(t, dtype=float), np.asarray(moment_arms, dtype=float), np.asarray(torque, dtype=float)
-    ok = _feasible(A, tau, lower, upper)
-    if not ok.all():
-        raise _infeasible(t, A, tau, lower, upper, names, ~ok)
     n, nv, m = A.shape
     P = _objective(t, m, objective)
     blocks = [A[k] for k in range(n)]
     f = _solve_qp(P, blocks, tau, lower, upper)
+    if f is None:  # some sample has no bounded tensions: find which, and why
+        ok = _feasible(A, tau, lower, upper)
+        if not ok.all():
+            raise _infeasible(t, A, tau, lower, upper, names, ~ok)
+        raise DesignError("the tension QP found no solution although every sample is feasible (solver failure)")
     unstable = np.zeros(n, dtype=bool)
     if margin is not None:
         if stiffness is None or elastic_stiffness is None:

@@ -1,0 +1,173 @@
+"""Refinement by shooting: correct the designed set until its forward prediction follows the target.
+
+The open-loop design is exact for the model in continuous time; what the prediction
+shows beyond rounding comes from sampling the commands, the integrator, and any growth of
+small errors where the arm is only weakly stable. Refinement corrects it with the
+prediction itself in the loop:
+
+- unknowns: a correction of the joint torques, ``delta_tau(t)`` [N m], piecewise linear
+  between knots every :data:`KNOT_SPACING` seconds (4 numbers a knot; the start is fixed
+  at zero so the set still starts at equilibrium);
+- each correction becomes tension changes through a weighted pseudo-inverse of the moment
+  arms (muscles near their floor barely move, so cords stay taut), then servo angles by
+  the same inversion as the design (:mod:`.servo_commands`);
+- residuals: the predicted hand minus the target hand at every output sample [m], plus
+  a small Tikhonov term ``REGULARISATION x delta_tau``;
+- scipy's ``least_squares`` (trust-region reflective) with a finite-difference Jacobian,
+  every column a forward prediction, until the hand RMS error reaches the tolerance or
+  the budget of iterations is spent. Progress is reported after every prediction batch.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from ..instructions import InstructionSet
+from .servo_commands import servo_plan
+from .verification import predict, score
+
+KNOT_SPACING = 0.5  # [s] between torque-correction knots
+REGULARISATION = 1e-3  # [m per N m] weight of the torque correction in the residuals
+DIFF_STEP = 1e-3  # [N m] finite-difference step of a torque knot
+FLOOR_WEIGHT = 0.05  # [N] a muscle at its floor still shares this much of a correction
+
+
+class _Converged(Exception):
+    """Raised inside the optimiser's residuals once the tolerance is met (least_squares has no callback)."""
+
+
+@dataclass(frozen=True)
+class Refinement:
+    """What the refinement did.
+
+    Attributes:
+        iterations: Jacobian evaluations (Gauss-Newton iterations) used.
+        predictions: forward predictions run.
+        rms_before, rms_after: hand RMS error [m] before and after.
+        knots: knot times [s]. correction: delta_tau at the knots [N m], (K, nv).
+        message: the optimiser's stopping reason.
+    """
+
+    iterations: int
+    predictions: int
+    rms_before: float
+    rms_after: float
+    knots: np.ndarray
+    correction: np.ndarray
+    message: str
+
+
+def _basis(t: np.ndarray, knots: np.ndarray) -> np.ndarray:
+    """Hat functions: value of each knot's piecewise-linear basis at times t, (N, K)."""
+    eye = np.eye(knots.size)
+    return np.column_stack([np.interp(t, knots, eye[k]) for k in range(knots.size)])
+
+
+def _sharing(design) -> np.ndarray:
+    """Per sample, the map from a torque change to tension changes, (N, m, nv)."""
+    lower = np.full(design.tensions.tension.shape[1], design.options.pretension)
+    maps = []
+    for k, qk in enumerate(design.q):
+        from ..physics.statics import moment_arms
+
+        A = moment_arms(design.arm, qk)
+        D = np.diag(design.tensions.tension[k] - lower + FLOOR_WEIGHT)
+        maps.append(D @ A.T @ np.linalg.inv(A @ D @ A.T))
+    return np.array(maps)
+
+
+def refine(design, say=lambda text: None):
+    """A refined copy of ``design`` (``.refinement`` says what was done)."""
+    from scipy.optimize import least_squares
+
+    options = design.options
+    nv = design.torque.shape[1]
+    knots = np.arange(design.t[0], design.t[-1] + 1e-9, KNOT_SPACING)
+    if knots[-1] < design.t[-1] - 1e-9:
+        knots = np.append(knots, design.t[-1])
+    basis = _basis(design.t, knots)[:, 1:]  # the first knot stays at zero: the set starts at equilibrium
+    sharing = _sharing(design)
+    lengths = (design.servo.length, design.servo.length_rate)
+    target_hand = design.hand_at(design.prediction.t)
+    count = {"predictions": 0}
+    best = {"rms": design.tracking.rms, "p": None}
+
+    def commands(p: np.ndarray) -> InstructionSet:
+        delta_tau = basis @ p.reshape(-1, nv)  # (N, nv)
+        tension = design.tensions.tension + np.einsum("kmv,kv->km", sharing, delta_tau)
+        tension = np.maximum(tension, options.pretension)
+        plan = servo_plan(design.arm, design.t, design.q, design.v, tension, options.servo, lengths)
+        return InstructionSet(design.t, design.arm.muscle_names, plan.command, source=design.instructions.source)
+
+    def residuals(p: np.ndarray) -> np.ndarray:
+        from ..errors import SimulationError
+
+        try:
+            trajectory = predict(design.arm, commands(p), design.gravity, options.servo, design.q[0])
+            hand = trajectory.hand
+        except SimulationError as e:  # a correction that blew up: penalise the missing samples
+            hand = e.trajectory.hand if e.trajectory is not None else np.zeros((0, 3))
+        count["predictions"] += 1
+        n = min(len(hand), len(target_hand))
+        error = np.concatenate([(hand[:n] - target_hand[:n]).ravel(), np.ones(3 * (len(target_hand) - n))])
+        return np.concatenate([error, REGULARISATION * p])
+
+    n_params = basis.shape[1] * nv
+    iterations = {"n": 0}
+
+    def rms_of(r: np.ndarray) -> float:
+        return float(np.sqrt(3 * np.mean(r[: 3 * len(target_hand)] ** 2)))
+
+    def checked(p: np.ndarray) -> np.ndarray:
+        r = residuals(p)
+        if rms_of(r) < best["rms"]:
+            best["rms"], best["p"] = rms_of(r), p.copy()
+        if best["rms"] <= options.tolerance:
+            raise _Converged
+        return r
+
+    def jacobian(p: np.ndarray) -> np.ndarray:
+        iterations["n"] += 1
+        base = residuals(p)
+        J = np.empty((base.size, n_params))
+        for i in range(n_params):
+            step = np.zeros(n_params)
+            step[i] = DIFF_STEP
+            J[:, i] = (residuals(p + step) - base) / DIFF_STEP
+        say(f"refinement iteration {iterations['n']}: hand RMS {1e3 * rms_of(base):.3f} mm "
+            f"({count['predictions']} predictions)")  # fmt: skip
+        return J
+
+    rms_before = design.tracking.rms
+    message = "budget of iterations spent"
+    try:
+        result = least_squares(
+            checked, np.zeros(n_params), jac=jacobian, method="trf", x_scale=DIFF_STEP * 10,
+            max_nfev=options.max_iterations, ftol=1e-10, xtol=1e-10, gtol=1e-10,
+        )  # fmt: skip
+        message = str(result.message)
+    except _Converged:
+        message = f"hand RMS within the tolerance {1e3 * options.tolerance:.3f} mm"
+    if best["p"] is None:
+        return replace(design, refinement=Refinement(iterations["n"], count["predictions"], rms_before,
+                                                     rms_before, knots, np.zeros((knots.size, nv)), message))  # fmt: skip
+    p = best["p"]
+    instructions = commands(p)
+    prediction = predict(design.arm, instructions, design.gravity, options.servo, design.q[0])
+    tracking = score(prediction, target_hand)
+    refinement = Refinement(
+        iterations["n"],
+        count["predictions"] + 1,
+        rms_before,
+        tracking.rms,
+        knots,
+        np.vstack([np.zeros(nv), p.reshape(-1, nv)]),
+        message,
+    )
+    say(f"refined ({message}): {tracking.summary()}")
+    return replace(design, instructions=instructions, prediction=prediction, tracking=tracking, refinement=refinement)
+
+
+__all__ = ["KNOT_SPACING", "Refinement", "refine"]
