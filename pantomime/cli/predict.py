@@ -3,13 +3,12 @@
 from __future__ import annotations
 
 import argparse
-import sys
-import time
 from pathlib import Path
 
 import numpy as np
 
 from ..errors import SimulationError
+from .progress import Progress
 
 
 def _model_options(parser: argparse.ArgumentParser) -> None:
@@ -29,29 +28,6 @@ def _model_options(parser: argparse.ArgumentParser) -> None:
         default="spherical",
         help="shoulder form of the model (default spherical: no gimbal lock)",
     )
-
-
-class Progress:
-    """A one-line progress indicator on stderr for runs longer than a second."""
-
-    def __init__(self, label: str, stream=None):
-        self.label, self.stream = label, stream or sys.stderr
-        self.started = time.monotonic()
-        self.shown = 0.0
-
-    def __call__(self, t: float, t_end: float) -> None:
-        """Show simulated time ``t`` of ``t_end`` [s]: a live line on a terminal, else every 5 s."""
-        now = time.monotonic()
-        live = self.stream.isatty()
-        if now - self.started > 1.0 and now - self.shown > (0.25 if live else 5.0):
-            self.shown = now
-            text = f"{self.label}: {t:7.2f} / {t_end:.2f} s simulated"
-            print(f"\r{text}" if live else text, end="" if live else "\n", file=self.stream, flush=True)
-
-    def done(self) -> None:
-        """End the progress line."""
-        if self.shown and self.stream.isatty():
-            print(file=self.stream)
 
 
 def _predict(args, gravity, label, out_dir: Path, stem: str):

@@ -35,7 +35,7 @@ def run_accelerometer_gravity(args) -> int:
 
 def run_compare(args) -> int:
     """``pantomime compare``: predict (or read), register, align, score and report."""
-    from ..cli.predict import Progress
+    from ..cli.progress import Progress
     from ..instructions import InstructionSet
     from ..model.arm import load_arm
     from ..physics.gravity import as_gravity
@@ -104,6 +104,7 @@ def run_compare(args) -> int:
     ensemble = None
     uncertainty = from_records(arm, args.records)
     if args.ensemble:
+        members = Progress("ensemble", "{done}/{total} members done", delay=0.0)
         ensemble = run_ensemble(
             arm,
             instructions,
@@ -116,7 +117,9 @@ def run_compare(args) -> int:
             sample_rate=args.rate,
             duration=args.duration,
             workers=args.workers,
+            progress=members,
         )
+        members.done()
     comparison = compare(
         observation,
         trajectory,

@@ -15,7 +15,6 @@ deviation is about 1/sqrt(2(n - 1)): 41 % for 4, 16 % for 20); the report says n
 from __future__ import annotations
 
 import os
-import sys
 from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
@@ -98,10 +97,6 @@ class Ensemble:
         return self.euler.std(axis=0, ddof=1) if self.size > 1 else np.zeros(self.euler.shape[1:])
 
 
-def _progress(done: int, total: int, stream=sys.stderr) -> None:
-    print(f"\rensemble: {done}/{total} members done", end="" if done < total else "\n", file=stream, flush=True)
-
-
 def run_ensemble(
     arm,
     instructions,
@@ -115,7 +110,7 @@ def run_ensemble(
     sample_rate: float = 100.0,
     duration: float | None = None,
     workers: int | None = None,
-    progress: Callable[[int, int], None] | None = _progress,
+    progress: Callable[[int, int], None] | None = None,
 ) -> Ensemble:
     """Predict ``members`` perturbed arms in parallel.
 
