@@ -6,24 +6,69 @@ says how to fix the problem.
 
 from __future__ import annotations
 
+from pathlib import Path
+
 
 class PantomimeError(Exception):
     """Base class of every error PANTOMIME raises on purpose."""
+
+
+class DataFileError(PantomimeError, ValueError):
+    """A data file is malformed: the message names the file, line and column, and the fix.
+
+    The one constructor of every file/line/fix error in the package:
+    ``SomeError(message, path, line, column, fix)``, all but ``message`` optional (and
+    best passed by keyword). Without a path the error is just ``message``.
+
+    Attributes:
+        message: what is wrong.
+        path: the file, or None.
+        line: 1-based line number in the file, or None.
+        column: column header (or 1-based index), or None.
+        fix: how to put it right ('' if nothing to add).
+    """
+
+    #: how the location is worded (subclasses keep their format's established wording)
+    line_word = "line"
+    fix_prefix = ""
+    unnamed_source: str | None = None
+
+    def __init__(self, message: str, path=None, line: int | None = None, column=None, fix: str = ""):
+        if not isinstance(message, str) or isinstance(line, str) or isinstance(path, int):
+            # the order (path, line, message, fix) of an older constructor must not pass silently
+            raise TypeError(f"{type(self).__name__}(message, path, line, column, fix): got message={message!r}")
+        self.message, self.line, self.column, self.fix = message, line, column, fix
+        self.path = Path(path) if path is not None else None
+        super().__init__(self._text())
+
+    def _text(self) -> str:
+        where = str(self.path) if self.path is not None else self.unnamed_source
+        if where is None:
+            return self.message + (f"; {self.fix_prefix}{self.fix}" if self.fix else "")
+        if self.line is not None:
+            where += f", {self.line_word} {self.line}"
+        if self.column is not None:
+            where += f", column {self.column!r}" if isinstance(self.column, str) else f", column {self.column}"
+        return f"{where}: {self.message}" + (f"; {self.fix_prefix}{self.fix}" if self.fix else "")
+
+    def __reduce__(self):
+        # rebuilt from its parts (an ensemble worker's error crosses a process boundary)
+        return (type(self), (self.message, self.path, self.line, self.column, self.fix))
 
 
 class ModelFileError(PantomimeError, ValueError):
     """A URDF or muscle file is malformed or describes something unphysical."""
 
 
-class InstructionSetError(PantomimeError, ValueError):
+class InstructionSetError(DataFileError):
     """An instruction set (servo angles versus time) is malformed or out of range."""
 
 
-class TrajectoryFileError(PantomimeError, ValueError):
+class TrajectoryFileError(DataFileError):
     """A trajectory CSV cannot be read back."""
 
 
-class GravityError(PantomimeError, ValueError):
+class GravityError(DataFileError):
     """A gravity setting (number, vector or time-series file) is invalid."""
 
 

@@ -14,8 +14,6 @@ each value, ``pchip`` is a shape-preserving cubic that never overshoots the samp
 
 from __future__ import annotations
 
-import csv
-import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -23,6 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import InstructionSetError
+from .table import CsvTable, header_cell, write_csv
 
 INTERPOLATIONS = ("linear", "previous", "pchip")
 
@@ -86,64 +85,18 @@ class InstructionSet:
     # ------------------------------------------------------------------ building
     @classmethod
     def from_csv(cls, path: str | Path, interpolation: str = "linear") -> InstructionSet:
-        """Read a CSV instruction set; errors name the file, row and column."""
-        path = Path(path)
-        try:
-            lines = path.read_text(encoding="utf-8").splitlines()
-        except OSError as e:
-            raise InstructionSetError(f"{path}: cannot read the instruction set ({e.strerror})") from e
-        rows = [(n + 1, line) for n, line in enumerate(lines) if line.strip() and not line.startswith("#")]
-        if not rows:
-            raise InstructionSetError(f"{path}: empty; expected a header 't [s],NAME [rad],...'")
-        header_line, header = rows[0]
-        columns = [c.strip() for c in next(csv.reader([header]))]
-        names = []
-        for k, col in enumerate(columns):
-            label, unit = _split_unit(col)
-            expected = "s" if k == 0 else "rad"
-            if k == 0 and label != "t":
-                raise InstructionSetError(f"{path}, line {header_line}: first column is '{col}'; it must be 't [s]'")
-            if unit != expected:
-                raise InstructionSetError(
-                    f"{path}, line {header_line}, column {k + 1} '{col}': unit must be [{expected}]"
-                    + (
-                        " (convert degrees with radians = degrees * pi / 180)"
-                        if unit in ("deg", "degree", "degrees")
-                        else ""
-                    )
-                )
-            if k:
-                names.append(label)
-        data = []
-        for line_no, line in rows[1:]:
-            cells = next(csv.reader([line]))
-            if len(cells) != len(columns):
-                raise InstructionSetError(
-                    f"{path}, line {line_no}: {len(cells)} values, the header has {len(columns)} columns"
-                )
-            row = []
-            for k, cell in enumerate(cells):
-                try:
-                    value = float(cell)
-                except ValueError:
-                    raise InstructionSetError(
-                        f"{path}, line {line_no}, column '{columns[k]}': '{cell.strip()}' is not a number"
-                    ) from None
-                if not math.isfinite(value):
-                    raise InstructionSetError(
-                        f"{path}, line {line_no}, column '{columns[k]}': {cell.strip()} is not finite"
-                    )
-                row.append(value)
-            if data and row[0] <= data[-1][0]:
-                raise InstructionSetError(
-                    f"{path}, line {line_no}: time {row[0]} s is not after the previous row's "
-                    f"{data[-1][0]} s; times must strictly increase"
-                )
-            data.append(row)
-        if not data:
-            raise InstructionSetError(f"{path}: a header but no data rows")
-        array = np.array(data)
-        return cls(array[:, 0], tuple(names), array[:, 1:], interpolation, source=str(path))
+        """Read a CSV instruction set; errors name the file, line and column."""
+        table = CsvTable.read(path, InstructionSetError, example="t [s],NAME [rad],...")
+        time, *muscles = table.columns
+        if time.name != "t":
+            table.fail(f"first column is '{time.label}'; it must be 't [s]'", table.header_line, fix="rename it")
+        table.check_unit(time, "s")
+        for col in muscles:
+            table.check_unit(col, "rad")
+        table.need_rows(1, "add rows 't, one angle per muscle'")
+        t = table.check_increasing(time, fix="times must strictly increase: sort the rows or remove the duplicate")
+        values = np.column_stack([table.floats(c) for c in muscles]).reshape(t.size, len(muscles))
+        return cls(t, tuple(c.name for c in muscles), values, interpolation, source=str(table.path))
 
     @classmethod
     def from_function(
@@ -240,22 +193,9 @@ class InstructionSet:
 
     def to_csv(self, path: str | Path, comment: str = "") -> Path:
         """Write the set as CSV (with unit header) atomically; returns the path."""
-        path = Path(path)
-        lines = [f"# {line}" for line in comment.splitlines()]
-        lines.append(",".join(["t [s]"] + [f"{n} [rad]" for n in self.names]))
-        for ti, row in zip(self.t, self.values):
-            lines.append(",".join([repr(float(ti))] + [f"{x:.10g}" for x in row]))
-        tmp = path.with_suffix(path.suffix + ".tmp")
-        tmp.write_text("\n".join(lines) + "\n", encoding="utf-8")
-        tmp.replace(path)
-        return path
-
-
-def _split_unit(column: str) -> tuple[str, str | None]:
-    if "[" in column and column.endswith("]"):
-        label, unit = column[:-1].split("[", 1)
-        return label.strip(), unit.strip()
-    return column.strip(), None
+        header = ["t [s]"] + [header_cell(n, "rad") for n in self.names]
+        rows = ([repr(float(ti))] + [f"{x:.10g}" for x in row] for ti, row in zip(self.t, self.values))
+        return write_csv(path, header, rows, comment.splitlines())
 
 
 def _first_bad(x: np.ndarray) -> int:

@@ -7,8 +7,6 @@ brackets, inertial frame for every vector.
 
 from __future__ import annotations
 
-import csv
-import io
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -16,9 +14,11 @@ import numpy as np
 
 from .errors import TrajectoryFileError
 from .physics.bone_stops import STOP_NAMES
+from .table import CsvTable, write_csv
 
 FORMAT = "pantomime-trajectory/1"
 EULER_NAMES = ("phi", "theta1", "psi", "theta2")
+FRAME = "inertial i (x up, y to the skeleton's right, z forward, origin at the shoulder)"
 ENERGY_NAMES = ("kinetic", "gravitational", "elastic", "stops", "servo_work", "dissipated")
 
 
@@ -104,59 +104,34 @@ class Trajectory:
 
     def to_csv(self, path: str | Path) -> Path:
         """Write the trajectory atomically (a crash never leaves half a file); returns the path."""
-        path = Path(path)
-        buffer = io.StringIO()
-        buffer.write(f"# format: {FORMAT}\n")
-        buffer.write("# frame: inertial i (x up, y to the skeleton's right, z forward, origin at the shoulder)\n")
-        for key, value in self.metadata.items():
-            buffer.write(f"# {key}: {value}\n")
         cols = self.columns()
-        writer = csv.writer(buffer, lineterminator="\n")
-        writer.writerow([name for name, _ in cols])
         data = np.column_stack([c for _, c in cols])
-        for row in data:
-            writer.writerow([f"{x:.12g}" for x in row])
-        tmp = path.with_name(path.name + ".tmp")
-        tmp.write_text(buffer.getvalue(), encoding="utf-8")
-        tmp.replace(path)
-        return path
+        meta = {"format": FORMAT, "frame": FRAME, **self.metadata}
+        return write_csv(path, [name for name, _ in cols], ([f"{x:.12g}" for x in row] for row in data), meta=meta)
 
     @classmethod
     def from_csv(cls, path: str | Path) -> Trajectory:
         """Read a trajectory written by :meth:`to_csv`."""
-        path = Path(path)
-        try:
-            lines = path.read_text(encoding="utf-8").splitlines()
-        except OSError as e:
-            raise TrajectoryFileError(f"{path}: cannot read ({e.strerror})") from e
-        metadata = {}
-        body = []
-        for line in lines:
-            if line.startswith("#"):
-                key, _, value = line[1:].partition(":")
-                metadata[key.strip()] = value.strip()
-            elif line.strip():
-                body.append(line)
+        table = CsvTable.read(path, TrajectoryFileError)
+        metadata = {key: value for key, (value, _line) in table.meta.items()}
         if metadata.get("format") != FORMAT:
-            raise TrajectoryFileError(f"{path}: not a PANTOMIME trajectory (expected '# format: {FORMAT}')")
-        if len(body) < 2:
-            raise TrajectoryFileError(f"{path}: no data rows")
-        header = next(csv.reader([body[0]]))
-        try:
-            data = np.array([[float(x) for x in row] for row in csv.reader(body[1:])])
-        except ValueError as e:
-            raise TrajectoryFileError(f"{path}: a value is not a number ({e})") from e
-        if data.shape[1] != len(header):
-            raise TrajectoryFileError(f"{path}: rows have {data.shape[1]} values for {len(header)} columns")
+            table.fail(f"not a PANTOMIME trajectory (expected '# format: {FORMAT}')", fix="pass a file simulate wrote")
+        table.need_rows(1, "the run wrote no sample; run it again")
+        header = [c.label for c in table.columns]
+        data = table.numbers()
         col = {name: data[:, k] for k, name in enumerate(header)}
-
-        def pick(prefix, unit=None):
-            keys = [h for h in header if h.startswith(prefix) and (unit is None or h.endswith(f"[{unit}]"))]
-            return np.column_stack([col[k] for k in keys]) if keys else np.zeros((data.shape[0], 0))
-
         names = tuple(h[len("tension_") :].split(" [")[0] for h in header if h.startswith("tension_"))
         del metadata["format"]
         metadata.pop("frame", None)
+        try:
+            return cls._from_columns(col, header, names, metadata)
+        except KeyError as e:
+            table.fail(f"missing column {e}", table.header_line, fix="pass a file simulate wrote, unedited")
+
+    @classmethod
+    def _from_columns(
+        cls, col: dict[str, np.ndarray], header: list[str], names: tuple[str, ...], metadata
+    ) -> Trajectory:
         return cls(
             t=col["t [s]"],
             q=np.column_stack([col[h] for h in header if h.startswith("q") and h.endswith("[-]")]),

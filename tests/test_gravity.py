@@ -35,8 +35,11 @@ def test_gravity_file(tmp_path):
     "text, message",
     [
         ("t,gx,gy,gz\n0,1,2,3\n", "header"),
-        ("t [s],gx [m/s^2],gy [m/s^2],gz [m/s^2]\n0,1,2,3\n0,1,2,3\n", "line 3: time 0.0 s does not increase"),
-        ("t [s],gx [m/s^2],gy [m/s^2],gz [m/s^2]\n0,1,2,nan\n", "line 2: need 4 finite"),
+        (
+            "t [s],gx [m/s^2],gy [m/s^2],gz [m/s^2]\n0,1,2,3\n0,1,2,3\n",
+            r"line 3, column 't \[s\]': time 0 does not increase",
+        ),
+        ("t [s],gx [m/s^2],gy [m/s^2],gz [m/s^2]\n0,1,2,nan\n", r"line 2, column 'gz \[m/s\^2\]': nan is not finite"),
     ],
 )
 def test_bad_gravity_files(tmp_path, text, message):

@@ -46,10 +46,10 @@ def test_csv_round_trip(tmp_path):
 @pytest.mark.parametrize(
     "body, message",
     [
-        ("0,1,1\n0,1,1\n", "line 3: time 0.0 s is not after"),
+        ("0,1,1\n0,1,1\n", r"line 3, column 't \[s\]': time 0 does not increase"),
         ("0,1,1\n1,nan,1\n", "line 3, column 'A \\[rad\\]': nan is not finite"),
         ("0,1,1\n1,x,1\n", "'x' is not a number"),
-        ("0,1\n", "2 values, the header has 3"),
+        ("0,1\n", "line 2: 2 values for 3 header columns"),
     ],
 )
 def test_bad_rows_name_file_line_and_column(tmp_path, body, message):
@@ -60,7 +60,9 @@ def test_bad_rows_name_file_line_and_column(tmp_path, body, message):
 
 
 def test_bad_header_units(tmp_path):
-    with pytest.raises(InstructionSetError, match="unit must be \\[rad\\].*degrees"):
+    with pytest.raises(
+        InstructionSetError, match=r"column 'A \[deg\]': unit \[deg\] where \[rad\] is expected.*1 deg = "
+    ):
         InstructionSet.from_csv(write(tmp_path, "t [s],A [deg]\n0,1\n"))
     with pytest.raises(InstructionSetError, match="must be 't \\[s\\]'"):
         InstructionSet.from_csv(write(tmp_path, "time [s],A [rad]\n0,1\n"))

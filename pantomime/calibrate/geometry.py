@@ -160,10 +160,10 @@ def fit_geometry(
     for i, n in enumerate(table.columns["muscle"]):
         if n not in by_name:
             raise CalibrationDataError(
+                f"unknown muscle {n!r}",
                 table.path,
                 int(table.lines[i]),
-                f"unknown muscle {n!r}",
-                f"muscles of {arm.muscles_path} are {sorted(by_name)}",
+                fix=f"muscles of {arm.muscles_path} are {sorted(by_name)}",
             )
     if only:
         names = [n for n in names if n in set(only)]
@@ -184,10 +184,10 @@ def fit_geometry(
         n_par = 3 * len(idx)
         if len(rows) <= n_par:
             raise CalibrationDataError(
+                f"too few taut rows for '{name}': {len(rows)} for {n_par} coordinates",
                 table.path,
                 int(table.lines[rows[-1]]) if len(rows) else None,
-                f"too few taut rows for '{name}': {len(rows)} for {n_par} coordinates",
-                f"measure at more than {n_par} poses with the muscle taut (3x that recommended)",
+                fix=f"measure at more than {n_par} poses with the muscle taut (3x that recommended)",
             )
         k = muscle.stiffness
         meas = F / k

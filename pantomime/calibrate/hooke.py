@@ -123,10 +123,7 @@ def fit_hooke(path, plot: str | None = None) -> CalibrationResult:
         sigma = np.sqrt(sigma**2 + (slope0 * e_sig) ** 2)
     if len(np.unique(e)) < 2:
         raise CalibrationDataError(
-            table.path,
-            int(lines[-1]),
-            "all elongations are equal",
-            "measure at two or more different elongations",
+            "all elongations are equal", table.path, int(lines[-1]), fix="measure at two or more different elongations"
         )
     i, j, p = find_linear_range(e, f, sigma)
     i, j = trim_ends(e, f, sigma, i, j)

@@ -175,10 +175,10 @@ def _groups_from_periods(table: Table) -> list[_Group]:
         sub = table.subset(mask)
         if len(sub) < MIN_TRIALS:
             raise CalibrationDataError(
+                f"too few trials for axis {axis}, pivot {pivot}: {len(sub)}",
                 table.path,
                 int(sub.lines[-1]),
-                f"too few trials for axis {axis}, pivot {pivot}: {len(sub)}",
-                f"time at least {MIN_TRIALS} swings (10 recommended)",
+                fix=f"time at least {MIN_TRIALS} swings (10 recommended)",
             )
         factor = amplitude_factor(sub.columns["amplitude"]) if amp is not None else 1.0
         groups.append(
@@ -206,20 +206,20 @@ def _groups_from_records(table: Table) -> list[_Group]:
             where = f"{table.path}, lines {sub.lines[0]}-{sub.lines[-1]}"
             if len(sub) < MIN_SAMPLES:
                 raise CalibrationDataError(
+                    f"too few samples in record {axis}/{pivot}/{name}: {len(sub)}",
                     table.path,
                     int(sub.lines[-1]),
-                    f"too few samples in record {axis}/{pivot}/{name}: {len(sub)}",
-                    f"record at least {MIN_SAMPLES} samples over >= {MIN_CYCLES:g} periods",
+                    fix=f"record at least {MIN_SAMPLES} samples over >= {MIN_CYCLES:g} periods",
                 )
             t, theta = sub.columns["time"], sub.columns["angle"]
             fit = fit_sine_period(t, theta, angle_sigma, where)
             if t[-1] - t[0] < MIN_CYCLES * fit.period:
                 raise CalibrationDataError(
-                    table.path,
-                    int(sub.lines[-1]),
                     f"record {axis}/{pivot}/{name} spans {t[-1] - t[0]:.3g} s, "
                     f"less than {MIN_CYCLES:g} periods of {fit.period:.3g} s",
-                    "record longer",
+                    table.path,
+                    int(sub.lines[-1]),
+                    fix="record longer",
                 )
             periods.append(fit.period)
             sigmas.append(fit.sigma)
@@ -284,10 +284,7 @@ def fit_pendulum(path, plot: str | None = None) -> CalibrationResult:
     mass = table.param("mass", "kg")
     if float(mass.value) <= 0:
         raise CalibrationDataError(
-            table.path,
-            mass.line,
-            f"mass = {mass.value:g} kg is not positive",
-            "weigh the segment; give kilograms",
+            f"mass = {mass.value:g} kg is not positive", table.path, mass.line, fix="weigh the segment; give kilograms"
         )
     check_param_range(table, mass, *limits.MASS, "give kilograms [kg] (grams are 1000x larger)")
     seg = table.param("segment_length", "m")
@@ -300,10 +297,10 @@ def fit_pendulum(path, plot: str | None = None) -> CalibrationResult:
     check_param_range(table, dist, *limits.LENGTH, limits.CM_HINT)
     if float(dist.value) > float(seg.value):
         raise CalibrationDataError(
+            f"{dist.name} = {dist.value:g} m is larger than the segment ({seg.value:g} m)",
             table.path,
             dist.line,
-            f"{dist.name} = {dist.value:g} m is larger than the segment ({seg.value:g} m)",
-            "measure the pivot distance on the segment itself, in metres",
+            fix="measure the pivot distance on the segment itself, in metres",
         )
 
     groups = _groups_from_records(table) if raw else _groups_from_periods(table)
@@ -311,16 +308,16 @@ def fit_pendulum(path, plot: str | None = None) -> CalibrationResult:
     axes = [a for a in AXES if (a, "A") in by_key]
     if not axes:
         raise CalibrationDataError(
-            table.path, None, "no swings about pivot A", "swing from pivot A about axis y and/or z"
+            "no swings about pivot A", table.path, None, fix="swing from pivot A about axis y and/or z"
         )
     if two:
         missing = [a for a in axes if (a, "B") not in by_key]
         if missing:
             raise CalibrationDataError(
+                f"pivot_separation given but no pivot-B swings about {missing}",
                 table.path,
                 None,
-                f"pivot_separation given but no pivot-B swings about {missing}",
-                "swing from both pivots about each axis, or give com_distance instead",
+                fix="swing from both pivots about each axis, or give com_distance instead",
             )
 
     means = {key: weighted_mean(gr.periods, gr.sigmas) for key, gr in by_key.items()}
@@ -399,7 +396,7 @@ def fit_pendulum(path, plot: str | None = None) -> CalibrationResult:
         xa = table.param("pivot_A_x", "m")
         if abs(float(xa.value)) > limits.LENGTH[1]:
             raise CalibrationDataError(
-                table.path, xa.line, f"pivot_A_x = {xa.value:g} m is implausible", limits.CM_HINT
+                f"pivot_A_x = {xa.value:g} m is implausible", table.path, xa.line, fix=limits.CM_HINT
             )
         C = ycov[np.ix_(hcov_idx, hcov_idx)]
         ones = np.ones(len(hs))

@@ -33,10 +33,10 @@ def _per_muscle(table, min_points):
         sub = table.subset(table.columns["muscle"] == name)
         if len(sub) < min_points:
             raise CalibrationDataError(
+                f"too few points for '{name}': {len(sub)}",
                 table.path,
                 int(sub.lines[-1]),
-                f"too few points for '{name}': {len(sub)}",
-                f"measure at least {min_points} (7 recommended)",
+                fix=f"measure at least {min_points} (7 recommended)",
             )
         yield name, sub
 
@@ -67,10 +67,10 @@ def fit_servo(path, horn: str | None = None, plot: str | None = None) -> Calibra
         fit = line_fit(sub.columns["pulse"], sub.columns["angle"], sub.columns["angle_sigma"])
         if fit.slope == 0:
             raise CalibrationDataError(
+                f"'{name}': the angle does not change with the pulse",
                 table.path,
                 int(sub.lines[0]),
-                f"'{name}': the angle does not change with the pulse",
-                "check the servo is powered and the channel is right",
+                fix="check the servo is powered and the channel is right",
             )
         y, ycov = propagate(
             lambda v: np.array([-v[0] / v[1], 1.0 / v[1]]),
@@ -110,10 +110,10 @@ def fit_servo(path, horn: str | None = None, plot: str | None = None) -> Calibra
             r = Estimate(fit.slope / (2 * math.pi), math.sqrt(fit.cov[1, 1]) / (2 * math.pi), "m")
             if not 0 < r.value < 0.1:
                 raise CalibrationDataError(
+                    f"'{name}': horn radius comes out {r.value:.3g} m",
                     htable.path,
                     int(sub.lines[0]),
-                    f"'{name}': horn radius comes out {r.value:.3g} m",
-                    "give paid_out in metres",
+                    fix="give paid_out in metres",
                 )
             estimates[f"{name}.horn_radius"] = r
             updates.append(

@@ -13,6 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ..table import write_text_atomic
+
 G_TRUE = 9.806  # [m/s^2]
 
 #: Known "true" segment parameters the example data are generated from (SI units);
@@ -314,8 +316,7 @@ def geometry_csv(arm, true_muscles, rng, seed=0, poses=40, names=None) -> str:
 
 
 def write(path: str | Path, text: str) -> Path:
-    """Write ``text`` to ``path`` (parents created)."""
+    """Write ``text`` to ``path`` atomically (parents created)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(text, encoding="utf-8")
-    return path
+    return write_text_atomic(path, text)

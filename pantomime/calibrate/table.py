@@ -15,7 +15,6 @@ file and the 1-based line number.
 
 from __future__ import annotations
 
-import csv
 import math
 import re
 from collections.abc import Mapping
@@ -24,10 +23,11 @@ from pathlib import Path
 
 import numpy as np
 
+from ..table import CsvTable, header_cell
 from .errors import CalibrationDataError
 
-_HEADER = re.compile(r"^\s*([A-Za-z_][A-Za-z0-9_]*)\s*(?:\[([^\]]*)\])?\s*$")
-_PARAM = re.compile(r"^#\s*param:\s*([A-Za-z_][A-Za-z0-9_]*)\s*(?:\[([^\]]*)\])?\s*=\s*(.+?)\s*$")
+_NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
+_PARAM = re.compile(r"^param:\s*([A-Za-z_][A-Za-z0-9_]*)\s*(?:\[([^\]]*)\])?\s*=\s*(.+?)\s*$")
 _PLUSMINUS = re.compile(r"^(\S+)\s*(?:\+/-|±)\s*(\S+)$")
 
 
@@ -81,22 +81,19 @@ class Table:
             if default is not None:
                 return Param(name, unit or "", default, 0.0, 0)
             raise CalibrationDataError(
+                f"missing parameter '{name}'",
                 self.path,
                 None,
-                f"missing parameter '{name}'",
-                f"add a line '# param: {name}{f' [{unit}]' if unit else ''} = VALUE +/- SIGMA' above the header",
+                fix=f"add a line '# param: {name}{f' [{unit}]' if unit else ''} = VALUE +/- SIGMA' above the header",
             )
         p = self.params[name]
         if unit is not None and p.unit != unit:
             raise CalibrationDataError(
-                self.path, p.line, f"parameter '{name}' is in [{p.unit}]", f"give it in [{unit}]"
+                f"parameter '{name}' is in [{p.unit}]", self.path, p.line, fix=f"give it in [{unit}]"
             )
         if unit is not None and not isinstance(p.value, float):
             raise CalibrationDataError(
-                self.path,
-                p.line,
-                f"parameter '{name}' = {p.value!r} is not a number",
-                "write a number (SI units)",
+                f"parameter '{name}' = {p.value!r} is not a number", self.path, p.line, fix="write a number (SI units)"
             )
         return p
 
@@ -117,11 +114,11 @@ class Table:
         if np.any(bad):
             i = int(np.argmax(bad))
             raise CalibrationDataError(
-                self.path,
-                int(self.lines[i]),
                 f"{column} = {values[i]:g} is outside the plausible range "
                 f"{'[' if low_inclusive else '('}{low:g}, {high:g}]",
-                fix,
+                self.path,
+                int(self.lines[i]),
+                fix=fix,
             )
 
     def check_choices(self, column: str, allowed) -> None:
@@ -131,7 +128,7 @@ class Table:
         if np.any(bad):
             i = int(np.argmax(bad))
             raise CalibrationDataError(
-                self.path, int(self.lines[i]), f"{column} = {values[i]!r}", f"use one of {allowed}"
+                f"{column} = {values[i]!r}", self.path, int(self.lines[i]), fix=f"use one of {allowed}"
             )
 
 
@@ -139,10 +136,10 @@ def check_param_range(table: Table, p: Param, low: float, high: float, fix: str)
     """Raise naming the parameter's line unless low < value <= high."""
     if not (low < float(p.value) <= high):
         raise CalibrationDataError(
+            f"parameter '{p.name}' = {p.value:g} [{p.unit}] is outside the plausible range ({low:g}, {high:g}]",
             table.path,
             p.line,
-            f"parameter '{p.name}' = {p.value:g} [{p.unit}] is outside the plausible range ({low:g}, {high:g}]",
-            fix,
+            fix=fix,
         )
 
 
@@ -155,10 +152,10 @@ def _parse_param(path: Path, lineno: int, match: re.Match) -> Param:
     except ValueError:
         if unit or sigma_text:
             raise CalibrationDataError(
+                f"parameter '{name}' value {value_text!r} is not a number",
                 path,
                 lineno,
-                f"parameter '{name}' value {value_text!r} is not a number",
-                "write e.g. '# param: mass [kg] = 0.181 +/- 0.001'",
+                fix="write e.g. '# param: mass [kg] = 0.181 +/- 0.001'",
             ) from None
         return Param(name, unit, text, 0.0, lineno)
     sigma = 0.0
@@ -167,17 +164,17 @@ def _parse_param(path: Path, lineno: int, match: re.Match) -> Param:
             sigma = float(sigma_text)
         except ValueError:
             raise CalibrationDataError(
+                f"parameter '{name}' uncertainty {sigma_text!r} is not a number",
                 path,
                 lineno,
-                f"parameter '{name}' uncertainty {sigma_text!r} is not a number",
-                "write 'VALUE +/- SIGMA'",
+                fix="write 'VALUE +/- SIGMA'",
             ) from None
     if not math.isfinite(value) or not math.isfinite(sigma) or sigma < 0:
         raise CalibrationDataError(
+            f"parameter '{name}' = {text!r} is not finite or has a negative sigma",
             path,
             lineno,
-            f"parameter '{name}' = {text!r} is not finite or has a negative sigma",
-            "write finite numbers, sigma >= 0",
+            fix="write finite numbers, sigma >= 0",
         )
     return Param(name, unit, value, sigma, lineno)
 
@@ -202,102 +199,34 @@ def read_table(
     Raises:
         CalibrationDataError: missing file, column, wrong unit, non-number, NaN, too few rows.
     """
-    path = Path(path)
-    optional = dict(optional or {})
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as e:
-        raise CalibrationDataError(path, None, f"cannot read the file ({e.strerror})", "check the path") from e
-    params: dict[str, Param] = {}
-    comments: list[str] = []
-    header: list[tuple[str, str]] | None = None
-    rows: list[tuple[int, list[str]]] = []
-    for lineno, raw in enumerate(text.splitlines(), start=1):
-        line = raw.strip()
-        if not line:
-            continue
-        if line.startswith("#"):
-            match = _PARAM.match(line)
-            if match:
-                p = _parse_param(path, lineno, match)
-                params[p.name] = p
-            else:
-                comments.append(line.lstrip("#").strip())
-            continue
-        cells = next(csv.reader([line]))
-        if header is None:
-            header = []
-            for cell in cells:
-                m = _HEADER.match(cell)
-                if not m:
-                    raise CalibrationDataError(
-                        path,
-                        lineno,
-                        f"header cell {cell!r} is not 'name' or 'name [unit]'",
-                        "write e.g. 'period [s]'",
-                    )
-                header.append((m.group(1), (m.group(2) or "").strip()))
-            continue
-        if len(cells) != len(header):
-            raise CalibrationDataError(
-                path,
-                lineno,
-                f"row has {len(cells)} cells, the header has {len(header)}",
-                "give one value per column",
+    csv = CsvTable.read(path, CalibrationDataError, example="period [s]")
+    for col in csv.columns:
+        if not _NAME.match(col.name):
+            csv.fail(
+                f"header cell {col.label!r} is not 'name' or 'name [unit]'",
+                csv.header_line,
+                fix="write e.g. 'period [s]'",
             )
-        rows.append((lineno, cells))
-    if header is None:
-        raise CalibrationDataError(path, None, "no header line", "start the table with a header")
-    names = [h[0] for h in header]
-    wanted = {**columns, **{k: v for k, v in optional.items()}}
+    params: dict[str, Param] = {}
+    comments = []
+    for comment in csv.comments:
+        match = _PARAM.match(comment.text)
+        if match:
+            p = _parse_param(csv.path, comment.line, match)
+            params[p.name] = p
+        else:
+            comments.append(comment.text)
+    need = ", ".join(header_cell(n, u) for n, u in columns.items())
+    wanted = {**columns, **dict(optional or {})}
     for name in columns:
-        if name not in names:
-            need = ", ".join(f"{n} [{u}]" if u else n for n, u in columns.items())
-            raise CalibrationDataError(path, None, f"missing column '{name}'", f"the header needs: {need}")
-    header_line = min([ln for ln, _ in rows], default=2) - 1
-    for name, unit in header:
-        if name in wanted:
-            expected = wanted[name] or ""
-            if unit != expected:
-                raise CalibrationDataError(
-                    path,
-                    header_line,
-                    f"column '{name}' is in [{unit}]",
-                    f"give it in [{expected}]" if expected else "it is a text column (no unit)",
-                )
-    if len(rows) < min_rows:
-        raise CalibrationDataError(
-            path,
-            None,
-            f"too few data rows: {len(rows)}, need at least {min_rows}",
-            "take more measurements",
-        )
-    lines = np.array([ln for ln, _ in rows], dtype=int)
-    out: dict[str, np.ndarray] = {}
-    for j, (name, _unit) in enumerate(header):
-        if name not in wanted:
-            continue
-        cells = [r[1][j].strip() for r in rows]
-        if wanted[name] is None:
-            out[name] = np.array(cells, dtype=object)
-            continue
-        values = np.empty(len(cells))
-        for i, cell in enumerate(cells):
-            try:
-                values[i] = float(cell)
-            except ValueError:
-                raise CalibrationDataError(
-                    path,
-                    int(lines[i]),
-                    f"column '{name}' holds {cell!r}, not a number",
-                    "write a number in SI units",
-                ) from None
-            if not math.isfinite(values[i]):
-                raise CalibrationDataError(
-                    path,
-                    int(lines[i]),
-                    f"column '{name}' is {cell!r} (not finite)",
-                    "remove the row or repeat the measurement",
-                )
-        out[name] = values
-    return Table(path, out, lines, params, tuple(comments))
+        csv.column(name, fix=f"the header needs: {need}")
+    for col in csv.columns:
+        if col.name in wanted:
+            csv.check_unit(col, wanted[col.name])
+    csv.need_rows(min_rows, "take more measurements")
+    out = {}
+    for col in csv.columns:
+        if col.name in wanted:
+            kind = wanted[col.name]
+            out[col.name] = csv.texts(col) if kind is None else csv.floats(col, "write a number in SI units")
+    return Table(csv.path, out, csv.lines, params, tuple(comments))

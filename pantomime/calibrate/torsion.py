@@ -69,10 +69,7 @@ def fit_torsion(path, plot: str | None = None) -> CalibrationResult:
     for p in (mass, tare):
         if float(p.value) <= 0:
             raise CalibrationDataError(
-                table.path,
-                p.line,
-                f"{p.name} = {p.value:g} kg is not positive",
-                "weigh it; give kilograms",
+                f"{p.name} = {p.value:g} kg is not positive", table.path, p.line, fix="weigh it; give kilograms"
             )
         check_param_range(table, p, *limits.MASS, "give kilograms [kg]")
     d = table.param("thread_separation", "m")
@@ -88,10 +85,10 @@ def fit_torsion(path, plot: str | None = None) -> CalibrationResult:
         sub = table.subset(table.columns["config"] == config)
         if len(sub) < MIN_TRIALS:
             raise CalibrationDataError(
+                f"too few '{config}' trials: {len(sub)}",
                 table.path,
                 int(sub.lines[-1]) if len(sub) else None,
-                f"too few '{config}' trials: {len(sub)}",
-                f"time at least {MIN_TRIALS} (10 recommended)",
+                fix=f"time at least {MIN_TRIALS} (10 recommended)",
             )
         means[config] = weighted_mean(sub.columns["period"], sub.columns["period_sigma"])
         subs[config] = sub

@@ -13,10 +13,11 @@ may lose the last few). Format::
 
 from __future__ import annotations
 
-import csv
 import datetime
 from collections.abc import Sequence
 from pathlib import Path
+
+from ..table import CsvWriter, header_cell
 
 
 class FrameLog:
@@ -31,25 +32,10 @@ class FrameLog:
     def __init__(self, path: str | Path, names: Sequence[str], meta: dict[str, object]):
         self.path = Path(path)
         self.rows = 0
-        self._file = self.path.open("w", encoding="utf-8", newline="")
-        self._csv = csv.writer(self._file, lineterminator="\n")
         started = datetime.datetime.now().astimezone().isoformat(timespec="seconds")
-        self._file.write("# pantomime drive log\n")
-        for key, value in {**meta, "started": started}.items():
-            self._file.write(f"# {key}: {value}\n")
-        self._csv.writerow(
-            [
-                "frame",
-                "phase",
-                "sent",
-                "t [s]",
-                "clock [s]",
-                "deadline_error [s]",
-                *[f"{n} [rad]" for n in names],
-                "reply",
-            ]
-        )
-        self._file.flush()
+        header = ["frame", "phase", "sent", "t [s]", "clock [s]", "deadline_error [s]"]
+        header += [header_cell(n, "rad") for n in names] + ["reply"]
+        self._csv = CsvWriter(self.path, header, ["pantomime drive log"], {**meta, "started": started})
 
     def frame(
         self,
@@ -63,29 +49,17 @@ class FrameLog:
         reply: str,
     ) -> None:
         """One row: set time ``t`` [s], ``clock`` since the phase start [s], angles [rad]."""
-        self._csv.writerow(
-            [
-                index,
-                phase,
-                int(sent),
-                f"{t:.6f}",
-                f"{clock:.6f}",
-                f"{deadline_error:.6f}",
-                *[f"{v:.6f}" for v in values],
-                reply,
-            ]
-        )
-        self._file.flush()
+        numbers = [f"{x:.6f}" for x in (t, clock, deadline_error, *values)]
+        self._csv.row([index, phase, int(sent), *numbers, reply])
         self.rows += 1
 
     def note(self, text: str) -> None:
         """A comment line (``# note: ...``)."""
-        self._file.write(f"# note: {text}\n")
-        self._file.flush()
+        self._csv.comment(f"note: {text}")
 
     def finish(self, outcome: str) -> None:
         """Write the closing comment line and close the file; safe to call twice."""
-        if self._file.closed:
+        if self._csv.closed:
             return
-        self._file.write(f"# end: {outcome}\n")
-        self._file.close()
+        self._csv.comment(f"end: {outcome}")
+        self._csv.close()

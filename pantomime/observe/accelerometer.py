@@ -27,6 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..physics import gravity as gravity_file
 from .errors import ObservationError
 from .registration import RigidTransform
 from .table import read_table
@@ -48,14 +49,8 @@ def gravity_from_specific_force(f_s: np.ndarray, rotation_i_s: np.ndarray | None
 
 def write_gravity_csv(t: np.ndarray, g_i: np.ndarray, path: str | Path, source: str = "") -> Path:
     """Write the core's gravity CSV (``pantomime.physics.gravity.from_csv`` reads it back); returns the path."""
-    path = Path(path)
-    lines = [
-        f"# gravity in the inertial frame i, = -(specific force) of {source or 'an accelerometer log'}",
-        "t [s],gx [m/s^2],gy [m/s^2],gz [m/s^2]",
-    ]
-    lines += [f"{ti:.6f},{g[0]:.6f},{g[1]:.6f},{g[2]:.6f}" for ti, g in zip(t, g_i)]
-    path.write_text("\n".join(lines) + "\n", encoding="utf-8")
-    return path
+    comment = f"gravity in the inertial frame i, = -(specific force) of {source or 'an accelerometer log'}"
+    return gravity_file.to_csv(path, t, g_i, [comment])
 
 
 def convert(log: str | Path, out: str | Path, units: str | None = None, rotation_i_s=None) -> Path:

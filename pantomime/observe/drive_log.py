@@ -8,15 +8,14 @@ frames included; frames not sent (``sent = 0``) are left out.
 
 from __future__ import annotations
 
-import csv
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from ..instructions import InstructionSet
+from ..table import CsvTable
 from .errors import ObservationError
-from .table import read_lines
 
 FIXED = ("frame", "phase", "sent", "t [s]", "clock [s]", "deadline_error [s]")
 
@@ -59,70 +58,41 @@ class DriveLog:
 
 def read_drive_log(path: str | Path) -> DriveLog:
     """Read a drive log; errors name the file, row and column."""
-    path = Path(path)
-    lines = read_lines(path)
-    if not lines or not lines[0].startswith("# pantomime drive log"):
-        raise ObservationError(
+    table = CsvTable.read(path, ObservationError, row_fix="the log was cut mid-line: delete the last line")
+    if not table.comments or table.comments[0].line != 1 or table.comments[0].text != "pantomime drive log":
+        table.fail(
             "not a drive log (first line is not '# pantomime drive log')",
-            path,
             1,
             fix="pass the file written by 'pantomime drive --log'",
         )
-    header, header_row, outcome = None, 0, "no end line (session cut off)"
-    t, clock, values, dropped, late = [], [], [], 0, 0.0
-    for number, line in enumerate(lines, start=1):
-        if line.startswith("# end:"):
-            outcome = line[len("# end:") :].strip()
-        if not line.strip() or line.startswith("#"):
-            continue
-        cells = next(csv.reader([line]))
-        if header is None:
-            header, header_row = cells, number
-            if tuple(header[: len(FIXED)]) != FIXED or header[-1] != "reply":
-                raise ObservationError(
-                    f"header {header[: len(FIXED)]} is not a drive log's",
-                    path,
-                    number,
-                    fix=f"the header must start {list(FIXED)} and end 'reply'",
-                )
-            continue
-        if len(cells) != len(header):
-            raise ObservationError(
-                f"{len(cells)} values for {len(header)} columns",
-                path,
-                number,
-                fix="the log was cut mid-line: delete the last line",
-            )
-        if cells[1] != "stream":
-            continue
-        try:
-            numbers = [float(c) for c in cells[2 : len(header) - 1]]
-        except ValueError:
-            bad = next(k for k, c in enumerate(cells[2:-1], start=2) if not _is_number(c))
-            raise ObservationError(
-                f"'{cells[bad]}' is not a number", path, number, header[bad], fix="repair or delete this row"
-            ) from None
-        if numbers[0] < 0.5:
-            dropped += 1
-            continue
-        t.append(numbers[1])
-        clock.append(numbers[2])
-        late = max(late, numbers[3])
-        values.append(numbers[4:])
-    if header is None or len(t) < 2:
-        raise ObservationError(
+    labels = tuple(c.label for c in table.columns)
+    if labels[: len(FIXED)] != FIXED or labels[-1] != "reply":
+        table.fail(
+            f"header {list(labels[: len(FIXED)])} is not a drive log's",
+            table.header_line,
+            fix=f"the header must start {list(FIXED)} and end 'reply'",
+        )
+    stream = table.subset(table.texts(table.columns[1]) == "stream")
+    fix = "repair or delete this row"
+    sent = stream.floats(stream.columns[2], fix) >= 0.5
+    t, clock, late = (stream.floats(stream.columns[k], fix)[sent] for k in (3, 4, 5))
+    values = [stream.floats(c, fix)[sent] for c in stream.columns[len(FIXED) : -1]]
+    if t.size < 2:
+        table.fail(
             "fewer than 2 sent frames in the stream phase",
-            path,
-            header_row or None,
+            table.header_line,
             fix="the session did not stream; pass the log of a completed drive",
         )
-    names = tuple(h.split(" [")[0] for h in header[len(FIXED) : -1])
-    return DriveLog(path, names, np.array(t), np.array(clock), np.array(values), dropped, late, outcome)
-
-
-def _is_number(text: str) -> bool:
-    try:
-        float(text)
-    except ValueError:
-        return False
-    return True
+    ends = [c.text for c in table.comments if c.text.startswith("end:")]
+    outcome = ends[-1][len("end:") :].strip() if ends else "no end line (session cut off)"
+    names = tuple(c.name for c in table.columns[len(FIXED) : -1])
+    return DriveLog(
+        Path(path),
+        names,
+        t,
+        clock,
+        np.column_stack(values).reshape(t.size, len(names)),
+        int(np.count_nonzero(~sent)),
+        max(0.0, float(late.max())),
+        outcome,
+    )

@@ -6,11 +6,15 @@ the file) and column, and says how to fix the input.
 
 from __future__ import annotations
 
-from ..errors import PantomimeError
+from ..errors import DataFileError, PantomimeError
 
 
-class ObservationError(PantomimeError, ValueError):
+class ObservationError(DataFileError):
     """An observation, landmark, transform, drive-log or accelerometer file is unusable.
+
+    Constructed as every file error is: ``ObservationError(message, path, row, column,
+    fix)`` (see :class:`~pantomime.errors.DataFileError`); the message says 'row' and
+    'fix:', as the comparison's documentation does.
 
     Attributes:
         path: the file (or ``None`` for in-memory data).
@@ -18,17 +22,14 @@ class ObservationError(PantomimeError, ValueError):
         column: column header (or 1-based index), or ``None``.
     """
 
-    def __init__(self, message: str, path=None, row: int | None = None, column=None, fix: str = ""):
-        where = str(path) if path is not None else "observation"
-        if row is not None:
-            where += f", row {row}"
-        if column is not None:
-            where += f", column {column!r}" if isinstance(column, str) else f", column {column}"
-        text = f"{where}: {message}"
-        if fix:
-            text += f"; fix: {fix}"
-        super().__init__(text)
-        self.path, self.row, self.column = path, row, column
+    line_word = "row"
+    fix_prefix = "fix: "
+    unnamed_source = "observation"
+
+    @property
+    def row(self) -> int | None:
+        """1-based line number in the file, or None."""
+        return self.line
 
 
 class RegistrationError(PantomimeError, ValueError):

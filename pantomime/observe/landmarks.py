@@ -16,15 +16,13 @@ centre) and ``hand`` (the tracked hand point).
 
 from __future__ import annotations
 
-import csv
 from pathlib import Path
 
 import numpy as np
 
 from .errors import ObservationError
 from .registration import Registration, kabsch
-from .table import parse_table, read_lines
-from .units import choices, factor
+from .table import read_table
 
 LANDMARKS = ("shoulder", "elbow", "hand")
 
@@ -71,42 +69,21 @@ def read_landmarks(path: str | Path, arm, units: str | None = None) -> Registrat
     Returns:
         The :class:`~.registration.Registration` (transform camera -> i, RMS residual).
     """
-    path = Path(path)
-    lines = read_lines(path)
-    rows = [(n, ln) for n, ln in enumerate(lines, start=1) if ln.strip() and not ln.lstrip().startswith("#")]
-    if len(rows) < 2:
-        raise ObservationError("no header and landmark rows", path, fix="see pantomime/observe/landmarks.py")
-    header = [c.strip().lower() for c in next(csv.reader([rows[0][1]]))]
-    if header[:2] != ["landmark", "pose"]:
-        raise ObservationError(
-            f"header starts {header[:2]}", path, rows[0][0], 1, fix="start the header with 'landmark,pose,'"
+    table = read_table(path, min_rows=3)
+    if [c.name for c in table.columns[:2]] != ["landmark", "pose"]:
+        table.fail(
+            f"header starts {[c.label for c in table.columns[:2]]}",
+            table.header_line,
+            1,
+            fix="start the header with 'landmark,pose,'",
         )
-    # The numeric reader sees the same lines (same row numbers) without the two text columns.
-    numeric = list(lines)
-    for n, ln in rows:
-        numeric[n - 1] = ",".join(next(csv.reader([ln]))[2:])
-    table = parse_table(numeric, path, min_rows=3)
-    cols = [table.need(a, a) for a in "xyz"]
-    unit = cols[0].unit or units or table.meta_value("units")
-    f = factor(unit, "length") if unit else None
-    if f is None:
-        raise ObservationError(
-            f"no known length unit ({unit!r})",
-            path,
-            rows[0][0],
-            "x",
-            fix=f"write it in the header, e.g. 'x (cm)', or pass --units ({choices('length')})",
-        )
-    measured, model, names = [], [], []
-    for k, (number, line) in enumerate(rows[1:]):
-        cells = next(csv.reader([line]))
-        name = cells[0].strip().lower()
+    labels, poses = table.texts(table.columns[0]), table.texts(table.columns[1])
+    measured = np.column_stack([table.si(table.need(a, a), "length", units) for a in "xyz"])
+    model, names = [], []
+    for label, pose_text, line in zip(labels, poses, table.lines):
+        name = label.lower()
         if name not in LANDMARKS:
-            raise ObservationError(
-                f"unknown landmark '{cells[0]}'", path, number, "landmark", fix=f"use one of {LANDMARKS}"
-            )
-        pose_text = cells[1] if len(cells) > 1 else ""
-        model.append(model_landmarks(arm, _pose(pose_text, arm, path, number))[name])
-        measured.append(table.data[k, [c.index for c in cols]] * f)
-        names.append(f"{name}@{pose_text.strip()}")
-    return kabsch(np.array(measured), np.array(model), names, label=f"landmarks of {path.name}")
+            table.fail(f"unknown landmark '{label}'", int(line), "landmark", fix=f"use one of {LANDMARKS}")
+        model.append(model_landmarks(arm, _pose(pose_text, arm, table.path, int(line)))[name])
+        names.append(f"{name}@{pose_text}")
+    return kabsch(measured, np.array(model), names, label=f"landmarks of {Path(path).name}")

@@ -51,7 +51,7 @@ def load_observation(
     raise ObservationError(
         f"cannot tell what was observed (kind {kind!r}; columns {[c.label for c in table.columns]})",
         path,
-        table.header_row,
+        table.header_line,
         fix=f"use x, y, z (video), distance (sonic) or phi/theta1/psi/theta2 (angle sensors) columns, "
         f"or pass --kind one of {KINDS}",
     )

@@ -152,7 +152,7 @@ def read_transform(path: str | Path) -> RigidTransform:
     ``rotation`` is R_i_c (camera axes as columns, in frame i), ``translation`` the camera
     origin in i in ``unit`` ('m', 'cm', 'mm'; default 'm').
     """
-    from .units import choices, factor
+    from ..units import choices, factor
 
     path = Path(path)
     try:

@@ -37,7 +37,7 @@ def from_table(table: Table, units: str | None = None, frame: str | None = None,
             raise ObservationError(
                 f"no '# {key}:' line",
                 table.path,
-                table.header_row,
+                table.header_line,
                 fix="declare the detector's position ('# origin: x y z m') and beam direction "
                 "('# direction: ux uy uz') in the file's frame",
             )
@@ -46,7 +46,7 @@ def from_table(table: Table, units: str | None = None, frame: str | None = None,
         raise ObservationError(
             "the frame of origin and direction is not declared",
             table.path,
-            table.header_row,
+            table.header_line,
             fix="add '# frame: inertial' or '# frame: camera', or pass --frame",
         )
     if not abs(direction).sum() > 0:

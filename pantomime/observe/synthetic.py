@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..table import write_csv
 from .landmarks import model_landmarks
 from .registration import RigidTransform
 
@@ -89,18 +90,15 @@ def camera_landmarks(arm, poses, camera_to_i: RigidTransform, noise: float, rng:
 def write_video_csv(path: str | Path, t, hand_c, comments=(), unit: str = "cm") -> Path:
     """A Videopoint-style CSV: ``Time (s),x (unit),y (unit),z (unit)``, comments first."""
     scale = {"m": 1.0, "cm": 100.0, "mm": 1000.0}[unit]
-    lines = [f"# {c}" for c in comments] + [f"Time (s),x ({unit}),y ({unit}),z ({unit})"]
-    lines += [f"{ti:.4f},{p[0] * scale:.3f},{p[1] * scale:.3f},{p[2] * scale:.3f}" for ti, p in zip(t, hand_c)]
-    Path(path).write_text("\n".join(lines) + "\n", encoding="utf-8")
-    return Path(path)
+    rows = ([f"{ti:.4f}", *(f"{x * scale:.3f}" for x in p)] for ti, p in zip(t, hand_c))
+    return write_csv(path, ["Time (s)", *(f"{a} ({unit})" for a in "xyz")], rows, comments)
 
 
 def write_landmarks_csv(path: str | Path, names, poses, points_c, rest, comments=(), unit: str = "cm") -> Path:
     """A landmark CSV (``landmark,pose,x,y,z``); a pose equal to ``rest`` is written 'rest'."""
     scale = {"m": 1.0, "cm": 100.0, "mm": 1000.0}[unit]
-    lines = [f"# {c}" for c in comments] + [f"landmark,pose,x ({unit}),y ({unit}),z ({unit})"]
+    rows = []
     for name, pose, p in zip(names, poses, points_c):
         text = "rest" if np.allclose(pose, rest) else " ".join(f"{v:.3f}" for v in np.degrees(pose))
-        lines.append(f"{name},{text},{p[0] * scale:.3f},{p[1] * scale:.3f},{p[2] * scale:.3f}")
-    Path(path).write_text("\n".join(lines) + "\n", encoding="utf-8")
-    return Path(path)
+        rows.append([name, text, *(f"{x * scale:.3f}" for x in p)])
+    return write_csv(path, ["landmark", "pose", *(f"{a} ({unit})" for a in "xyz")], rows, comments)

@@ -39,7 +39,7 @@ def from_table(table: Table, units: str | None = None, frame: str | None = None,
         raise ObservationError(
             "the frame of x, y, z is not declared",
             table.path,
-            table.header_row,
+            table.header_line,
             fix="add '# frame: camera' (or '# frame: inertial' if already in the arm's frame) or pass --frame",
         )
     return HandObservation(t, hand, frame, str(table.path), table.sync(sync))

@@ -14,14 +14,13 @@ accelerometer measures, reversed, and changes with time. Settings accepted every
 
 from __future__ import annotations
 
-import csv
-import math
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from ..errors import GravityError
+from ..table import CsvTable, write_csv
 
 STANDARD_GRAVITY = 9.80665  # [m/s^2] used to express the flight profile in g
 
@@ -68,34 +67,26 @@ def constant(g: float | np.ndarray) -> GravityProfile:
     return GravityProfile(np.zeros(1), vec[None, :], label)
 
 
+#: the gravity file's header (inertial frame)
+CSV_HEADER = ("t [s]", "gx [m/s^2]", "gy [m/s^2]", "gz [m/s^2]")
+
+
 def from_csv(path: str | Path) -> GravityProfile:
-    """Read ``t [s], gx, gy, gz [m/s^2]`` (inertial frame); errors name the file and line."""
-    path = Path(path)
-    try:
-        lines = path.read_text(encoding="utf-8").splitlines()
-    except OSError as e:
-        raise GravityError(f"{path}: cannot read the gravity file ({e.strerror})") from e
-    rows = [(n + 1, ln) for n, ln in enumerate(lines) if ln.strip() and not ln.startswith("#")]
-    if len(rows) < 2:
-        raise GravityError(f"{path}: needs a header 't [s],gx [m/s^2],gy [m/s^2],gz [m/s^2]' and data")
-    header = [c.strip() for c in next(csv.reader([rows[0][1]]))]
-    expected = ["t [s]", "gx [m/s^2]", "gy [m/s^2]", "gz [m/s^2]"]
-    if header != expected:
-        raise GravityError(f"{path}, line {rows[0][0]}: header {header}; expected {expected}")
-    data = []
-    for line_no, line in rows[1:]:
-        cells = next(csv.reader([line]))
-        try:
-            values = [float(c) for c in cells]
-        except ValueError:
-            raise GravityError(f"{path}, line {line_no}: '{line}' has a non-number") from None
-        if len(values) != 4 or not all(math.isfinite(v) for v in values):
-            raise GravityError(f"{path}, line {line_no}: need 4 finite numbers, got '{line}'")
-        if data and values[0] <= data[-1][0]:
-            raise GravityError(f"{path}, line {line_no}: time {values[0]} s does not increase")
-        data.append(values)
-    array = np.array(data)
-    return GravityProfile(array[:, 0], array[:, 1:], f"file {path.name}")
+    """Read ``t [s], gx, gy, gz [m/s^2]`` (inertial frame); errors name the file, line and column."""
+    table = CsvTable.read(path, GravityError, example=",".join(CSV_HEADER))
+    labels = tuple(c.label for c in table.columns)
+    if labels != CSV_HEADER:
+        table.fail(f"header {list(labels)}; expected {list(CSV_HEADER)}", table.header_line, fix="use that header")
+    table.need_rows(1, "add at least one row 't, gx, gy, gz'")
+    data = table.numbers()
+    table.check_increasing(table.columns[0], data[:, 0])
+    return GravityProfile(data[:, 0], data[:, 1:], f"file {table.path.name}")
+
+
+def to_csv(path: str | Path, t: np.ndarray, g: np.ndarray, comments=()) -> Path:
+    """Write a gravity file: times [s], gravity [m/s^2] (N, 3) in the inertial frame; returns the path."""
+    rows = ([f"{ti:.6f}", *(f"{x:.6f}" for x in gi)] for ti, gi in zip(t, g))
+    return write_csv(path, CSV_HEADER, rows, comments)
 
 
 def parabolic_flight(

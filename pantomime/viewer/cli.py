@@ -3,13 +3,15 @@
 from __future__ import annotations
 
 import argparse
-import csv
 import math
 from pathlib import Path
 
 import numpy as np
 
-from ..errors import PantomimeError
+from ..errors import DataFileError, PantomimeError
+from ..table import CsvTable
+
+EULER_NAMES = ("phi", "theta1", "psi", "theta2")
 
 HELD = 1.5  # [s] each pose of --poses / --calibration is held this long in an HTML page
 GAP = 1e-3  # [s] a pose's last key ends this long before the next pose's first
@@ -74,33 +76,18 @@ def add_parser(subparsers) -> None:
 
 def read_poses(path: Path) -> list[tuple[str, np.ndarray]]:
     """(label, (phi, theta1, psi, theta2) [rad]) per row of a pose CSV ('#' lines are comments)."""
-    try:
-        lines = [x for x in path.read_text(encoding="utf-8").splitlines() if x.strip() and not x.startswith("#")]
-    except OSError as e:
-        raise PantomimeError(f"{path}: cannot read ({e.strerror})") from e
-    rows = list(csv.reader(lines))
-    if len(rows) < 2:
-        raise PantomimeError(f"{path}: needs a header and at least one pose")
-    header = [h.strip() for h in rows[0]]
-    columns, scale = [], []
-    for name in ("phi", "theta1", "psi", "theta2"):
-        hit = [k for k, h in enumerate(header) if h.split(" [")[0] == name]
-        if not hit:
-            raise PantomimeError(f"{path}: no column '{name} [deg]' or '{name} [rad]' (header: {header})")
-        unit = header[hit[0]].partition("[")[2].rstrip("]")
-        if unit not in ("deg", "rad"):
-            raise PantomimeError(f"{path}: column '{header[hit[0]]}' needs a unit, [deg] or [rad]")
-        columns.append(hit[0])
-        scale.append(math.pi / 180 if unit == "deg" else 1.0)
-    label = header.index("pose") if "pose" in header else None
-    poses = []
-    for n, row in enumerate(rows[1:], start=1):
-        try:
-            euler = np.array([float(row[c]) * s for c, s in zip(columns, scale)])
-        except (ValueError, IndexError) as e:
-            raise PantomimeError(f"{path}: pose row {n}: {e}") from e
-        poses.append((row[label] if label is not None else f"pose {n}", euler))
-    return poses
+    table = CsvTable.read(path, DataFileError, example="pose,phi [deg],theta1 [deg],psi [deg],theta2 [deg]")
+    table.need_rows(1, "add at least one pose")
+    angles = []
+    for name in EULER_NAMES:
+        col = table.column(name, fix=f"add a column '{name} [deg]' or '{name} [rad]'")
+        if col.unit not in ("deg", "rad"):
+            table.fail("the angle needs a unit", table.header_line, col.label, "write [deg] or [rad]")
+        angles.append(table.to_si(col, "angle"))
+    euler = np.column_stack(angles)
+    label = table.find("pose")
+    names = table.texts(label) if label is not None else [f"pose {n}" for n in range(1, len(table) + 1)]
+    return list(zip(names, euler))
 
 
 def _holding_pose(arm, label: str, euler: np.ndarray, gravity: float):

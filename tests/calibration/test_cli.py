@@ -107,7 +107,7 @@ def test_bad_data_exits_1_naming_file_and_line(tmp_path, capsys):
     bad.write_text("\n".join(lines) + "\n")
     assert main(["calibrate", "hooke", str(bad), "-o", str(tmp_path)]) == 1
     err = capsys.readouterr().err
-    assert f"{bad}, line 8: column 'force' is 'nan' (not finite)" in err
+    assert f"{bad}, line 8, column 'force [N]': nan is not finite" in err
 
 
 @pytest.mark.parametrize("kind", ["pendulum", "torsion", "hooke", "geometry", "servo", "apply"])

@@ -97,7 +97,7 @@ def test_nan(tmp_path, good):
     cells[3] = "nan"
     lines[i] = ",".join(cells)
     csv = write(tmp_path, "nan.csv", "\n".join(lines) + "\n")
-    with pytest.raises(CalibrationDataError, match=rf"nan.csv, line {i + 1}: .*not finite"):
+    with pytest.raises(CalibrationDataError, match=rf"nan.csv, line {i + 1}, column 'period \[s\]': nan is not finite"):
         fit_pendulum(csv)
 
 
@@ -125,7 +125,10 @@ def test_centimetres_where_metres_expected(tmp_path, rng):
 
 def test_wrong_unit_in_header(tmp_path, good):
     csv = write(tmp_path, "ms.csv", good.replace("period [s],", "period [ms],"))
-    with pytest.raises(CalibrationDataError, match=r"column 'period' is in \[ms\]; give it in \[s\]"):
+    with pytest.raises(
+        CalibrationDataError,
+        match=r"column 'period \[ms\]': unit \[ms\] where \[s\] is expected; give it in \[s\] \(1 ms = 0.001 s\)",
+    ):
         fit_pendulum(csv)
 
 
