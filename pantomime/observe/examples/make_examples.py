@@ -36,6 +36,7 @@ from pantomime.observe.synthetic import (
     write_video_csv,
 )
 from pantomime.simulation import simulate
+from pantomime.table import write_csv
 
 HERE = Path(__file__).resolve().parent
 SEED = 7
@@ -54,69 +55,72 @@ def main() -> None:
     instructions = InstructionSet.from_csv(Path(__file__).resolve().parents[2] / "sets" / "reach.csv")
     truth = simulate(with_stiffness(arm, MUSCLE, FACTOR), instructions, 9.81, sample_rate=200.0)
     camera_to_i = RigidTransform(random_rotation(rng), np.array([0.45, -0.30, 1.60]), "synthetic camera")
+    _video(truth, camera_to_i, rng)
+    _landmarks(arm, camera_to_i, rng)
+    _elbow_angle(truth, rng)
+    _sonic(truth, rng)
+    _accelerometer(rng)
+    _truth(camera_to_i)
+    print(f"wrote the synthetic examples to {HERE}")
 
+
+def _video(truth, camera_to_i, rng) -> None:
     t_v, hand_c = camera_track(truth.t, truth.hand, camera_to_i, VIDEO_RATE, 0.0, VIDEO_OFFSET, VIDEO_NOISE, rng)
     t_v = t_v[t_v <= 8.0]
-    write_video_csv(
-        HERE / "reach_video.csv",
-        t_v,
-        hand_c[: t_v.size],
-        [
-            BANNER,
-            f"truth: reach set, {MUSCLE} k x {FACTOR}, 1 g; 30 fps, 2 mm noise per axis",
-            "frame: camera",
-            "units: cm",
-        ],
-    )
+    comments = [
+        BANNER,
+        f"truth: reach set, {MUSCLE} k x {FACTOR}, 1 g; 30 fps, 2 mm noise per axis",
+        "frame: camera",
+        "units: cm",
+    ]
+    write_video_csv(HERE / "reach_video.csv", t_v, hand_c[: t_v.size], comments)
 
+
+def _landmarks(arm, camera_to_i, rng) -> None:
     rest = arm.rest_euler
     poses = [rest, np.radians([-90.0, 60.0, 180.0, 45.0]), np.radians([-60.0, 45.0, 150.0, 80.0])]
     names, pose_of, points = camera_landmarks(arm, poses, camera_to_i, VIDEO_NOISE, rng)
-    write_landmarks_csv(
-        HERE / "reach_landmarks.csv",
-        names,
-        pose_of,
-        points,
-        rest,
-        [BANNER, "landmarks measured in the camera frame, 2 mm noise; poses in degrees", "frame: camera"],
-    )
+    comments = [BANNER, "landmarks measured in the camera frame, 2 mm noise; poses in degrees", "frame: camera"]
+    write_landmarks_csv(HERE / "reach_landmarks.csv", names, pose_of, points, rest, comments)
 
+
+def _elbow_angle(truth, rng) -> None:
     t_a = np.arange(0.0, 7.0, 1 / ANGLE_RATE)
     theta2 = np.interp(t_a + ANGLE_OFFSET, truth.t, truth.euler[:, 3]) + ANGLE_NOISE * rng.standard_normal(t_a.size)
-    lines = [
-        f"# {BANNER}",
-        "# sensor: elbow goniometer, theta2 (flexion positive, 0 = straight)",
-        f"# sync: {-ANGLE_OFFSET:.3f} s",
-        "Time (s),theta2 (deg)",
+    comments = [
+        BANNER,
+        "sensor: elbow goniometer, theta2 (flexion positive, 0 = straight)",
+        f"sync: {-ANGLE_OFFSET:.3f} s",
     ]
-    lines += [f"{t:.3f},{np.degrees(v):.3f}" for t, v in zip(t_a, theta2)]
-    (HERE / "reach_elbow_angle.csv").write_text("\n".join(lines) + "\n", encoding="utf-8")
+    rows = ([f"{t:.3f}", f"{np.degrees(v):.3f}"] for t, v in zip(t_a, theta2))
+    write_csv(HERE / "reach_elbow_angle.csv", ["Time (s)", "theta2 (deg)"], rows, comments)
 
+
+def _sonic(truth, rng) -> None:
     t_s = np.arange(0.0, 7.0, 1 / SONIC_RATE)
     hand = np.column_stack([np.interp(t_s + SONIC_OFFSET, truth.t, truth.hand[:, k]) for k in range(3)])
     d = (hand - SONIC_ORIGIN) @ SONIC_DIRECTION + SONIC_NOISE * rng.standard_normal(t_s.size)
-    lines = [
-        f"# {BANNER}",
-        "# frame: inertial",
-        "# origin: -0.3 0.0 1.0 m",
-        "# direction: 0 0 -1",
-        f"# sync: {-SONIC_OFFSET:.3f} s",
-        "Time (s),Distance (m)",
+    comments = [
+        BANNER,
+        "frame: inertial",
+        "origin: -0.3 0.0 1.0 m",
+        "direction: 0 0 -1",
+        f"sync: {-SONIC_OFFSET:.3f} s",
     ]
-    lines += [f"{t:.3f},{v:.4f}" for t, v in zip(t_s, d)]
-    (HERE / "reach_sonic.csv").write_text("\n".join(lines) + "\n", encoding="utf-8")
+    rows = ([f"{t:.3f}", f"{v:.4f}"] for t, v in zip(t_s, d))
+    write_csv(HERE / "reach_sonic.csv", ["Time (s)", "Distance (m)"], rows, comments)
 
+
+def _accelerometer(rng) -> None:
     profile = parabolic_flight(seed=3)
     t_f = np.arange(profile.t[0], profile.t[-1], 0.1)
     f_g = -np.array([profile(t) for t in t_f]) / 9.80665 + 0.005 * rng.standard_normal((t_f.size, 3))
-    lines = [
-        f"# {BANNER}",
-        "# accelerometer axes = arm axes (x up, y right, z forward); specific force in g",
-        "Time (s),ax (g),ay (g),az (g)",
-    ]
-    lines += [f"{t:.2f},{a[0]:.5f},{a[1]:.5f},{a[2]:.5f}" for t, a in zip(t_f, f_g)]
-    (HERE / "flight_accelerometer.csv").write_text("\n".join(lines) + "\n", encoding="utf-8")
+    comments = [BANNER, "accelerometer axes = arm axes (x up, y right, z forward); specific force in g"]
+    rows = ([f"{t:.2f}", *(f"{x:.5f}" for x in a)] for t, a in zip(t_f, f_g))
+    write_csv(HERE / "flight_accelerometer.csv", ["Time (s)", "ax (g)", "ay (g)", "az (g)"], rows, comments)
 
+
+def _truth(camera_to_i) -> None:
     truth_record = {
         "synthetic": BANNER,
         "set": "pantomime/sets/reach.csv",
@@ -140,7 +144,6 @@ def main() -> None:
         },
     }
     (HERE / "truth.json").write_text(json.dumps(truth_record, indent=2) + "\n", encoding="utf-8")
-    print(f"wrote the synthetic examples to {HERE}")
 
 
 if __name__ == "__main__":
