@@ -4,7 +4,8 @@ Prints one table, the issue's target beside every figure. Sections:
 
 1. cost of one evaluation of the equations of motion (muscles + stops + ABA), of the
    compiled force pass alone, of the muscle layer alone (``MuscleLayer.evaluate``), of
-   ``pin.aba`` alone, and of the numpy reference path (the baseline, same process);
+   ``pin.aba`` alone, and of the numpy reference path (the baseline, same process); the
+   nonlinear tubing law against Hooke's law (``bench_tubing_law.py``, issue 12);
 2. the bundled 20 s set (``benchmarks/sets/flight20.csv``) in 1 g and 0 g at the default
    tolerance: wall time, evaluations, hand error against a converged reference (the
    tolerance tightened until the hand path stops changing), and the reference path's
@@ -363,6 +364,19 @@ def main(argv=None) -> int:
             f"{1e6 * m['baseline']:.1f} us",
             f"speed-up x{m['baseline'] / m['eom']:.1f}",
         )
+    from bench_tubing_law import RATIO_GOAL, law_cost
+
+    law = law_cost(repeat)
+    table.add(
+        "  nonlinear tubing law / Hooke's law, one evaluation (same state)",
+        f"{1e6 * law['eom_toe']:.2f} / {1e6 * law['eom_linear']:.2f} us = {law['eom_ratio']:.3f}",
+        f"<= {RATIO_GOAL:g}",
+        law["eom_ratio"] <= RATIO_GOAL,
+    )
+    table.add(
+        "    compiled force pass alone",
+        f"{1e6 * law['kernel_toe']:.2f} / {1e6 * law['kernel_linear']:.2f} us = {law['kernel_ratio']:.3f}",
+    )
     print("section 1 done", flush=True)
 
     # 2. the 20 s prediction

@@ -28,15 +28,35 @@ def rest_lambdas(arm):
     return holding_angles(arm, arm.rest_q(), 9.81).lam
 
 
+def _undamped(out: Path, muscles: Path):
+    source = bundled_model_dir()
+    (out / "muscles.toml").write_text(re.sub(r"damping = [0-9.]+", "damping = 0.0", muscles.read_text()))
+    (out / "pantomime_arm.urdf").write_text((source / "pantomime_arm.urdf").read_text())
+    return out / "pantomime_arm.urdf", out / "muscles.toml"
+
+
 @pytest.fixture(scope="session")
 def undamped_files(tmp_path_factory):
     """The bundled model files with every damper (tubing, sheaths, stops, bursae) at zero."""
-    out = tmp_path_factory.mktemp("undamped")
-    source = bundled_model_dir()
-    text = (source / "muscles.toml").read_text()
-    (out / "muscles.toml").write_text(re.sub(r"damping = [0-9.]+", "damping = 0.0", text))
-    (out / "pantomime_arm.urdf").write_text((source / "pantomime_arm.urdf").read_text())
-    return out / "pantomime_arm.urdf", out / "muscles.toml"
+    return _undamped(tmp_path_factory.mktemp("undamped"), bundled_model_dir() / "muscles.toml")
+
+
+@pytest.fixture(scope="session")
+def toe_files():
+    """The bundled URDF with nonlinear tubing (tests/data/muscles_toe.toml)."""
+    return bundled_model_dir() / "pantomime_arm.urdf", data_file("muscles_toe.toml")
+
+
+@pytest.fixture(scope="session")
+def toe_arm(toe_files):
+    """The bundled arm with nonlinear tubing curves, spherical shoulder."""
+    return load_arm(*toe_files)
+
+
+@pytest.fixture(scope="session")
+def undamped_toe_files(tmp_path_factory):
+    """:func:`toe_files` with every damper at zero."""
+    return _undamped(tmp_path_factory.mktemp("undamped_toe"), data_file("muscles_toe.toml"))
 
 
 def random_states(arm, n, seed, speed=1.0, away_from_gimbal=0.2):

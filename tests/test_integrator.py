@@ -73,8 +73,16 @@ def test_time_dependent_rate_is_integrated_to_the_tolerance(euler_arm):
         assert np.abs(y[:, 0] - np.sin(3.0 * t) / 3.0).max() < 20 * tol
 
 
-def test_step_sequence_is_the_established_one(arm):
-    """The controller's step sequence on wave in 1 g, as the Python integrator it replaced took it (55f9e16)."""
+def test_step_sequence_is_the_established_one():
+    """The controller's step sequence on wave in 1 g, as the Python integrator it replaced took it (55f9e16).
+
+    On the arm of that commit: Hooke's-law tubing (tests/data/muscles_linear_k.toml).
+    """
+    from pantomime import load_arm
+    from pantomime.model.arm import bundled_model_dir
+    from tests.conftest import data_file
+
+    arm = load_arm(bundled_model_dir() / "pantomime_arm.urdf", data_file("muscles_linear_k.toml"))
     traj = simulate(arm, InstructionSet.from_csv(set_path("wave")), 9.81)
     assert (traj.metadata["evaluations"], traj.metadata["steps"]) == ("7672", "1069 accepted, 183 rejected")
 

@@ -46,9 +46,10 @@ def assert_equal_scaled(fast, reference, what):
     assert worst <= EQUAL, f"{what}: fast path differs from the reference by {worst:.2e} of scale"
 
 
-@pytest.fixture(scope="module", params=["spherical", "euler"])
-def some_arm(request, arm, euler_arm):
-    return arm if request.param == "spherical" else euler_arm
+@pytest.fixture(scope="module", params=["spherical", "euler", "toe"])
+def some_arm(request, arm, euler_arm, toe_arm):
+    """Both shoulder forms, and the nonlinear tubing law (toe: issue 12)."""
+    return {"spherical": arm, "euler": euler_arm, "toe": toe_arm}[request.param]
 
 
 @pytest.mark.parametrize("servo", ["ideal", "servo"])
@@ -66,6 +67,7 @@ def test_derivative_fast_equals_reference(some_arm, servo, gravity):
             v, ydot = dyn.derivative(t, q, y, segment_time)
             rows[name].append(np.concatenate([v, ydot]))
             stretch[name].append(dyn.last_stretch.copy())
+    assert np.mean(np.array(stretch["reference"]) > 0) > 0.3, "most cords taut: the tubing law is exercised"
     assert_equal_scaled(rows["fast"], rows["reference"], f"derivative ({servo}, {gravity})")
     assert_equal_scaled(stretch["fast"], stretch["reference"], "last_stretch")
 
@@ -126,7 +128,7 @@ def test_muscle_layer_evaluate_equals_reference(some_arm):
     for _ in range(N_STATES):
         q = arm.q_from_euler(arm.rest_euler + rng.normal(0.0, 0.8, 4))
         pin.forwardKinematics(arm.model, data, q, rng.normal(0.0, 2.0, arm.nv))
-        lam, lam_rate = rng.uniform(2.5, 3.8, layer.stiffness.size), rng.normal(0.0, 1.0, layer.stiffness.size)
+        lam, lam_rate = rng.uniform(2.5, 3.8, layer.damping.size), rng.normal(0.0, 1.0, layer.damping.size)
         muscle, wrench = layer.evaluate(data, lam, lam_rate)
         state, _, unit = layer.state(data, lam, lam_rate)
         wrenches = layer.joint_wrenches(data, layer.point_forces(state.tension, unit))

@@ -76,7 +76,7 @@ def test_virtual_work_identity_and_fext_equivalence(arm, euler_arm):
 
 
 def test_tension_law(arm):
-    """f = max(0, k s + c s_dot) for a taut cord; a slack cord (s <= 0) carries nothing."""
+    """f = max(0, F(s) + c s_dot) for a taut cord; a slack cord (s <= 0) carries nothing."""
     layer = arm.muscles
     m = len(arm.muscle_names)
     q = arm.rest_q()
@@ -86,7 +86,9 @@ def test_tension_law(arm):
     state = layer.state(arm.data, lam_taut, np.full(m, 0.1))[0]
     np.testing.assert_allclose(state.stretch, 0.01, atol=1e-14)
     np.testing.assert_allclose(state.stretch_rate, layer.horn_radius * 0.1, atol=1e-14)
-    np.testing.assert_allclose(state.tension, layer.stiffness * 0.01 + layer.damping * layer.horn_radius * 0.1)
+    np.testing.assert_allclose(
+        state.tension, layer.elastic_force(state.stretch) + layer.damping * layer.horn_radius * 0.1
+    )
     # spooling out fast enough drives the damper below zero: clipped at zero, never pushes
     assert np.all(layer.state(arm.data, lam_taut, np.full(m, -1e4))[0].tension == 0.0)
     slack = layer.state(arm.data, lam_taut - 0.02 / layer.horn_radius, np.full(m, 10.0))[0]

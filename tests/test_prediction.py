@@ -19,8 +19,8 @@ def undamped_arm(undamped_files):
 
 
 @pytest.mark.slow
-def test_energy_is_conserved_without_damping(undamped_arm):
-    """Damping off, servos still, gravity on: T + U_g + U_e stays constant over 10 s."""
+def test_energy_is_conserved_without_damping_linear_tubing(undamped_arm):
+    """Damping off, servos still, gravity on, Hooke's-law tubing: T + U_g + U_e stays constant over 10 s."""
     arm = undamped_arm
     hold = holding_angles(arm, arm.rest_q(), 9.81)
     q0 = arm.q_from_euler(arm.rest_euler + np.array([0.05, -0.05, 0.05, 0.1]))  # a swing, no stop touched
@@ -32,6 +32,32 @@ def test_energy_is_conserved_without_damping(undamped_arm):
     print(f"\nrelative energy drift over 10 s: {drift:.2e} (kinetic energy peak {traj.energy['kinetic'].max():.3g} J)")
     assert traj.energy["kinetic"].max() > 1e-3, "the test must actually move the arm"
     assert traj.tension.min() > 0 and not traj.stop_events(), "keep the swing smooth (taut cords, no stops)"
+    assert drift < ENERGY_DRIFT
+
+
+@pytest.mark.slow
+def test_energy_is_conserved_without_damping(undamped_toe_files):
+    """Damping off, servos still, gravity on: T + U_g + U_e stays constant over 10 s.
+
+    U_e is the integral of the nonlinear tubing curve; the swing runs the cords up and
+    down its toe (their slope changes by more than 10 %), so a U_e that was not the
+    integral of the force the dynamics use would show.
+    """
+    arm = load_arm(*undamped_toe_files)
+    hold = holding_angles(arm, arm.rest_q(), 9.81)
+    # a swing small enough that the 2 N cords stay taut on the steep toe, and no stop is touched
+    q0 = arm.q_from_euler(arm.rest_euler + np.array([0.02, -0.02, 0.02, 0.04]))
+    traj = simulate(
+        arm, InstructionSet.constant(arm.muscle_names, hold.lam, 10.0), 9.81, q0=q0, tol=1e-10, sample_rate=20
+    )
+    energy = traj.total_energy
+    drift = np.max(np.abs(energy - energy[0])) / abs(energy[0])
+    print(f"\nrelative energy drift over 10 s: {drift:.2e} (kinetic energy peak {traj.energy['kinetic'].max():.3g} J)")
+    assert traj.energy["kinetic"].max() > 1e-3, "the test must actually move the arm"
+    assert traj.tension.min() > 0 and not traj.stop_events(), "keep the swing smooth (taut cords, no stops)"
+    assert not arm.muscles.tubing.linear.any(), "the bundled tubing law is nonlinear"
+    slope = arm.muscles.elastic_stiffness(traj.stretch)  # [N/m] (samples, muscles)
+    assert np.max(np.ptp(slope, axis=0) / slope.mean(axis=0)) > 0.1, "the swing must exercise the curve"
     assert drift < ENERGY_DRIFT
 
 

@@ -328,8 +328,8 @@ def apply_results(results, urdf=None, muscles=None, records_dir="calibration/rec
     for m in checked.muscle_file.muscles:
         if m.name in stiffened:
             notes.append(
-                f"{m.name}: k = {m.k_measured:.4g} N/m measured at {m.k_measured_at:g} m -> "
-                f"{m.stiffness:.4g} N/m for its {m.tubing_rest_length:g} m of tubing"
+                f"{m.name}: k = {m.curve.k:.4g} N per unit strain -> "
+                f"{m.curve.k / m.tubing_rest_length:.4g} N/m for its {m.tubing_rest_length:g} m of tubing"
             )
     records_dir.mkdir(parents=True, exist_ok=True)
     tag = unique_stamp(records_dir)

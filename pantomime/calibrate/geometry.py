@@ -1,9 +1,9 @@
 """Muscle path points from tensions measured at many poses (seed: in-line force sensors).
 
 At each pose (seed angles phi, theta1, psi, theta2 [rad]) and horn angle lambda [rad]
-an in-line sensor reads the tension F [N] of a muscle. Hooke's law turns it into the
-measured stretch F / k, with k the muscle's stiffness from the muscle file (fit and
-apply the tubing stiffness first). The model stretch comes from pantomime's own muscle
+an in-line sensor reads the tension F [N] of a muscle. The tubing force law turns it into the
+measured stretch s with F(s) = F, F the muscle's tubing force law from the muscle file (fit and
+apply the tubing curve first). The model stretch comes from pantomime's own muscle
 layer (path through the points, minus cord and tubing rest length, plus r lambda), so
 the fit is of exactly the model the simulator uses. The free parameters are the
 coordinates of the path points that move relative to each other (endpoints of a
@@ -28,6 +28,7 @@ import numpy as np
 import pinocchio as pin
 from scipy.optimize import least_squares
 
+from ..physics.tubing import TubingLaws
 from . import limits
 from .errors import CalibrationDataError, CalibrationFitError
 from .estimate import Estimate
@@ -189,9 +190,10 @@ def fit_geometry(
                 int(table.lines[rows[-1]]) if len(rows) else None,
                 fix=f"measure at more than {n_par} poses with the muscle taut (3x that recommended)",
             )
-        k = muscle.stiffness
-        meas = F / k
-        sig = sF / k
+        # measured stretch from the tubing law's inverse; its sigma through the law's slope there
+        law = TubingLaws.from_curves([muscle.curve], [muscle.tubing_rest_length])
+        meas = law.stretch_for_force(F)
+        sig = sF / law.slope(meas)
         lam = table.columns["lambda"][rows]
         x0 = np.concatenate([np.array(muscle.path[i].xyz) for i in idx])
 
@@ -251,13 +253,13 @@ def fit_geometry(
                     "link": muscle.path[i].link,
                 }
             )
-        for rr, row in zip(r, rows, strict=True):
+        for rr, row, sr in zip(r, rows, sig, strict=True):
             entry = {
                 "line": int(table.lines[row]),
                 "pose": str(table.columns["pose"][row]),
                 "muscle": name,
                 "normalized": float(rr),
-                "stretch_residual_m": float(rr * sig[0]),
+                "stretch_residual_m": float(rr * sr),
             }
             per_row.append(entry)
             if abs(rr) > BAD_POSE_SIGMAS:

@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..physics.tubing import TubingCurve
 from ..table import write_text_atomic
 
 G_TRUE = 9.806  # [m/s^2]
@@ -248,7 +249,7 @@ def with_true_tubing_and_horns(muscles, tubing, servo_truth):
     out = []
     for m in muscles:
         if m.colour == tubing["colour"]:
-            m = dataclasses.replace(m, k_measured=tubing["k"], k_measured_at=tubing["rest_length"])
+            m = dataclasses.replace(m, curve=TubingCurve.linear(tubing["k"] * tubing["rest_length"]))
         if m.name in servo_truth:
             m = dataclasses.replace(m, servo=dataclasses.replace(m.servo, horn_radius=servo_truth[m.name][2]))
         out.append(m)

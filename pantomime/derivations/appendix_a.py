@@ -366,13 +366,17 @@ class MusclePaths:
             bad = [pt.link for pt in m.path if pt.link not in LINK_FRAMES]
             if bad:
                 raise SeedAssumptionError(f"muscle '{m.name}' has points on {bad}; the seed knows only {LINK_FRAMES}")
+            if m.curve.law != "linear":
+                raise SeedAssumptionError(
+                    f"muscle '{m.name}' has a nonlinear tubing curve; the seed's (1)-(2) are Hooke's law"
+                )
             links.append(np.array([LINK_FRAMES.index(pt.link) for pt in m.path]))
             points.append(np.array([pt.xyz for pt in m.path], dtype=float))
         return cls(
             tuple(m.name for m in muscles),
             tuple(links),
             tuple(points),
-            np.array([m.stiffness for m in muscles]),
+            np.array([m.curve.k / m.tubing_rest_length for m in muscles]),  # k [N/m] of each piece
             np.array([m.cord_length + m.tubing_rest_length for m in muscles]),
             np.array([m.servo.horn_radius for m in muscles]),
         )

@@ -65,7 +65,7 @@ def to_mjcf(arm, gravity: float = 9.81, timestep: float = 1e-4) -> str:
         tendons.append(f'<spatial name={quoteattr(name)} width="0.002">{refs}</spatial>')
         actuators.append(
             f"<position name={quoteattr(name)} tendon={quoteattr(name)} "
-            f'kp="{layer.stiffness[j]:.17g}" '
+            f'kp="{layer.tubing.stiffness[j]:.17g}" '
             f'kv="{layer.damping[j]:.17g}" ctrllimited="false" forcelimited="true" '
             f'forcerange="{-MAX_PULL:g} 0"/>'
         )
@@ -125,4 +125,4 @@ def control(arm, lam: np.ndarray, lam_rate: np.ndarray) -> np.ndarray:
     layer = arm.muscles
     lam, lam_rate = np.asarray(lam, dtype=float), np.asarray(lam_rate, dtype=float)
     rest = layer.slack_length - layer.horn_radius * lam
-    return rest - layer.damping / layer.stiffness * layer.horn_radius * lam_rate
+    return rest - layer.damping / layer.tubing.stiffness * layer.horn_radius * lam_rate

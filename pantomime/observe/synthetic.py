@@ -27,12 +27,12 @@ def random_rotation(rng: np.random.Generator) -> np.ndarray:
 
 
 def with_stiffness(arm, muscle: str, factor: float):
-    """A copy of ``arm`` whose muscle ``muscle`` has its tubing stiffness k times ``factor``."""
+    """A copy of ``arm`` whose muscle ``muscle`` has its tubing force (the whole curve) times ``factor``."""
     from ..model.arm import Arm
     from ..physics.muscle_layer import MuscleLayer
 
     muscles = tuple(
-        replace(m, k_measured=m.k_measured * factor) if m.name == muscle else m for m in arm.muscle_file.muscles
+        replace(m, curve=m.curve.scaled(factor)) if m.name == muscle else m for m in arm.muscle_file.muscles
     )
     model = arm.model.copy()
     layer = MuscleLayer(model, muscles, source=f"{arm.muscles_path} ({muscle} k x {factor:g})")

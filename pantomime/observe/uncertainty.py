@@ -133,7 +133,7 @@ def perturbed_arm(arm, uncertainty: ParameterUncertainty, rng: np.random.Generat
             replace(
                 m,
                 path=points,
-                k_measured=m.k_measured * _factor(rng, uncertainty.k_rel.get(m.name, 0.0)),
+                curve=m.curve.scaled(_factor(rng, uncertainty.k_rel.get(m.name, 0.0))),
                 damping=m.damping * _factor(rng, uncertainty.damping_rel.get(m.name, 0.0)),
             )
         )

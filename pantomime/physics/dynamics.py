@@ -106,11 +106,13 @@ class ArmDynamics:
             [
                 layer.slack_length,
                 layer.horn_radius,
-                layer.stiffness,
+                layer.tubing.stiffness,
                 layer.damping,
                 self.servo_gain,
                 self.servo_speed,
                 self.stall_torque,
+                layer.tubing.toe_force,
+                layer.tubing.inv_toe_stretch,
             ]
         )
         modes = {"linear": kernels.LINEAR, "previous": kernels.PREVIOUS}
@@ -249,8 +251,8 @@ class ArmDynamics:
         layer = self.layer
         stretch, stretch_rate, tension = muscle[2], muscle[3], muscle[4]
         servo_power = float(np.dot(tension * layer.horn_radius, lam_rate))
-        # damper share of the tension (the elastic share k*stretch is stored, not lost)
-        muscle_loss = float(np.dot(tension - layer.stiffness * np.maximum(stretch, 0.0), stretch_rate))
+        # damper share of the tension (the elastic share F(stretch) is stored, not lost)
+        muscle_loss = float(np.dot(tension - layer.elastic_force(stretch), stretch_rate))
         omega = self.data.v[self.shoulder].angular
         friction_loss = self.elbow_damping * v[-1] ** 2 + self.shoulder_damping * float(omega @ omega)
         ydot[: self.nv] = a
@@ -310,7 +312,7 @@ class ArmDynamics:
         com = pin.centerOfMass(model, data, q)
         mass = sum(model.inertias[i].mass for i in range(1, model.njoints))
         gravitational = -mass * float(g @ com)
-        elastic = 0.5 * float(np.sum(self.layer.stiffness * np.maximum(muscle[2], 0.0) ** 2))
+        elastic = float(np.sum(self.layer.elastic_energy(muscle[2])))
         stalled = muscle[4] * self.layer.horn_radius >= self.stall_torque
         return Sample(
             hand,
@@ -364,7 +366,7 @@ class ArmDynamics:
                 muscle[i] = self._muscle[[5, 4, 2, 0]]
                 stops[i] = self._stop_out
         tension, stretch = muscle[:, 1], muscle[:, 2]
-        elastic = 0.5 * np.sum(self.layer.stiffness * np.maximum(stretch, 0.0) ** 2, axis=1)
+        elastic = np.sum(self.layer.elastic_energy(stretch), axis=1)
         stalled = tension * self.layer.horn_radius >= self.stall_torque
         return Sample(
             body[:, :3],

@@ -4,7 +4,10 @@ Path length is the sum of straight segments through the path points; its rate co
 from the point velocities. Tension (tension only; a slack cord carries nothing)::
 
     stretch = path_length - (cord_length + tubing_rest_length - horn_radius * lambda)
-    f = max(0, k * stretch + c * stretch_rate)   if stretch > 0, else 0
+    f = max(0, F(stretch) + c * stretch_rate)   if stretch > 0, else 0
+
+with F the tubing's force law (:mod:`pantomime.physics.tubing`; Hooke's law k * stretch
+for a file that gives only k).
 
 Spooling (lambda increasing) shortens the unstretched length. The cord pulls every path
 point towards its neighbours (at a via point the two segment directions add); those
@@ -25,6 +28,7 @@ import pinocchio as pin
 from ..errors import ModelFileError
 from ..model.muscle_file import Muscle
 from ..numerics.kernels import muscle_forces
+from .tubing import TubingLaws
 
 
 def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -87,11 +91,11 @@ class MuscleLayer:
         self.seg_start = np.searchsorted(np.array(seg_muscle), np.arange(len(muscles)))
         self.joints = tuple(int(j) for j in sorted(set(points_joint) - {0}))
         self._joint_points = [np.nonzero(self.point_joint == jid)[0] for jid in self.joints]
-        self.stiffness = np.array([m.stiffness for m in muscles])  # [N/m]
+        self.tubing_rest_length = np.array([m.tubing_rest_length for m in muscles])  # [m]
+        self.tubing = TubingLaws.from_curves([m.curve for m in muscles], self.tubing_rest_length)
         self.damping = np.array([m.damping for m in muscles])  # [N s/m]
         self.horn_radius = np.array([m.servo.horn_radius for m in muscles])  # [m]
         self.slack_length = np.array([m.cord_length + m.tubing_rest_length for m in muscles])  # [m]
-        self.tubing_rest_length = np.array([m.tubing_rest_length for m in muscles])  # [m]
         self.servo_range = np.array([m.servo.range for m in muscles])  # [rad]
         # compiled-kernel layout (pantomime.numerics.kernels): int64 indices, one row per model joint
         self.point_joint = self.point_joint.astype(np.int64)
@@ -107,6 +111,23 @@ class MuscleLayer:
         self._out_muscle = np.zeros((5, len(muscles)))
         self._out_wrench = np.zeros((nj, 6))
         self._rows = np.array(self.joints, dtype=np.int64)
+
+    # ------------------------------------------------------------------ the tubing law
+    def elastic_force(self, stretch) -> np.ndarray:
+        """Elastic force F(stretch) [N] of every muscle's tubing (stretch [m], shape (..., m)); 0 while slack."""
+        return self.tubing.force(stretch)
+
+    def elastic_stiffness(self, stretch) -> np.ndarray:
+        """dF/d(stretch) [N/m] at ``stretch`` [m]; 0 while slack (stretch <= 0)."""
+        return self.tubing.slope(stretch)
+
+    def stretch_for_force(self, force) -> np.ndarray:
+        """Stretch [m] >= 0 at which the elastic force is ``force`` [N] (>= 0): the monotone inverse."""
+        return self.tubing.stretch_for_force(force)
+
+    def elastic_energy(self, stretch) -> np.ndarray:
+        """Stored elastic energy [J] per muscle, the integral of :meth:`elastic_force` (0 while slack)."""
+        return self.tubing.energy(stretch)
 
     # ------------------------------------------------------------------ kinematics
     def points_world(self, data: pin.Data) -> np.ndarray:
@@ -152,7 +173,8 @@ class MuscleLayer:
         length_rate = np.add.reduceat(seg_rate, self.seg_start)
         stretch = length - self.slack_length + self.horn_radius * lam
         stretch_rate = length_rate + self.horn_radius * lam_rate
-        tension = np.where(stretch > 0, np.maximum(0.0, self.stiffness * stretch + self.damping * stretch_rate), 0.0)
+        elastic = self.elastic_force(stretch)
+        tension = np.where(stretch > 0, np.maximum(0.0, elastic + self.damping * stretch_rate), 0.0)
         return MuscleState(length, length_rate, stretch, stretch_rate, tension), x, unit
 
     def evaluate(self, data: pin.Data, lam: np.ndarray, lam_rate: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -182,8 +204,10 @@ class MuscleLayer:
             self.seg_muscle,
             self.slack_length,
             self.horn_radius,
-            self.stiffness,
+            self.tubing.stiffness,
             self.damping,
+            self.tubing.toe_force,
+            self.tubing.inv_toe_stretch,
             np.asarray(lam, dtype=float),
             np.asarray(lam_rate, dtype=float),
             self._out_muscle,

@@ -98,15 +98,31 @@ def restoring_force(arm, q: np.ndarray, lam: np.ndarray, gravity=9.81) -> np.nda
 
 
 def stiffness_matrix(arm, q: np.ndarray, lam: np.ndarray, gravity=9.81) -> np.ndarray:
-    """Symmetrised -dQ/dq [N m/rad] of :func:`restoring_force`, by central differences."""
+    """Symmetrised -dQ/dq [N m/rad] of :func:`restoring_force` at ``q``, horn angles ``lam`` [rad].
+
+    With tau = A f and dL/dq = -A^T, -dQ/dq = A diag(dF/ds) A^T + (the same at fixed tensions):
+    the first term is the tubing's own stiffness, the slope of its force law at the
+    holding stretch (:meth:`~pantomime.physics.muscle_layer.MuscleLayer.elastic_stiffness`);
+    the second, the geometric stiffness of the pretensioned cords plus gravity's, comes from
+    central differences of ``A(q) f - g(q)`` with the tensions f held.
+    """
+    m = len(arm.muscle_names)
+    pin.forwardKinematics(arm.model, arm.data, q, np.zeros(arm.nv))
+    state = arm.muscles.state(arm.data, np.asarray(lam, dtype=float), np.zeros(m))[0]
+    A = moment_arms(arm, q)
+    tubing = A @ (arm.muscles.elastic_stiffness(state.stretch)[:, None] * A.T)
+
+    def held(qq):
+        return moment_arms(arm, qq) @ state.tension - gravity_torque(arm, qq, gravity)
+
     K = np.empty((arm.nv, arm.nv))
     for k in range(arm.nv):
         dq = np.zeros(arm.nv)
         dq[k] = STIFFNESS_STEP
-        plus = restoring_force(arm, pin.integrate(arm.model, q, dq), lam, gravity)
-        minus = restoring_force(arm, pin.integrate(arm.model, q, -dq), lam, gravity)
-        K[:, k] = -(plus - minus) / (2 * STIFFNESS_STEP)
-    return 0.5 * (K + K.T)
+        K[:, k] = -(held(pin.integrate(arm.model, q, dq)) - held(pin.integrate(arm.model, q, -dq))) / (
+            2 * STIFFNESS_STEP
+        )
+    return tubing + 0.5 * (K + K.T)
 
 
 def holding_tensions(arm, q: np.ndarray, gravity=9.81, pretension: float = DEFAULT_PRETENSION) -> np.ndarray:
@@ -154,7 +170,7 @@ def holding_angles(arm, q: np.ndarray, gravity=9.81, pretension: float = DEFAULT
     f = holding_tensions(arm, q, gravity, pretension)
     residual = float(np.max(np.abs(moment_arms(arm, q) @ f - gravity_torque(arm, q, gravity))))
     layer = arm.muscles
-    stretch = f / layer.stiffness
+    stretch = layer.stretch_for_force(f)  # the tubing law's inverse (f / k for Hooke's law)
     # stretch = L - slack + r lambda  ->  lambda = (stretch - L + slack) / r
     lam = (stretch - path_lengths(arm, q) + layer.slack_length) / layer.horn_radius
     lo, hi = layer.servo_range.T
@@ -175,4 +191,9 @@ def cord_lengths_holding(
     """
     f = holding_tensions(arm, q, gravity, pretension)
     layer = arm.muscles
-    return path_lengths(arm, q) + layer.horn_radius * np.asarray(lam) - f / layer.stiffness - layer.tubing_rest_length
+    return (
+        path_lengths(arm, q)
+        + layer.horn_radius * np.asarray(lam)
+        - layer.stretch_for_force(f)
+        - layer.tubing_rest_length
+    )

@@ -1,10 +1,10 @@
 """Calibration poses of ``pantomime calibrate geometry`` with measured and fitted muscle lengths.
 
 At each pose of the geometry CSV a sensor read the tension F [N] of a muscle at horn
-angle lambda [rad]. With the muscle file's stiffness k [N/m] that is a *measured* path
-length (the fit's own model, ``pantomime.calibrate.geometry``)::
+angle lambda [rad]. With the muscle file's tubing force law F(stretch) that is a *measured*
+path length (the fit's own model, ``pantomime.calibrate.geometry``)::
 
-    L_measured = F / k + (cord_length + tubing_rest_length) - r * lambda      [m]
+    L_measured = F^-1(F) + (cord_length + tubing_rest_length) - r * lambda      [m]
 
 (a slack row, F below 3 sigma, only bounds it: L <= slack length - r lambda). The
 *model* length is the path through the path points at that pose: the fitted points when
@@ -127,7 +127,8 @@ def load_calibration(path: str | Path, arm) -> tuple[list[CalibrationPose], obje
             taut[j] = cols["tension"][r] >= SLACK_SIGMAS * cols["tension_sigma"][r]
             if taut[j]:
                 slack_length = m.cord_length + m.tubing_rest_length
-                measured[j] = cols["tension"][r] / m.stiffness + slack_length - m.servo.horn_radius * cols["lambda"][r]
+                stretch = float(arm.muscles.stretch_for_force(np.full(len(names), cols["tension"][r]))[j])
+                measured[j] = stretch + slack_length - m.servo.horn_radius * cols["lambda"][r]
         poses.append(CalibrationPose(str(pose_name), euler, tension, taut, measured, model_length))
     return poses, layer, kind
 

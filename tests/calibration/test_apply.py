@@ -51,10 +51,8 @@ def test_round_trip(tmp_path, rng, model_copy):
     assert inertia[0, 0] == pytest.approx(json.loads(res[1].read_text())["estimates"]["I_xx"]["value"], rel=1e-5)
     assert com[0] == pytest.approx(fitted["com_x"]["value"], rel=1e-5)
     blue = [m for m in arm.muscle_file.muscles if m.colour == "blue"]
-    assert blue and all(
-        m.k_measured == pytest.approx(json.loads(res[2].read_text())["estimates"]["k"]["value"], rel=1e-5) for m in blue
-    )
-    assert all(m.k_measured_at == 0.19 for m in blue)
+    k = json.loads(res[2].read_text())["estimates"]["k"]["value"]  # [N/m] of the 0.19 m piece
+    assert blue and all(m.curve.law == "linear" and m.curve.k == pytest.approx(k * 0.19, rel=1e-5) for m in blue)
 
     # Comments survive in both files.
     assert "<!-- [E] plastic humerus, 0.1-0.25 kg (anthropometry.md) -->" in urdf.read_text()

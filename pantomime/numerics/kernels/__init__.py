@@ -53,7 +53,7 @@ from .arm_pass import (
     work_buffers,
 )
 from .bone_stops import stops_pass
-from .cords import muscle_forces, servo_rates, tension_of
+from .cords import elastic_force, muscle_forces, servo_rates, tension_of
 from .kinematics import (
     REVOLUTE,
     SPHERICAL,
@@ -82,6 +82,7 @@ __all__ = [
     "arm_forces_packed",
     "body_observables",
     "commands",
+    "elastic_force",
     "forward_kinematics",
     "gravity_at",
     "joint_kinematics",

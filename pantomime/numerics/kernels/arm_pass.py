@@ -12,7 +12,7 @@ from numba import njit, types
 from numba.experimental import structref
 
 from .bone_stops import stops_pass
-from .cords import muscle_paths, muscle_tension, servo_rates
+from .cords import elastic_force, muscle_paths, muscle_tension, servo_rates
 from .kinematics import add_generalized_force, body_observables, forward_kinematics
 from .schedules import PCHIP, commands, gravity_at
 
@@ -90,8 +90,9 @@ def arm_forces(
         out_ydot: d(y)/dt; the entries from nv on are filled (ABA gives the first nv).
         tree, axes, lp_R, lp_p: the kinematic tree (module docstring).
         point_local, point_joint, seg_a, seg_b, seg_muscle: muscle paths.
-        muscle_params: (7, m) cord slack length [m], horn radius [m], stiffness [N/m],
-            damping [N s/m], servo gain [1/s], speed [rad/s], stall torque [N m].
+        muscle_params: (9, m) cord slack length [m], horn radius [m], stiffness [N/m],
+            damping [N s/m], servo gain [1/s], speed [rad/s], stall torque [N m], toe force
+            [N], inverse toe stretch [1/m] (the tubing law: :func:`.cords.elastic_force`).
         command_t, command_values, command_mode: the instruction set (LINEAR, PREVIOUS
             or PCHIP: then rows 7 and 8 of ``out_muscle`` are already filled).
         servo_model: False = ideal (lambda = command), True = servo (lambda in y).
@@ -127,6 +128,7 @@ def arm_forces(
     if command_mode != PCHIP:
         commands(time, segment_time, command_t, command_values, command_mode, out_muscle, 7)
     slack, horn, k, c = muscle_params[0], muscle_params[1], muscle_params[2], muscle_params[3]
+    toe, inv_toe = muscle_params[7], muscle_params[8]
     muscle_paths(R, p, w, vl, point_local, point_joint, seg_a, seg_b, seg_muscle, out_muscle, x, xd, unit)
     lam, lam_rate = out_muscle[5], out_muscle[6]
     if servo_model:  # the slew rate depends on the tension (taken at zero horn rate)
@@ -144,6 +146,8 @@ def arm_forces(
             horn,
             k,
             c,
+            toe,
+            inv_toe,
             lam,
             lam_rate,
             out_muscle,
@@ -169,6 +173,8 @@ def arm_forces(
         horn,
         k,
         c,
+        toe,
+        inv_toe,
         lam,
         lam_rate,
         out_muscle,
@@ -194,13 +200,13 @@ def arm_forces(
         add_generalized_force(j, wrench[j, :3], wrench[j, 3:], tree, axes, R, p, out_tau)
     out_tau[nv - 1] += out_stops[3] - damping[1] * v[nv - 1]
     # energy quadratures: servo work, and the damper share of the tension (the elastic
-    # share k*stretch is stored, not lost), bursa and elbow friction, stop dampers
+    # share F(stretch) is stored, not lost), bursa and elbow friction, stop dampers
     servo_power = 0.0
     muscle_loss = 0.0
     for j in range(m):
         tension = out_muscle[4, j]
         servo_power += tension * horn[j] * lam_rate[j]
-        muscle_loss += (tension - k[j] * max(out_muscle[2, j], 0.0)) * out_muscle[3, j]
+        muscle_loss += (tension - elastic_force(out_muscle[2, j], k[j], toe[j], inv_toe[j])) * out_muscle[3, j]
     ws = w[shoulder]
     friction_loss = damping[1] * v[nv - 1] ** 2 + damping[0] * (ws[0] ** 2 + ws[1] ** 2 + ws[2] ** 2)
     if servo_model:

@@ -1,7 +1,9 @@
 """Compiled muscle-tendon cords: path lengths and rates, Kelvin-Voigt tensions, wrenches, servo slew.
 
-Same formulas as :class:`~pantomime.physics.muscle_layer.MuscleLayer` and :func:`pantomime.physics.servo.servo_rate`
-(tested equal to 1e-12). All SI units.
+Same formulas as :class:`~pantomime.physics.muscle_layer.MuscleLayer`, :mod:`pantomime.physics.tubing`
+and :func:`pantomime.physics.servo.servo_rate` (tested equal to 1e-12). All SI units. The tubing law
+of each muscle is three numbers: stiffness k [N/m], toe force [N] and the inverse toe stretch [1/m]
+(toe force 0 is Hooke's law k * stretch, evaluated without the exponential).
 """
 
 from __future__ import annotations
@@ -27,6 +29,8 @@ def muscle_forces(
     horn,
     stiffness,
     damping,
+    toe_force,
+    inv_toe_stretch,
     lam,
     lam_rate,
     out_muscle,
@@ -38,7 +42,8 @@ def muscle_forces(
         R, p, w, vl: joint kinematics (module docstring); joint 0 is the fixed torso.
         point_local: (P, 3) path points in their joint's frame [m]; point_joint (P,).
         seg_a, seg_b, seg_muscle: segment endpoints and muscle index.
-        slack, horn, stiffness, damping, lam, lam_rate: per-muscle arrays (SI).
+        slack, horn, stiffness, damping, toe_force, inv_toe_stretch, lam, lam_rate: per-muscle
+            arrays (SI; the tubing law as in :func:`elastic_force`).
         out_muscle: (>= 5, m); rows 0-4 filled with length [m], length rate [m/s],
             stretch [m], stretch rate [m/s], tension [N].
         out_wrench: (njoints, 6) filled with (force, moment) per joint, LOCAL frame, about
@@ -72,6 +77,8 @@ def muscle_forces(
         horn,
         stiffness,
         damping,
+        toe_force,
+        inv_toe_stretch,
         lam,
         lam_rate,
         out_muscle,
@@ -132,6 +139,8 @@ def muscle_tension(
     horn,
     stiffness,
     damping,
+    toe_force,
+    inv_toe_stretch,
     lam,
     lam_rate,
     out_muscle,
@@ -148,7 +157,7 @@ def muscle_tension(
         stretch_rate = out_muscle[1, j] + horn[j] * lam_rate[j]
         out_muscle[2, j] = stretch
         out_muscle[3, j] = stretch_rate
-        out_muscle[4, j] = tension_of(stretch, stretch_rate, stiffness[j], damping[j])
+        out_muscle[4, j] = tension_of(stretch, stretch_rate, stiffness[j], damping[j], toe_force[j], inv_toe_stretch[j])
     force[:, :] = 0.0
     for s in range(seg_a.shape[0]):
         f = out_muscle[4, seg_muscle[s]]
@@ -176,11 +185,22 @@ def muscle_tension(
 
 
 @njit(cache=True)
-def tension_of(stretch, stretch_rate, k, c):
-    """Cord tension [N]: tension only, and nothing while slack."""
+def elastic_force(stretch, k, toe_force, inv_toe_stretch):
+    """Elastic force [N] of the tubing law (:func:`pantomime.physics.tubing.laws_force`); 0 while slack."""
     if stretch <= 0.0:
         return 0.0
-    return max(0.0, k * stretch + c * stretch_rate)
+    f = k * stretch
+    if toe_force != 0.0:  # Hooke's law skips the exponential
+        f += toe_force * -math.expm1(-stretch * inv_toe_stretch)
+    return f
+
+
+@njit(cache=True)
+def tension_of(stretch, stretch_rate, k, c, toe_force, inv_toe_stretch):
+    """Cord tension [N]: elastic force plus damping, tension only, and nothing while slack."""
+    if stretch <= 0.0:
+        return 0.0
+    return max(0.0, elastic_force(stretch, k, toe_force, inv_toe_stretch) + c * stretch_rate)
 
 
 @njit(cache=True, _nrt=False)
