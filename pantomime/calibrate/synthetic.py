@@ -13,6 +13,9 @@ from pathlib import Path
 
 import numpy as np
 
+from ..physics.tubing import TubingCurve
+from ..table import write_text_atomic
+
 G_TRUE = 9.806  # [m/s^2]
 
 #: Known "true" segment parameters the example data are generated from (SI units);
@@ -246,7 +249,7 @@ def with_true_tubing_and_horns(muscles, tubing, servo_truth):
     out = []
     for m in muscles:
         if m.colour == tubing["colour"]:
-            m = dataclasses.replace(m, k_measured=tubing["k"], k_measured_at=tubing["rest_length"])
+            m = dataclasses.replace(m, curve=TubingCurve.linear(tubing["k"] * tubing["rest_length"]))
         if m.name in servo_truth:
             m = dataclasses.replace(m, servo=dataclasses.replace(m.servo, horn_radius=servo_truth[m.name][2]))
         out.append(m)
@@ -314,8 +317,7 @@ def geometry_csv(arm, true_muscles, rng, seed=0, poses=40, names=None) -> str:
 
 
 def write(path: str | Path, text: str) -> Path:
-    """Write ``text`` to ``path`` (parents created)."""
+    """Write ``text`` to ``path`` atomically (parents created)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(text, encoding="utf-8")
-    return path
+    return write_text_atomic(path, text)
