@@ -215,23 +215,6 @@ class MuscleLayer:
         )
         return self._out_muscle, self._out_wrench[self._rows]
 
-    # ------------------------------------------------------------------ tubing law
-    def elastic_force(self, stretch: np.ndarray) -> np.ndarray:
-        """Elastic (spring) share of each tension [N] at ``stretch`` [m] (zero while slack)."""
-        return self.stiffness * np.maximum(np.asarray(stretch, dtype=float), 0.0)
-
-    def elastic_stiffness(self, stretch: np.ndarray) -> np.ndarray:
-        """d(elastic force)/d(stretch) [N/m] at ``stretch`` [m] (zero while slack)."""
-        return np.where(np.asarray(stretch, dtype=float) > 0.0, self.stiffness, 0.0)
-
-    def stretch_for_force(self, force: np.ndarray) -> np.ndarray:
-        """Stretch [m] whose elastic force is ``force`` [N] (>= 0): the tubing law inverted."""
-        return np.asarray(force, dtype=float) / self.stiffness
-
-    def elastic_energy(self, stretch: np.ndarray) -> np.ndarray:
-        """Energy stored in each tubing [J] at ``stretch`` [m]: the integral of the force."""
-        return 0.5 * self.stiffness * np.maximum(np.asarray(stretch, dtype=float), 0.0) ** 2
-
     # ------------------------------------------------------------------ forces
     def point_forces(self, tension: np.ndarray, unit: np.ndarray) -> np.ndarray:
         """World forces [N] the cords exert on every path point."""
