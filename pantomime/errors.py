@@ -72,6 +72,10 @@ class GravityError(DataFileError):
     """A gravity setting (number, vector or time-series file) is invalid."""
 
 
+class TargetFileError(DataFileError):
+    """A design target CSV (hand path, joint path or key poses) is malformed."""
+
+
 class SimulationError(PantomimeError, RuntimeError):
     """The integration stopped on a non-physical state; ``trajectory`` holds what was computed.
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import logging
 import time as wallclock
 from collections.abc import Callable
 from pathlib import Path
@@ -16,6 +17,34 @@ from .trajectory import Trajectory
 
 DEFAULT_TOLERANCE = 1e-7  # relative local error per step; see docs/prediction.md
 DEFAULT_SAMPLE_RATE = 100.0  # [Hz] output samples (a 100 fps camera)
+#: [m/s^2] a set starting at rest whose first commands accelerate the hand more than this is
+#: not at equilibrium on the arm: from rest the hand would drift 1 mm in the first second
+START_ACCELERATION_LIMIT = 2e-3
+
+log = logging.getLogger(__name__)
+
+
+def start_acceleration(arm, dynamics: ArmDynamics, t0: float, q: np.ndarray, y0: np.ndarray) -> float:
+    """Hand acceleration [m/s^2] at the start, the set's first commands held: 0 at an equilibrium."""
+    import pinocchio as pin
+
+    _, ydot = dynamics.derivative(t0, q, y0)
+    data = arm.model.createData()
+    J = pin.computeFrameJacobian(arm.model, data, q, arm.hand_frame, pin.LOCAL_WORLD_ALIGNED)[:3]
+    return float(np.linalg.norm(J @ ydot[: arm.nv]))
+
+
+def warn_if_not_at_equilibrium(arm, dynamics: ArmDynamics, t0: float, q: np.ndarray, y0: np.ndarray) -> None:
+    """Log a warning when a set that starts at rest does not hold its start pose on this arm."""
+    accel = start_acceleration(arm, dynamics, t0, q, y0)
+    if accel > START_ACCELERATION_LIMIT:
+        log.warning(
+            "%s does not start at equilibrium on this arm (%s): with the servos at its first angles the hand "
+            "accelerates at %.3g m/s^2 from rest (%.0f mm in the first 0.5 s); design a set for this arm: "
+            "pantomime design ... --urdf %s --muscles %s",
+            dynamics.instructions.source or "the instruction set", arm.muscles_path, accel,
+            1e3 * 0.5 * accel * 0.25, arm.urdf_path, arm.muscles_path,
+        )  # fmt: skip
 
 
 def simulate(
@@ -64,6 +93,8 @@ def simulate(
     q = arm.rest_q() if q0 is None else np.asarray(q0, dtype=float)
     v = np.zeros(arm.nv) if v0 is None else np.asarray(v0, dtype=float)
     y0 = dynamics.initial_y(v, dynamics.instructions(t0))
+    if not np.any(v):
+        warn_if_not_at_equilibrium(arm, dynamics, t0, q, y0)
     breakpoints = np.concatenate([dynamics.instructions.breakpoints, dynamics.gravity.breakpoints])
 
     samples: list[tuple[float, np.ndarray, np.ndarray]] = []

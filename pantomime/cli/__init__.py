@@ -16,6 +16,7 @@ from ..errors import PantomimeError
 #: Modules that contribute subcommands, in the order ``--help`` lists them.
 COMMAND_MODULES = (
     "pantomime.cli.predict",
+    "pantomime.cli.design",
     "pantomime.cli.export",
     "pantomime.calibrate.cli",
     "pantomime.driver.cli",

@@ -66,7 +66,7 @@ class DesignOptions:
             after (:mod:`.flight`); None = when the gravity setting is ``"parabola"``.
     """
 
-    objective: str = "min-tension"
+    objective: str = "min-tension-rate"
     pretension: float = DEFAULT_PRETENSION
     stiffness_margin: float | None = DEFAULT_STIFFNESS_MARGIN
     servo: str = "ideal"

@@ -60,11 +60,13 @@ def flight_target(target: HandTarget | JointTarget, profile) -> HandTarget | Joi
     label = f"{target.label} in the 0 g window of {profile.label}"
     active = (float(t[0]), float(t[-1]))
     if isinstance(target, HandTarget):
-        hand = np.concatenate([np.repeat(target.hand[:1], before.size, 0), target.hand,
-                               np.repeat(target.hand[-1:], after.size, 0)])  # fmt: skip
+        hand = np.concatenate(
+            [np.repeat(target.hand[:1], before.size, 0), target.hand, np.repeat(target.hand[-1:], after.size, 0)]
+        )
         return replace(target, t=times, hand=hand, label=label, active=active)
-    R = np.concatenate([np.repeat(target.R_i_u[:1], before.size, 0), target.R_i_u,
-                        np.repeat(target.R_i_u[-1:], after.size, 0)])  # fmt: skip
+    R = np.concatenate(
+        [np.repeat(target.R_i_u[:1], before.size, 0), target.R_i_u, np.repeat(target.R_i_u[-1:], after.size, 0)]
+    )
     theta2 = np.concatenate(
         [np.full(before.size, target.theta2[0]), target.theta2, np.full(after.size, target.theta2[-1])]
     )

@@ -299,7 +299,8 @@ def solve_hand_path(
         raise DesignError(
             f"no elbow swivel keeps the humerus {np.degrees(margin):.1f} deg inside the shoulder's bone stops "
             f"({STOP_NAMES[1]}, {STOP_NAMES[2]}) or the elbow inside its range at t = {time_ranges(t, blocked)} s "
-            f"(best clearance {np.degrees(best_clearance[blocked].min()):.1f} deg); move the target or lower the margin",
+            f"(best clearance {np.degrees(best_clearance[blocked].min()):.1f} deg); "
+            "move the target or lower the margin",
             ("stops",),
         )
     start = None

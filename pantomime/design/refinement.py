@@ -136,23 +136,42 @@ def refine(design, say=lambda text: None):
             step = np.zeros(n_params)
             step[i] = DIFF_STEP
             J[:, i] = (residuals(p + step) - base) / DIFF_STEP
-        say(f"refinement iteration {iterations['n']}: hand RMS {1e3 * rms_of(base):.3f} mm "
-            f"({count['predictions']} predictions)")  # fmt: skip
+        say(
+            f"refinement iteration {iterations['n']}: hand RMS {1e3 * rms_of(base):.3f} mm "
+            f"({count['predictions']} predictions)"
+        )
         return J
 
     rms_before = design.tracking.rms
     message = "budget of iterations spent"
     try:
         result = least_squares(
-            checked, np.zeros(n_params), jac=jacobian, method="trf", x_scale=DIFF_STEP * 10,
-            max_nfev=options.max_iterations, ftol=1e-10, xtol=1e-10, gtol=1e-10,
-        )  # fmt: skip
+            checked,
+            np.zeros(n_params),
+            jac=jacobian,
+            method="trf",
+            x_scale=DIFF_STEP * 10,
+            max_nfev=options.max_iterations,
+            ftol=1e-10,
+            xtol=1e-10,
+            gtol=1e-10,
+        )
         message = str(result.message)
     except _Converged:
         message = f"hand RMS within the tolerance {1e3 * options.tolerance:.3f} mm"
     if best["p"] is None:
-        return replace(design, refinement=Refinement(iterations["n"], count["predictions"], rms_before,
-                                                     rms_before, knots, np.zeros((knots.size, nv)), message))  # fmt: skip
+        return replace(
+            design,
+            refinement=Refinement(
+                iterations["n"],
+                count["predictions"],
+                rms_before,
+                rms_before,
+                knots,
+                np.zeros((knots.size, nv)),
+                message,
+            ),
+        )
     p = best["p"]
     instructions = commands(p)
     prediction = predict(design.arm, instructions, design.gravity, options.servo, design.q[0])

@@ -125,13 +125,18 @@ def _violations(arm, t, lam, lam_rate, command, load) -> list[str]:
         lo, hi = mu.servo.range
         speed = mu.servo.speed
         checks = (
-            ((lam[:, j] < lo) | (lam[:, j] > hi), f"horn angle outside its range [{lo:.3f}, {hi:.3f}] rad",
-             lam[:, j]),
-            ((command[:, j] < lo) | (command[:, j] > hi), f"command outside the range [{lo:.3f}, {hi:.3f}] rad",
-             command[:, j]),
-            (np.abs(lam_rate[:, j]) > speed * load[:, j] + 1e-12,
-             f"horn faster than the servo can slew ({speed:.2f} rad/s, less under load)", lam_rate[:, j]),
-        )  # fmt: skip
+            ((lam[:, j] < lo) | (lam[:, j] > hi), f"horn angle outside its range [{lo:.3f}, {hi:.3f}] rad", lam[:, j]),
+            (
+                (command[:, j] < lo) | (command[:, j] > hi),
+                f"command outside the range [{lo:.3f}, {hi:.3f}] rad",
+                command[:, j],
+            ),
+            (
+                np.abs(lam_rate[:, j]) > speed * load[:, j] + 1e-12,
+                f"horn faster than the servo can slew ({speed:.2f} rad/s, less under load)",
+                lam_rate[:, j],
+            ),
+        )
         for bad, what, values in checks:
             if bad.any():
                 worst = values[bad][np.argmax(np.abs(values[bad]))]

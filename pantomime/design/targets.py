@@ -78,8 +78,10 @@ class JointTarget:
 
     def hand(self, arm) -> np.ndarray:
         """The hand path [m] (inertial) this joint path gives on ``arm``, (N, 3)."""
-        q = [arm.q_from_euler(np.concatenate([frames.euler_from_rotation(R @ frames.LAMBDA_TU), [e]]))
-             for R, e in zip(self.R_i_u, self.theta2)]  # fmt: skip
+        q = [
+            arm.q_from_euler(np.concatenate([frames.euler_from_rotation(R @ frames.LAMBDA_TU), [e]]))
+            for R, e in zip(self.R_i_u, self.theta2)
+        ]
         return np.array([arm.hand_position(qk) for qk in q])
 
 
@@ -124,42 +126,46 @@ def joint_key_poses(times, R_i_u, theta2, label: str = "joint key poses") -> Joi
     return JointTarget(t, R, theta2[seg] + s * (theta2[seg + 1] - theta2[seg]), (True, True), label)
 
 
+def _target_kind(table) -> tuple[str, str]:
+    """('hand' or 'joint', 'path' or 'key-poses') of a target table."""
+    if table.find(HAND_COLUMNS[0]) is not None:
+        kind = "hand"
+    elif table.find(JOINT_COLUMNS[0]) is not None:
+        kind = "joint"
+    else:
+        have = ", ".join(c.label for c in table.columns)
+        table.fail(
+            "a target needs hand or joint columns after 't [s]'",
+            table.header_line,
+            fix=f"write 'x [m],y [m],z [m]' (hand, inertial frame) or 'phi [rad],theta1 [rad],psi [rad],theta2 [rad]' "
+            f"(the header has {have})",
+        )
+    layout = (table.meta_value("target", "path") or "path").strip().lower()
+    if layout not in ("path", "key-poses"):
+        line = table.meta["target"][1]
+        table.fail(f"'# target: {layout}' unknown", line, fix="write '# target: path' or '# target: key-poses'")
+    return kind, layout
+
+
 def read_target(path: str | Path) -> HandTarget | JointTarget:
     """Read a target CSV (module docstring); errors name the file, line and column."""
-    from ..observe.errors import ObservationError
-    from ..observe.table import read_table
+    from ..errors import TargetFileError
+    from ..table import CsvTable
 
     path = Path(path)
-    try:
-        table = read_table(path, min_rows=2)
-        time_col = table.need("time", "t", "time")
-        t = table.si(time_col, "time")
-        if table.find(*HAND_COLUMNS[:1]) is not None:
-            values = np.column_stack([table.si(table.need(c, c), "length") for c in HAND_COLUMNS])
-            kind = "hand"
-        elif table.find(JOINT_COLUMNS[0]) is not None:
-            values = np.column_stack([table.si(table.need(c, c), "angle") for c in JOINT_COLUMNS])
-            kind = "joint"
-        else:
-            have = [c.label for c in table.columns]
-            raise DesignError(
-                f"{path}, line {table.header_row}: a target needs columns 'x [m], y [m], z [m]' (hand) or "
-                f"'phi [rad], theta1 [rad], psi [rad], theta2 [rad]' (joints) after 't [s]'; the header has {have}"
-            )
-        kind_line = (table.meta_value("target", "path") or "path").strip().lower()
-        at_rest_value = (table.meta_value("at_rest", "yes") or "yes").strip().lower()
-    except ObservationError as e:
-        raise DesignError(str(e)) from None
-    if kind_line not in ("path", "key-poses"):
-        raise DesignError(f"{path}: '# target: {kind_line}' unknown; write '# target: path' or '# target: key-poses'")
-    if np.any(np.diff(t) <= 0):
-        row = int(table.rows[int(np.argmax(np.diff(t) <= 0)) + 1])
-        raise DesignError(f"{path}, line {row}: time does not increase; sort the rows or remove the duplicate")
-    at_rest = (at_rest_value not in ("no", "false", "0"),) * 2
-    label = f"{kind} {'key poses' if kind_line == 'key-poses' else 'path'} {path.name}"
+    table = CsvTable.read(path, TargetFileError, example="t [s],x [m],y [m],z [m]")
+    table.need_rows(2, "give at least two rows: a start and an end")
+    t = table.check_increasing(table.column("t"), table.to_si(table.column("t"), "time"))
+    kind, layout = _target_kind(table)
+    names, unit_kind, unit = (HAND_COLUMNS, "length", "m") if kind == "hand" else (JOINT_COLUMNS, "angle", "rad")
+    values = np.column_stack(
+        [table.to_si(table.column(name, fix=f"add a column '{name} [{unit}]'"), unit_kind) for name in names]
+    )
+    at_rest = ((table.meta_value("at_rest", "yes") or "yes").strip().lower() not in ("no", "false", "0"),) * 2
+    label = f"{kind} {'key poses' if layout == 'key-poses' else 'path'} {path.name}"
     if kind == "hand":
-        return hand_key_poses(t, values, label) if kind_line == "key-poses" else HandTarget(t, values, at_rest, label)
-    if kind_line == "key-poses":
+        return hand_key_poses(t, values, label) if layout == "key-poses" else HandTarget(t, values, at_rest, label)
+    if layout == "key-poses":
         R = np.array([frames.R_i_u(*row[:3]) for row in values])
         return joint_key_poses(t, R, values[:, 3], label)
     return JointTarget.from_euler(t, values, at_rest, label)
@@ -167,14 +173,11 @@ def read_target(path: str | Path) -> HandTarget | JointTarget:
 
 def write_hand_target(target: HandTarget, path: str | Path) -> Path:
     """Write a hand path as CSV ``t [s], x [m], y [m], z [m]`` (inertial frame)."""
-    path = Path(path)
-    lines = [f"# PANTOMIME design target: {target.label}", "# frame: inertial (x up, y right, z forward)",
-             "t [s],x [m],y [m],z [m]"]  # fmt: skip
-    lines += [f"{ti:.6f},{x:.9f},{y:.9f},{z:.9f}" for ti, (x, y, z) in zip(target.t, target.hand)]
-    tmp = path.with_suffix(path.suffix + ".tmp")
-    tmp.write_text("\n".join(lines) + "\n", encoding="utf-8")
-    tmp.replace(path)
-    return path
+    from ..table import write_csv
+
+    rows = ([f"{ti:.6f}", f"{x:.9f}", f"{y:.9f}", f"{z:.9f}"] for ti, (x, y, z) in zip(target.t, target.hand))
+    comments = [f"PANTOMIME design target: {target.label}", "frame: inertial (x up, y right, z forward)"]
+    return write_csv(path, ["t [s]", "x [m]", "y [m]", "z [m]"], rows, comments)
 
 
 __all__ = [

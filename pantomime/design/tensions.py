@@ -40,7 +40,7 @@ from ..errors import DesignError
 from .timeline import time_ranges
 
 OBJECTIVES = ("min-tension", "min-tension-rate")
-RATE_REGULARISATION = 1e-2  # [1/s^2] weight of sum f^2 against sum (df/dt)^2 in "min-tension-rate"
+RATE_REGULARISATION = 1.0  # [1/s^2] a tension rate of 1 N/s weighs like 1 N of tension (gestures take ~1 s)
 SOLVER_TOLERANCE = 1e-11  # [N, N m] primal and dual tolerance given to the solvers
 BALANCE_TOLERANCE = 1e-9  # [N m] torque balance an accepted solution must meet after polishing
 BOUND_SLACK = 1e-9  # [N] a tension this close to a bound counts as on it
@@ -153,15 +153,22 @@ def _solve_qp(P, A_blocks, tau, lower, upper) -> np.ndarray | None:
 
     n, m = len(A_blocks), A_blocks[0].shape[1]
     x = solve_qp(
-        P, np.zeros(n * m), A=sparse.block_diag(A_blocks, format="csc"), b=tau.reshape(-1),
-        lb=np.tile(lower, n), ub=np.tile(upper, n), solver="clarabel",
-        tol_gap_abs=SOLVER_TOLERANCE, tol_gap_rel=SOLVER_TOLERANCE, tol_feas=SOLVER_TOLERANCE,
-    )  # fmt: skip
+        P,
+        np.zeros(n * m),
+        A=sparse.block_diag(A_blocks, format="csc"),
+        b=tau.reshape(-1),
+        lb=np.tile(lower, n),
+        ub=np.tile(upper, n),
+        solver="clarabel",
+        tol_gap_abs=SOLVER_TOLERANCE,
+        tol_gap_rel=SOLVER_TOLERANCE,
+        tol_feas=SOLVER_TOLERANCE,
+    )
     return None if x is None else x.reshape(n, m)
 
 
 def _conic(P, q, blocks, cones):
-    """Clarabel on ``min 1/2 x'Px + q'x`` s.t. ``A x + s = b, s in cones``; blocks = [(A_i, b_i)]; None if not solved."""
+    """Clarabel on ``min 1/2 x'Px + q'x`` s.t. ``A x + s = b, s in cones``, blocks = [(A_i, b_i)]; None: unsolved."""
     import clarabel
 
     A = sparse.vstack([blk for blk, _ in blocks], format="csc")
@@ -185,10 +192,12 @@ def best_margin(A, tau, lower, upper, K0, Kj) -> float:
     mu_column = sparse.csc_matrix(_svec(np.eye(nv))[:, None])
     blocks = [
         (sparse.hstack([sparse.csc_matrix(A), sparse.csc_matrix((nv, 1))]), tau),
-        (sparse.hstack([sparse.csc_matrix(np.vstack([-np.eye(m), np.eye(m)])), sparse.csc_matrix((2 * m, 1))]),
-         np.concatenate([-lower, upper])),
+        (
+            sparse.hstack([sparse.csc_matrix(np.vstack([-np.eye(m), np.eye(m)])), sparse.csc_matrix((2 * m, 1))]),
+            np.concatenate([-lower, upper]),
+        ),
         (sparse.hstack([sparse.csc_matrix(G), mu_column]), h),
-    ]  # fmt: skip
+    ]
     cones = [clarabel.ZeroConeT(nv), clarabel.NonnegativeConeT(2 * m), clarabel.PSDTriangleConeT(nv)]
     P = sparse.block_diag([1e-9 * sparse.identity(m), sparse.csc_matrix((1, 1))], format="csc")
     x = _conic(P, np.concatenate([np.zeros(m), [-1.0]]), blocks, cones)

@@ -1,0 +1,297 @@
+"""Design subcommands: ``design`` (a motion -> an instruction set) and ``contraction-compare``."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+BUNDLED = "bundled"
+#: the bundled sets: name -> gravity setting of each version
+BUNDLED_VERSIONS = {"1g": "9.81", "0g": "0", "flight": "parabola"}
+BUNDLED_GESTURES = ("reach", "wave", "salute")
+
+
+def _positive(text: str) -> float:
+    value = float(text)
+    if not value > 0:
+        raise argparse.ArgumentTypeError(f"must be > 0 (got {text})")
+    return value
+
+
+def _non_negative(text: str) -> float:
+    value = float(text)
+    if not value >= 0:
+        raise argparse.ArgumentTypeError(f"must be >= 0 (got {text})")
+    return value
+
+
+def _count(text: str) -> int:
+    value = int(text)
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be >= 0 (got {text})")
+    return value
+
+
+def _numbers(text: str) -> tuple[float, ...]:
+    try:
+        values = tuple(float(x) for x in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"'{text}' is not a comma-separated list of numbers") from None
+    if not values or any(not v > 0 for v in values):
+        raise argparse.ArgumentTypeError(f"every value must be > 0 (got {text})")
+    return values
+
+
+def _swivel(text: str):
+    from ..design.inverse_kinematics import SWIVEL_CRITERIA
+
+    if text in SWIVEL_CRITERIA:
+        return text
+    try:
+        import math
+
+        return math.radians(float(text))
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"'{text}' is neither a criterion ({', '.join(SWIVEL_CRITERIA)}) nor an angle [deg]"
+        ) from None
+
+
+def _options(args):
+    import math
+
+    from ..design.designer import DesignOptions
+
+    return DesignOptions(
+        objective=args.objective,
+        pretension=args.pretension,
+        stiffness_margin=None if args.stiffness_margin == 0 else args.stiffness_margin,
+        servo=args.servo,
+        swivel=args.swivel,
+        stop_margin=math.radians(args.stop_margin),
+        rate=args.rate,
+        refine=not args.no_refine,
+        tolerance=args.tolerance * 1e-3,
+        max_iterations=args.max_iterations,
+    )
+
+
+def _target(arm, text: str):
+    from ..design import GESTURES, gesture, read_target
+
+    if text in GESTURES:
+        return gesture(arm, text), text
+    path = Path(text)
+    if not path.exists():
+        from ..errors import DesignError
+
+        raise DesignError(f"target '{text}' is neither a gesture ({', '.join(GESTURES)}) nor an existing CSV file")
+    return read_target(path), path.stem
+
+
+def _design_one(arm, target, name: str, gravity, args, out_dir: Path) -> list[Path]:
+    from ..design import design
+    from ..design.report import sensitivity, write_design
+
+    def say(text: str) -> None:
+        print(f"  {text}", flush=True)
+
+    print(f"== {name} (gravity {gravity}) ==", flush=True)
+    result = design(arm, target, gravity, _options(args), progress=say)
+    spread = None
+    if args.ensemble >= 2 and result.prediction is not None:
+        say(f"sensitivity: {args.ensemble} predictions on arms drawn from the parameters' uncertainties")
+        spread = sensitivity(result, args.ensemble, args.seed)
+        say(spread.summary())
+    files = write_design(result, out_dir, name, spread)
+    print("  wrote " + ", ".join(str(f) for f in files), flush=True)
+    return files
+
+
+def run_design(args) -> int:
+    """``pantomime design``: a target -> an instruction set, verified, with its report."""
+    from ..model.arm import load_arm
+
+    arm = load_arm(args.urdf, args.muscles)
+    out_dir = Path(args.out)
+    if args.target == BUNDLED:
+        from ..design import gesture
+
+        for name in BUNDLED_GESTURES:
+            for version, gravity in BUNDLED_VERSIONS.items():
+                _design_one(arm, gesture(arm, name), f"{name}_{version}", gravity, args, out_dir)
+        return 0
+    target, stem = _target(arm, args.target)
+    _design_one(arm, target, args.name or stem, args.gravity, args, out_dir)
+    return 0
+
+
+def run_contraction_compare(args) -> int:
+    """``pantomime contraction-compare``: the seed's 1 g / 0 g degree-of-contraction question."""
+    from ..design.contraction import compare_contractions
+    from ..design.contraction_report import write_comparison
+    from ..model.arm import load_arm
+
+    arm = load_arm(args.urdf, args.muscles)
+    comparison = compare_contractions(
+        arm,
+        args.gesture,
+        args.speeds,
+        args.floors,
+        args.objective,
+        None if args.stiffness_margin == 0 else args.stiffness_margin,
+        progress=lambda text: print(f"  {text}", flush=True),
+    )
+    files, table = write_comparison(comparison, Path(args.out))
+    print(table)
+    print("wrote " + ", ".join(str(f) for f in files))
+    return 0
+
+
+def _model_options(p) -> None:
+    p.add_argument("--urdf", type=Path, help="arm URDF (default: the bundled arm)")
+    p.add_argument("--muscles", type=Path, help="muscle file (default: muscles.toml beside the URDF)")
+
+
+def _tension_options(p, default_margin: float, objective: str, floor: bool = True) -> None:
+    from ..design.tensions import OBJECTIVES
+    from ..physics.statics import DEFAULT_PRETENSION
+
+    p.add_argument(
+        "--objective",
+        choices=OBJECTIVES,
+        default=objective,
+        help="tension objective: min-tension (least sum of squares) or min-tension-rate (Uno et al.'s "
+        "minimum torque change, smooth servos) (default %(default)s)",
+    )
+    if floor:
+        p.add_argument(
+            "--pretension",
+            type=_positive,
+            default=DEFAULT_PRETENSION,
+            help="tension floor [N]: every cord stays at least this taut (default %(default)s)",
+        )
+    p.add_argument(
+        "--stiffness-margin",
+        type=_non_negative,
+        default=default_margin,
+        help="smallest stiffness eigenvalue [N m/rad] asked of every pose, 0 = none (default %(default)s)",
+    )
+
+
+def add_parser(subparsers) -> None:
+    """Register ``design`` and ``contraction-compare``."""
+    from ..design import GESTURES
+    from ..design.designer import DEFAULT_RATE, DEFAULT_STIFFNESS_MARGIN, DesignOptions
+
+    defaults = DesignOptions()
+    p = subparsers.add_parser(
+        "design",
+        help="design an instruction set that makes the arm follow a target motion",
+        description="From a target motion to servo commands: inverse kinematics, inverse dynamics (RNEA), a "
+        "tension QP (with a stiffness LMI), servo angles by inverting the tension law, then a forward prediction "
+        "and refinement by shooting. Writes NAME.csv (the set), NAME_predicted.csv, NAME_target.csv, plots and "
+        "NAME_report.md. Inertial frame: x up, y right, z forward; SI units.",
+        epilog="examples:\n  pantomime design reach --gravity 0 --out out/design\n"
+        "  pantomime design my_hand_path.csv --gravity parabola --servo servo --out out/flight\n"
+        "  pantomime design bundled --urdf my-arm/pantomime_arm.urdf --muscles my-arm/muscles.toml --out my-arm/sets",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument(
+        "target",
+        help=f"a gesture ({', '.join(GESTURES)}), a target CSV (docs/design.md: "
+        f"'t [s],x [m],y [m],z [m]' or the seed's angles), or '{BUNDLED}' for the "
+        "bundled sets (reach, wave, salute in 1 g, 0 g and flight versions)",
+    )
+    p.add_argument(
+        "--gravity",
+        default="9.81",
+        help="gravity: magnitude [m/s^2] along -x_i, 'parabola' (the gesture goes in the 0 g window, "
+        "held through the 1.8 g phases), or a CSV 't [s],gx,gy,gz [m/s^2]' (default %(default)s)",
+    )
+    p.add_argument("--out", default="pantomime-design", help="output directory (default %(default)s)")
+    p.add_argument("--name", help="file stem of the outputs (default: the target's name)")
+    _model_options(p)
+    _tension_options(p, DEFAULT_STIFFNESS_MARGIN, defaults.objective)
+    p.add_argument(
+        "--servo",
+        choices=("ideal", "servo"),
+        default="ideal",
+        help="servo model designed for: ideal (horn = command) or servo (slew- and stall-limited "
+        "position loop) (default %(default)s)",
+    )
+    p.add_argument(
+        "--swivel",
+        type=_swivel,
+        default=defaults.swivel,
+        help="how the elbow's swivel about the shoulder-hand line is chosen for a hand target: "
+        "elbow-down, min-gravity-torque, max-stop-clearance, or a fixed angle from elbow-down [deg] "
+        "(default %(default)s)",
+    )
+    p.add_argument(
+        "--stop-margin",
+        type=_non_negative,
+        default=5.0,
+        help="clearance kept from every bone stop [deg] (default %(default)s)",
+    )
+    p.add_argument(
+        "--rate", type=_positive, default=DEFAULT_RATE, help="command samples per second [Hz] (default %(default)s)"
+    )
+    p.add_argument("--no-refine", action="store_true", help="skip the refinement by shooting")
+    p.add_argument(
+        "--tolerance",
+        type=_positive,
+        default=defaults.tolerance * 1e3,
+        help="hand RMS error [mm] at which refinement stops (default %(default)s)",
+    )
+    p.add_argument(
+        "--max-iterations",
+        type=_count,
+        default=defaults.max_iterations,
+        help="refinement budget, Gauss-Newton iterations (default %(default)s)",
+    )
+    p.add_argument(
+        "--ensemble",
+        type=_count,
+        default=8,
+        help="predictions on arms drawn from the parameters' uncertainties, for the sensitivity "
+        "figure; 0 = none (default %(default)s)",
+    )
+    p.add_argument("--seed", type=int, default=0, help="seed of the ensemble draws (default %(default)s)")
+    p.set_defaults(func=run_design)
+
+    from ..design.contraction import DEFAULT_FLOORS, DEFAULT_SPEEDS
+
+    p = subparsers.add_parser(
+        "contraction-compare",
+        help="the seed's question: muscle contractions a gesture needs in 1 g versus 0 g, against speed",
+        description="Designs the same gesture in 1 g and in 0 g at several speeds and tension floors and reports, "
+        "per muscle and overall, the seed's degree of contraction (muscle length minus its servo-set resting "
+        "length = tubing stretch [m], RMS over the gesture) and the 1 g / 0 g ratio: a table, CSV, Markdown and "
+        "a plot against speed.",
+        epilog="example:\n  pantomime contraction-compare reach --speeds 0.5,1,2 --floors 2,0.1 --out out/contraction",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument(
+        "gesture",
+        nargs="?",
+        default="reach",
+        choices=[g for g in GESTURES if g != "hold"],
+        help="the gesture (default %(default)s)",
+    )
+    p.add_argument(
+        "--speeds",
+        type=_numbers,
+        default=DEFAULT_SPEEDS,
+        help="speeds, multiples of the gesture's nominal speed (default 0.5,1,2)",
+    )
+    p.add_argument(
+        "--floors", type=_numbers, default=DEFAULT_FLOORS, help="tension floors [N] to compare (default 2,0.5,0.1)"
+    )
+    p.add_argument("--out", default="pantomime-contraction", help="output directory (default %(default)s)")
+    _model_options(p)
+    _tension_options(p, 0.0, "min-tension", floor=False)
+    p.set_defaults(func=run_contraction_compare)
+
+
+__all__ = ["add_parser"]

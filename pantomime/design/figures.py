@@ -1,0 +1,137 @@
+"""Plots of a design: target against predicted hand, tensions, horn angles with the servo limits.
+
+Every plot names the target and the gravity setting in its title; times in s, lengths in
+mm, tensions in N, angles in rad; vectors in the inertial frame (x up, y right, z forward).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+#: twelve colours that stay apart (matplotlib's tab20, dark shades first, then light)
+PALETTE_INDICES = (0, 2, 4, 6, 8, 10, 12, 14, 16, 18, 1, 7)
+
+
+def _pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def muscle_colours(n: int) -> list:
+    """``n`` (<= 12) distinguishable colours."""
+    import matplotlib
+
+    cmap = matplotlib.colormaps["tab20"]
+    return [cmap(PALETTE_INDICES[k % len(PALETTE_INDICES)]) for k in range(n)]
+
+
+def _title(design) -> str:
+    return f"{design.target.label} - gravity {design.gravity.label}"
+
+
+def plot_hand(design, path: Path) -> Path:
+    """Target and predicted hand coordinates [mm] versus time, and their distance."""
+    plt = _pyplot()
+    fig, axes = plt.subplots(4, 1, figsize=(8, 9), sharex=True, constrained_layout=True)
+    t = design.t
+    target = design.target_hand * 1e3
+    prediction = design.prediction
+    for k, axis in enumerate("xyz"):
+        ax = axes[k]
+        ax.plot(t, target[:, k], color="0.2", lw=2.5, alpha=0.5, label="target")
+        if prediction is not None:
+            ax.plot(prediction.t, prediction.hand[:, k] * 1e3, color="C3", lw=1.0, label="predicted")
+        ax.set_ylabel(f"{axis}_i [mm]")
+    axes[0].legend(loc="best", fontsize="small")
+    if prediction is not None:
+        distance = np.linalg.norm(prediction.hand - design.hand_at(prediction.t), axis=1) * 1e3
+        axes[3].plot(prediction.t, distance, color="C3")
+    axes[3].set_ylabel("distance [mm]")
+    axes[3].set_xlabel("t [s]")
+    fig.suptitle(f"Hand, target vs predicted\n{_title(design)}", fontsize="medium")
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def plot_tensions(design, path: Path) -> Path:
+    """Planned cord tensions [N] versus time, with the floor."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(9, 5), constrained_layout=True)
+    colours = muscle_colours(len(design.arm.muscle_names))
+    for j, name in enumerate(design.arm.muscle_names):
+        ax.plot(design.t, design.tensions.tension[:, j], color=colours[j], label=name)
+    ax.axhline(design.options.pretension, color="0.4", ls="--", lw=0.8, label="floor")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("tension [N]")
+    ax.legend(loc="center left", bbox_to_anchor=(1.0, 0.5), fontsize="small")
+    ax.set_title(f"Planned tensions ({design.options.objective})\n{_title(design)}", fontsize="medium")
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def plot_servos(design, path: Path) -> Path:
+    """Horn angles lambda_j(t) [rad] (commands dashed when they differ), each with its servo range."""
+    plt = _pyplot()
+    names = design.arm.muscle_names
+    fig, axes = plt.subplots(4, 3, figsize=(11, 9), sharex=True, constrained_layout=True)
+    colours = muscle_colours(len(names))
+    for j, (ax, name) in enumerate(zip(axes.ravel(), names)):
+        lo, hi = design.arm.muscle_file.muscles[j].servo.range
+        ax.axhspan(lo, hi, color="0.92", zorder=0)
+        ax.plot(design.t, design.servo.lam[:, j], color=colours[j])
+        if not np.allclose(design.servo.command[:, j], design.servo.lam[:, j]):
+            ax.plot(design.t, design.servo.command[:, j], color=colours[j], ls="--", lw=0.8)
+        ax.set_title(name, fontsize="small")
+        pad = 0.05 * (hi - lo)
+        ax.set_ylim(lo - pad, hi + pad)
+    for ax in axes[-1]:
+        ax.set_xlabel("t [s]")
+    for ax in axes[:, 0]:
+        ax.set_ylabel("lambda [rad]")
+    fig.suptitle(f"Servo horn angles (grey: servo range)\n{_title(design)}", fontsize="medium")
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def plot_contractions(comparison, path: Path) -> Path:
+    """1 g / 0 g degree-of-contraction ratio against speed: overall (thick) and per muscle, per floor."""
+    plt = _pyplot()
+    floors = sorted({row.floor for row in comparison.rows}, reverse=True)
+    fig, axes = plt.subplots(
+        1, len(floors), figsize=(4.2 * len(floors), 4.5), sharey=True, squeeze=False, constrained_layout=True
+    )
+    colours = muscle_colours(len(comparison.muscle_names))
+    for ax, floor in zip(axes[0], floors):
+        rows = [row for row in comparison.rows if row.floor == floor]
+        speeds = np.array([row.speed for row in rows])
+        ratios = np.array([row.ratio for row in rows])
+        for j, name in enumerate(comparison.muscle_names):
+            ax.plot(speeds, ratios[:, j], color=colours[j], lw=0.8, marker=".", label=name)
+        ax.plot(speeds, [row.overall for row in rows], color="k", lw=2.5, marker="o", label="overall")
+        ax.axhline(10.0, color="0.5", ls=":", lw=1.0)
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel("speed [x nominal]")
+        ax.set_title(f"floor {floor:g} N", fontsize="medium")
+    axes[0, 0].set_ylabel("contraction 1 g / 0 g [-]")
+    axes[0, -1].legend(loc="center left", bbox_to_anchor=(1.0, 0.5), fontsize="small")
+    fig.suptitle(
+        f"Degree of contraction (RMS stretch), 1 g over 0 g: gesture '{comparison.gesture}' "
+        f"({comparison.objective}); dotted: 10x",
+        fontsize="medium",
+    )
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+__all__ = ["muscle_colours", "plot_contractions", "plot_hand", "plot_servos", "plot_tensions"]
