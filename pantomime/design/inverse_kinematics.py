@@ -110,14 +110,14 @@ class ArmGeometry:
         """theta2 [rad] that puts the hand ``distance`` [m] from the shoulder; NaN where none in range."""
         A, B, C = self.reach
         amplitude, phase = np.hypot(B, C), np.arctan2(C, B)
-        c = np.clip((np.asarray(distance, dtype=float) ** 2 - A) / amplitude, -1.0 - 1e-15, 1.0 + 1e-15)
+        c = (np.asarray(distance, dtype=float) ** 2 - A) / amplitude
         base = np.arccos(np.clip(c, -1.0, 1.0))
         lo, hi = self.elbow_limits
         out = np.full(np.shape(c), np.nan)
         for candidate in (phase + base, phase - base):  # the two roots, wrapped into the range
             for wrap in (-2 * np.pi, 0.0, 2 * np.pi):
                 value = candidate + wrap
-                ok = np.isnan(out) & (value >= lo - 1e-12) & (value <= hi + 1e-12) & (np.abs(c) <= 1.0 + 1e-15)
+                ok = np.isnan(out) & (value >= lo - 1e-12) & (value <= hi + 1e-12) & (np.abs(c) <= 1.0 + 1e-12)
                 out = np.where(ok, np.clip(value, lo, hi), out)
         return out
 
@@ -294,11 +294,20 @@ def solve_hand_path(
             arm, data, geometry, stops, n[k], refs[k], theta2[k], swivel, gravity(t[k]), margin
         )
         best_clearance[k] = clearance.min(axis=1).max()
-    blocked = ~np.isfinite(costs).any(axis=1) | (elbow_clear < margin)
+    bent = elbow_clear < margin
+    if bent.any():
+        raise DesignError(
+            f"the hand target needs the elbow within {np.degrees(margin):.1f} deg of its limits "
+            f"({geometry.elbow_limits[0]:.2f}-{geometry.elbow_limits[1]:.2f} rad) at t = {time_ranges(t, bent)} s "
+            f"(theta2 {theta2[bent].min():.3f}-{theta2[bent].max():.3f} rad): bring the hand closer to or farther "
+            "from the shoulder, or lower the margin",
+            ("stops",),
+        )
+    blocked = ~np.isfinite(costs).any(axis=1)
     if blocked.any():
         raise DesignError(
             f"no elbow swivel keeps the humerus {np.degrees(margin):.1f} deg inside the shoulder's bone stops "
-            f"({STOP_NAMES[1]}, {STOP_NAMES[2]}) or the elbow inside its range at t = {time_ranges(t, blocked)} s "
+            f"({STOP_NAMES[1]}, {STOP_NAMES[2]}) at t = {time_ranges(t, blocked)} s "
             f"(best clearance {np.degrees(best_clearance[blocked].min()):.1f} deg); "
             "move the target or lower the margin",
             ("stops",),

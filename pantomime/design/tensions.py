@@ -149,21 +149,25 @@ def _clarabel_settings():
 
 def _solve_qp(P, A_blocks, tau, lower, upper) -> np.ndarray | None:
     """The tension QP over all samples (Clarabel through qpsolvers): F (N, m), None if infeasible."""
+    import warnings
+
     from qpsolvers import solve_qp
 
     n, m = len(A_blocks), A_blocks[0].shape[1]
-    x = solve_qp(
-        P,
-        np.zeros(n * m),
-        A=sparse.block_diag(A_blocks, format="csc"),
-        b=tau.reshape(-1),
-        lb=np.tile(lower, n),
-        ub=np.tile(upper, n),
-        solver="clarabel",
-        tol_gap_abs=SOLVER_TOLERANCE,
-        tol_gap_rel=SOLVER_TOLERANCE,
-        tol_feas=SOLVER_TOLERANCE,
-    )
+    with warnings.catch_warnings():  # an infeasible sample is diagnosed by the caller, not warned about
+        warnings.simplefilter("ignore", UserWarning)
+        x = solve_qp(
+            P,
+            np.zeros(n * m),
+            A=sparse.block_diag(A_blocks, format="csc"),
+            b=tau.reshape(-1),
+            lb=np.tile(lower, n),
+            ub=np.tile(upper, n),
+            solver="clarabel",
+            tol_gap_abs=SOLVER_TOLERANCE,
+            tol_gap_rel=SOLVER_TOLERANCE,
+            tol_feas=SOLVER_TOLERANCE,
+        )
     return None if x is None else x.reshape(n, m)
 
 
