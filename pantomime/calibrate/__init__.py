@@ -6,15 +6,29 @@ muscle file; the command line is ``pantomime calibrate ...`` (``cli``). Workflow
 ``docs/calibration.md``; how to measure: ``calibration/PROTOCOL.md``.
 """
 
-from .apply import ApplyReport, apply_results
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+from .._lazy import lazy_attributes
 from .errors import CalibrationDataError, CalibrationError, CalibrationFitError
-from .estimate import Estimate
-from .geometry import fit_geometry
-from .hooke import fit_hooke
-from .pendulum import amplitude_factor, fit_pendulum
-from .results import CalibrationResult, load_result, save_result
-from .servo import fit_servo
-from .torsion import bifilar_inertia, fit_torsion
+
+#: public name -> module that defines it (imported on first access)
+_LAZY = {
+    "ApplyReport": ".apply",
+    "CalibrationResult": ".results",
+    "Estimate": ".estimate",
+    "amplitude_factor": ".pendulum",
+    "apply_results": ".apply",
+    "bifilar_inertia": ".torsion",
+    "fit_geometry": ".geometry",
+    "fit_hooke": ".hooke",
+    "fit_pendulum": ".pendulum",
+    "fit_servo": ".servo",
+    "fit_torsion": ".torsion",
+    "load_result": ".results",
+    "save_result": ".results",
+}
 
 __all__ = [
     "ApplyReport",
@@ -34,3 +48,15 @@ __all__ = [
     "load_result",
     "save_result",
 ]
+
+__getattr__, __dir__ = lazy_attributes(__name__, _LAZY)
+
+if TYPE_CHECKING:  # for type checkers and IDEs: the same names, eagerly
+    from .apply import ApplyReport, apply_results
+    from .estimate import Estimate
+    from .geometry import fit_geometry
+    from .hooke import fit_hooke
+    from .pendulum import amplitude_factor, fit_pendulum
+    from .results import CalibrationResult, load_result, save_result
+    from .servo import fit_servo
+    from .torsion import bifilar_inertia, fit_torsion

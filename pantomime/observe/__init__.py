@@ -7,11 +7,26 @@ Modules, one concept each: ``table`` (the CSV reader), ``video``, ``sonic``,
 (prediction band), ``figures``, ``report``, ``compare`` (the pipeline), ``cli``.
 """
 
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+from .._lazy import lazy_attributes
 from .errors import AlignmentError, ObservationError, RegistrationError
-from .load import load_observation
-from .observation import AngleObservation, DistanceObservation, HandObservation
-from .registration import Registration, RigidTransform, kabsch
-from .time_alignment import TimeAlignment, cross_correlate, from_sync
+
+#: public name -> module that defines it (imported on first access)
+_LAZY = {
+    "AngleObservation": ".observation",
+    "DistanceObservation": ".observation",
+    "HandObservation": ".observation",
+    "Registration": ".registration",
+    "RigidTransform": ".registration",
+    "TimeAlignment": ".time_alignment",
+    "cross_correlate": ".time_alignment",
+    "from_sync": ".time_alignment",
+    "kabsch": ".registration",
+    "load_observation": ".load",
+}
 
 __all__ = [
     "AlignmentError",
@@ -28,3 +43,11 @@ __all__ = [
     "kabsch",
     "load_observation",
 ]
+
+__getattr__, __dir__ = lazy_attributes(__name__, _LAZY)
+
+if TYPE_CHECKING:  # for type checkers and IDEs: the same names, eagerly
+    from .load import load_observation
+    from .observation import AngleObservation, DistanceObservation, HandObservation
+    from .registration import Registration, RigidTransform, kabsch
+    from .time_alignment import TimeAlignment, cross_correlate, from_sync
