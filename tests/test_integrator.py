@@ -221,3 +221,14 @@ def test_state_check_names_the_broken_limit(arm, change, code, message):
     change(q, y, stretch)
     assert kernels.state_check(q, y, arm.nv, stretch, dynamics._inv_tubing, dynamics._limits) == code
     assert message in dynamics.check(1.25, q, y)
+
+
+def test_the_tableau_is_scipys_dormand_prince():
+    # written out in dopri5.py so that a start does not import scipy.integrate; the same numbers
+    from scipy.integrate import RK45
+
+    from pantomime.numerics import dopri5
+
+    for name in ("A", "B", "E", "P"):
+        np.testing.assert_array_equal(getattr(dopri5, name), np.asarray(getattr(RK45, name), dtype=float), name)
+    np.testing.assert_array_equal(dopri5.C, np.append(np.asarray(RK45.C, dtype=float), 1.0))

@@ -34,16 +34,37 @@ import math
 import numpy as np
 from numba import njit, types
 from numba.experimental import structref
-from scipy.integrate import RK45
 
 from . import kernels
 from .manifold_chart import chart_point, chart_rate
 
-A = np.ascontiguousarray(RK45.A, dtype=np.float64)  # (6, 5) stage weights
-B = np.ascontiguousarray(RK45.B, dtype=np.float64)  # (6,) fifth-order weights
-C = np.append(np.asarray(RK45.C, dtype=np.float64), 1.0)  # (7,) stage times in units of h
-E = np.ascontiguousarray(RK45.E, dtype=np.float64)  # (7,) error weights of the embedded pair
-P = np.ascontiguousarray(RK45.P, dtype=np.float64)  # (7, 4) dense-output polynomial
+# Dormand & Prince's 5(4) tableau and Shampine's dense output, as SciPy's RK45 writes them
+# (tests/test_integrator.py checks they equal scipy.integrate.RK45's: importing SciPy's
+# integrate package here would cost a third of a second at every start).
+A = np.array(
+    [
+        [0, 0, 0, 0, 0],
+        [1 / 5, 0, 0, 0, 0],
+        [3 / 40, 9 / 40, 0, 0, 0],
+        [44 / 45, -56 / 15, 32 / 9, 0, 0],
+        [19372 / 6561, -25360 / 2187, 64448 / 6561, -212 / 729, 0],
+        [9017 / 3168, -355 / 33, 46732 / 5247, 49 / 176, -5103 / 18656],
+    ]
+)  # (6, 5) stage weights
+B = np.array([35 / 384, 0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84])  # (6,) fifth-order weights
+C = np.array([0, 1 / 5, 3 / 10, 4 / 5, 8 / 9, 1, 1.0])  # (7,) stage times in units of h
+E = np.array([-71 / 57600, 0, 71 / 16695, -71 / 1920, 17253 / 339200, -22 / 525, 1 / 40])  # (7,) error weights
+P = np.array(
+    [
+        [1, -8048581381 / 2820520608, 8663915743 / 2820520608, -12715105075 / 11282082432],
+        [0, 0, 0, 0],
+        [0, 131558114200 / 32700410799, -68118460800 / 10900136933, 87487479700 / 32700410799],
+        [0, -1754552775 / 470086768, 14199869525 / 1410260304, -10690763975 / 1880347072],
+        [0, 127303824393 / 49829197408, -318862633887 / 49829197408, 701980252875 / 199316789632],
+        [0, -282668133 / 205662961, 2019193451 / 616988883, -1453857185 / 822651844],
+        [0, 40617522 / 29380423, -110615467 / 29380423, 69997945 / 29380423],
+    ]
+)  # (7, 4) dense-output polynomial
 SAFETY, MIN_FACTOR, MAX_FACTOR = 0.9, 0.2, 5.0
 
 # what advance() returns to the driver

@@ -17,7 +17,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import pinocchio as pin
 
 STOP_NAMES = ("elbow", "shoulder_cone", "shoulder_twist")
 
@@ -65,6 +64,8 @@ class Stops:
 
     def twist(self, R_i_u: np.ndarray) -> tuple[float, np.ndarray]:
         """Twist angle [rad] from the rest pose and its gradient w.r.t. the u-frame angular velocity."""
+        import pinocchio as pin  # here, so that reading a trajectory (STOP_NAMES) does not load Pinocchio
+
         quat = pin.Quaternion(self.R_rest.T @ R_i_u)
         x, y, z, w = quat.x, quat.y, quat.z, quat.w
         if w < 0:
