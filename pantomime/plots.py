@@ -1,129 +1,209 @@
-"""PNG plots of predictions (matplotlib, no screen needed).
+"""PNG plots of predictions (matplotlib's object interface: no screen, no pyplot).
 
-3-D views draw the inertial frame right-handed as (y_i right, z_i forward, x_i up), so
-"up" is up on the page.
+Hand paths are drawn as two views of the inertial frame with equal scales, as a person
+facing the arm sees it (front: y_i right, x_i up) and from its right side (side: z_i
+forward, x_i up), so "up" is up on the page. Every title names the instruction set and
+the gravity; every muscle keeps one colour of :data:`MUSCLE_COLOURS` in every plot.
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
 
 from .trajectory import EULER_NAMES, Trajectory
 
+#: 12 colours told apart at a glance, one per muscle in muscle-file order (matplotlib's
+#: tab10, then black and magenta; tests/test_plots.py checks they are pairwise distinct)
+MUSCLE_COLOURS = (
+    "#1f77b4",
+    "#ff7f0e",
+    "#2ca02c",
+    "#d62728",
+    "#9467bd",
+    "#8c564b",
+    "#e377c2",
+    "#7f7f7f",
+    "#bcbd22",
+    "#17becf",
+    "#000000",
+    "#ff08e8",
+)
+AXIS_COLOURS = {"x": "#d62728", "y": "#2ca02c", "z": "#1f77b4"}  # x_i up, y_i right, z_i forward
+#: (horizontal, vertical) inertial axes of each view and their labels
+VIEWS = {"front": ((1, 0), ("y_i right [m]", "x_i up [m]")), "side": ((2, 0), ("z_i forward [m]", "x_i up [m]"))}
+DPI = 100
+#: zlib level of the PNG files: 1 writes several times faster than the default 6 for ~1.3x the bytes
+PNG_COMPRESSION = 1
 
-def _pyplot():
-    import matplotlib
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+def new_figure(width: float, height: float, margins: dict[str, float] | None = None):
+    """A matplotlib Figure [inches] on the Agg canvas, without importing pyplot.
 
-    return plt
+    ``margins`` (``subplots_adjust`` fractions) fixes the layout, which is drawn in half
+    the time of matplotlib's constrained layout; without it the layout is constrained.
+    """
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(width, height), dpi=DPI, layout=None if margins else "constrained")
+    if margins:
+        fig.subplots_adjust(**margins)
+    FigureCanvasAgg(fig)
+    return fig
 
 
-def _hand_3d(ax, hand, label, style="-"):
-    ax.plot(hand[:, 1], hand[:, 2], hand[:, 0], style, label=label)
-    ax.scatter([hand[0, 1]], [hand[0, 2]], [hand[0, 0]], marker="o", s=20)
-    ax.set_xlabel("y_i right [m]")
-    ax.set_ylabel("z_i forward [m]")
-    ax.set_zlabel("x_i up [m]")
+def save_png(fig, path: str | Path) -> Path:
+    """Draw ``fig`` once and write it as a PNG (written whole, then renamed); returns the path.
+
+    ``savefig`` would draw twice; here one draw is encoded by Pillow straight from the canvas.
+    """
+    from PIL import Image
+
+    path = Path(path)
+    fig.canvas.draw()
+    image = Image.frombuffer("RGBA", fig.canvas.get_width_height(), fig.canvas.buffer_rgba(), "raw", "RGBA", 0, 1)
+    tmp = path.with_name(path.name + ".tmp")
+    image.convert("RGB").save(tmp, format="png", compress_level=PNG_COMPRESSION)
+    tmp.replace(path)
+    return path
 
 
-def _equal_3d(ax, points):
-    centre = 0.5 * (points.max(axis=0) + points.min(axis=0))
-    radius = max(0.5 * np.ptp(points, axis=0).max(), 0.02)
-    ax.set_xlim(centre[1] - radius, centre[1] + radius)
-    ax.set_ylim(centre[2] - radius, centre[2] + radius)
-    ax.set_zlim(centre[0] - radius, centre[0] + radius)
+def muscle_colour(index: int) -> str:
+    """The colour of the ``index``-th muscle (muscle-file order)."""
+    return MUSCLE_COLOURS[index % len(MUSCLE_COLOURS)]
+
+
+def run_title(what: str, traj: Trajectory) -> str:
+    """'what: SET, gravity G' for a plot of ``traj``."""
+    return f"{what}: {set_name(traj)}, gravity {traj.metadata.get('gravity', '?')}"
+
+
+def set_name(traj: Trajectory) -> str:
+    """The instruction set's file name (or '<python>' for a set built in Python)."""
+    return Path(traj.metadata.get("instructions", "<python>")).name
+
+
+def draw_view(ax, view: str, paths: Sequence[tuple[np.ndarray, str, str]]) -> None:
+    """One view ('front' or 'side') of hand paths ``(hand (N, 3) [m], label, line style)``, equal scales."""
+    (h, v), (h_label, v_label) = VIEWS[view]
+    for hand, label, style in paths:
+        line = ax.plot(hand[:, h], hand[:, v], style, color="#1f77b4" if style == "-" else "#ff7f0e", label=label)[0]
+        ax.plot(hand[0, h], hand[0, v], "o", color=line.get_color(), markersize=4)
+    ax.plot(0.0, 0.0, "kx", label="shoulder (origin of i)")
+    ax.set_xlabel(h_label)
+    ax.set_ylabel(v_label)
+    ax.set_title(f"hand path, {view} view (o: start)", fontsize=10)
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.grid(alpha=0.3)
+
+
+def hand_figure(traj: Trajectory):
+    """The hand figure of ``traj`` (see :func:`plot_hand`)."""
+    fig = new_figure(13, 4.6, {"left": 0.06, "right": 0.92, "bottom": 0.12, "top": 0.87, "wspace": 0.3})
+    front, side, versus_t = fig.subplots(1, 3, gridspec_kw={"width_ratios": [1, 1, 1.4]})
+    draw_view(front, "front", [(traj.hand, "hand", "-")])
+    draw_view(side, "side", [(traj.hand, "hand", "-")])
+    front.legend(loc="best", fontsize=8)
+    for k, axis in enumerate("xyz"):
+        versus_t.plot(traj.t, traj.hand[:, k], color=AXIS_COLOURS[axis], label=f"{axis}_i")
+    versus_t.set_xlabel("t [s]")
+    versus_t.set_ylabel("hand position [m]")
+    versus_t.set_title("hand position versus time", fontsize=10)
+    versus_t.legend(loc="center left", bbox_to_anchor=(1.01, 0.5))
+    versus_t.grid(alpha=0.3)
+    fig.suptitle(run_title("hand", traj))
+    return fig
+
+
+def angles_figure(traj: Trajectory):
+    """The angles figure of ``traj`` (see :func:`plot_angles`)."""
+    fig = new_figure(9, 4.5, {"left": 0.09, "right": 0.72, "bottom": 0.12, "top": 0.9})
+    ax = fig.subplots()
+    for k, name in enumerate(EULER_NAMES):
+        ax.plot(traj.t, np.degrees(traj.euler[:, k]), color=MUSCLE_COLOURS[k], label=name)
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("seed Euler angle [deg]")
+    ax.legend(loc="center left", bbox_to_anchor=(1.01, 0.5), title="shoulder: phi, theta1, psi\nelbow: theta2")
+    ax.grid(alpha=0.3)
+    fig.suptitle(run_title("joint angles", traj))
+    return fig
+
+
+def muscles_figure(traj: Trajectory):
+    """The muscles figure of ``traj`` (see :func:`plot_muscles`)."""
+    fig = new_figure(10, 7, {"left": 0.08, "right": 0.85, "bottom": 0.08, "top": 0.93, "hspace": 0.08})
+    tension, horn = fig.subplots(2, 1, sharex=True)
+    for j, name in enumerate(traj.muscle_names):
+        tension.plot(traj.t, traj.tension[:, j], color=muscle_colour(j), label=name)
+        horn.plot(traj.t, traj.lam[:, j], color=muscle_colour(j), label=name)
+    tension.set_ylabel("cord tension [N]")
+    tension.grid(alpha=0.3)
+    horn.set_ylabel("servo horn angle lambda [rad]")
+    horn.set_xlabel("t [s]")
+    horn.grid(alpha=0.3)
+    fig.legend(*tension.get_legend_handles_labels(), loc="center left", bbox_to_anchor=(0.86, 0.5), title="muscle")
+    fig.suptitle(run_title("muscles", traj))
+    return fig
+
+
+def plot_hand(traj: Trajectory, path: str | Path) -> Path:
+    """The hand path (front and side views, x/y/z versus time) as a PNG; returns the path."""
+    return save_png(hand_figure(traj), path)
+
+
+def plot_angles(traj: Trajectory, path: str | Path) -> Path:
+    """The seed's joint angles versus time as a PNG; returns the path."""
+    return save_png(angles_figure(traj), path)
+
+
+def plot_muscles(traj: Trajectory, path: str | Path) -> Path:
+    """Every muscle's cord tension and servo horn angle versus time as a PNG; returns the path."""
+    return save_png(muscles_figure(traj), path)
+
+
+#: the figures of one prediction: file-name suffix -> function
+TRAJECTORY_PLOTS = {"hand": plot_hand, "angles": plot_angles, "muscles": plot_muscles}
 
 
 def plot_trajectory(traj: Trajectory, out_dir: str | Path, stem: str = "prediction") -> list[Path]:
-    """Hand path (3-D and x/y/z vs time), joint angles and tensions; returns the PNG paths."""
-    plt = _pyplot()
-    out_dir = Path(out_dir)
-    paths = []
-    title = traj.metadata.get("instructions", "")
-    gravity = traj.metadata.get("gravity", "")
-
-    fig = plt.figure(figsize=(11, 5))
-    ax = fig.add_subplot(1, 2, 1, projection="3d")
-    _hand_3d(ax, traj.hand, "hand")
-    _equal_3d(ax, np.vstack([traj.hand, np.zeros((1, 3))]))
-    ax.scatter([0], [0], [0], marker="x", color="k", label="shoulder (origin)")
-    ax.legend(loc="upper left", fontsize=8)
-    ax.set_title("hand path, inertial frame")
-    ax2 = fig.add_subplot(1, 2, 2)
-    for k, axis in enumerate("xyz"):
-        ax2.plot(traj.t, traj.hand[:, k], label=f"{axis}_i")
-    ax2.set_xlabel("t [s]")
-    ax2.set_ylabel("hand position [m]")
-    ax2.legend()
-    ax2.grid(alpha=0.3)
-    fig.subplots_adjust(wspace=0.3)
-    fig.suptitle(f"{Path(title).name}  ({gravity})", fontsize=10)
-    fig.tight_layout()
-    paths.append(out_dir / f"{stem}_hand.png")
-    fig.savefig(paths[-1], dpi=110)
-    plt.close(fig)
-
-    fig, ax = plt.subplots(figsize=(8, 4.5))
-    for k, name in enumerate(EULER_NAMES):
-        ax.plot(traj.t, np.degrees(traj.euler[:, k]), label=name)
-    ax.set_xlabel("t [s]")
-    ax.set_ylabel("seed Euler angle [deg]")
-    ax.legend()
-    ax.grid(alpha=0.3)
-    ax.set_title("joint angles (phi, theta1, psi: shoulder; theta2: elbow)")
-    fig.tight_layout()
-    paths.append(out_dir / f"{stem}_angles.png")
-    fig.savefig(paths[-1], dpi=110)
-    plt.close(fig)
-
-    fig, (ax, axl) = plt.subplots(2, 1, figsize=(9, 7), sharex=True)
-    for j, name in enumerate(traj.muscle_names):
-        ax.plot(traj.t, traj.tension[:, j], label=name)
-        axl.plot(traj.t, traj.lam[:, j], label=name)
-    ax.set_ylabel("tension [N]")
-    ax.legend(ncol=4, fontsize=7)
-    ax.grid(alpha=0.3)
-    axl.set_ylabel("servo horn angle lambda [rad]")
-    axl.set_xlabel("t [s]")
-    axl.grid(alpha=0.3)
-    fig.tight_layout()
-    paths.append(out_dir / f"{stem}_muscles.png")
-    fig.savefig(paths[-1], dpi=110)
-    plt.close(fig)
-    return paths
+    """Hand path, joint angles and muscles as ``STEM_hand.png``, ``STEM_angles.png``, ``STEM_muscles.png``."""
+    return [plot(traj, Path(out_dir) / f"{stem}_{name}.png") for name, plot in TRAJECTORY_PLOTS.items()]
 
 
 def plot_comparison(a: Trajectory, b: Trajectory, labels: tuple[str, str], out_path: str | Path) -> Path:
-    """Two predictions of the same set: hand paths overlaid and their distance over time."""
-    plt = _pyplot()
-    fig = plt.figure(figsize=(12, 5))
-    ax = fig.add_subplot(1, 3, 1, projection="3d")
-    _hand_3d(ax, a.hand, labels[0])
-    _hand_3d(ax, b.hand, labels[1], "--")
-    _equal_3d(ax, np.vstack([a.hand, b.hand]))
-    ax.legend(fontsize=8)
-    ax.set_title("hand paths")
-    ax2 = fig.add_subplot(1, 3, 2)
+    """Two predictions of the same set: hand paths overlaid (two views), x/y/z and their distance over time."""
+    return save_png(comparison_figure(a, b, labels), out_path)
+
+
+def comparison_figure(a: Trajectory, b: Trajectory, labels: tuple[str, str]):
+    """The figure of :func:`plot_comparison`."""
+    fig = new_figure(12, 8.5, {"left": 0.07, "right": 0.82, "bottom": 0.07, "top": 0.92, "wspace": 0.25, "hspace": 0.3})
+    (front, side), (versus_t, gap) = fig.subplots(2, 2)
+    paths = [(a.hand, labels[0], "-"), (b.hand, labels[1], "--")]
+    draw_view(front, "front", paths)
+    draw_view(side, "side", paths)
+    front.legend(loc="best", fontsize=8)
     for k, axis in enumerate("xyz"):
-        line = ax2.plot(a.t, a.hand[:, k], label=f"{axis}_i {labels[0]}")[0]
-        ax2.plot(b.t, b.hand[:, k], "--", color=line.get_color(), label=f"{axis}_i {labels[1]}")
-    ax2.set_xlabel("t [s]")
-    ax2.set_ylabel("hand position [m]")
-    ax2.legend(fontsize=7)
-    ax2.grid(alpha=0.3)
-    ax3 = fig.add_subplot(1, 3, 3)
+        versus_t.plot(a.t, a.hand[:, k], "-", color=AXIS_COLOURS[axis], label=f"{axis}_i")
+        versus_t.plot(b.t, b.hand[:, k], "--", color=AXIS_COLOURS[axis])
+    versus_t.plot([], [], "k-", label=labels[0])
+    versus_t.plot([], [], "k--", label=labels[1])
+    versus_t.set_xlabel("t [s]")
+    versus_t.set_ylabel("hand position [m]")
+    versus_t.set_title("hand position versus time", fontsize=10)
+    versus_t.grid(alpha=0.3)
+    fig.legend(*versus_t.get_legend_handles_labels(), loc="center left", bbox_to_anchor=(0.835, 0.27))
     n = min(len(a.t), len(b.t))
-    ax3.plot(a.t[:n], 1000 * np.linalg.norm(a.hand[:n] - b.hand[:n], axis=1))
-    ax3.set_xlabel("t [s]")
-    ax3.set_ylabel("hand distance [mm]")
-    ax3.set_title(f"|{labels[0]} - {labels[1]}|")
-    ax3.grid(alpha=0.3)
-    fig.tight_layout()
-    fig.subplots_adjust(wspace=0.35)
-    fig.savefig(out_path, dpi=110)
-    plt.close(fig)
-    return Path(out_path)
+    gap.plot(a.t[:n], 1000 * np.linalg.norm(a.hand[:n] - b.hand[:n], axis=1), color="k")
+    gap.set_xlabel("t [s]")
+    gap.set_ylabel("hand distance [mm]")
+    gap.set_title(f"|hand {labels[0]} - hand {labels[1]}|", fontsize=10)
+    gap.grid(alpha=0.3)
+    fig.suptitle(
+        f"{set_name(a)}: {labels[0]} (gravity {a.metadata.get('gravity', '?')}) "
+        f"versus {labels[1]} (gravity {b.metadata.get('gravity', '?')})"
+    )
+    return fig

@@ -1,4 +1,4 @@
-"""Matplotlib (Agg backend, files only) helpers for the calibration plots."""
+"""Figures of the calibration fits: the package's PNG helpers (:mod:`pantomime.plots`) in calibration's shape."""
 
 from __future__ import annotations
 
@@ -6,20 +6,17 @@ from pathlib import Path
 
 
 def new_figure(nrows: int = 1, ncols: int = 1, size=(7.0, 5.0)):
-    """A (figure, axes) pair drawn off-screen with the Agg backend."""
-    import matplotlib
+    """A (figure, axes) pair drawn off-screen (constrained layout, no pyplot)."""
+    from ..plots import new_figure as figure
 
-    matplotlib.use("Agg")
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=size, layout="constrained")
-    axes = fig.subplots(nrows, ncols, squeeze=False)
-    return fig, axes
+    fig = figure(*size)
+    return fig, fig.subplots(nrows, ncols, squeeze=False)
 
 
 def save_figure(fig, path: str | Path) -> Path:
     """Save ``fig`` as PNG at ``path`` (parents created); returns the path."""
+    from ..plots import save_png
+
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=100)
-    return path
+    return save_png(fig, path)

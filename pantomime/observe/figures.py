@@ -10,55 +10,43 @@ from pathlib import Path
 
 import numpy as np
 
+from ..plots import new_figure, run_title, save_png
 from .compare import Comparison
 from .ensemble import BAND_SIGMAS
 
 
-def _pyplot():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
 def plot_paths_3d(comparison: Comparison, path: str | Path) -> Path:
     """Predicted and observed hand paths in 3-D (inertial frame, [m]); returns the PNG path."""
-    plt = _pyplot()
     traj, obs = comparison.trajectory, comparison.observed
-    fig = plt.figure(figsize=(6.5, 5.5))
+    fig = new_figure(7.5, 6.0)
     ax = fig.add_subplot(projection="3d")
     # Draw with z_i forward and y_i right horizontal and x_i up vertical, as the arm stands.
     ax.plot(traj.hand[:, 2], traj.hand[:, 1], traj.hand[:, 0], color="C0", label="predicted")
     ax.plot(obs[:, 2], obs[:, 1], obs[:, 0], ".", color="C3", markersize=2.5, label="observed (registered)")
     ax.scatter([0], [0], [0], color="k", s=20, label="shoulder (origin of i)")
-    ax.set_xlabel("z_i forward [m]")
-    ax.set_ylabel("y_i right [m]")
-    ax.set_zlabel("x_i up [m]")
+    ax.set_xlabel("z_i forward [m]", labelpad=8)
+    ax.set_ylabel("y_i right [m]", labelpad=8)
+    ax.set_zlabel("x_i up [m]", labelpad=8)
     points = np.vstack([traj.hand, obs, np.zeros((1, 3))])  # the shoulder stays in view
     span = np.ptp(points, axis=0).max() / 2 + 0.02
     centre = (points.max(axis=0) + points.min(axis=0)) / 2
     ax.set_xlim(centre[2] - span, centre[2] + span)
     ax.set_ylim(centre[1] - span, centre[1] + span)
     ax.set_zlim(centre[0] - span, centre[0] + span)
-    ax.set_title("hand path, inertial frame i")
-    ax.legend(loc="upper left", fontsize=8)
-    fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
-    return path
+    ax.set_title("hand path, inertial frame i", fontsize=10)
+    fig.legend(*ax.get_legend_handles_labels(), loc="outside lower center", ncols=3, fontsize=8)
+    fig.suptitle(run_title("observed versus predicted", traj))
+    return save_png(fig, path)
 
 
 def plot_components(comparison: Comparison, path: str | Path) -> Path:
     """Each component versus time (top) and observed minus predicted (bottom), with the band."""
-    plt = _pyplot()
     obs, err = comparison.observable, comparison.errors
     scale, unit = (1.0, "m") if obs.unit == "m" else (180 / np.pi, "deg")
     err_scale, err_unit = (1e3, "mm") if obs.unit == "m" else (180 / np.pi, "deg")
     k = len(obs.names)
-    fig, axes = plt.subplots(2, k, figsize=(4.2 * k, 5.2), sharex=True, squeeze=False)
+    fig = new_figure(4.2 * k + 0.5, 5.8)
+    axes = fig.subplots(2, k, sharex=True, squeeze=False)
     traj = comparison.trajectory
     predicted_all = obs.predict(traj.hand, traj.euler)
     band = comparison.band
@@ -79,14 +67,13 @@ def plot_components(comparison: Comparison, path: str | Path) -> Path:
         top.plot(err.t, comparison.observed[:, j] * scale, ".", color="C3", markersize=2.5, label="observed")
         label = f"{name}_i" if obs.kind == "hand" else name
         top.set_ylabel(f"{label} [{unit}]")
-        top.set_title(f"{label}: RMS {err.rms[j] * err_scale:.2f} {err_unit}, max {err.max_abs[j] * err_scale:.2f}")
+        top.set_title(
+            f"{label}: RMS {err.rms[j] * err_scale:.2f} {err_unit}, max {err.max_abs[j] * err_scale:.2f}", fontsize=10
+        )
         bottom.axhline(0.0, color="k", linewidth=0.6)
         bottom.plot(err.t, err.error[:, j] * err_scale, ".", color="C3", markersize=2.5)
         bottom.set_ylabel(f"observed - predicted [{err_unit}]")
         bottom.set_xlabel("set time [s]")
-    axes[0, 0].legend(fontsize=7, loc="best")
-    fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
-    return path
+    fig.legend(*axes[0, 0].get_legend_handles_labels(), loc="outside lower center", ncols=3, fontsize=8)
+    fig.suptitle(run_title("observed versus predicted", traj))
+    return save_png(fig, path)
