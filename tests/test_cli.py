@@ -1,9 +1,20 @@
 """The command line as a user runs it (in-process, through pantomime.cli.main)."""
 
-import numpy as np
+import importlib
+import logging
+import subprocess
+import sys
+from pathlib import Path
 
-from pantomime.cli import main
+import numpy as np
+import pytest
+
+from pantomime.cli import COMMAND_MODULES, build_parser, main, predict
+from pantomime.plots import angles_figure, hand_figure, muscles_figure
 from pantomime.trajectory import Trajectory
+from tests.plot_checks import assert_png_of
+
+REPO = Path(__file__).resolve().parents[1]
 
 
 def short_set(tmp_path, arm, rest_lambdas, duration=0.6):
@@ -19,11 +30,12 @@ def test_simulate_writes_csv_and_plots(tmp_path, arm, rest_lambdas, capsys):
     path = short_set(tmp_path, arm, rest_lambdas)
     assert main(["simulate", str(path), "--gravity", "9.81", "--out", str(tmp_path / "out")]) == 0
     out = capsys.readouterr().out
-    for name in ("lift.csv", "lift_hand.png", "lift_angles.png", "lift_muscles.png"):
-        assert (tmp_path / "out" / name).stat().st_size > 1000
-        assert name in out
     traj = Trajectory.from_csv(tmp_path / "out" / "lift.csv")
     assert traj.t[-1] == 0.6 and traj.metadata["gravity"] == "9.81 m/s^2 down"
+    for name, figure in (("hand", hand_figure), ("angles", angles_figure), ("muscles", muscles_figure)):
+        png = tmp_path / "out" / f"lift_{name}.png"
+        assert str(png) in out
+        assert_png_of(figure(traj), png)  # the figure of this very trajectory, not just some file
 
 
 def test_gravity_compare_summary(tmp_path, arm, rest_lambdas, capsys):
@@ -43,8 +55,55 @@ def test_bad_file_gives_one_clear_line_and_exit_1(tmp_path, capsys):
 
 
 def test_help_lists_units(capsys):
-    try:
+    with pytest.raises(SystemExit) as done:
         main(["simulate", "--help"])
-    except SystemExit:
-        pass
-    assert "[m/s^2]" in capsys.readouterr().out
+    assert done.value.code == 0
+    out = capsys.readouterr().out
+    assert "usage: pantomime simulate" in out
+    for unit in ("[m/s^2]", "[s]", "[rad]", "[Hz]"):
+        assert unit in out
+
+
+def test_version_and_help_import_nothing_heavy():
+    # what keeps them fast (benchmarks/startup.py times them): checked in a fresh interpreter
+    probe = (
+        "import sys, contextlib, io\n"
+        "from pantomime.cli import main\n"
+        "for argv in (['--version'], ['--help']):\n"
+        "    with contextlib.redirect_stdout(io.StringIO()):\n"
+        "        try:\n"
+        "            main(argv)\n"
+        "        except SystemExit as e:\n"
+        "            assert e.code == 0\n"
+        "print(sorted(m for m in ('numpy', 'numba', 'pinocchio', 'scipy', 'matplotlib') if m in sys.modules))\n"
+    )
+    done = subprocess.run([sys.executable, "-c", probe], cwd=REPO, capture_output=True, text=True, timeout=60)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip() == "[]"
+
+
+def test_every_subcommand_is_listed_and_builds_its_parser(capsys):
+    parser = build_parser(full=True)
+    commands = parser._subparsers._group_actions[0].choices
+    listed = {name for module in COMMAND_MODULES for name in importlib.import_module(module).COMMANDS}
+    assert set(commands) == listed and "simulate" in listed and "drive" in listed
+    with pytest.raises(SystemExit):
+        main(["--help"])
+    out = capsys.readouterr().out
+    assert all(name in out for name in listed)
+
+
+def test_library_log_messages_reach_the_user_unless_quiet(tmp_path, monkeypatch, capsys):
+    def talk(args):
+        logging.getLogger("pantomime.some.module").info("compiling the hot path")
+        logging.getLogger("pantomime.some.module").warning("check the opcodes")
+        return 0
+
+    monkeypatch.setattr(predict, "run_simulate", talk)
+    assert main(["simulate", "x.csv"]) == 0
+    err = capsys.readouterr().err
+    assert "pantomime simulate: compiling the hot path" in err and "pantomime simulate: check the opcodes" in err
+    assert main(["-q", "simulate", "x.csv"]) == 0
+    err = capsys.readouterr().err
+    assert "compiling" not in err and "pantomime simulate: check the opcodes" in err
+    assert not logging.getLogger("pantomime").handlers  # main leaves no handler behind

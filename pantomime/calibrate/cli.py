@@ -7,18 +7,18 @@ the residuals, and writes ``OUT/<csv stem>.result.json`` (for ``apply``) and
 
 from __future__ import annotations
 
-import argparse
 from pathlib import Path
+
+from ..cli.options import positive
 
 DEFAULT_OUT = "calibration/results"
 DEFAULT_RECORDS = "calibration/records"
 
 
-def _positive(text: str) -> float:
-    value = float(text)
-    if not value > 0:
-        raise argparse.ArgumentTypeError(f"{text} must be > 0")
-    return value
+#: subcommand -> one-line help (``pantomime --help`` lists these without importing the rest)
+COMMANDS = {
+    "calibrate": "fit raw measurements; write results into the model files",
+}
 
 
 def _print_residuals(residuals: dict, indent: str = "  ", limit: int = 12) -> None:
@@ -148,7 +148,7 @@ def add_parser(subparsers) -> None:
     """Register ``calibrate`` and its subcommands."""
     parser = subparsers.add_parser(
         "calibrate",
-        help="fit raw measurements; write results into the model files",
+        help=COMMANDS["calibrate"],
         description="Calibration: fit raw measurements (CSV, SI units, calibration/PROTOCOL.md) "
         "and apply the results to the URDF and muscle file.",
     )
@@ -176,7 +176,7 @@ def add_parser(subparsers) -> None:
     g.add_argument("--only", nargs="+", metavar="MUSCLE", help="fit only these muscles")
     g.add_argument(
         "--bound",
-        type=_positive,
+        type=positive,
         default=0.02,
         help="box half-width around the nominal points [m] (default 0.02)",
     )

@@ -1,15 +1,25 @@
 """The ``pantomime`` command line: one subcommand per job.
 
-Each subcommand lives in the module that does the job and exposes
-``add_parser(subparsers)``, which registers the parser and sets ``func(args) -> int``.
-Heavy imports happen inside the subcommand that needs them.
+Each subcommand lives in the module that does the job, which declares ``COMMANDS``
+(name -> one-line help) and ``add_parser(subparsers)``, registering the full parsers and
+setting ``func(args) -> int``. Only the module of the command being run builds its
+parsers (they may import what they need); the others contribute their one-line help, so
+``pantomime --help`` and ``--version`` import nothing heavy. Shared options and the
+checks of numbers on the command line live in :mod:`.options`.
+
+What a user sees: results on stdout, the library's log messages (``logging``, logger
+``pantomime``) on stderr as ``pantomime COMMAND: message`` at level INFO (``-q``:
+warnings only, ``-v``: debugging detail), and errors as one line ``pantomime COMMAND:
+error: ...`` with exit code 1.
 """
 
 from __future__ import annotations
 
 import argparse
 import importlib
+import logging
 import sys
+from collections.abc import Sequence
 
 from ..errors import PantomimeError
 
@@ -24,29 +34,65 @@ COMMAND_MODULES = (
 )
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The argument parser of every subcommand (SI units throughout)."""
+def build_parser(command: str | None = None, full: bool = False) -> argparse.ArgumentParser:
+    """The argument parser (SI units throughout).
+
+    Args:
+        command: the subcommand about to run: only its module builds its full parsers.
+        full: build every subcommand's full parser (for documentation and tests).
+    """
+    from .. import __version__
+
     parser = argparse.ArgumentParser(
         prog="pantomime",
         description="Predict, drive and check the motion of the PANTOMIME muscle-driven arm. "
         "SI units: seconds, metres, radians, newtons (degrees only where an option says so).",
     )
-    from .. import __version__
-
     parser.add_argument("--version", action="version", version=f"pantomime {__version__}")
+    parser.add_argument("-v", "--verbose", action="store_true", help="also show debugging detail on stderr")
+    parser.add_argument("-q", "--quiet", action="store_true", help="show only warnings and errors on stderr")
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name in COMMAND_MODULES:
-        importlib.import_module(name).add_parser(subparsers)
+        module = importlib.import_module(name)
+        if full or command in module.COMMANDS:
+            module.add_parser(subparsers)
+        else:
+            for sub, help_text in module.COMMANDS.items():
+                subparsers.add_parser(sub, help=help_text, add_help=False)
     return parser
+
+
+def _command_in(argv: Sequence[str]) -> str | None:
+    """The subcommand named in ``argv`` (its first word that is not an option), or None."""
+    return next((word for word in argv if not word.startswith("-")), None)
+
+
+class _Messages(logging.Formatter):
+    """``pantomime COMMAND: message``, the form of every line the command line writes to stderr."""
+
+    def __init__(self, command: str):
+        super().__init__(f"pantomime {command}: %(message)s")
+
+
+def _show_log(args: argparse.Namespace) -> logging.Handler:
+    """Send the package's log records to stderr at the level the options ask for."""
+    handler = logging.StreamHandler(sys.stderr)
+    handler.setFormatter(_Messages(args.command))
+    logger = logging.getLogger("pantomime")
+    logger.setLevel(logging.DEBUG if args.verbose else logging.WARNING if args.quiet else logging.INFO)
+    logger.addHandler(handler)
+    return handler
 
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point; returns the process exit code."""
-    parser = build_parser()
+    argv = sys.argv[1:] if argv is None else argv
+    parser = build_parser(_command_in(argv))
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):
         parser.print_help()
         return 2
+    handler = _show_log(args)
     try:
         return int(args.func(args) or 0)
     except PantomimeError as e:
@@ -55,6 +101,8 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"pantomime {args.command}: interrupted", file=sys.stderr)
         return 130
+    finally:
+        logging.getLogger("pantomime").removeHandler(handler)
 
 
 if __name__ == "__main__":

@@ -5,12 +5,17 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+#: subcommand -> one-line help (``pantomime --help`` lists these without importing the rest)
+COMMANDS = {
+    "export-mjcf": "write the arm as a MuJoCo MJCF file (ball shoulder, tendons, actuators)",
+}
+
 
 def add_parser(subparsers) -> None:
     """Register ``pantomime export-mjcf``."""
     parser = subparsers.add_parser(
         "export-mjcf",
-        help="write the arm as a MuJoCo MJCF file (ball shoulder, tendons, actuators)",
+        help=COMMANDS["export-mjcf"],
     )
     parser.add_argument("--out", required=True, type=Path, help="MJCF file to write")
     parser.add_argument("--gravity", type=float, default=9.81, help="gravity [m/s^2] along -x_i (0 for 0 g)")

@@ -5,29 +5,17 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-import numpy as np
-
 from ..errors import SimulationError
+from .options import model_options
+from .plot_worker import PlotWorker
 from .progress import Progress
 
-
-def _model_options(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--urdf", type=Path, help="arm URDF (default: the bundled arm, urdf/pantomime_arm.urdf)")
-    parser.add_argument("--muscles", type=Path, help="muscle file (default: muscles.toml beside the URDF)")
-    parser.add_argument("--tol", type=float, default=None, help="integrator tolerance, relative (default 1e-7)")
-    parser.add_argument(
-        "--servo",
-        choices=("ideal", "servo"),
-        default="ideal",
-        help="servo model: ideal (lambda = command) or servo (speed and stall limited)",
-    )
-    parser.add_argument("--rate", type=float, default=100.0, help="output samples per second [Hz] (default 100)")
-    parser.add_argument(
-        "--shoulder",
-        choices=("spherical", "euler"),
-        default="spherical",
-        help="shoulder form of the model (default spherical: no gimbal lock)",
-    )
+#: subcommand -> one-line help (``pantomime --help`` lists these without importing the rest)
+COMMANDS = {
+    "simulate": "predict the motion for an instruction set",
+    "gravity-compare": "the same set in 1 g and in 0 g, and the difference",
+    "demo": "predict the bundled reach, wave and salute in 1 g and 0 g",
+}
 
 
 def _predict(args, gravity, label, out_dir: Path, stem: str):
@@ -61,6 +49,8 @@ def _predict(args, gravity, label, out_dir: Path, stem: str):
 
 
 def _summary(traj, label: str) -> str:
+    import numpy as np
+
     hand = traj.hand
     reach = np.linalg.norm(hand, axis=1)
     lines = [
@@ -87,44 +77,56 @@ def _summary(traj, label: str) -> str:
 
 def run_simulate(args) -> int:
     """``pantomime simulate``: one prediction, CSV and PNG plots."""
-    from ..plots import plot_trajectory
-
     out_dir = Path(args.out)
     out_dir.mkdir(parents=True, exist_ok=True)
     stem = Path(args.set).stem
-    traj = _predict(args, args.gravity, f"simulate {stem}", out_dir, stem)
-    csv_path = traj.to_csv(out_dir / f"{stem}.csv")
-    pngs = plot_trajectory(traj, out_dir, stem)
-    print(_summary(traj, f"{stem} ({traj.metadata['gravity']})"))
+    with PlotWorker() as plots:  # imports matplotlib while the prediction runs
+        traj = _predict(args, args.gravity, f"simulate {stem}", out_dir, stem)
+        csv_path = traj.to_csv(out_dir / f"{stem}.csv")
+        _submit_trajectory_plots(plots, traj, out_dir, stem)
+        print(_summary(traj, f"{stem} ({traj.metadata['gravity']})"))
+        pngs = plots.results()
     print("wrote " + ", ".join(str(p) for p in [csv_path, *pngs]))
     return 0
 
 
 def run_gravity_compare(args) -> int:
     """``pantomime gravity-compare``: the same set in 1 g and 0 g, and their difference."""
-    from ..plots import plot_comparison, plot_trajectory
-
     out_dir = Path(args.out)
     out_dir.mkdir(parents=True, exist_ok=True)
     stem = Path(args.set).stem
-    one_g = _predict(args, args.g, f"{stem} in 1 g", out_dir, f"{stem}_1g")
-    zero_g = _predict(args, 0.0, f"{stem} in 0 g", out_dir, f"{stem}_0g")
-    files = [one_g.to_csv(out_dir / f"{stem}_1g.csv"), zero_g.to_csv(out_dir / f"{stem}_0g.csv")]
-    files += plot_trajectory(one_g, out_dir, f"{stem}_1g") + plot_trajectory(zero_g, out_dir, f"{stem}_0g")
-    files.append(plot_comparison(one_g, zero_g, ("1 g", "0 g"), out_dir / f"{stem}_1g_vs_0g.png"))
+    with PlotWorker() as plots:  # draws the 1 g plots while the 0 g prediction runs
+        one_g = _predict(args, args.g, f"{stem} in 1 g", out_dir, f"{stem}_1g")
+        _submit_trajectory_plots(plots, one_g, out_dir, f"{stem}_1g")
+        zero_g = _predict(args, 0.0, f"{stem} in 0 g", out_dir, f"{stem}_0g")
+        _submit_trajectory_plots(plots, zero_g, out_dir, f"{stem}_0g")
+        plots.submit("plot_comparison", one_g, zero_g, ("1 g", "0 g"), out_dir / f"{stem}_1g_vs_0g.png")
+        files = [one_g.to_csv(out_dir / f"{stem}_1g.csv"), zero_g.to_csv(out_dir / f"{stem}_0g.csv")]
+        print(f"Same servo sequence '{stem}', 1 g ({args.g} m/s^2) versus 0 g:")
+        print(_summary(one_g, "  1 g"))
+        print(_summary(zero_g, "  0 g"))
+        print(_separation(one_g, zero_g))
+        pngs = plots.results()
+    print("wrote " + ", ".join(str(p) for p in [*files, *pngs]))
+    return 0
+
+
+def _submit_trajectory_plots(plots: PlotWorker, traj, out_dir: Path, stem: str) -> None:
+    """The figures of ``pantomime.plots.plot_trajectory``, one job each (the largest first)."""
+    for name in ("hand", "muscles", "angles"):
+        plots.submit(f"plot_{name}", traj, out_dir / f"{stem}_{name}.png")
+
+
+def _separation(one_g, zero_g) -> str:
+    import numpy as np
+
     gap = np.linalg.norm(one_g.hand - zero_g.hand, axis=1)
     k = int(np.argmax(gap))
-    print(f"Same servo sequence '{stem}', 1 g ({args.g} m/s^2) versus 0 g:")
-    print(_summary(one_g, "  1 g"))
-    print(_summary(zero_g, "  0 g"))
-    print(
+    return (
         f"  hand separation: RMS {1000 * np.sqrt(np.mean(gap**2)):.1f} mm, "
-        f"max {1000 * gap[k]:.1f} mm at t = {one_g.t[k]:.2f} s, "
-        f"final {1000 * gap[-1]:.1f} mm"
+        f"max {1000 * gap[k]:.1f} mm at t = {one_g.t[k]:.2f} s, final {1000 * gap[-1]:.1f} mm\n"
+        f"  peak tension 1 g {one_g.tension.max():.1f} N vs 0 g {zero_g.tension.max():.1f} N"
     )
-    print(f"  peak tension 1 g {one_g.tension.max():.1f} N vs 0 g {zero_g.tension.max():.1f} N")
-    print("wrote " + ", ".join(str(p) for p in files))
-    return 0
 
 
 def run_demo(args) -> int:
@@ -148,7 +150,7 @@ def add_parser(subparsers) -> None:
     """Register ``simulate``, ``gravity-compare`` and ``demo``."""
     p = subparsers.add_parser(
         "simulate",
-        help="predict the motion for an instruction set",
+        help=COMMANDS["simulate"],
         description="Integrate the equations of motion for SET.csv (servo angles [rad] vs time [s]) "
         "and write the trajectory CSV and PNG plots (inertial frame: x up, y right, z forward).",
     )
@@ -159,22 +161,22 @@ def add_parser(subparsers) -> None:
         help="gravity: magnitude [m/s^2] along -x_i (9.81, 0, 1.8), 'parabola', or a CSV 't [s],gx,gy,gz [m/s^2]'",
     )
     p.add_argument("--out", default="pantomime-out", help="output directory (default pantomime-out)")
-    _model_options(p)
+    model_options(p)
     p.set_defaults(func=run_simulate)
 
     p = subparsers.add_parser(
         "gravity-compare",
-        help="the same set in 1 g and in 0 g, and the difference",
+        help=COMMANDS["gravity-compare"],
         description="Run SET.csv in 1 g and in 0 g and plot how differently the arm moves "
         "for the exact same servo sequence (the seed's question).",
     )
     p.add_argument("set", type=Path, help="instruction set CSV")
     p.add_argument("--g", type=float, default=9.81, help="the '1 g' gravity magnitude [m/s^2] (default 9.81)")
     p.add_argument("--out", default="pantomime-out", help="output directory")
-    _model_options(p)
+    model_options(p)
     p.set_defaults(func=run_gravity_compare)
 
-    p = subparsers.add_parser("demo", help="predict the bundled reach, wave and salute in 1 g and 0 g")
+    p = subparsers.add_parser("demo", help=COMMANDS["demo"])
     p.add_argument("--out", default="pantomime-demo", help="output directory (default pantomime-demo)")
-    _model_options(p)
+    model_options(p)
     p.set_defaults(func=run_demo)

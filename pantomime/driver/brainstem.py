@@ -12,8 +12,8 @@ prints :data:`OPCODE_WARNING`.
 
 from __future__ import annotations
 
+import logging
 import queue
-import sys
 import threading
 import time
 from collections.abc import Callable, Sequence
@@ -24,6 +24,8 @@ import serial
 from .bus import ServoBus
 from .errors import DeviceReportedError, DeviceTimeout, DriverError, HeartbeatLost, LinkError
 from .rig import BrainStemOpcodes, Rig
+
+log = logging.getLogger(__name__)
 
 MAX_PAYLOAD = 8
 CFG_ENABLE = 0x80
@@ -82,14 +84,14 @@ class BrainStemBus(ServoBus):
     Args:
         rig: the rig.
         port: serial device or URL.
-        warn: called once at open with :data:`OPCODE_WARNING` (default: print to stderr).
+        warn: called once at open with :data:`OPCODE_WARNING` (default: a logged warning).
     """
 
     def __init__(self, rig: Rig, port: str | None = None, warn: Callable[[str], None] | None = None):
         super().__init__(rig, port)
         self.op = rig.link.opcodes
         self.modules = tuple(sorted({c.controller for c in rig.channels}))
-        self._warn = warn or (lambda text: print(text, file=sys.stderr))
+        self._warn = warn or log.warning
         self._replies: queue.Queue = queue.Queue()
         self._last_heartbeat: dict[int, float] = {}
         #: Heartbeats answered so far.

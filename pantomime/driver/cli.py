@@ -12,20 +12,18 @@ import datetime
 import sys
 from pathlib import Path
 
+from ..cli.options import number
 from ..errors import PantomimeError
-from ..instructions import INTERPOLATIONS
 
 EXIT_OK, EXIT_REFUSED, EXIT_FAULT, EXIT_INTERRUPTED = 0, 1, 3, 130
+#: the live status line: phase, frame, set time, worst deadline error
+DRIVE_STATUS = "{phase:8s} frame {done:6d}/{total:<6d} t = {t:8.3f} s  worst deadline error = {worst:.3e} s"
 
 
-def _rate(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number of frames per second [Hz]") from None
-    if not 0 < value <= 1000:
-        raise argparse.ArgumentTypeError(f"{value} Hz: the rate must be in (0, 1000] Hz")
-    return value
+#: subcommand -> one-line help (``pantomime --help`` lists these without importing the rest)
+COMMANDS = {
+    "drive": "stream an instruction set to the servos (or to an emulator with --dry-run)",
+}
 
 
 def _trigger(text: str) -> str:
@@ -40,11 +38,12 @@ def _trigger(text: str) -> str:
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
     """Register ``drive``."""
+    from ..instructions import INTERPOLATIONS
     from .stream import AT_END
 
     p = subparsers.add_parser(
         "drive",
-        help="stream an instruction set to the servos (or to an emulator with --dry-run)",
+        help=COMMANDS["drive"],
         description="Validate SET.csv against the rig's limits and the link budget, move slowly "
         "to the first frame, then stream every frame on a monotonic clock. On Ctrl-C or a link "
         "or device fault: stop, command the rig's safe pose (or release), close the port, finish "
@@ -57,7 +56,9 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         help="rig file (TOML), or a bundled rig: default_maestro, default_brainstem",
     )
     p.add_argument("--port", help="serial port or pyserial URL of the controller (required without --dry-run)")
-    p.add_argument("--rate", type=_rate, default=50.0, metavar="HZ", help="frames per second [Hz] (default 50)")
+    p.add_argument(
+        "--rate", type=number(0.0, 1000.0, "Hz"), default=50.0, metavar="HZ", help="frames per second [Hz] (default 50)"
+    )
     p.add_argument(
         "--dry-run",
         action="store_true",
@@ -103,13 +104,13 @@ def run(args: argparse.Namespace) -> int:
 def _drive(args: argparse.Namespace) -> int:
     import numpy as np
 
+    from ..cli.progress import Progress
     from ..instructions import InstructionSet
     from .backends import make_bus, make_emulator
     from .checks import check_limits, check_link_budget
     from .errors import LinkError
     from .frame_log import FrameLog
     from .rig import load_rig
-    from .status import StatusLine
     from .stream import Streamer
     from .trigger import parse_trigger
 
@@ -163,7 +164,7 @@ def _drive(args: argparse.Namespace) -> int:
                 instructions,
                 args.rate,
                 log=log,
-                status=StatusLine(),
+                status=Progress("drive", DRIVE_STATUS, delay=0.0, period=0.2),
                 trigger=trigger,
                 at_end=args.at_end,
             )

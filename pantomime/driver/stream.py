@@ -85,7 +85,8 @@ class Streamer:
         instructions: the set, columns in rig order (``reorder(rig.names)``), already checked.
         rate: frame rate [Hz].
         log: the frame log, or None.
-        status: called as ``status(phase, frame, frames, t, worst)``, or None.
+        status: called as ``status(frames sent, frames, force=last frame, phase=..., t=set time [s],
+            worst=worst deadline error [s])`` after each frame, or None.
         trigger: called as ``trigger(health)`` after the approach; returns when streaming
             may start (``health()`` raises if the controller failed meanwhile), or None.
         at_end: after the last frame: ``hold``, ``safe_pose`` or ``release``.
@@ -223,7 +224,7 @@ class Streamer:
                 report.frames_sent += 1
             self._log(k, phase, True, times[k], sent_at - start, errors[k], values[k], reply)
             if self.status is not None:
-                self.status(phase, k, n, float(times[k]), worst, force=k == n - 1)
+                self.status(k + 1, n, force=k == n - 1, phase=phase, t=float(times[k]), worst=worst)
         if report is not None:
             report.deadline_errors = errors[np.isfinite(errors)]
 

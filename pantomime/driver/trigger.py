@@ -6,6 +6,7 @@ fault during the wait still takes the safe-stop path.
 
 from __future__ import annotations
 
+import logging
 import select
 import sys
 from collections.abc import Callable
@@ -13,6 +14,8 @@ from collections.abc import Callable
 import serial
 
 from .errors import LinkError
+
+log = logging.getLogger(__name__)
 
 
 def parse_trigger(spec: str) -> Callable[[Callable[[], None]], None]:
@@ -28,7 +31,7 @@ def parse_trigger(spec: str) -> Callable[[Callable[[], None]], None]:
 def key_trigger(health: Callable[[], None], stream=None, poll: float = 0.1) -> None:
     """Wait for Enter on ``stream`` (default stdin)."""
     stream = stream or sys.stdin
-    print("pantomime drive: at the first frame; press Enter to start streaming", file=sys.stderr)
+    log.warning("at the first frame; press Enter to start streaming")
     while True:
         ready, _, _ = select.select([stream], [], [], poll)
         if ready:
@@ -43,7 +46,7 @@ def serial_trigger(port: str, health: Callable[[], None], baud: int = 9600, poll
         line = serial.serial_for_url(port, baudrate=baud, timeout=poll)
     except (serial.SerialException, OSError, ValueError) as e:
         raise LinkError(f"cannot open trigger port {port}: {e}; check --trigger serial:PORT") from e
-    print(f"pantomime drive: at the first frame; waiting for the trigger on {port}", file=sys.stderr)
+    log.warning("at the first frame; waiting for the trigger on %s", port)
     try:
         while True:
             try:

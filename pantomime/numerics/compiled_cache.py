@@ -15,6 +15,7 @@ notices by itself. With ``NUMBA_CACHE_DIR`` set, clear that directory after edit
 from __future__ import annotations
 
 import hashlib
+import logging
 import os
 from pathlib import Path
 
@@ -22,6 +23,8 @@ PACKAGE = Path(__file__).resolve().parent
 #: the modules with compiled functions (they call each other across files)
 COMPILED_SOURCES = ("manifold_chart.py", "dopri5.py", "kernels/*.py")
 STAMP = "compiled-sources.sha256"
+
+log = logging.getLogger(__name__)
 
 
 def refresh(package: Path = PACKAGE) -> bool:
@@ -49,6 +52,7 @@ def refresh(package: Path = PACKAGE) -> bool:
         os.replace(partial, stamp)
     except OSError:
         return False  # not writable: numba caches elsewhere (see the module docstring)
+    log.info("the compiled hot path is new or changed: numba compiles it on first use (tens of seconds, once)")
     return True
 
 

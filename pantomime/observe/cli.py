@@ -5,12 +5,13 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from ..cli.options import model_options, non_negative_int
 
-def _positive_int(text: str) -> int:
-    value = int(text)
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"{value} must be >= 0")
-    return value
+#: subcommand -> one-line help (``pantomime --help`` lists these without importing the rest)
+COMMANDS = {
+    "compare": "score a prediction against an observed motion (video, sonic detector, angle sensors)",
+    "accelerometer-gravity": "convert an accelerometer log into the gravity CSV (gravity = -specific force)",
+}
 
 
 def _rotation(text: str | None):
@@ -162,12 +163,11 @@ def run_compare(args) -> int:
 
 def add_parser(subparsers) -> None:
     """Register ``compare`` and ``accelerometer-gravity``."""
-    from ..cli.predict import _model_options
     from .compare import DEFAULT_MAX_LAG
 
     p = subparsers.add_parser(
         "compare",
-        help="score a prediction against an observed motion (video, sonic detector, angle sensors)",
+        help=COMMANDS["compare"],
         description="Import an observed motion, register its frame, align it in time with the prediction and "
         "write error figures, plots and a Markdown report (docs/compare.md).",
     )
@@ -188,19 +188,17 @@ def add_parser(subparsers) -> None:
     p.add_argument("--offset", type=float, help="known offset: set time - observation time [s]")
     p.add_argument("--max-lag", type=float, default=DEFAULT_MAX_LAG, help="cross-correlation search +/- [s]")
     p.add_argument("--duration", type=float, help="predict this long [s] (default: the set's span)")
-    p.add_argument("--ensemble", type=_positive_int, default=8, help="ensemble members for the band (0: none)")
+    p.add_argument("--ensemble", type=non_negative_int, default=8, help="ensemble members for the band (0: none)")
     p.add_argument("--seed", type=int, default=0, help="ensemble base seed")
     p.add_argument("--workers", type=int, help="ensemble processes (default: every core)")
     p.add_argument("--records", default="calibration/records", help="calibration records directory (sigmas)")
     p.add_argument("--noise", type=float, help="measurement 1-sigma per component [m or rad] (default from landmarks)")
     p.add_argument("--title", help="report title")
     p.add_argument("--out", required=True, help="output directory")
-    _model_options(p)
+    model_options(p)
     p.set_defaults(func=run_compare)
 
-    g = subparsers.add_parser(
-        "accelerometer-gravity", help="convert an accelerometer log into the gravity CSV (gravity = -specific force)"
-    )
+    g = subparsers.add_parser("accelerometer-gravity", help=COMMANDS["accelerometer-gravity"])
     g.add_argument("log", type=Path, help="CSV: Time (s), ax, ay, az with units (m/s^2 or g)")
     g.add_argument("--accel-units", help="unit if the header has none (m/s^2, g)")
     g.add_argument("--mounting", help="R_i_s as 9 numbers, row by row (default identity)")
