@@ -5,31 +5,16 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from .options import non_negative_int, number
+
+COMMANDS = {
+    "design": "design an instruction set that makes the arm follow a target motion",
+    "contraction-compare": "the seed's question: muscle contractions a gesture needs in 1 g versus 0 g, by speed",
+}
 BUNDLED = "bundled"
 #: the bundled sets: name -> gravity setting of each version
 BUNDLED_VERSIONS = {"1g": "9.81", "0g": "0", "flight": "parabola"}
 BUNDLED_GESTURES = ("reach", "wave", "salute")
-
-
-def _positive(text: str) -> float:
-    value = float(text)
-    if not value > 0:
-        raise argparse.ArgumentTypeError(f"must be > 0 (got {text})")
-    return value
-
-
-def _non_negative(text: str) -> float:
-    value = float(text)
-    if not value >= 0:
-        raise argparse.ArgumentTypeError(f"must be >= 0 (got {text})")
-    return value
-
-
-def _count(text: str) -> int:
-    value = int(text)
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"must be >= 0 (got {text})")
-    return value
 
 
 def _numbers(text: str) -> tuple[float, ...]:
@@ -37,8 +22,8 @@ def _numbers(text: str) -> tuple[float, ...]:
         values = tuple(float(x) for x in text.split(","))
     except ValueError:
         raise argparse.ArgumentTypeError(f"'{text}' is not a comma-separated list of numbers") from None
-    if not values or any(not v > 0 for v in values):
-        raise argparse.ArgumentTypeError(f"every value must be > 0 (got {text})")
+    if not values or any(not (v > 0 and v < float("inf")) for v in values):
+        raise argparse.ArgumentTypeError(f"every value must be a finite number > 0 (got {text})")
     return values
 
 
@@ -167,13 +152,13 @@ def _tension_options(p, default_margin: float, objective: str, floor: bool = Tru
     if floor:
         p.add_argument(
             "--pretension",
-            type=_positive,
+            type=number(0.0, unit="N"),
             default=DEFAULT_PRETENSION,
             help="tension floor [N]: every cord stays at least this taut (default %(default)s)",
         )
     p.add_argument(
         "--stiffness-margin",
-        type=_non_negative,
+        type=number(0.0, unit="N m/rad", low_inclusive=True),
         default=default_margin,
         help="smallest stiffness eigenvalue [N m/rad] asked of every pose, 0 = none (default %(default)s)",
     )
@@ -187,7 +172,7 @@ def add_parser(subparsers) -> None:
     defaults = DesignOptions()
     p = subparsers.add_parser(
         "design",
-        help="design an instruction set that makes the arm follow a target motion",
+        help=COMMANDS["design"],
         description="From a target motion to servo commands: inverse kinematics, inverse dynamics (RNEA), a "
         "tension QP (with a stiffness LMI), servo angles by inverting the tension law, then a forward prediction "
         "and refinement by shooting. Writes NAME.csv (the set), NAME_predicted.csv, NAME_target.csv, plots and "
@@ -230,29 +215,32 @@ def add_parser(subparsers) -> None:
     )
     p.add_argument(
         "--stop-margin",
-        type=_non_negative,
+        type=number(0.0, 30.0, unit="deg", low_inclusive=True),
         default=5.0,
         help="clearance kept from every bone stop [deg] (default %(default)s)",
     )
     p.add_argument(
-        "--rate", type=_positive, default=DEFAULT_RATE, help="command samples per second [Hz] (default %(default)s)"
+        "--rate",
+        type=number(0.0, 1000.0, unit="Hz"),
+        default=DEFAULT_RATE,
+        help="command samples per second [Hz] (default %(default)s)",
     )
     p.add_argument("--no-refine", action="store_true", help="skip the refinement by shooting")
     p.add_argument(
         "--tolerance",
-        type=_positive,
+        type=number(0.0, unit="mm"),
         default=defaults.tolerance * 1e3,
         help="hand RMS error [mm] at which refinement stops (default %(default)s)",
     )
     p.add_argument(
         "--max-iterations",
-        type=_count,
+        type=non_negative_int,
         default=defaults.max_iterations,
         help="refinement budget, Gauss-Newton iterations (default %(default)s)",
     )
     p.add_argument(
         "--ensemble",
-        type=_count,
+        type=non_negative_int,
         default=8,
         help="predictions on arms drawn from the parameters' uncertainties, for the sensitivity "
         "figure; 0 = none (default %(default)s)",
@@ -264,7 +252,7 @@ def add_parser(subparsers) -> None:
 
     p = subparsers.add_parser(
         "contraction-compare",
-        help="the seed's question: muscle contractions a gesture needs in 1 g versus 0 g, against speed",
+        help=COMMANDS["contraction-compare"],
         description="Designs the same gesture in 1 g and in 0 g at several speeds and tension floors and reports, "
         "per muscle and overall, the seed's degree of contraction (muscle length minus its servo-set resting "
         "length = tubing stretch [m], RMS over the gesture) and the 1 g / 0 g ratio: a table, CSV, Markdown and "
