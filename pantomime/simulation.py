@@ -39,11 +39,11 @@ def warn_if_not_at_equilibrium(arm, dynamics: ArmDynamics, t0: float, q: np.ndar
     accel = start_acceleration(arm, dynamics, t0, q, y0)
     if accel > START_ACCELERATION_LIMIT:
         log.warning(
-            "%s does not start at equilibrium on this arm (%s): with the servos at its first angles the hand "
-            "accelerates at %.3g m/s^2 from rest (%.0f mm in the first 0.5 s); design a set for this arm: "
-            "pantomime design ... --urdf %s --muscles %s",
-            dynamics.instructions.source or "the instruction set", arm.muscles_path, accel,
-            1e3 * 0.5 * accel * 0.25, arm.urdf_path, arm.muscles_path,
+            "%s does not start at equilibrium on this arm (%s) under gravity %s: with the servos at its first "
+            "angles the hand accelerates at %.3g m/s^2 from rest (%.0f mm in the first 0.5 s); design a set for "
+            "this arm and gravity: pantomime design ... --gravity ... --urdf %s --muscles %s",
+            dynamics.instructions.source or "the instruction set", arm.muscles_path, dynamics.gravity.label,
+            accel, 1e3 * 0.5 * accel * 0.25, arm.urdf_path, arm.muscles_path,
         )  # fmt: skip
 
 
@@ -61,6 +61,7 @@ def simulate(
     progress: Callable[[float, float], None] | None = None,
     partial_csv: str | Path | None = None,
     partial_interval: float = 2.0,
+    check_start: bool = True,
 ) -> Trajectory:
     """Predict the arm's motion under ``instructions``.
 
@@ -76,6 +77,8 @@ def simulate(
         progress: ``progress(t_simulated, t_end)`` called as the integration advances.
         partial_csv: if given, the trajectory so far is written there every
             ``partial_interval`` seconds of wall time (a long run keeps what it has).
+        check_start: warn (``logging``) when a set that starts at rest does not hold the
+            start pose on this arm under this gravity (:func:`warn_if_not_at_equilibrium`).
 
     Returns:
         The trajectory. Raises :class:`~pantomime.errors.SimulationError` (with
@@ -93,7 +96,7 @@ def simulate(
     q = arm.rest_q() if q0 is None else np.asarray(q0, dtype=float)
     v = np.zeros(arm.nv) if v0 is None else np.asarray(v0, dtype=float)
     y0 = dynamics.initial_y(v, dynamics.instructions(t0))
-    if not np.any(v):
+    if check_start and not np.any(v):
         warn_if_not_at_equilibrium(arm, dynamics, t0, q, y0)
     breakpoints = np.concatenate([dynamics.instructions.breakpoints, dynamics.gravity.breakpoints])
 

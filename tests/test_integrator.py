@@ -20,6 +20,7 @@ from pantomime.numerics.manifold_chart import chart_layout
 from pantomime.physics.dynamics import ArmDynamics
 from pantomime.sets import set_path
 from pantomime.simulation import simulate
+from tests.conftest import data_file
 
 OMEGA = np.array([1.0, 2.0, 3.0, 5.0])  # [rad/s] oscillator frequencies, one per coordinate
 ROUNDING = 1e-12  # what an exact method leaves: 20 s of rounding on O(1) numbers
@@ -80,10 +81,9 @@ def test_step_sequence_is_the_established_one():
     """
     from pantomime import load_arm
     from pantomime.model.arm import bundled_model_dir
-    from tests.conftest import data_file
 
     arm = load_arm(bundled_model_dir() / "pantomime_arm.urdf", data_file("muscles_linear_k.toml"))
-    traj = simulate(arm, InstructionSet.from_csv(set_path("wave")), 9.81)
+    traj = simulate(arm, InstructionSet.from_csv(data_file("wave_keypose_blend.csv")), 9.81)
     assert (traj.metadata["evaluations"], traj.metadata["steps"]) == ("7672", "1069 accepted, 183 rejected")
 
 
@@ -127,7 +127,7 @@ def test_spin_at_constant_angular_velocity_is_exact_in_the_chart(arm):
 
 @pytest.mark.parametrize("gravity", [0.0, "parabola"])  # constant (set once), and changing at every evaluation
 def test_compiled_forces_and_python_derivative_take_the_same_steps(arm, gravity):
-    instructions = InstructionSet.from_csv(set_path("wave"))
+    instructions = InstructionSet.from_csv(data_file("wave_keypose_blend.csv"))
     t_eval = np.linspace(0.0, 3.0, 301)
     results = []
     for compiled in (True, False):
@@ -154,7 +154,7 @@ def test_compiled_forces_and_python_derivative_take_the_same_steps(arm, gravity)
 
 
 def test_compiled_forces_refuse_a_check_they_would_not_run(arm):
-    dynamics = ArmDynamics(arm, InstructionSet.from_csv(set_path("wave")), 9.81)
+    dynamics = ArmDynamics(arm, InstructionSet.from_csv(data_file("wave_keypose_blend.csv")), 9.81)
     with pytest.raises(ValueError, match="state check is compiled"):
         integrate(
             arm.model,

@@ -15,7 +15,6 @@ import pytest
 from pantomime import InstructionSet, ModelFileError, load_arm, simulate
 from pantomime.model.arm import bundled_model_dir
 from pantomime.physics.dynamics import ArmDynamics
-from pantomime.sets import set_path
 from tests.conftest import data_file
 from tests.test_model_files import write_pair
 
@@ -36,7 +35,7 @@ def test_k_only_file_loads_as_hooke_law(linear_arm):
 
 
 def test_k_only_file_predicts_bit_for_bit_as_before(linear_arm):
-    reach = InstructionSet.from_csv(set_path("reach"))
+    reach = InstructionSet.from_csv(data_file("reach_keypose_blend.csv"))
     rows = []
     for servo in ("ideal", "servo"):
         traj = simulate(linear_arm, reach, 9.81, duration=1.0, servo=servo, sample_rate=20.0)
@@ -48,7 +47,7 @@ def test_k_only_file_predicts_bit_for_bit_as_before(linear_arm):
 def test_k_only_file_forces_and_energies_bit_for_bit(linear_arm):
     """Both paths (reference and compiled): ydot, tensions and elastic energy at seeded states."""
     arm = linear_arm
-    reach = InstructionSet.from_csv(set_path("reach"))
+    reach = InstructionSet.from_csv(data_file("reach_keypose_blend.csv"))
     rng = np.random.default_rng(12)
     ref = ArmDynamics(arm, reach, 9.81, "servo", reference=True)
     fast = ArmDynamics(arm, reach, 9.81, "servo")

@@ -12,9 +12,6 @@ COMMANDS = {
     "contraction-compare": "the seed's question: muscle contractions a gesture needs in 1 g versus 0 g, by speed",
 }
 BUNDLED = "bundled"
-#: the bundled sets: name -> gravity setting of each version
-BUNDLED_VERSIONS = {"1g": "9.81", "0g": "0", "flight": "parabola"}
-BUNDLED_GESTURES = ("reach", "wave", "salute")
 
 
 def _numbers(text: str) -> tuple[float, ...]:
@@ -101,10 +98,11 @@ def run_design(args) -> int:
     out_dir = Path(args.out)
     if args.target == BUNDLED:
         from ..design import gesture
+        from ..sets import SET_NAMES, VERSIONS
 
-        for name in BUNDLED_GESTURES:
-            for version, gravity in BUNDLED_VERSIONS.items():
-                _design_one(arm, gesture(arm, name), f"{name}_{version}", gravity, args, out_dir)
+        for name in SET_NAMES:
+            for suffix, gravity in VERSIONS.items():
+                _design_one(arm, gesture(arm, name), f"{name}{suffix}", gravity, args, out_dir)
         return 0
     target, stem = _target(arm, args.target)
     _design_one(arm, target, args.name or stem, args.gravity, args, out_dir)

@@ -14,11 +14,11 @@ from .progress import Progress
 COMMANDS = {
     "simulate": "predict the motion for an instruction set",
     "gravity-compare": "the same set in 1 g and in 0 g, and the difference",
-    "demo": "predict the bundled reach, wave and salute in 1 g and 0 g",
+    "demo": "predict the bundled reach, wave and salute: 1 g sets in 1 g and 0 g, 0 g sets, flight sets",
 }
 
 
-def _predict(args, gravity, label, out_dir: Path, stem: str):
+def _predict(args, gravity, label, out_dir: Path, stem: str, check_start: bool = True):
     from ..instructions import InstructionSet
     from ..model.arm import load_arm
     from ..simulation import DEFAULT_TOLERANCE, simulate
@@ -37,6 +37,7 @@ def _predict(args, gravity, label, out_dir: Path, stem: str):
             sample_rate=args.rate,
             progress=progress,
             partial_csv=partial,
+            check_start=check_start,
         )
     except SimulationError as e:
         progress.done()
@@ -98,7 +99,8 @@ def run_gravity_compare(args) -> int:
     with PlotWorker() as plots:  # draws the 1 g plots while the 0 g prediction runs
         one_g = _predict(args, args.g, f"{stem} in 1 g", out_dir, f"{stem}_1g")
         _submit_trajectory_plots(plots, one_g, out_dir, f"{stem}_1g")
-        zero_g = _predict(args, 0.0, f"{stem} in 0 g", out_dir, f"{stem}_0g")
+        # the same commands in 0 g: not an equilibrium there, which is the point (no warning)
+        zero_g = _predict(args, 0.0, f"{stem} in 0 g", out_dir, f"{stem}_0g", check_start=False)
         _submit_trajectory_plots(plots, zero_g, out_dir, f"{stem}_0g")
         plots.submit("plot_comparison", one_g, zero_g, ("1 g", "0 g"), out_dir / f"{stem}_1g_vs_0g.png")
         files = [one_g.to_csv(out_dir / f"{stem}_1g.csv"), zero_g.to_csv(out_dir / f"{stem}_0g.csv")]
@@ -130,18 +132,24 @@ def _separation(one_g, zero_g) -> str:
 
 
 def run_demo(args) -> int:
-    """``pantomime demo``: predict every bundled set in 1 g and 0 g."""
+    """``pantomime demo``: every bundled gesture's 1 g set in 1 g and 0 g, its 0 g set in 0 g, its flight set."""
     from ..sets import SET_NAMES, set_path
 
     out_root = Path(args.out)
     for name in SET_NAMES:
+        print(f"== {name}: the 1 g set in 1 g and in 0 g (the seed's question: same commands, other motion) ==")
         sub = argparse.Namespace(**vars(args))
         sub.set, sub.out, sub.g = set_path(name), out_root / name, 9.81
-        print(f"== {name} ==")
         run_gravity_compare(sub)
+        for version, gravity, what in (("_0g", "0", "designed for 0 g, in 0 g"),
+                                       ("_flight", "parabola", "designed for the parabola, through it")):  # fmt: skip
+            print(f"== {name}{version}: {what} ==")
+            sub.set, sub.gravity, sub.out = set_path(name, version), gravity, out_root / name / "designed"
+            run_simulate(sub)
     print(
-        f"\nDemo done. Open the PNG files in {out_root.resolve()}/<set>/ (e.g. reach/reach_1g_vs_0g.png);"
-        " the CSV files beside them hold every sample (see docs/trajectory-file.md)."
+        f"\nDemo done. Open the PNG files in {out_root.resolve()}/<set>/ (e.g. reach/reach_1g_vs_0g.png: the "
+        "1 g set flies up in 0 g; reach/designed/reach_0g_hand.png: the set designed for 0 g reaches there); "
+        "the CSV files beside them hold every sample (see docs/trajectory-file.md)."
     )
     return 0
 

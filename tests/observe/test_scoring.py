@@ -23,8 +23,14 @@ REGISTRATION_BOUND = 0.0025  # [m]
 
 @pytest.fixture(scope="module")
 def truth(arm, reach):
-    """The 'real' arm: DELT1's tubing 20 % stiffer than the model says."""
-    return simulate(with_stiffness(arm, "DELT1", 1.2), reach, 9.81, duration=DURATION, sample_rate=RATE)
+    """The 'real' arm: DELT1's tubing 50 % stiffer than the model says.
+
+    (50 %: the designed reach set holds its poses with a stiffness margin, so a 20 % error moved
+    the hand only 6 mm RMS vertically, too close to the 2 mm noise for the test's premise.)
+    """
+    return simulate(
+        with_stiffness(arm, "DELT1", 1.5), reach, 9.81, duration=DURATION, sample_rate=RATE, check_start=False
+    )
 
 
 def test_perfect_observation_scores_zero_within_noise(nominal, rng):
