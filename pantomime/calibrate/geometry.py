@@ -34,7 +34,7 @@ from .errors import CalibrationDataError, CalibrationFitError
 from .estimate import Estimate
 from .results import CalibrationResult, utc_now
 from .stats import birge
-from .table import read_table
+from .table import Table, read_table
 
 BOUND = 0.02  # [m] default box half-width around each nominal coordinate
 SLACK_SIGMAS = 3.0  # rows with tension < this many sigma are treated as slack
@@ -102,6 +102,20 @@ class PoseKinematics:
         return seg.sum(axis=1) - layer.slack_length[0] + layer.horn_radius[0] * lam
 
 
+#: the columns of a geometry CSV and their units (None: text)
+COLUMNS = {
+    "pose": None,
+    "phi": "rad",
+    "theta1": "rad",
+    "psi": "rad",
+    "theta2": "rad",
+    "muscle": None,
+    "lambda": "rad",
+    "tension": "N",
+    "tension_sigma": "N",
+}
+
+
 def fit_geometry(
     path,
     urdf=None,
@@ -130,150 +144,25 @@ def fit_geometry(
     """
     from ..model.arm import load_arm
 
-    table = read_table(
-        path,
-        {
-            "pose": None,
-            "phi": "rad",
-            "theta1": "rad",
-            "psi": "rad",
-            "theta2": "rad",
-            "muscle": None,
-            "lambda": "rad",
-            "tension": "N",
-            "tension_sigma": "N",
-        },
-        min_rows=1,
-    )
-    for col in ("phi", "theta1", "psi", "theta2", "lambda"):
-        table.check_range(col, *limits.ANGLE, limits.DEG_HINT, low_inclusive=True)
-    table.check_range(
-        "tension",
-        -limits.FORCE[1] * 1e-3,
-        limits.FORCE[1],
-        "give newtons [N] (a tension is >= 0)",
-        low_inclusive=True,
-    )
-    table.check_range("tension_sigma", 0.0, 50.0, "give each tension's 1-sigma error (> 0 N)")
+    table = _read(path)
     arm = load_arm(urdf, muscles, shoulder="euler")
     by_name = {m.name: m for m in arm.muscle_file.muscles}
-    names = list(dict.fromkeys(table.columns["muscle"]))
-    for i, n in enumerate(table.columns["muscle"]):
-        if n not in by_name:
-            raise CalibrationDataError(
-                f"unknown muscle {n!r}",
-                table.path,
-                int(table.lines[i]),
-                fix=f"muscles of {arm.muscles_path} are {sorted(by_name)}",
-            )
-    if only:
-        names = [n for n in names if n in set(only)]
-    q = np.column_stack([table.columns[c] for c in ("phi", "theta1", "psi", "theta2")])
-    kin = PoseKinematics(arm.model, q)
-
-    estimates, updates, per_row, bad, notes, fits = {}, [], [], [], [], {}
+    names = _muscles_to_fit(table, by_name, arm.muscles_path, only)
+    kin = PoseKinematics(arm.model, np.column_stack([table.columns[c] for c in ("phi", "theta1", "psi", "theta2")]))
+    estimates, updates, per_row, notes, fits = {}, [], [], [], {}
     for name in names:
-        muscle = by_name[name]
-        rows = np.nonzero(table.columns["muscle"] == name)[0]
-        F = table.columns["tension"][rows]
-        sF = table.columns["tension_sigma"][rows]
-        taut = F >= SLACK_SIGMAS * sF
-        if np.any(~taut):
-            notes.append(f"{name}: {int(np.sum(~taut))} slack rows left out (tension < {SLACK_SIGMAS:g} sigma)")
-        rows, F, sF = rows[taut], F[taut], sF[taut]
-        idx = free_points(muscle)
-        n_par = 3 * len(idx)
-        if len(rows) <= n_par:
-            raise CalibrationDataError(
-                f"too few taut rows for '{name}': {len(rows)} for {n_par} coordinates",
-                table.path,
-                int(table.lines[rows[-1]]) if len(rows) else None,
-                fix=f"measure at more than {n_par} poses with the muscle taut (3x that recommended)",
-            )
-        # measured stretch from the tubing law's inverse; its sigma through the law's slope there
-        law = TubingLaws.from_curves([muscle.curve], [muscle.tubing_rest_length])
-        meas = law.stretch_for_force(F)
-        sig = sF / law.slope(meas)
-        lam = table.columns["lambda"][rows]
-        x0 = np.concatenate([np.array(muscle.path[i].xyz) for i in idx])
-
-        def residual(x, muscle=muscle, idx=idx, rows=rows, lam=lam, meas=meas, sig=sig, x0=x0):
-            m2 = _replace_points(muscle, idx, x)
-            data = (kin.stretch(m2, rows, lam) - meas) / sig
-            return np.concatenate([data, (x - x0) / prior])
-
-        try:
-            fit = least_squares(
-                residual,
-                x0,
-                bounds=(x0 - bound, x0 + bound),
-                method="trf",
-                x_scale=bound,
-                diff_step=1e-6,
-                max_nfev=200 * n_par,
-            )
-        except (ValueError, np.linalg.LinAlgError) as e:
-            raise CalibrationFitError(f"{table.path}: fit of '{name}' failed ({e})") from e
-        if fit.status <= 0:
-            raise CalibrationFitError(
-                f"{table.path}: the path fit of '{name}' did not converge ({fit.message}); "
-                "check the stiffness k in the muscle file, the horn angles and the pose angles"
-            )
-        r = fit.fun[: len(rows)]
-        dof = len(r) - n_par
-        chi2 = float(r @ r)
-        s = birge(chi2, dof)
-        JTJ = fit.jac.T @ fit.jac
-        cond = float(np.linalg.cond(JTJ))
-        cov = np.linalg.pinv(JTJ) * s**2
-        if cond > CONDITION_LIMIT:
-            notes.append(
-                f"{name}: J^T J is ill-conditioned ({cond:.2g}) even with the prior: "
-                "some coordinates are not determined by these poses: add poses"
-            )
-        at_bound = np.isclose(fit.x, x0 - bound, atol=1e-6 * bound) | np.isclose(fit.x, x0 + bound, atol=1e-6 * bound)
-        if np.any(at_bound):
-            notes.append(
-                f"{name}: {int(np.sum(at_bound))} coordinates at the +/- {bound:g} m bound; "
-                "the nominal point may be wrong by more, or the data are inconsistent"
-            )
-        sd = np.sqrt(np.maximum(np.diag(cov), 0.0))
-        for n, i in enumerate(idx):
-            xyz, sxyz = fit.x[3 * n : 3 * n + 3], sd[3 * n : 3 * n + 3]
-            for a, axis in enumerate("xyz"):
-                estimates[f"{name}.path[{i}].{axis}"] = Estimate(float(xyz[a]), float(sxyz[a]), "m")
-            updates.append(
-                {
-                    "file": "muscles",
-                    "muscle": name,
-                    "field": f"path[{i}].xyz",
-                    "value": xyz.tolist(),
-                    "sigma": sxyz.tolist(),
-                    "unit": "m",
-                    "link": muscle.path[i].link,
-                }
-            )
-        for rr, row, sr in zip(r, rows, sig, strict=True):
-            entry = {
-                "line": int(table.lines[row]),
-                "pose": str(table.columns["pose"][row]),
-                "muscle": name,
-                "normalized": float(rr),
-                "stretch_residual_m": float(rr * sr),
-            }
-            per_row.append(entry)
-            if abs(rr) > BAD_POSE_SIGMAS:
-                bad.append(entry)
-        fits[name] = {
-            "chi2": chi2,
-            "dof": dof,
-            "birge_scale": s,
-            "condition": cond,
-            "rms_normalized": float(math.sqrt(chi2 / len(r))),
-            "nfev": int(fit.nfev),
-        }
-    for b in bad:
-        notes.append(f"line {b['line']}: pose {b['pose']} fits '{b['muscle']}' badly ({b['normalized']:+.1f} sigma)")
+        rows, note = _taut_rows(table, name, by_name[name])
+        notes += note
+        fit = _fit_muscle(table, kin, by_name[name], rows, bound, prior)
+        notes += fit.notes(bound)
+        estimates.update(fit.estimates())
+        updates += fit.updates()
+        per_row += fit.row_residuals(table)
+        fits[name] = fit.summary()
+    bad = [e for e in per_row if abs(e["normalized"]) > BAD_POSE_SIGMAS]
+    notes += [
+        f"line {b['line']}: pose {b['pose']} fits '{b['muscle']}' badly ({b['normalized']:+.1f} sigma)" for b in bad
+    ]
     all_r = np.array([e["normalized"] for e in per_row]) if per_row else np.zeros(1)
     residuals = {
         "rms_normalized": float(np.sqrt(np.mean(all_r**2))),
@@ -293,17 +182,207 @@ def fit_geometry(
         {"muscle_file": str(arm.muscles_path), "bound_m": bound},
     )
     if plot:
-        from .plotting import new_figure, save_figure
-
-        fig, axes = new_figure(size=(8, 4.5))
-        ax = axes[0, 0]
-        for i, name in enumerate(names):
-            rr = [e["normalized"] for e in per_row if e["muscle"] == name]
-            ax.plot(np.full(len(rr), i) + np.linspace(-0.2, 0.2, len(rr)), rr, "o", ms=3)
-        ax.axhline(BAD_POSE_SIGMAS, color="r", lw=0.5)
-        ax.axhline(-BAD_POSE_SIGMAS, color="r", lw=0.5)
-        ax.set_xticks(range(len(names)), names, rotation=45, fontsize=7)
-        ax.set_ylabel("stretch residual / sigma (per pose)")
-        ax.set_title("geometry fit: residual per pose and muscle", fontsize=9)
-        save_figure(fig, plot)
+        _plot(names, per_row, plot)
     return result
+
+
+# ---------------------------------------------------------------------- parse and validate
+def _read(path) -> Table:
+    """The geometry CSV, angles, tensions and their sigmas checked against plausible ranges."""
+    table = read_table(path, COLUMNS, min_rows=1)
+    for col in ("phi", "theta1", "psi", "theta2", "lambda"):
+        table.check_range(col, *limits.ANGLE, limits.DEG_HINT, low_inclusive=True)
+    table.check_range(
+        "tension",
+        -limits.FORCE[1] * 1e-3,
+        limits.FORCE[1],
+        "give newtons [N] (a tension is >= 0)",
+        low_inclusive=True,
+    )
+    table.check_range("tension_sigma", 0.0, 50.0, "give each tension's 1-sigma error (> 0 N)")
+    return table
+
+
+def _muscles_to_fit(table: Table, by_name: dict, muscles_path, only) -> list[str]:
+    """The muscles named in the file (in file order), those in ``only`` if given; an unknown name is refused."""
+    for i, n in enumerate(table.columns["muscle"]):
+        if n not in by_name:
+            raise CalibrationDataError(
+                f"unknown muscle {n!r}",
+                table.path,
+                int(table.lines[i]),
+                fix=f"muscles of {muscles_path} are {sorted(by_name)}",
+            )
+    names = list(dict.fromkeys(table.columns["muscle"]))
+    return [n for n in names if n in set(only)] if only else names
+
+
+def _taut_rows(table: Table, name: str, muscle) -> tuple[np.ndarray, list[str]]:
+    """The rows of ``name`` with the cord taut, and a note on the slack ones left out; refuses too few."""
+    rows = np.nonzero(table.columns["muscle"] == name)[0]
+    taut = table.columns["tension"][rows] >= SLACK_SIGMAS * table.columns["tension_sigma"][rows]
+    notes = []
+    if np.any(~taut):
+        notes.append(f"{name}: {int(np.sum(~taut))} slack rows left out (tension < {SLACK_SIGMAS:g} sigma)")
+    rows = rows[taut]
+    n_par = 3 * len(free_points(muscle))
+    if len(rows) <= n_par:
+        raise CalibrationDataError(
+            f"too few taut rows for '{name}': {len(rows)} for {n_par} coordinates",
+            table.path,
+            int(table.lines[rows[-1]]) if len(rows) else None,
+            fix=f"measure at more than {n_par} poses with the muscle taut (3x that recommended)",
+        )
+    return rows, notes
+
+
+# ---------------------------------------------------------------------- fit and result
+@dataclasses.dataclass(frozen=True)
+class _MuscleFit:
+    """One muscle's fitted free points and what the result reports of them."""
+
+    muscle: object
+    indices: list[int]  # the free path points
+    table_rows: np.ndarray  # the table rows fitted
+    x0: np.ndarray  # nominal coordinates [m]
+    x: np.ndarray  # fitted coordinates [m]
+    cov: np.ndarray  # their covariance [m^2]
+    normalized: np.ndarray  # (model - measured stretch) / sigma per row
+    sigma: np.ndarray  # stretch sigma per row [m]
+    chi2: float
+    dof: int
+    birge: float
+    condition: float
+    nfev: int
+
+    def notes(self, bound: float) -> list[str]:
+        """Ill-conditioning and coordinates stopped at the bound."""
+        name, out = self.muscle.name, []
+        if self.condition > CONDITION_LIMIT:
+            out.append(
+                f"{name}: J^T J is ill-conditioned ({self.condition:.2g}) even with the prior: "
+                "some coordinates are not determined by these poses: add poses"
+            )
+        tol = 1e-6 * bound
+        at_bound = np.isclose(self.x, self.x0 - bound, atol=tol) | np.isclose(self.x, self.x0 + bound, atol=tol)
+        if np.any(at_bound):
+            out.append(
+                f"{name}: {int(np.sum(at_bound))} coordinates at the +/- {bound:g} m bound; "
+                "the nominal point may be wrong by more, or the data are inconsistent"
+            )
+        return out
+
+    def _points(self):
+        sd = np.sqrt(np.maximum(np.diag(self.cov), 0.0))
+        for n, i in enumerate(self.indices):
+            yield i, self.x[3 * n : 3 * n + 3], sd[3 * n : 3 * n + 3]
+
+    def estimates(self) -> dict[str, Estimate]:
+        """Each fitted coordinate [m] with its 1-sigma."""
+        return {
+            f"{self.muscle.name}.path[{i}].{axis}": Estimate(float(xyz[a]), float(sxyz[a]), "m")
+            for i, xyz, sxyz in self._points()
+            for a, axis in enumerate("xyz")
+        }
+
+    def updates(self) -> list[dict]:
+        """The muscle-file updates: one per free point."""
+        return [
+            {
+                "file": "muscles",
+                "muscle": self.muscle.name,
+                "field": f"path[{i}].xyz",
+                "value": xyz.tolist(),
+                "sigma": sxyz.tolist(),
+                "unit": "m",
+                "link": self.muscle.path[i].link,
+            }
+            for i, xyz, sxyz in self._points()
+        ]
+
+    def row_residuals(self, table: Table) -> list[dict]:
+        """The residual of each row fitted."""
+        return [
+            {
+                "line": int(table.lines[row]),
+                "pose": str(table.columns["pose"][row]),
+                "muscle": self.muscle.name,
+                "normalized": float(rr),
+                "stretch_residual_m": float(rr * sr),
+            }
+            for rr, row, sr in zip(self.normalized, self.table_rows, self.sigma, strict=True)
+        ]
+
+    def summary(self) -> dict:
+        """chi^2, degrees of freedom, Birge ratio, conditioning, RMS, evaluations."""
+        return {
+            "chi2": self.chi2,
+            "dof": self.dof,
+            "birge_scale": self.birge,
+            "condition": self.condition,
+            "rms_normalized": float(math.sqrt(self.chi2 / len(self.normalized))),
+            "nfev": self.nfev,
+        }
+
+
+def _fit_muscle(table: Table, kin: PoseKinematics, muscle, rows: np.ndarray, bound: float, prior: float) -> _MuscleFit:
+    """Least squares of the model stretch against the measured one (tubing law inverted), with the prior."""
+    F, sF = table.columns["tension"][rows], table.columns["tension_sigma"][rows]
+    idx = free_points(muscle)
+    n_par = 3 * len(idx)
+    # measured stretch from the tubing law's inverse; its sigma through the law's slope there
+    law = TubingLaws.from_curves([muscle.curve], [muscle.tubing_rest_length])
+    meas = law.stretch_for_force(F)
+    sig = sF / law.slope(meas)
+    lam = table.columns["lambda"][rows]
+    x0 = np.concatenate([np.array(muscle.path[i].xyz) for i in idx])
+
+    def residual(x):
+        data = (kin.stretch(_replace_points(muscle, idx, x), rows, lam) - meas) / sig
+        return np.concatenate([data, (x - x0) / prior])
+
+    try:
+        fit = least_squares(
+            residual,
+            x0,
+            bounds=(x0 - bound, x0 + bound),
+            method="trf",
+            x_scale=bound,
+            diff_step=1e-6,
+            max_nfev=200 * n_par,
+        )
+    except (ValueError, np.linalg.LinAlgError) as e:
+        raise CalibrationFitError(f"{table.path}: fit of '{muscle.name}' failed ({e})") from e
+    if fit.status <= 0:
+        raise CalibrationFitError(
+            f"{table.path}: the path fit of '{muscle.name}' did not converge ({fit.message}); "
+            "check the stiffness k in the muscle file, the horn angles and the pose angles"
+        )
+    r = fit.fun[: len(rows)]
+    chi2, dof = float(r @ r), len(r) - n_par
+    s = birge(chi2, dof)
+    JTJ = fit.jac.T @ fit.jac
+    cov = np.linalg.pinv(JTJ) * s**2
+    return _MuscleFit(
+        muscle, idx, rows, x0, fit.x, cov, r, sig, chi2, dof, s, float(np.linalg.cond(JTJ)), int(fit.nfev)
+    )
+
+
+# ---------------------------------------------------------------------- plot
+def _plot(names: list[str], per_row: list[dict], path) -> None:
+    from ..plots import muscle_colour
+    from .plotting import new_figure, save_figure
+
+    fig, axes = new_figure(size=(8, 4.5))
+    ax = axes[0, 0]
+    for i, name in enumerate(names):
+        rr = [e["normalized"] for e in per_row if e["muscle"] == name]
+        ax.plot(
+            np.full(len(rr), i) + np.linspace(-0.2, 0.2, len(rr)), rr, "o", ms=3, color=muscle_colour(i), label=name
+        )
+    ax.axhline(BAD_POSE_SIGMAS, color="r", lw=0.5)
+    ax.axhline(-BAD_POSE_SIGMAS, color="r", lw=0.5)
+    ax.set_xticks(range(len(names)), names, rotation=45, fontsize=7)
+    ax.set_ylabel("stretch residual / sigma (per pose)")
+    ax.set_title("geometry fit: residual per pose and muscle", fontsize=9)
+    save_figure(fig, path)

@@ -30,17 +30,15 @@ from scipy.optimize import least_squares
 from . import limits
 from .errors import CalibrationDataError, CalibrationFitError
 from .estimate import Estimate
-from .results import CalibrationResult, utc_now
+from .results import CalibrationResult, urdf_update, utc_now
 from .stats import birge, propagate, weighted_mean
-from .table import Table, check_param_range, read_table
+from .table import Param, Table, check_param_range, local_gravity, mass_param, read_table
 
 MIN_TRIALS = 3  # per axis and pivot: fewer cannot show the scatter
 MIN_SAMPLES = 20  # per raw record
 MIN_CYCLES = 2.0  # a raw record must span at least this many periods
 AXES = ("y", "z")
 PIVOTS = ("A", "B")
-G_DEFAULT = 9.81  # [m/s^2]; give the local value with '# param: g [m/s^2]'
-G_SIGMA_DEFAULT = 0.005  # [m/s^2] latitude and altitude spread of g, unknown location
 
 
 def amplitude_factor(theta0: np.ndarray | float) -> np.ndarray | float:
@@ -173,13 +171,9 @@ def _groups_from_periods(table: Table) -> list[_Group]:
     groups = []
     for axis, pivot, mask in _axis_pivot_groups(table):
         sub = table.subset(mask)
-        if len(sub) < MIN_TRIALS:
-            raise CalibrationDataError(
-                f"too few trials for axis {axis}, pivot {pivot}: {len(sub)}",
-                table.path,
-                int(sub.lines[-1]),
-                fix=f"time at least {MIN_TRIALS} swings (10 recommended)",
-            )
+        sub.at_least(
+            MIN_TRIALS, f"trials for axis {axis}, pivot {pivot}", f"time at least {MIN_TRIALS} swings (10 recommended)"
+        )
         factor = amplitude_factor(sub.columns["amplitude"]) if amp is not None else 1.0
         groups.append(
             _Group(
@@ -204,13 +198,11 @@ def _groups_from_records(table: Table) -> list[_Group]:
         for name in dict.fromkeys(trial[mask]):
             sub = table.subset(mask & (trial == name))
             where = f"{table.path}, lines {sub.lines[0]}-{sub.lines[-1]}"
-            if len(sub) < MIN_SAMPLES:
-                raise CalibrationDataError(
-                    f"too few samples in record {axis}/{pivot}/{name}: {len(sub)}",
-                    table.path,
-                    int(sub.lines[-1]),
-                    fix=f"record at least {MIN_SAMPLES} samples over >= {MIN_CYCLES:g} periods",
-                )
+            sub.at_least(
+                MIN_SAMPLES,
+                f"samples in record {axis}/{pivot}/{name}",
+                f"record at least {MIN_SAMPLES} samples over >= {MIN_CYCLES:g} periods",
+            )
             t, theta = sub.columns["time"], sub.columns["angle"]
             fit = fit_sine_period(t, theta, angle_sigma, where)
             if t[-1] - t[0] < MIN_CYCLES * fit.period:
@@ -249,6 +241,33 @@ def fit_pendulum(path, plot: str | None = None) -> CalibrationResult:
         The result: I_yy, I_zz about the centre of mass [kg m^2] (the axes swung),
         mass [kg], centre of mass x [m] (two pivots, or one pivot with pivot_A_x).
     """
+    table, raw = _read(path)
+    setup = _setup(table)
+    groups = _groups_from_records(table) if raw else _groups_from_periods(table)
+    means, axes = _mean_periods(table, groups, setup.two)
+    keys = [(a, p) for a in axes for p in (PIVOTS if setup.two else ("A",))]
+    y, ycov = _fit(table, setup, means, axes, keys)
+    estimates, updates, notes = _inertia_results(table, setup, axes, y, ycov)
+    notes += _outlier_notes(groups, means)
+    estimates.update({f"T0_{k[0]}_{k[1]}": Estimate(means[k].mean, means[k].sigma, "s") for k in keys})
+    result = CalibrationResult(
+        "pendulum",
+        str(table.path),
+        utc_now(),
+        estimates,
+        tuple(updates),
+        _residuals(groups, means),
+        tuple(notes),
+        {"link": setup.link, "mode": "raw records" if raw else "periods", "two_pivots": setup.two},
+    )
+    if plot:
+        _plot(groups, means, result, plot)
+    return result
+
+
+# ---------------------------------------------------------------------- parse
+def _read(path) -> tuple[Table, bool]:
+    """The table (periods, or raw records when it has a time column) and whether it is raw."""
     text_cols = {"axis": None, "pivot": None}
     probe = read_table(
         path,
@@ -279,19 +298,31 @@ def fit_pendulum(path, plot: str | None = None) -> CalibrationResult:
         )
     table.check_choices("axis", AXES)
     table.check_choices("pivot", PIVOTS)
+    return table, raw
 
+
+# ---------------------------------------------------------------------- validate
+@dataclass(frozen=True)
+class _Setup:
+    """The measured parameters of one pendulum file, checked."""
+
+    link: str
+    mass: Param  # [kg]
+    segment: Param  # segment_length [m]
+    g: Param  # [m/s^2]
+    g_sigma: float  # [m/s^2]
+    distance: Param  # pivot_separation (two pivots) or com_distance [m]
+    two: bool  # two pivots (a reversible pendulum)
+
+
+def _setup(table: Table) -> _Setup:
+    """The ``# param:`` lines, each checked against its plausible range."""
     link = str(table.param("link").value)
-    mass = table.param("mass", "kg")
-    if float(mass.value) <= 0:
-        raise CalibrationDataError(
-            f"mass = {mass.value:g} kg is not positive", table.path, mass.line, fix="weigh the segment; give kilograms"
-        )
+    mass = mass_param(table, "mass", "the segment")
     check_param_range(table, mass, *limits.MASS, "give kilograms [kg] (grams are 1000x larger)")
     seg = table.param("segment_length", "m")
     check_param_range(table, seg, *limits.LENGTH, limits.CM_HINT)
-    g = table.param("g", "m/s^2", default=G_DEFAULT)
-    g_sigma = g.sigma if g.line else G_SIGMA_DEFAULT
-    check_param_range(table, g, *limits.GRAVITY, "give local g in [m/s^2]")
+    g, g_sigma = local_gravity(table)
     two = "pivot_separation" in table.params
     dist = table.param("pivot_separation" if two else "com_distance", "m")
     check_param_range(table, dist, *limits.LENGTH, limits.CM_HINT)
@@ -302,8 +333,11 @@ def fit_pendulum(path, plot: str | None = None) -> CalibrationResult:
             dist.line,
             fix="measure the pivot distance on the segment itself, in metres",
         )
+    return _Setup(link, mass, seg, g, g_sigma, dist, two)
 
-    groups = _groups_from_records(table) if raw else _groups_from_periods(table)
+
+def _mean_periods(table: Table, groups: list[_Group], two: bool):
+    """Weighted mean period of each axis and pivot, and the axes swung; refuses a missing pivot."""
     by_key = {(gr.axis, gr.pivot): gr for gr in groups}
     axes = [a for a in AXES if (a, "A") in by_key]
     if not axes:
@@ -319,11 +353,15 @@ def fit_pendulum(path, plot: str | None = None) -> CalibrationResult:
                 None,
                 fix="swing from both pivots about each axis, or give com_distance instead",
             )
+    return {key: weighted_mean(gr.periods, gr.sigmas) for key, gr in by_key.items()}, axes
 
-    means = {key: weighted_mean(gr.periods, gr.sigmas) for key, gr in by_key.items()}
-    keys = [(a, p) for a in axes for p in (PIVOTS if two else ("A",))]
-    x = np.array([float(mass.value), float(dist.value), float(g.value)] + [means[k].mean for k in keys])
-    cov = np.diag([mass.sigma, dist.sigma, g_sigma] + [means[k].sigma for k in keys]) ** 2
+
+# ---------------------------------------------------------------------- fit
+def _fit(table: Table, setup: _Setup, means, axes: list[str], keys: list[tuple[str, str]]):
+    """(I_c, h_A) per axis and their covariance, propagated from mass, distance, g and the mean periods."""
+    x = np.array([float(setup.mass.value), float(setup.distance.value), float(setup.g.value)])
+    x = np.concatenate([x, [means[k].mean for k in keys]])
+    cov = np.diag([setup.mass.sigma, setup.distance.sigma, setup.g_sigma] + [means[k].sigma for k in keys]) ** 2
     four_pi2 = 4 * np.pi**2
 
     def model(v):
@@ -332,7 +370,7 @@ def fit_pendulum(path, plot: str | None = None) -> CalibrationResult:
         out = []
         for a in axes:
             A = gg * periods[(a, "A")] ** 2 / four_pi2
-            if two:
+            if setup.two:
                 B = gg * periods[(a, "B")] ** 2 / four_pi2
                 h = d * (d - B) / (2 * d - A - B)
             else:
@@ -340,7 +378,7 @@ def fit_pendulum(path, plot: str | None = None) -> CalibrationResult:
             out += [m * (A * h - h * h), h]
         return np.array(out)
 
-    if two:
+    if setup.two:
         for a in axes:
             A = x[2] * means[(a, "A")].mean ** 2 / four_pi2
             B = x[2] * means[(a, "B")].mean ** 2 / four_pi2
@@ -350,19 +388,14 @@ def fit_pendulum(path, plot: str | None = None) -> CalibrationResult:
                     f"{table.path}: axis {a}: pivots A and B give the same period, so the centre "
                     "of mass is not determined; move one pivot closer to the centre of mass"
                 )
-    y, ycov = propagate(model, x, cov)
-    notes = []
-    estimates = {"mass": Estimate(float(mass.value), mass.sigma, "kg")}
-    updates = [
-        {
-            "file": "urdf",
-            "link": link,
-            "field": "mass",
-            "value": float(mass.value),
-            "sigma": mass.sigma,
-            "unit": "kg",
-        }
-    ]
+    return propagate(model, x, cov)
+
+
+# ---------------------------------------------------------------------- result
+def _inertia_results(table: Table, setup: _Setup, axes: list[str], y: np.ndarray, ycov: np.ndarray):
+    """Estimates, URDF updates and notes: the mass, each axis' inertia, the centre of mass if located."""
+    mass = Estimate(float(setup.mass.value), setup.mass.sigma, "kg")
+    estimates, updates = {"mass": mass}, [urdf_update(setup.link, "mass", mass)]
     hs, hcov_idx = [], []
     for i, a in enumerate(axes):
         inertia, h = y[2 * i], y[2 * i + 1]
@@ -373,56 +406,45 @@ def fit_pendulum(path, plot: str | None = None) -> CalibrationResult:
                 f"{inertia:.3g} kg m^2 (not positive): the period is too short for this mass "
                 "and pivot distance; check the distance (metres) and the periods (seconds)"
             )
-        if not 0 < h <= float(seg.value):
+        if not 0 < h <= float(setup.segment.value):
             raise CalibrationFitError(
                 f"{table.path}: axis {a}: the centre of mass comes out {h:.3g} m from pivot A, "
-                f"outside the segment (0, {seg.value:g}] m; check which pivot is A and the periods"
+                f"outside the segment (0, {setup.segment.value:g}] m; check which pivot is A and the periods"
             )
         estimates[f"I_{a}{a}"] = Estimate(float(inertia), si, "kg m^2")
         estimates[f"h_A_{a}"] = Estimate(float(h), sh, "m")
-        updates.append(
-            {
-                "file": "urdf",
-                "link": link,
-                "field": f"i{a}{a}",
-                "value": float(inertia),
-                "sigma": si,
-                "unit": "kg m^2",
-            }
-        )
+        updates.append(urdf_update(setup.link, f"i{a}{a}", estimates[f"I_{a}{a}"]))
         hs.append(h)
         hcov_idx.append(2 * i + 1)
-    if "pivot_A_x" in table.params:
-        xa = table.param("pivot_A_x", "m")
-        if abs(float(xa.value)) > limits.LENGTH[1]:
-            raise CalibrationDataError(
-                f"pivot_A_x = {xa.value:g} m is implausible", table.path, xa.line, fix=limits.CM_HINT
-            )
-        C = ycov[np.ix_(hcov_idx, hcov_idx)]
-        ones = np.ones(len(hs))
-        if two and len(hs) > 1:
-            Ci = np.linalg.pinv(C)
-            var = 1.0 / float(ones @ Ci @ ones)
-            h_best = var * float(ones @ Ci @ np.array(hs))
-        else:
-            h_best, var = float(hs[0]), float(C[0, 0])
-        com = Estimate(float(xa.value) + h_best, math.sqrt(var + xa.sigma**2), "m")
-        estimates["com_x"] = com
-        updates.append(
-            {
-                "file": "urdf",
-                "link": link,
-                "field": "com_x",
-                "value": com.value,
-                "sigma": com.sigma,
-                "unit": "m",
-            }
-        )
-    else:
-        notes.append("no pivot_A_x parameter: the centre of mass is not written to the URDF")
+    if "pivot_A_x" not in table.params:
+        return estimates, updates, ["no pivot_A_x parameter: the centre of mass is not written to the URDF"]
+    com = _centre_of_mass(table, setup.two, np.array(hs), ycov[np.ix_(hcov_idx, hcov_idx)])
+    estimates["com_x"] = com
+    updates.append(urdf_update(setup.link, "com_x", com))
+    return estimates, updates, []
 
+
+def _centre_of_mass(table: Table, two: bool, hs: np.ndarray, C: np.ndarray) -> Estimate:
+    """The centre of mass' x [m]: pivot A's x plus h_A (the axes' h_A combined by their covariance)."""
+    xa = table.param("pivot_A_x", "m")
+    if abs(float(xa.value)) > limits.LENGTH[1]:
+        raise CalibrationDataError(
+            f"pivot_A_x = {xa.value:g} m is implausible", table.path, xa.line, fix=limits.CM_HINT
+        )
+    ones = np.ones(len(hs))
+    if two and len(hs) > 1:
+        Ci = np.linalg.pinv(C)
+        var = 1.0 / float(ones @ Ci @ ones)
+        h_best = var * float(ones @ Ci @ hs)
+    else:
+        h_best, var = float(hs[0]), float(C[0, 0])
+    return Estimate(float(xa.value) + h_best, math.sqrt(var + xa.sigma**2), "m")
+
+
+def _residuals(groups: list[_Group], means) -> dict:
+    """Each trial's period against its axis and pivot's mean (normalized by its sigma), Birge ratios."""
     normalized = np.concatenate([(gr.periods - means[(gr.axis, gr.pivot)].mean) / gr.sigmas for gr in groups])
-    residuals = {
+    return {
         "rms_normalized": float(np.sqrt(np.mean(normalized**2))),
         "max_abs_normalized": float(np.max(np.abs(normalized))),
         "birge_scale": {f"{k[0]}/{k[1]}": m.scale for k, m in means.items()},
@@ -430,44 +452,36 @@ def fit_pendulum(path, plot: str | None = None) -> CalibrationResult:
             f"{gr.axis}/{gr.pivot}": (gr.periods - means[(gr.axis, gr.pivot)].mean).tolist() for gr in groups
         },
     }
+
+
+def _outlier_notes(groups: list[_Group], means) -> list[str]:
+    """A note per trial more than 3 sigma from its mean."""
+    notes = []
     for gr in groups:
         bad = np.abs((gr.periods - means[(gr.axis, gr.pivot)].mean) / gr.sigmas) > 3
         for line in gr.lines[bad]:
             notes.append(f"line {line}: trial more than 3 sigma from the mean of {gr.axis}/{gr.pivot}")
-    estimates.update({f"T0_{k[0]}_{k[1]}": Estimate(means[k].mean, means[k].sigma, "s") for k in keys})
-    result = CalibrationResult(
-        "pendulum",
-        str(table.path),
-        utc_now(),
-        estimates,
-        tuple(updates),
-        residuals,
-        tuple(notes),
-        {"link": link, "mode": "raw records" if raw else "periods", "two_pivots": two},
-    )
-    if plot:
-        _plot(groups, means, result, plot)
-    return result
+    return notes
 
 
+# ---------------------------------------------------------------------- plot
 def _plot(groups, means, result, path):
-    from .plotting import new_figure, save_figure
+    from .plotting import new_figure, save_figure, trials_with_mean
 
     raw = any(gr.records for gr in groups)
     fig, axes = new_figure(2 if raw else 1, 1, size=(7, 7 if raw else 4.5))
     ax = axes[0, 0]
     for i, gr in enumerate(groups):
-        m = means[(gr.axis, gr.pivot)]
         xs = np.arange(len(gr.periods)) + 0.1 * i
-        ax.errorbar(xs, gr.periods, gr.sigmas, fmt="o", label=f"axis {gr.axis}, pivot {gr.pivot}")
-        ax.axhspan(m.mean - m.sigma, m.mean + m.sigma, alpha=0.2, color=f"C{i}")
+        label = f"axis {gr.axis}, pivot {gr.pivot}"
+        trials_with_mean(ax, xs, gr.periods, gr.sigmas, means[(gr.axis, gr.pivot)], label, f"C{i}")
     ax.set_xlabel("trial")
     ax.set_ylabel("small-amplitude period T0 [s]")
     ax.set_title(
         "pendulum: " + ", ".join(f"{k} = {v}" for k, v in result.estimates.items() if k.startswith("I_")),
         fontsize=8,
     )
-    ax.legend(fontsize=8)
+    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     if raw:
         t, theta, fit = groups[0].records[0]
         ax2 = axes[1, 0]
@@ -475,5 +489,5 @@ def _plot(groups, means, result, path):
         ax2.plot(t, _sine(fit.params, t - t[0]), "-", lw=1, label="damped-sine fit")
         ax2.set_xlabel("time [s]")
         ax2.set_ylabel("angle [rad]")
-        ax2.legend(fontsize=8)
+        ax2.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     save_figure(fig, path)

@@ -20,3 +20,9 @@ def save_figure(fig, path: str | Path) -> Path:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     return save_png(fig, path)
+
+
+def trials_with_mean(ax, x, values, sigmas, mean, label: str, colour: str) -> None:
+    """Repeated measurements with error bars and their weighted mean +/- 1 sigma as a band."""
+    ax.errorbar(x, values, sigmas, fmt="o", color=colour, label=label)
+    ax.axhspan(mean.mean - mean.sigma, mean.mean + mean.sigma, alpha=0.2, color=colour)

@@ -29,6 +29,18 @@ from .estimate import Estimate
 FORMAT = "pantomime-calibration-result/1"
 
 
+def urdf_update(link: str, field: str, estimate: Estimate) -> dict:
+    """An update of the URDF: ``field`` of ``link`` set to ``estimate`` (see the module docstring)."""
+    return {
+        "file": "urdf",
+        "link": link,
+        "field": field,
+        "value": estimate.value,
+        "sigma": estimate.sigma,
+        "unit": estimate.unit,
+    }
+
+
 def utc_now() -> str:
     """The current UTC time, ISO 8601 to the second."""
     return _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")

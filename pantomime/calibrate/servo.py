@@ -22,7 +22,7 @@ from .errors import CalibrationDataError
 from .estimate import Estimate
 from .results import CalibrationResult, utc_now
 from .stats import line_fit, propagate
-from .table import read_table
+from .table import Table, read_table
 
 MIN_POINTS = 3  # per channel: a line plus one point to see the scatter
 
@@ -31,13 +31,7 @@ def _per_muscle(table, min_points):
     names = list(dict.fromkeys(table.columns["muscle"]))
     for name in names:
         sub = table.subset(table.columns["muscle"] == name)
-        if len(sub) < min_points:
-            raise CalibrationDataError(
-                f"too few points for '{name}': {len(sub)}",
-                table.path,
-                int(sub.lines[-1]),
-                fix=f"measure at least {min_points} (7 recommended)",
-            )
+        sub.at_least(min_points, f"points for '{name}'", f"measure at least {min_points} (7 recommended)")
         yield name, sub
 
 
@@ -62,7 +56,31 @@ def fit_servo(path, horn: str | None = None, plot: str | None = None) -> Calibra
     table.check_range("pulse", *limits.PULSE, "give microseconds [us] (1500 us = 1.5 ms)")
     table.check_range("angle", *limits.ANGLE, limits.DEG_HINT, low_inclusive=True)
     table.check_range("angle_sigma", 0.0, 1.0, "give a 1-sigma angle error > 0 rad")
-    estimates, updates, residuals, rig, fits = {}, [], {}, {}, {}
+    estimates, rig, residuals, fits = _pulse_maps(table)
+    updates, data_files = [], str(table.path)
+    if horn:
+        htable = _read_horn(horn)
+        updates = _horn_radii(htable, estimates, rig, residuals)
+        data_files += f",{htable.path}"
+    worst = max(v.get("rms_normalized", 0.0) for v in residuals.values())
+    result = CalibrationResult(
+        "servo",
+        data_files,
+        utc_now(),
+        estimates,
+        tuple(updates),
+        {"rms_normalized_worst": worst, "per_muscle": residuals},
+        (),
+        {"rig_channels": rig},
+    )
+    if plot:
+        _plot(fits, plot)
+    return result
+
+
+def _pulse_maps(table: Table):
+    """Per muscle: the line angle(pulse) inverted to pulse_at_zero [us] and us_per_rad [us/rad]."""
+    estimates, rig, residuals, fits = {}, {}, {}, {}
     for name, sub in _per_muscle(table, MIN_POINTS):
         fit = line_fit(sub.columns["pulse"], sub.columns["angle"], sub.columns["angle_sigma"])
         if fit.slope == 0:
@@ -95,77 +113,72 @@ def fit_servo(path, horn: str | None = None, plot: str | None = None) -> Calibra
             "lines": sub.lines.tolist(),
         }
         fits[name] = (sub, fit)
-    data_files = str(table.path)
-    if horn:
-        htable = read_table(
-            horn,
-            {"muscle": None, "turns": "turn", "paid_out": "m", "paid_out_sigma": "m"},
-            min_rows=MIN_POINTS,
-        )
-        htable.check_range("turns", *limits.TURNS, "give horn turns (1 turn = 2 pi rad)", low_inclusive=True)
-        htable.check_range("paid_out", -limits.LENGTH[1], limits.LENGTH[1], limits.CM_HINT)
-        htable.check_range("paid_out_sigma", 0.0, 0.1, "give a 1-sigma length error > 0 m")
-        for name, sub in _per_muscle(htable, MIN_POINTS):
-            fit = line_fit(sub.columns["turns"], sub.columns["paid_out"], sub.columns["paid_out_sigma"])
-            r = Estimate(fit.slope / (2 * math.pi), math.sqrt(fit.cov[1, 1]) / (2 * math.pi), "m")
-            if not 0 < r.value < 0.1:
-                raise CalibrationDataError(
-                    f"'{name}': horn radius comes out {r.value:.3g} m",
-                    htable.path,
-                    int(sub.lines[0]),
-                    fix="give paid_out in metres",
-                )
-            estimates[f"{name}.horn_radius"] = r
-            updates.append(
-                {
-                    "file": "muscles",
-                    "muscle": name,
-                    "field": "servo.horn_radius",
-                    "value": r.value,
-                    "sigma": r.sigma,
-                    "unit": "m",
-                }
-            )
-            rig.setdefault(name, {})["horn_radius"] = r.value
-            residuals.setdefault(name, {})["horn_rms_normalized"] = float(np.sqrt(np.mean(fit.normalized**2)))
-        data_files += f",{htable.path}"
-    worst = max(v.get("rms_normalized", 0.0) for v in residuals.values())
-    result = CalibrationResult(
-        "servo",
-        data_files,
-        utc_now(),
-        estimates,
-        tuple(updates),
-        {"rms_normalized_worst": worst, "per_muscle": residuals},
-        (),
-        {"rig_channels": rig},
-    )
-    if plot:
-        from .plotting import new_figure, save_figure
+    return estimates, rig, residuals, fits
 
-        fig, axes = new_figure(2, 1, size=(7, 7))
-        ax, axr = axes[0, 0], axes[1, 0]
-        for i, (name, (sub, fit)) in enumerate(fits.items()):
-            ax.errorbar(
-                sub.columns["pulse"],
-                sub.columns["angle"],
-                sub.columns["angle_sigma"],
-                fmt="o",
-                ms=3,
-                color=f"C{i % 10}",
-                label=name,
+
+def _read_horn(horn) -> Table:
+    """The horn CSV: cord paid out [m] versus horn turns, checked."""
+    htable = read_table(
+        horn,
+        {"muscle": None, "turns": "turn", "paid_out": "m", "paid_out_sigma": "m"},
+        min_rows=MIN_POINTS,
+    )
+    htable.check_range("turns", *limits.TURNS, "give horn turns (1 turn = 2 pi rad)", low_inclusive=True)
+    htable.check_range("paid_out", -limits.LENGTH[1], limits.LENGTH[1], limits.CM_HINT)
+    htable.check_range("paid_out_sigma", 0.0, 0.1, "give a 1-sigma length error > 0 m")
+    return htable
+
+
+def _horn_radii(htable: Table, estimates: dict, rig: dict, residuals: dict) -> list[dict]:
+    """Per muscle the horn radius r [m] from paid_out = c + 2 pi r turns; adds to the other outputs."""
+    updates = []
+    for name, sub in _per_muscle(htable, MIN_POINTS):
+        fit = line_fit(sub.columns["turns"], sub.columns["paid_out"], sub.columns["paid_out_sigma"])
+        r = Estimate(fit.slope / (2 * math.pi), math.sqrt(fit.cov[1, 1]) / (2 * math.pi), "m")
+        if not 0 < r.value < 0.1:
+            raise CalibrationDataError(
+                f"'{name}': horn radius comes out {r.value:.3g} m",
+                htable.path,
+                int(sub.lines[0]),
+                fix="give paid_out in metres",
             )
-            xs = np.array([sub.columns["pulse"].min(), sub.columns["pulse"].max()])
-            ax.plot(xs, fit.intercept + fit.slope * xs, "-", color=f"C{i % 10}", lw=0.8)
-            axr.plot(sub.columns["pulse"], fit.normalized, "o", ms=3, color=f"C{i % 10}")
-        ax.set_xlabel("pulse [us]")
-        ax.set_ylabel("horn angle [rad]")
-        ax.legend(fontsize=6, ncol=3)
-        axr.axhline(0, color="k", lw=0.5)
-        axr.set_xlabel("pulse [us]")
-        axr.set_ylabel("residual / sigma")
-        save_figure(fig, plot)
-    return result
+        estimates[f"{name}.horn_radius"] = r
+        updates.append(
+            {
+                "file": "muscles",
+                "muscle": name,
+                "field": "servo.horn_radius",
+                "value": r.value,
+                "sigma": r.sigma,
+                "unit": "m",
+            }
+        )
+        rig.setdefault(name, {})["horn_radius"] = r.value
+        residuals.setdefault(name, {})["horn_rms_normalized"] = float(np.sqrt(np.mean(fit.normalized**2)))
+    return updates
+
+
+def _plot(fits: dict, path) -> None:
+    from ..plots import muscle_colour
+    from .plotting import new_figure, save_figure
+
+    fig, axes = new_figure(2, 1, size=(8.5, 7))
+    ax, axr = axes[0, 0], axes[1, 0]
+    for i, (name, (sub, fit)) in enumerate(fits.items()):
+        colour = muscle_colour(i)
+        pulse = sub.columns["pulse"]
+        ax.errorbar(pulse, sub.columns["angle"], sub.columns["angle_sigma"], fmt="o", ms=3, color=colour, label=name)
+        xs = np.array([pulse.min(), pulse.max()])
+        ax.plot(xs, fit.intercept + fit.slope * xs, "-", color=colour, lw=0.8)
+        axr.plot(pulse, fit.normalized, "o", ms=3, color=colour)
+    ax.set_xlabel("pulse [us]")
+    ax.set_ylabel("horn angle [rad]")
+    ax.set_title("servo maps: horn angle versus commanded pulse, per channel", fontsize=9)
+    fig.legend(*ax.get_legend_handles_labels(), loc="outside right upper", fontsize=7, title="muscle")
+    axr.axhline(0, color="k", lw=0.5)
+    axr.set_xlabel("pulse [us]")
+    axr.set_ylabel("residual / sigma")
+    save_figure(fig, path)
 
 
 def rig_toml(result: CalibrationResult) -> str:

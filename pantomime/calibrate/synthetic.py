@@ -73,18 +73,24 @@ def pendulum_period(I_c, m, h, g=G_TRUE, theta0=0.0):
     return 2 * math.pi * math.sqrt((I_c + m * h * h) / (m * g * h)) * float(amplitude_factor(theta0))
 
 
-def pendulum_csv(truth, rng, seed=0, trials=10, two_pivots=True) -> str:
-    """Timed-period CSV of ``truth`` (dict like :data:`UPPER_ARM`)."""
+def _pendulum_head(truth, rng, what: str) -> list[str]:
+    """The comment and the measured segment parameters every pendulum file starts with (noisy draws)."""
     s = SIGMA
-    hA = truth["com_x"] - truth["pivot_A_x"]
-    lines = [
-        f"# Physical pendulum, link {truth['link']}: periods timed per trial.",
+    return [
+        f"# Physical pendulum, link {truth['link']}: {what}.",
         f"# param: link = {truth['link']}",
         _p("mass", "kg", truth["mass"] + rng.normal(0, s["mass"]), s["mass"], ".5f"),
         _p("segment_length", "m", truth["segment_length"], s["length"], ".3f"),
         _p("g", "m/s^2", G_TRUE + rng.normal(0, s["g"]), s["g"], ".4f"),
         _p("pivot_A_x", "m", truth["pivot_A_x"] + rng.normal(0, s["length"]), s["length"], ".4f"),
     ]
+
+
+def pendulum_csv(truth, rng, seed=0, trials=10, two_pivots=True) -> str:
+    """Timed-period CSV of ``truth`` (dict like :data:`UPPER_ARM`)."""
+    s = SIGMA
+    hA = truth["com_x"] - truth["pivot_A_x"]
+    lines = _pendulum_head(truth, rng, "periods timed per trial")
     pivots = {"A": hA}
     if two_pivots:
         d = truth["pivot_separation"]
@@ -108,13 +114,7 @@ def pendulum_record_csv(truth, rng, seed=0, records=3, duration=8.0, rate=100.0,
 
     s = SIGMA
     h = truth["com_x"] - truth["pivot_A_x"]
-    lines = [
-        f"# Physical pendulum, link {truth['link']}: raw angle records (encoder at {rate:g} Hz).",
-        f"# param: link = {truth['link']}",
-        _p("mass", "kg", truth["mass"] + rng.normal(0, s["mass"]), s["mass"], ".5f"),
-        _p("segment_length", "m", truth["segment_length"], s["length"], ".3f"),
-        _p("g", "m/s^2", G_TRUE + rng.normal(0, s["g"]), s["g"], ".4f"),
-        _p("pivot_A_x", "m", truth["pivot_A_x"] + rng.normal(0, s["length"]), s["length"], ".4f"),
+    lines = _pendulum_head(truth, rng, f"raw angle records (encoder at {rate:g} Hz)") + [
         _p("com_distance", "m", h + rng.normal(0, s["length"]), s["length"], ".4f"),
         f"# param: angle_sigma [rad] = {s['record_angle']}",
         "axis,pivot,trial,time [s],angle [rad]",

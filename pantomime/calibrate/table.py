@@ -24,6 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from ..table import CsvTable, header_cell
+from . import limits
 from .errors import CalibrationDataError
 
 _NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
@@ -107,6 +108,12 @@ class Table:
             self.comments,
         )
 
+    def at_least(self, count: int, what: str, fix: str) -> None:
+        """Refuse fewer than ``count`` rows: 'too few WHAT: N', naming the last row (if any)."""
+        if len(self) < count:
+            line = int(self.lines[-1]) if len(self) else None
+            raise CalibrationDataError(f"too few {what}: {len(self)}", self.path, line, fix=fix)
+
     def check_range(self, column: str, low: float, high: float, fix: str, low_inclusive: bool = False) -> None:
         """Raise naming the first row where ``column`` is outside (low, high]."""
         values = self.columns[column]
@@ -141,6 +148,27 @@ def check_param_range(table: Table, p: Param, low: float, high: float, fix: str)
             p.line,
             fix=fix,
         )
+
+
+#: g where the file gives none [m/s^2], and its 1-sigma: latitude and altitude spread, location unknown
+G_DEFAULT, G_SIGMA_DEFAULT = 9.81, 0.005
+
+
+def mass_param(table: Table, name: str, weighed: str) -> Param:
+    """Parameter ``name`` [kg], refused unless positive (the fix says to weigh ``weighed``)."""
+    p = table.param(name, "kg")
+    if float(p.value) <= 0:
+        raise CalibrationDataError(
+            f"{name} = {p.value:g} kg is not positive", table.path, p.line, fix=f"weigh {weighed}; give kilograms"
+        )
+    return p
+
+
+def local_gravity(table: Table) -> tuple[Param, float]:
+    """The ``g [m/s^2]`` parameter (default :data:`G_DEFAULT`) and its 1-sigma [m/s^2], checked."""
+    g = table.param("g", "m/s^2", default=G_DEFAULT)
+    check_param_range(table, g, *limits.GRAVITY, "give local g in [m/s^2]")
+    return g, g.sigma if g.line else G_SIGMA_DEFAULT
 
 
 def _parse_param(path: Path, lineno: int, match: re.Match) -> Param:

@@ -22,16 +22,17 @@ the long axis on the midline between the threads.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
 from . import limits
-from .errors import CalibrationDataError, CalibrationFitError
+from .errors import CalibrationFitError
 from .estimate import Estimate
-from .pendulum import G_DEFAULT, G_SIGMA_DEFAULT, MIN_TRIALS
-from .results import CalibrationResult, utc_now
+from .pendulum import MIN_TRIALS
+from .results import CalibrationResult, urdf_update, utc_now
 from .stats import propagate, weighted_mean
-from .table import check_param_range, read_table
+from .table import Param, Table, check_param_range, local_gravity, mass_param, read_table
 
 CONFIGS = ("segment", "tare")
 
@@ -50,6 +51,44 @@ def fit_torsion(path, plot: str | None = None) -> CalibrationResult:
     Returns:
         The result: I_xx (long axis, about the centre of mass) [kg m^2].
     """
+    table = _read(path)
+    setup = _setup(table)
+    subs, means = _mean_periods(table)
+    inertia = _fit(table, setup, means)
+    result = CalibrationResult(
+        "torsion",
+        str(table.path),
+        utc_now(),
+        {
+            "I_xx": inertia,
+            "T_segment": Estimate(means["segment"].mean, means["segment"].sigma, "s"),
+            "T_tare": Estimate(means["tare"].mean, means["tare"].sigma, "s"),
+        },
+        (urdf_update(setup.link, "ixx", inertia),),
+        _residuals(subs, means),
+        (),
+        {"link": setup.link, "method": "bifilar suspension, equation (4')"},
+    )
+    if plot:
+        _plot(subs, means, inertia, plot)
+    return result
+
+
+@dataclass(frozen=True)
+class _Setup:
+    """The measured parameters of one bifilar file, checked."""
+
+    link: str
+    mass: Param  # the segment alone [kg]
+    tare: Param  # bar and clamp [kg]
+    separation: Param  # thread separation d [m]
+    length: Param  # thread length L [m]
+    g: Param  # [m/s^2]
+    g_sigma: float  # [m/s^2]
+
+
+def _read(path) -> Table:
+    """The period rows, each checked; the configs are 'segment' and 'tare'."""
     table = read_table(
         path,
         {"config": None, "period": "s", "period_sigma": "s"},
@@ -63,60 +102,42 @@ def fit_torsion(path, plot: str | None = None) -> CalibrationResult:
     )
     table.check_range("period_sigma", 0.0, limits.PERIOD[1], "give a 1-sigma timing error > 0 s")
     table.check_choices("config", CONFIGS)
+    return table
+
+
+def _setup(table: Table) -> _Setup:
+    """The ``# param:`` lines, each checked against its plausible range."""
     link = str(table.param("link").value)
-    mass = table.param("mass", "kg")
-    tare = table.param("tare_mass", "kg")
-    for p in (mass, tare):
-        if float(p.value) <= 0:
-            raise CalibrationDataError(
-                f"{p.name} = {p.value:g} kg is not positive", table.path, p.line, fix="weigh it; give kilograms"
-            )
+    masses = []
+    for name in ("mass", "tare_mass"):
+        p = mass_param(table, name, "it")
         check_param_range(table, p, *limits.MASS, "give kilograms [kg]")
+        masses.append(p)
     d = table.param("thread_separation", "m")
     check_param_range(table, d, *limits.LENGTH, limits.CM_HINT)
     length = table.param("thread_length", "m")
     check_param_range(table, length, *limits.THREAD_LENGTH, limits.CM_HINT)
-    g = table.param("g", "m/s^2", default=G_DEFAULT)
-    check_param_range(table, g, *limits.GRAVITY, "give local g in [m/s^2]")
-    g_sigma = g.sigma if g.line else G_SIGMA_DEFAULT
+    g, g_sigma = local_gravity(table)
+    return _Setup(link, masses[0], masses[1], d, length, g, g_sigma)
 
+
+def _mean_periods(table: Table) -> tuple[dict[str, Table], dict]:
+    """The rows and the weighted mean period of each config; refuses too few trials."""
     means, subs = {}, {}
     for config in CONFIGS:
         sub = table.subset(table.columns["config"] == config)
-        if len(sub) < MIN_TRIALS:
-            raise CalibrationDataError(
-                f"too few '{config}' trials: {len(sub)}",
-                table.path,
-                int(sub.lines[-1]) if len(sub) else None,
-                fix=f"time at least {MIN_TRIALS} (10 recommended)",
-            )
+        sub.at_least(MIN_TRIALS, f"'{config}' trials", f"time at least {MIN_TRIALS} (10 recommended)")
         means[config] = weighted_mean(sub.columns["period"], sub.columns["period_sigma"])
         subs[config] = sub
-    x = np.array(
-        [
-            float(mass.value),
-            float(tare.value),
-            float(d.value),
-            float(length.value),
-            float(g.value),
-            means["segment"].mean,
-            means["tare"].mean,
-        ]
-    )
-    cov = (
-        np.diag(
-            [
-                mass.sigma,
-                tare.sigma,
-                d.sigma,
-                length.sigma,
-                g_sigma,
-                means["segment"].sigma,
-                means["tare"].sigma,
-            ]
-        )
-        ** 2
-    )
+    return subs, means
+
+
+def _fit(table: Table, setup: _Setup, means) -> Estimate:
+    """I_xx [kg m^2] by (4'), every uncertainty propagated; refuses a non-positive inertia."""
+    params = (setup.mass, setup.tare, setup.separation, setup.length, setup.g)
+    x = np.array([float(p.value) for p in params] + [means["segment"].mean, means["tare"].mean])
+    sigmas = [p.sigma for p in params[:4]] + [setup.g_sigma, means["segment"].sigma, means["tare"].sigma]
+    cov = np.diag(sigmas) ** 2
 
     def model(v):
         m, m0, dd, L, gg, T, T0 = v
@@ -130,54 +151,31 @@ def fit_torsion(path, plot: str | None = None) -> CalibrationResult:
             "loaded period is too short compared with the tare; check the masses and which rows "
             "are 'segment' and which 'tare'"
         )
+    return Estimate(inertia, sigma, "kg m^2")
+
+
+def _residuals(subs: dict[str, Table], means) -> dict:
+    """Each trial against its config's mean, normalized by its sigma; Birge ratios."""
     normalized = np.concatenate(
         [(subs[c].columns["period"] - means[c].mean) / subs[c].columns["period_sigma"] for c in CONFIGS]
     )
-    estimates = {
-        "I_xx": Estimate(inertia, sigma, "kg m^2"),
-        "T_segment": Estimate(means["segment"].mean, means["segment"].sigma, "s"),
-        "T_tare": Estimate(means["tare"].mean, means["tare"].sigma, "s"),
+    return {
+        "rms_normalized": float(np.sqrt(np.mean(normalized**2))),
+        "max_abs_normalized": float(np.max(np.abs(normalized))),
+        "birge_scale": {c: means[c].scale for c in CONFIGS},
     }
-    result = CalibrationResult(
-        "torsion",
-        str(table.path),
-        utc_now(),
-        estimates,
-        (
-            {
-                "file": "urdf",
-                "link": link,
-                "field": "ixx",
-                "value": inertia,
-                "sigma": sigma,
-                "unit": "kg m^2",
-            },
-        ),
-        {
-            "rms_normalized": float(np.sqrt(np.mean(normalized**2))),
-            "max_abs_normalized": float(np.max(np.abs(normalized))),
-            "birge_scale": {c: means[c].scale for c in CONFIGS},
-        },
-        (),
-        {"link": link, "method": "bifilar suspension, equation (4')"},
-    )
-    if plot:
-        from .plotting import new_figure, save_figure
 
-        fig, axes = new_figure(size=(6, 4))
-        ax = axes[0, 0]
-        for i, c in enumerate(CONFIGS):
-            s = subs[c]
-            ax.errorbar(np.arange(len(s)), s.columns["period"], s.columns["period_sigma"], fmt="o", label=c)
-            ax.axhspan(
-                means[c].mean - means[c].sigma,
-                means[c].mean + means[c].sigma,
-                alpha=0.2,
-                color=f"C{i}",
-            )
-        ax.set_xlabel("trial")
-        ax.set_ylabel("bifilar period [s]")
-        ax.set_title(f"bifilar: I_xx = {estimates['I_xx']}", fontsize=9)
-        ax.legend()
-        save_figure(fig, plot)
-    return result
+
+def _plot(subs: dict[str, Table], means, inertia: Estimate, path) -> None:
+    from .plotting import new_figure, save_figure, trials_with_mean
+
+    fig, axes = new_figure(size=(6, 4))
+    ax = axes[0, 0]
+    for i, c in enumerate(CONFIGS):
+        s = subs[c]
+        trials_with_mean(ax, np.arange(len(s)), s.columns["period"], s.columns["period_sigma"], means[c], c, f"C{i}")
+    ax.set_xlabel("trial")
+    ax.set_ylabel("bifilar period [s]")
+    ax.set_title(f"bifilar: I_xx = {inertia}", fontsize=9)
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    save_figure(fig, path)

@@ -67,7 +67,7 @@ def load_calibration(path: str | Path, arm) -> tuple[list[CalibrationPose], obje
     Returns:
         (poses, muscle layer to draw, 'fitted' or 'nominal').
     """
-    from ..calibrate.geometry import SLACK_SIGMAS
+    from ..calibrate.geometry import COLUMNS, SLACK_SIGMAS
     from ..calibrate.table import read_table
     from ..physics.muscle_layer import MuscleLayer
 
@@ -90,18 +90,7 @@ def load_calibration(path: str | Path, arm) -> tuple[list[CalibrationPose], obje
         csv_path, layer, kind = found, MuscleLayer(arm.model, fitted_muscles(arm, result)), "fitted"
     else:
         csv_path, layer, kind = path, arm.muscles, "nominal"
-    units = {
-        "pose": None,
-        "phi": "rad",
-        "theta1": "rad",
-        "psi": "rad",
-        "theta2": "rad",
-        "muscle": None,
-        "lambda": "rad",
-        "tension": "N",
-        "tension_sigma": "N",
-    }
-    table = read_table(csv_path, units, min_rows=1)
+    table = read_table(csv_path, COLUMNS, min_rows=1)
     cols = table.columns
     names = list(arm.muscles.names)
     muscles = {m.name: m for m in arm.muscle_file.muscles}
