@@ -86,19 +86,12 @@ def simulate(
     t1 = t0 + (dynamics.instructions.duration - t0 if duration is None else float(duration))
     if not t1 > t0:
         raise ValueError(f"duration must be > 0 s (got {t1 - t0} s)")
-    n = int(np.floor((t1 - t0) * sample_rate + 1e-9)) + 1
-    t_eval = t0 + np.arange(n) / sample_rate
-    if t_eval[-1] < t1 - 1e-12:
-        t_eval = np.append(t_eval, t1)
     q = arm.rest_q() if q0 is None else np.asarray(q0, dtype=float)
     v = np.zeros(arm.nv) if v0 is None else np.asarray(v0, dtype=float)
     y0 = dynamics.initial_y(v, dynamics.instructions(t0))
     if not np.any(v):
         warn_if_not_at_equilibrium(arm, dynamics, t0, q, y0)
     breakpoints = np.concatenate([dynamics.instructions.breakpoints, dynamics.gravity.breakpoints])
-
-    samples: list[tuple[float, np.ndarray, np.ndarray]] = []
-    last_write = [wallclock.monotonic()]
     metadata = {
         "urdf": str(arm.urdf_path),
         "muscles": str(arm.muscles_path),
@@ -108,16 +101,7 @@ def simulate(
         "servo_model": servo,
         "tolerance": f"{tol:g}",
     }
-
-    def on_sample(t, q_s, y_s):
-        samples.append((t, q_s, y_s))
-        if progress is not None:
-            progress(t, t1)
-        if partial_csv is not None and wallclock.monotonic() - last_write[0] > partial_interval:
-            running = {**metadata, "status": f"running, reached {t:.3f} s"}
-            build_trajectory(dynamics, samples, running).to_csv(partial_csv)
-            last_write[0] = wallclock.monotonic()
-
+    recorder = _Recorder(dynamics, metadata, t1, progress, partial_csv, partial_interval)
     started = wallclock.perf_counter()
     try:
         stats = integrate(
@@ -125,16 +109,16 @@ def simulate(
             dynamics.compiled_forces() or dynamics.derivative,
             q,
             y0,
-            t_eval,
+            sample_times(t0, t1, sample_rate),
             breakpoints,
             tol,
             weights=dynamics.error_weights(),
             check=dynamics.check,
-            on_sample=on_sample,
+            on_sample=recorder,
         )
     except StepFailure as failure:
         metadata["status"] = f"failed: {failure}"
-        trajectory = build_trajectory(dynamics, samples, metadata)
+        trajectory = build_trajectory(dynamics, recorder.samples, metadata)
         if partial_csv is not None:
             trajectory.to_csv(partial_csv)
         raise SimulationError(f"prediction stopped: {failure}", trajectory, failure.time) from None
@@ -142,7 +126,33 @@ def simulate(
     metadata["evaluations"] = str(stats.evaluations)
     metadata["steps"] = f"{stats.accepted} accepted, {stats.rejected} rejected"
     metadata["wall_time_s"] = f"{wallclock.perf_counter() - started:.3f}"
-    return build_trajectory(dynamics, samples, metadata)
+    return build_trajectory(dynamics, recorder.samples, metadata)
+
+
+def sample_times(t0: float, t1: float, sample_rate: float) -> np.ndarray:
+    """Output times [s]: every 1 / ``sample_rate`` from ``t0``, and ``t1`` itself."""
+    n = int(np.floor((t1 - t0) * sample_rate + 1e-9)) + 1
+    t_eval = t0 + np.arange(n) / sample_rate
+    return np.append(t_eval, t1) if t_eval[-1] < t1 - 1e-12 else t_eval
+
+
+class _Recorder:
+    """Keeps each output sample, reports progress and writes the partial CSV every ``interval`` s of wall time."""
+
+    def __init__(self, dynamics, metadata, t_end, progress, partial_csv, interval):
+        self.dynamics, self.metadata, self.t_end = dynamics, metadata, t_end
+        self.progress, self.partial_csv, self.interval = progress, partial_csv, interval
+        self.samples: list[tuple[float, np.ndarray, np.ndarray]] = []
+        self.last_write = wallclock.monotonic()
+
+    def __call__(self, t: float, q: np.ndarray, y: np.ndarray) -> None:
+        self.samples.append((t, q, y))
+        if self.progress is not None:
+            self.progress(t, self.t_end)
+        if self.partial_csv is not None and wallclock.monotonic() - self.last_write > self.interval:
+            running = {**self.metadata, "status": f"running, reached {t:.3f} s"}
+            build_trajectory(self.dynamics, self.samples, running).to_csv(self.partial_csv)
+            self.last_write = wallclock.monotonic()
 
 
 def build_trajectory(dynamics: ArmDynamics, samples, metadata) -> Trajectory:

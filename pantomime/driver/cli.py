@@ -102,16 +102,10 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _drive(args: argparse.Namespace) -> int:
-    import numpy as np
-
-    from ..cli.progress import Progress
     from ..instructions import InstructionSet
-    from .backends import make_bus, make_emulator
     from .checks import check_limits, check_link_budget
     from .errors import LinkError
-    from .frame_log import FrameLog
     from .rig import load_rig
-    from .stream import Streamer
     from .trigger import parse_trigger
 
     rig = load_rig(args.rig)
@@ -124,6 +118,16 @@ def _drive(args: argparse.Namespace) -> int:
     log_path = (
         Path(args.log) if args.log else Path(f"drive-{Path(args.set).stem}-{datetime.datetime.now():%Y%m%d-%H%M%S}.csv")
     )
+    report = _session(args, rig, instructions, trigger, log_path)
+    return _summary(report, log_path)
+
+
+def _session(args: argparse.Namespace, rig, instructions, trigger, log_path: Path):
+    """Open the link (or an emulator for --dry-run), stream the set with its frame log; the report."""
+    from ..cli.progress import Progress
+    from .backends import make_bus, make_emulator
+    from .frame_log import FrameLog
+    from .stream import Streamer
 
     emulator = None
     port = args.port
@@ -135,8 +139,7 @@ def _drive(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
     try:
-        bus = make_bus(rig, port)
-        with bus:
+        with make_bus(rig, port) as bus:
             errors_at_open = getattr(bus, "errors_at_open", 0)
             if errors_at_open:
                 print(
@@ -144,34 +147,30 @@ def _drive(args: argparse.Namespace) -> int:
                     "from before this session (now cleared)",
                     file=sys.stderr,
                 )
-            log = FrameLog(
-                log_path,
-                rig.names,
-                {
-                    "set": args.set,
-                    "rig": rig.source,
-                    "backend": rig.link.backend,
-                    "port": port,
-                    "rate": f"{args.rate:g} Hz",
-                    "dry run": bool(args.dry_run),
-                    "on fault": rig.on_fault,
-                },
-            )
+            meta = {
+                "set": args.set,
+                "rig": rig.source,
+                "backend": rig.link.backend,
+                "port": port,
+                "rate": f"{args.rate:g} Hz",
+                "dry run": bool(args.dry_run),
+                "on fault": rig.on_fault,
+            }
+            log = FrameLog(log_path, rig.names, meta)
             print(f"pantomime drive: logging every frame to {log_path}", file=sys.stderr)
+            status = Progress("drive", DRIVE_STATUS, delay=0.0, period=0.2)
             streamer = Streamer(
-                bus,
-                rig,
-                instructions,
-                args.rate,
-                log=log,
-                status=Progress("drive", DRIVE_STATUS, delay=0.0, period=0.2),
-                trigger=trigger,
-                at_end=args.at_end,
+                bus, rig, instructions, args.rate, log=log, status=status, trigger=trigger, at_end=args.at_end
             )
-            report = streamer.run()
+            return streamer.run()
     finally:
         if emulator is not None:
             emulator.stop()
+
+
+def _summary(report, log_path: Path) -> int:
+    """Print the session's notes, deadline errors and outcome; the exit code."""
+    import numpy as np
 
     for note in report.notes:
         print(f"pantomime drive: note: {note}", file=sys.stderr)

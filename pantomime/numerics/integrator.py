@@ -132,110 +132,129 @@ def integrate(
         on_sample: ``on_sample(t, q, y)`` at each output time, in order (own copies).
         first_step: initial step [s]; default from the tolerance.
     """
-    t_eval = np.ascontiguousarray(t_eval, dtype=float)
-    t0, t1 = float(t_eval[0]), float(t_eval[-1])
-    cuts = _merge_close(np.unique(np.concatenate([[t0, t1], breakpoints[(breakpoints > t0) & (breakpoints < t1)]])))
-    nv, nq = model.nv, model.nq
-    y0 = np.asarray(y0, dtype=float)
-    n = nv + y0.size
-    w_err = np.ones(n)
-    if weights is not None:
-        w_err[nv:] = weights
-    n_err = max(1, int(np.count_nonzero(w_err)))
-    w_err = w_err / (tol * math.sqrt(n_err))  # err = |w_err * e / (1 + |z|)|_2, an RMS
-    clock = np.zeros(6)
-    clock[dopri5.PROPOSAL] = first_step or 1e-3 * tol**0.2  # [s]
-    counters = np.zeros(9, dtype=np.int64)
-    z0 = np.zeros(n)
-    z0[nv:] = y0
-    z_req, q_req, v_in, ydot_in = np.zeros(n), np.zeros(nq), np.zeros(nv), np.zeros(n - nv)
-    out_q, out_y = np.zeros((t_eval.size, nq)), np.zeros((t_eval.size, n - nv))
-    q = np.array(q0, dtype=float)
-    state = dopri5.new_state(
-        chart_layout(model),
-        nv,
-        cuts,
-        t_eval,
-        w_err,
-        np.zeros((7, n)),
-        z0,
-        z_req,
-        np.zeros(n),
-        q,
-        q_req,
-        v_in,
-        ydot_in,
-        out_q,
-        out_y,
-        clock,
-        counters,
-    )
-    emitted = 0
-
-    def emit() -> None:
-        """Hand on the output samples the method has written since the last call."""
-        nonlocal emitted
-        if on_sample is not None:
-            for row in range(emitted, int(counters[dopri5.NEXT_SAMPLE])):
-                on_sample(float(t_eval[row]), out_q[row].copy(), out_y[row].copy())
-        emitted = int(counters[dopri5.NEXT_SAMPLE])
-
-    def accepted() -> None:
-        """Run the check on the state just accepted, then hand on its samples."""
-        if check is not None:
-            message = check(float(clock[dopri5.T]), q, z0[nv:])
-            if message:
-                raise StepFailure(message, float(clock[dopri5.T]))
-        emit()
-
+    run = _Run(model, q0, y0, t_eval, breakpoints, tol, weights, first_step, on_sample)
     if isinstance(rhs, CompiledForces):
         if check is not None and check != rhs.check:
             raise ValueError(
                 "with CompiledForces the state check is compiled (kernels.state_check): "
                 "pass check=None or the right-hand side's own check"
             )
-        check = rhs.check
-        kernel, data, tau, gravity = rhs.kernel, rhs.data, rhs.tau, rhs.gravity
-        start, resume = (_entry(f, state, kernel) for f in (dopri5.start_arm, dopri5.resume_arm))
-        advance = _entry(dopri5.advance_arm, state, kernel, np.zeros(nv))
-        v_req = z_req[nv : 2 * nv]
-        status = start(state, kernel)
-        emit()
-        constant_gravity, gravity_set = rhs.constant_gravity, False
-        while True:
-            if status == NEED:
-                if not gravity_set:  # the kernel filled it at this request
-                    model.gravity.linear = gravity
-                    gravity_set = constant_gravity
-                status = advance(state, kernel, pin.aba(model, data, q_req, v_req, tau))
-            elif status == SAMPLES:  # checked in the compiled loop
-                emit()
-                status = resume(state, kernel)
-            elif status == ACCEPTED:  # a limit broken: the check names it
-                accepted()
-                status = resume(state, kernel)
-            else:
-                break
+        status = _drive_compiled(model, rhs, run)
     else:
-        start, advance, resume = (_entry(f, state) for f in (dopri5.start, dopri5.advance, dopri5.resume))
-        y_req = z_req[nv:]
-        status = start(state)
-        emit()
-        while True:
-            if status == NEED:
-                v, ydot = rhs(float(clock[dopri5.T_REQ]), q_req, y_req, float(clock[dopri5.SEG_MID]))
-                v_in[:] = v
-                ydot_in[:] = ydot
-                status = advance(state)
-            elif status == ACCEPTED:
-                accepted()
-                status = resume(state)
-            else:
-                break
-    emit()
+        status = _drive_python(rhs, run, check)
+    run.emit()
     if status != DONE:  # UNDERFLOW
-        t, h = float(clock[dopri5.T]), float(clock[dopri5.H])
+        t, h = float(run.clock[dopri5.T]), float(run.clock[dopri5.H])
         raise StepFailure(
             f"t = {t:.6f} s: step size underflow (h = {h:.3g} s); the equations are too stiff or singular here", t
         )
+    counters = run.counters
     return Stats(int(counters[dopri5.EVALUATIONS]), int(counters[dopri5.N_ACCEPTED]), int(counters[dopri5.N_REJECTED]))
+
+
+class _Run:
+    """The compiled method's state and the numpy arrays the driver shares with it (no copies)."""
+
+    def __init__(self, model, q0, y0, t_eval, breakpoints, tol, weights, first_step, on_sample):
+        t_eval = np.ascontiguousarray(t_eval, dtype=float)
+        t0, t1 = float(t_eval[0]), float(t_eval[-1])
+        inside = breakpoints[(breakpoints > t0) & (breakpoints < t1)]
+        cuts = _merge_close(np.unique(np.concatenate([[t0, t1], inside])))
+        nv, nq = model.nv, model.nq
+        y0 = np.asarray(y0, dtype=float)
+        n = nv + y0.size
+        w_err = np.ones(n)
+        if weights is not None:
+            w_err[nv:] = weights
+        n_err = max(1, int(np.count_nonzero(w_err)))
+        w_err = w_err / (tol * math.sqrt(n_err))  # err = |w_err * e / (1 + |z|)|_2, an RMS
+        self.clock = np.zeros(6)
+        self.clock[dopri5.PROPOSAL] = first_step or 1e-3 * tol**0.2  # [s]
+        self.counters = np.zeros(9, dtype=np.int64)
+        self.nv, self.t_eval, self.on_sample, self.emitted = nv, t_eval, on_sample, 0
+        self.z0 = np.zeros(n)
+        self.z0[nv:] = y0
+        self.z_req, self.q_req = np.zeros(n), np.zeros(nq)
+        self.v_in, self.ydot_in = np.zeros(nv), np.zeros(n - nv)
+        self.out_q, self.out_y = np.zeros((t_eval.size, nq)), np.zeros((t_eval.size, n - nv))
+        self.q = np.array(q0, dtype=float)
+        self.state = dopri5.new_state(
+            chart_layout(model),
+            nv,
+            cuts,
+            t_eval,
+            w_err,
+            np.zeros((7, n)),
+            self.z0,
+            self.z_req,
+            np.zeros(n),
+            self.q,
+            self.q_req,
+            self.v_in,
+            self.ydot_in,
+            self.out_q,
+            self.out_y,
+            self.clock,
+            self.counters,
+        )
+
+    def emit(self) -> None:
+        """Hand on the output samples the method has written since the last call."""
+        written = int(self.counters[dopri5.NEXT_SAMPLE])
+        if self.on_sample is not None:
+            for row in range(self.emitted, written):
+                self.on_sample(float(self.t_eval[row]), self.out_q[row].copy(), self.out_y[row].copy())
+        self.emitted = written
+
+    def accepted(self, check: Callable | None) -> None:
+        """Run the check on the state just accepted, then hand on its samples."""
+        if check is not None:
+            message = check(float(self.clock[dopri5.T]), self.q, self.z0[self.nv :])
+            if message:
+                raise StepFailure(message, float(self.clock[dopri5.T]))
+        self.emit()
+
+
+def _drive_compiled(model: pin.Model, rhs: CompiledForces, run: _Run) -> int:
+    """The arm's fast path: the method and the forces compiled, ``pin.aba`` here; returns the final status."""
+    state, kernel, data, tau, gravity = run.state, rhs.kernel, rhs.data, rhs.tau, rhs.gravity
+    start, resume = (_entry(f, state, kernel) for f in (dopri5.start_arm, dopri5.resume_arm))
+    advance = _entry(dopri5.advance_arm, state, kernel, np.zeros(run.nv))
+    q_req, v_req = run.q_req, run.z_req[run.nv : 2 * run.nv]
+    status = start(state, kernel)
+    run.emit()
+    constant_gravity, gravity_set = rhs.constant_gravity, False
+    while True:
+        if status == NEED:
+            if not gravity_set:  # the kernel filled it at this request
+                model.gravity.linear = gravity
+                gravity_set = constant_gravity
+            status = advance(state, kernel, pin.aba(model, data, q_req, v_req, tau))
+        elif status == SAMPLES:  # checked in the compiled loop
+            run.emit()
+            status = resume(state, kernel)
+        elif status == ACCEPTED:  # a limit broken: the check names it
+            run.accepted(rhs.check)
+            status = resume(state, kernel)
+        else:
+            return status
+
+
+def _drive_python(rhs: Callable, run: _Run, check: Callable | None) -> int:
+    """Any model: the method compiled, the right-hand side a Python callable; returns the final status."""
+    state, clock, v_in, ydot_in = run.state, run.clock, run.v_in, run.ydot_in
+    start, advance, resume = (_entry(f, state) for f in (dopri5.start, dopri5.advance, dopri5.resume))
+    q_req, y_req = run.q_req, run.z_req[run.nv :]
+    status = start(state)
+    run.emit()
+    while True:
+        if status == NEED:
+            v, ydot = rhs(float(clock[dopri5.T_REQ]), q_req, y_req, float(clock[dopri5.SEG_MID]))
+            v_in[:] = v
+            ydot_in[:] = ydot
+            status = advance(state)
+        elif status == ACCEPTED:
+            run.accepted(check)
+            status = resume(state)
+        else:
+            return status

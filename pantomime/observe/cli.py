@@ -36,20 +36,9 @@ def run_accelerometer_gravity(args) -> int:
 
 def run_compare(args) -> int:
     """``pantomime compare``: predict (or read), register, align, score and report."""
-    from ..cli.progress import Progress
-    from ..instructions import InstructionSet
     from ..model.arm import load_arm
-    from ..physics.gravity import as_gravity
-    from ..simulation import DEFAULT_TOLERANCE, simulate
-    from ..trajectory import Trajectory
-    from .accelerometer import convert
     from .compare import compare
-    from .drive_log import read_drive_log
-    from .ensemble import run_ensemble
-    from .landmarks import read_landmarks
     from .load import load_observation
-    from .observable import needs_transform, observable
-    from .registration import read_transform
     from .report import write_report
     from .uncertainty import from_records
 
@@ -57,70 +46,12 @@ def run_compare(args) -> int:
     out.mkdir(parents=True, exist_ok=True)
     arm = load_arm(args.urdf, args.muscles, shoulder=args.shoulder)
     observation = load_observation(args.observed, args.kind, args.units, args.frame, args.sync)
-    registration = transform = None
-    if args.landmarks:
-        registration = read_landmarks(args.landmarks, arm, args.units)
-        print(f"registration: {registration.transform.label}, RMS residual {registration.rms * 1e3:.2f} mm")
-    elif args.transform:
-        transform = read_transform(args.transform)
-    elif needs_transform(observation):
-        observable(observation, None)  # raises: says which option registers the frame, before any prediction
-    instructions = InstructionSet.from_csv(args.set)
-    sync_set, log = None, None
-    if args.drive_log:
-        log = read_drive_log(args.drive_log)
-        instructions = log.as_sent()
-        sync_set = log.start
-        print(
-            f"drive log: {log.t.size} frames sent, {log.dropped} dropped, worst deadline error "
-            f"{log.worst_late * 1e3:.1f} ms ({log.outcome}); predicting the commands as sent"
-        )
-    gravity_setting = args.gravity
-    if args.accelerometer:
-        gravity_setting = str(
-            convert(
-                args.accelerometer, out / "gravity_from_accelerometer.csv", args.accel_units, _rotation(args.mounting)
-            )
-        )
-        print(f"gravity from the accelerometer log written to {gravity_setting}")
-    gravity = as_gravity(gravity_setting)
-    tol = args.tol or DEFAULT_TOLERANCE
-    if args.trajectory:
-        trajectory = Trajectory.from_csv(args.trajectory)
-        prediction = str(args.trajectory)
-    else:
-        progress = Progress("prediction")
-        trajectory = simulate(
-            arm,
-            instructions,
-            gravity,
-            duration=args.duration,
-            tol=tol,
-            servo=args.servo,
-            sample_rate=args.rate,
-            progress=progress,
-        )
-        progress.done()
-        prediction = str(trajectory.to_csv(out / "prediction.csv"))
-    ensemble = None
+    registration, transform = _registration(args, arm, observation)
+    instructions, sync_set = _commands(args)
+    gravity = _gravity(args, out)
+    trajectory, prediction = _prediction(args, arm, instructions, gravity, out)
     uncertainty = from_records(arm, args.records)
-    if args.ensemble:
-        members = Progress("ensemble", "{done}/{total} members done", delay=0.0)
-        ensemble = run_ensemble(
-            arm,
-            instructions,
-            gravity,
-            uncertainty,
-            args.ensemble,
-            args.seed,
-            tol=tol,
-            servo=args.servo,
-            sample_rate=args.rate,
-            duration=args.duration,
-            workers=args.workers,
-            progress=members,
-        )
-        members.done()
+    ensemble = _ensemble(args, arm, instructions, gravity, uncertainty) if args.ensemble else None
     comparison = compare(
         observation,
         trajectory,
@@ -143,6 +74,110 @@ def run_compare(args) -> int:
         "seed": args.seed,
     }
     files = write_report(comparison, out, context)
+    _print_scores(comparison)
+    for name, path in files.items():
+        print(f"{name}: {path}")
+    return 0
+
+
+def _registration(args, arm, observation):
+    """(registration, transform): from landmarks, a given transform, or neither (refused if one is needed)."""
+    from .landmarks import read_landmarks
+    from .observable import needs_transform, observable
+    from .registration import read_transform
+
+    if args.landmarks:
+        registration = read_landmarks(args.landmarks, arm, args.units)
+        print(f"registration: {registration.transform.label}, RMS residual {registration.rms * 1e3:.2f} mm")
+        return registration, None
+    if args.transform:
+        return None, read_transform(args.transform)
+    if needs_transform(observation):
+        observable(observation, None)  # raises: says which option registers the frame, before any prediction
+    return None, None
+
+
+def _commands(args):
+    """(instruction set, set time of the sync event): the set, or the commands as sent from a drive log."""
+    from ..instructions import InstructionSet
+    from .drive_log import read_drive_log
+
+    if not args.drive_log:
+        return InstructionSet.from_csv(args.set), None
+    log = read_drive_log(args.drive_log)
+    print(
+        f"drive log: {log.t.size} frames sent, {log.dropped} dropped, worst deadline error "
+        f"{log.worst_late * 1e3:.1f} ms ({log.outcome}); predicting the commands as sent"
+    )
+    return log.as_sent(), log.start
+
+
+def _gravity(args, out: Path):
+    """The gravity setting, converted from the accelerometer log if one is given."""
+    from ..physics.gravity import as_gravity
+    from .accelerometer import convert
+
+    setting = args.gravity
+    if args.accelerometer:
+        setting = str(
+            convert(
+                args.accelerometer, out / "gravity_from_accelerometer.csv", args.accel_units, _rotation(args.mounting)
+            )
+        )
+        print(f"gravity from the accelerometer log written to {setting}")
+    return as_gravity(setting)
+
+
+def _prediction(args, arm, instructions, gravity, out: Path):
+    """(trajectory, where it is): the given trajectory CSV, or a prediction written to prediction.csv."""
+    from ..cli.progress import Progress
+    from ..simulation import DEFAULT_TOLERANCE, simulate
+    from ..trajectory import Trajectory
+
+    if args.trajectory:
+        return Trajectory.from_csv(args.trajectory), str(args.trajectory)
+    progress = Progress("prediction")
+    trajectory = simulate(
+        arm,
+        instructions,
+        gravity,
+        duration=args.duration,
+        tol=args.tol or DEFAULT_TOLERANCE,
+        servo=args.servo,
+        sample_rate=args.rate,
+        progress=progress,
+    )
+    progress.done()
+    return trajectory, str(trajectory.to_csv(out / "prediction.csv"))
+
+
+def _ensemble(args, arm, instructions, gravity, uncertainty):
+    """The prediction band's members, predicted in parallel."""
+    from ..cli.progress import Progress
+    from ..simulation import DEFAULT_TOLERANCE
+    from .ensemble import run_ensemble
+
+    members = Progress("ensemble", "{done}/{total} members done", delay=0.0)
+    ensemble = run_ensemble(
+        arm,
+        instructions,
+        gravity,
+        uncertainty,
+        args.ensemble,
+        args.seed,
+        tol=args.tol or DEFAULT_TOLERANCE,
+        servo=args.servo,
+        sample_rate=args.rate,
+        duration=args.duration,
+        workers=args.workers,
+        progress=members,
+    )
+    members.done()
+    return ensemble
+
+
+def _print_scores(comparison) -> None:
+    """The time offset, each component's RMS and max error, and the band verdict."""
     e = comparison.errors
     scale, unit = (1e3, "mm") if e.unit == "m" else (57.29577951308232, "deg")
     print(
@@ -156,9 +191,6 @@ def run_compare(args) -> int:
             f"  inside the band (widened by measurement noise): {comparison.band.inside_all:.0%} of samples -> "
             f"{'inside' if comparison.band.inside else 'NOT inside'}"
         )
-    for name, path in files.items():
-        print(f"{name}: {path}")
-    return 0
 
 
 def add_parser(subparsers) -> None:

@@ -17,6 +17,11 @@ from .ensemble import BAND_SIGMAS
 
 def plot_paths_3d(comparison: Comparison, path: str | Path) -> Path:
     """Predicted and observed hand paths in 3-D (inertial frame, [m]); returns the PNG path."""
+    return save_png(paths_3d_figure(comparison), path)
+
+
+def paths_3d_figure(comparison: Comparison):
+    """The figure of :func:`plot_paths_3d`."""
     traj, obs = comparison.trajectory, comparison.observed
     fig = new_figure(7.5, 6.0)
     ax = fig.add_subplot(projection="3d")
@@ -36,11 +41,16 @@ def plot_paths_3d(comparison: Comparison, path: str | Path) -> Path:
     ax.set_title("hand path, inertial frame i", fontsize=10)
     fig.legend(*ax.get_legend_handles_labels(), loc="outside lower center", ncols=3, fontsize=8)
     fig.suptitle(run_title("observed versus predicted", traj))
-    return save_png(fig, path)
+    return fig
 
 
 def plot_components(comparison: Comparison, path: str | Path) -> Path:
     """Each component versus time (top) and observed minus predicted (bottom), with the band."""
+    return save_png(components_figure(comparison), path)
+
+
+def components_figure(comparison: Comparison):
+    """The figure of :func:`plot_components`."""
     obs, err = comparison.observable, comparison.errors
     scale, unit = (1.0, "m") if obs.unit == "m" else (180 / np.pi, "deg")
     err_scale, err_unit = (1e3, "mm") if obs.unit == "m" else (180 / np.pi, "deg")
@@ -76,4 +86,4 @@ def plot_components(comparison: Comparison, path: str | Path) -> Path:
         bottom.set_xlabel("set time [s]")
     fig.legend(*axes[0, 0].get_legend_handles_labels(), loc="outside lower center", ncols=3, fontsize=8)
     fig.suptitle(run_title("observed versus predicted", traj))
-    return save_png(fig, path)
+    return fig

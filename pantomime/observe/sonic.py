@@ -41,14 +41,7 @@ def from_table(table: Table, units: str | None = None, frame: str | None = None,
                 fix="declare the detector's position ('# origin: x y z m') and beam direction "
                 "('# direction: ux uy uz') in the file's frame",
             )
-    frame = frame or table.meta_value("frame")
-    if not frame:
-        raise ObservationError(
-            "the frame of origin and direction is not declared",
-            table.path,
-            table.header_line,
-            fix="add '# frame: inertial' or '# frame: camera', or pass --frame",
-        )
+    frame = table.frame(frame, "origin and direction", "add '# frame: inertial' or '# frame: camera', or pass --frame")
     if not abs(direction).sum() > 0:
         raise ObservationError(
             "the beam direction is zero", table.path, table.meta["direction"][1], fix="give a non-zero direction"

@@ -81,6 +81,13 @@ class Table(CsvTable):
             )
         return self.to_si(col, kind, unit)
 
+    def frame(self, override: str | None, what: str, fix: str) -> str:
+        """The frame of ``what``: ``override`` (``--frame``) or the ``# frame:`` line; refused if neither."""
+        frame = override or self.meta_value("frame")
+        if not frame:
+            self.fail(f"the frame of {what} is not declared", self.header_line, fix=fix)
+        return frame
+
     def time(self) -> np.ndarray:
         """The time column in [s], checked to increase strictly."""
         col = self.need("time", "time", "t")

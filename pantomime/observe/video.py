@@ -20,7 +20,6 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import ObservationError
 from .observation import HandObservation
 from .table import Table, read_table
 
@@ -34,14 +33,9 @@ def from_table(table: Table, units: str | None = None, frame: str | None = None,
     """A :class:`HandObservation` from a parsed table (see :func:`read_video`)."""
     t = table.time()
     hand = np.column_stack([table.si(table.need(a, a, f"{a}1"), "length", units) for a in "xyz"])
-    frame = frame or table.meta_value("frame")
-    if not frame:
-        raise ObservationError(
-            "the frame of x, y, z is not declared",
-            table.path,
-            table.header_line,
-            fix="add '# frame: camera' (or '# frame: inertial' if already in the arm's frame) or pass --frame",
-        )
+    frame = table.frame(
+        frame, "x, y, z", "add '# frame: camera' (or '# frame: inertial' if already in the arm's frame) or pass --frame"
+    )
     return HandObservation(t, hand, frame, str(table.path), table.sync(sync))
 
 

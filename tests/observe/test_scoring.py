@@ -82,3 +82,27 @@ def test_elbow_angle_and_sonic_range_are_scored(nominal, truth, rng):
     assert c.errors.rms[0] == pytest.approx(
         np.sqrt(np.mean(expected**2) + sigma_d**2), abs=SIGMAS * sigma_d / np.sqrt(2 * t.size)
     )
+
+
+def test_figures_draw_the_observation_the_prediction_and_their_difference(nominal, rng, tmp_path):
+    from pantomime.observe.figures import components_figure, paths_3d_figure
+    from tests.plot_checks import assert_legends_clear_of_data, assert_no_overlapping_text, legend_labels
+
+    t = np.arange(0.0, DURATION, 1 / FPS)
+    hand = interpolate(nominal.t, nominal.hand, t) + NOISE * rng.standard_normal((t.size, 3))
+    c = compare(HandObservation(t, hand, "inertial", "perfect"), nominal, offset=0.0)
+    fig = components_figure(c)
+    assert "gravity 9.81 m/s^2 down" in fig._suptitle.get_text()
+    for j, axis in enumerate("xyz"):
+        top, bottom = fig.axes[j], fig.axes[3 + j]
+        predicted, observed = (line for line in top.get_lines() if len(line.get_xdata()) > 1)
+        np.testing.assert_array_equal(predicted.get_ydata(), nominal.hand[:, j])
+        np.testing.assert_array_equal(observed.get_ydata(), c.observed[:, j])
+        assert top.get_ylabel() == f"{axis}_i [m]" and f"RMS {c.errors.rms[j] * 1e3:.2f} mm" in top.get_title()
+        residual = [line for line in bottom.get_lines() if len(line.get_xdata()) > 2][0]
+        np.testing.assert_allclose(residual.get_ydata(), c.errors.error[:, j] * 1e3)  # [mm]
+    assert legend_labels(fig.legends[0]) == ["predicted", "observed"]
+    assert_no_overlapping_text(fig)
+    assert_legends_clear_of_data(fig)
+    fig = paths_3d_figure(c)
+    assert legend_labels(fig.legends[0]) == ["predicted", "observed (registered)", "shoulder (origin of i)"]
