@@ -58,6 +58,10 @@ def test_maestro_faults(tmp_path, fault, words):
     with MaestroEmulator(initial=[600.0] * 12) as emu:
         emu.schedule_fault(fault, after_targets=6)  # 1 approach frame, then stream frame 4
         code, (comments, _, rows) = _drive(tmp_path, rig, emu.port)
+        deadline = time.monotonic() + 5
+        while fault != "disappear" and emu.targets != [SAFE_QUARTER_US] * 12 and time.monotonic() < deadline:
+            time.sleep(0.01)  # the safe-pose bytes were written before the port closed; the emulator may lag
+        targets = list(emu.targets)
     assert code == EXIT_FAULT
     stream = [r for r in rows if r["phase"] == "stream"]
     assert len(stream) == 5
@@ -69,10 +73,7 @@ def test_maestro_faults(tmp_path, fault, words):
         assert "could not command the safe pose" in end
     else:
         assert "safe pose commanded" in end
-        deadline = time.monotonic() + 5
-        while emu.targets != [SAFE_QUARTER_US] * 12 and time.monotonic() < deadline:
-            time.sleep(0.01)  # the safe-pose bytes were written before the port closed
-        assert emu.targets == [SAFE_QUARTER_US] * 12
+        assert targets == [SAFE_QUARTER_US] * 12
 
 
 def test_release_on_fault(tmp_path):
