@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import re
+from pathlib import Path
+
 from pantomime.numerics import compiled_cache
 
 
@@ -35,5 +38,15 @@ def test_an_edit_in_one_file_drops_the_compiled_code_of_all(tmp_path):
     assert not any(f.exists() for f in cached) and other.exists()
 
 
-def test_the_package_stamp_matches_its_sources():
-    assert not compiled_cache.refresh()  # importing it refreshed already
+def test_every_module_with_cached_compiled_code_is_guarded():
+    # A compiled function in a file the guard does not hash would keep running its old code
+    # after an edit of that file changed a callee (numba checks each function's own file only).
+    package = Path(compiled_cache.__file__).resolve().parents[1]
+    compiled = {
+        path.resolve()
+        for path in package.rglob("*.py")
+        if re.search(r"@(numba\.)?njit|@(numba\.)?jit\(|structref\.register", path.read_text(encoding="utf-8"))
+    }
+    assert len(compiled) >= 6  # dopri5, manifold_chart and the kernels: the search finds them
+    guarded = {path.resolve() for path in compiled_cache.compiled_files()}
+    assert compiled <= guarded, sorted(str(p.relative_to(package)) for p in compiled - guarded)

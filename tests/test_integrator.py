@@ -73,18 +73,33 @@ def test_time_dependent_rate_is_integrated_to_the_tolerance(euler_arm):
         assert np.abs(y[:, 0] - np.sin(3.0 * t) / 3.0).max() < 20 * tol
 
 
+# Work of the established step sequence may drift by this share when only rounding changes
+# (a reordered sum flips a few borderline accept/reject decisions: a handful of 1252 steps);
+# a change of the method or its controller moves it by more: the safety factor 0.9 -> 0.85
+# alone gives +2.7 % evaluations and +5.2 % accepted steps (measured).
+STEP_COUNT_SHARE = 0.01
+
+
 def test_step_sequence_is_the_established_one():
     """The controller's step sequence on wave in 1 g, as the Python integrator it replaced took it (55f9e16).
 
-    On the arm of that commit: Hooke's-law tubing (tests/data/muscles_linear_k.toml).
+    On the arm of that commit: Hooke's-law tubing (tests/data/muscles_linear_k.toml):
+    7672 evaluations, 1069 accepted and 183 rejected steps, within :data:`STEP_COUNT_SHARE`.
     """
     from pantomime import load_arm
     from pantomime.model.arm import bundled_model_dir
     from tests.conftest import data_file
 
     arm = load_arm(bundled_model_dir() / "pantomime_arm.urdf", data_file("muscles_linear_k.toml"))
-    traj = simulate(arm, InstructionSet.from_csv(set_path("wave")), 9.81)
-    assert (traj.metadata["evaluations"], traj.metadata["steps"]) == ("7672", "1069 accepted, 183 rejected")
+    instructions = InstructionSet.from_csv(set_path("wave"))
+    traj = simulate(arm, instructions, 9.81)
+    evaluations = int(traj.metadata["evaluations"])
+    accepted, rejected = (int(word) for word in traj.metadata["steps"].split()[::2])
+    assert evaluations == pytest.approx(7672, rel=STEP_COUNT_SHARE)
+    assert accepted == pytest.approx(1069, rel=STEP_COUNT_SHARE)
+    # exactly: six new stages per step (first same as last) and one fresh stage per interval
+    intervals = len(instructions.breakpoints) - 1
+    assert evaluations == 6 * (accepted + rejected) + intervals
 
 
 def test_first_same_as_last_costs_six_evaluations_per_step(euler_arm):

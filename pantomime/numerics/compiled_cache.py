@@ -27,12 +27,17 @@ STAMP = "compiled-sources.sha256"
 log = logging.getLogger(__name__)
 
 
+def compiled_files(package: Path = PACKAGE) -> list[Path]:
+    """The source files :data:`COMPILED_SOURCES` names, sorted."""
+    return sorted(f for pattern in COMPILED_SOURCES for f in package.glob(pattern))
+
+
 def refresh(package: Path = PACKAGE) -> bool:
     """Delete the cached compiled code of :data:`COMPILED_SOURCES` if any of them changed.
 
     Returns True when it deleted (the next call of each function compiles afresh, once).
     """
-    files = sorted(f for pattern in COMPILED_SOURCES for f in package.glob(pattern))
+    files = compiled_files(package)
     digest = hashlib.sha256()
     for f in files:
         digest.update(str(f.relative_to(package)).encode() + b"\0" + f.read_bytes() + b"\0")
