@@ -15,8 +15,9 @@ each value, ``pchip`` is a shape-preserving cubic that never overshoots the samp
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -43,6 +44,7 @@ class InstructionSet:
     values: np.ndarray
     interpolation: str = "linear"
     source: str | None = None
+    _pchip: Any = field(default=None, init=False, repr=False, compare=False)  # SciPy's interpolant (pchip only)
 
     def __post_init__(self):
         t = np.array(self.t, dtype=float)
@@ -107,9 +109,9 @@ class InstructionSet:
         interpolation: str = "linear",
     ) -> InstructionSet:
         """Sample ``function(t) -> lambdas [rad]`` at the times ``t`` [s]."""
-        t = np.asarray(t, dtype=float)
-        values = np.array([np.asarray(function(ti), dtype=float) for ti in t])
-        return cls(t, tuple(names), values.reshape(t.size, len(names)), interpolation)
+        times = np.asarray(t, dtype=float)
+        values = np.array([np.asarray(function(ti), dtype=float) for ti in times])
+        return cls(times, tuple(names), values.reshape(times.size, len(names)), interpolation)
 
     @classmethod
     def constant(cls, names: Sequence[str], values: Sequence[float], duration: float) -> InstructionSet:

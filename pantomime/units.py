@@ -37,4 +37,5 @@ def conversion(unit: str, target: str) -> str:
     kind = kind_of(unit)
     if kind is None or kind != kind_of(target):
         return ""
-    return f"1 {unit} = {factor(unit, kind) / factor(target, kind):g} {target}"
+    table = KINDS[kind]
+    return f"1 {unit} = {table[_key(unit)] / table[_key(target)]:g} {target}"

@@ -1,7 +1,8 @@
-"""The code stays formatted and lint-clean (ruff, configured in pyproject.toml)."""
+"""The code stays formatted, lint-clean and type-checked (ruff and mypy, configured in pyproject.toml)."""
 
 import shutil
 import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -23,4 +24,16 @@ def test_ruff_format_leaves_every_file_as_it_is():
 
 def test_ruff_lint_passes():
     done = _ruff("check", ".")
+    assert done.returncode == 0, done.stdout + done.stderr
+
+
+@pytest.mark.slow
+def test_mypy_finds_no_type_errors_in_the_package():
+    try:
+        import mypy  # noqa: F401
+    except ImportError:
+        pytest.fail("mypy is not installed: python -m pip install -e '.[test]'")
+    done = subprocess.run(
+        [sys.executable, "-m", "mypy", "pantomime"], cwd=REPO, capture_output=True, text=True, timeout=600
+    )
     assert done.returncode == 0, done.stdout + done.stderr

@@ -28,6 +28,7 @@ import numpy as np
 import pinocchio as pin
 from scipy.optimize import least_squares
 
+from ..model.muscle_file import Muscle
 from ..physics.tubing import TubingLaws
 from . import limits
 from .errors import CalibrationDataError, CalibrationFitError
@@ -45,7 +46,7 @@ CONDITION_LIMIT = 1e8  # J^T J condition number above which parameters are not i
 
 def free_points(muscle) -> list[int]:
     """Indices of the path points that end a segment between two different links."""
-    idx = set()
+    idx: set[int] = set()
     for k in range(len(muscle.path) - 1):
         if muscle.path[k].link != muscle.path[k + 1].link:
             idx.update((k, k + 1))
@@ -241,7 +242,7 @@ def _taut_rows(table: Table, name: str, muscle) -> tuple[np.ndarray, list[str]]:
 class _MuscleFit:
     """One muscle's fitted free points and what the result reports of them."""
 
-    muscle: object
+    muscle: Muscle
     indices: list[int]  # the free path points
     table_rows: np.ndarray  # the table rows fitted
     x0: np.ndarray  # nominal coordinates [m]

@@ -197,7 +197,7 @@ def _parse_param(path: Path, lineno: int, match: re.Match) -> Param:
                 lineno,
                 fix="write 'VALUE +/- SIGMA'",
             ) from None
-    if not math.isfinite(value) or not math.isfinite(sigma) or sigma < 0:
+    if not math.isfinite(float(value)) or not math.isfinite(sigma) or sigma < 0:
         raise CalibrationDataError(
             f"parameter '{name}' = {text!r} is not finite or has a negative sigma",
             path,

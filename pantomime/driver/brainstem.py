@@ -132,6 +132,8 @@ class BrainStemBus(ServoBus):
     def _read_loop(self) -> None:
         buf = bytearray()
         ser = self.serial
+        if ser is None:  # closed before the reader started
+            return
         while not self._stop.is_set():
             try:
                 data = ser.read(ser.in_waiting or 1)
@@ -194,7 +196,7 @@ class BrainStemBus(ServoBus):
         link = self.rig.link
         return int(min(255, max(0, round((pulse - link.pulse_at_position_0) / link.us_per_position))))
 
-    def set_targets(self, pulses: Sequence[float]) -> None:
+    def set_targets(self, pulses: Sequence[float] | np.ndarray) -> None:
         """One absolute-position packet per channel, in one write; ``pulses`` [us], rig order."""
         self._write(
             b"".join(
@@ -203,7 +205,7 @@ class BrainStemBus(ServoBus):
             )
         )
 
-    def stream_frame(self, pulses: Sequence[float], index: int) -> str:
+    def stream_frame(self, pulses: Sequence[float] | np.ndarray, index: int) -> str:
         """Check heartbeats, then send the frame; see the base class."""
         age = self.check_health()
         self.set_targets(pulses)
@@ -245,7 +247,7 @@ class BrainStemBus(ServoBus):
         """The GP 1.0 has no home command known to us: drive to the rig's safe pose."""
         self.go_safe(self.rig.pulses(self.rig.safe_pose), 0.0)
 
-    def go_safe(self, pulses: Sequence[float], speed: float) -> None:
+    def go_safe(self, pulses: Sequence[float] | np.ndarray, speed: float) -> None:
         """Enable each servo at ``[brainstem] safe_speed_code``, then send ``pulses`` [us].
 
         ``speed`` [us/s] is not used: the module's speed codes have no documented unit.

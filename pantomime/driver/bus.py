@@ -80,11 +80,11 @@ class ServoBus(abc.ABC):
         """Configure the controller after the port opens (backends override)."""
 
     @abc.abstractmethod
-    def set_targets(self, pulses: Sequence[float]) -> None:
+    def set_targets(self, pulses: Sequence[float] | np.ndarray) -> None:
         """Command every channel in one frame; ``pulses`` [us] in rig order."""
 
     @abc.abstractmethod
-    def stream_frame(self, pulses: Sequence[float], index: int) -> str:
+    def stream_frame(self, pulses: Sequence[float] | np.ndarray, index: int) -> str:
         """Send frame ``index`` (pulses [us], rig order) and check the controller is alive.
 
         Returns:
@@ -107,7 +107,7 @@ class ServoBus(abc.ABC):
         """Send the controller's own home command (or the safe pose where it has none)."""
 
     @abc.abstractmethod
-    def go_safe(self, pulses: Sequence[float], speed: float) -> None:
+    def go_safe(self, pulses: Sequence[float] | np.ndarray, speed: float) -> None:
         """Drive to ``pulses`` [us], at most at ``speed`` [us/s] where the controller can."""
 
     @abc.abstractmethod

@@ -69,7 +69,7 @@ def set_target(channel: int, pulse: float, **proto) -> bytes:
     return encode(SET_TARGET, [channel, *split14(quarter_us(pulse))], **proto)
 
 
-def set_multiple_targets(first_channel: int, pulses: Sequence[float], **proto) -> bytes:
+def set_multiple_targets(first_channel: int, pulses: Sequence[float] | np.ndarray, **proto) -> bytes:
     """Set Multiple Targets ``0x9F n first (lo hi) x n`` (Mini Maestro only); ``pulses`` [us]."""
     data = [len(pulses), first_channel]
     for p in pulses:
@@ -153,17 +153,17 @@ class MaestroBus(ServoBus):
         )
         self._write(out)
 
-    def _targets_bytes(self, pulses: Sequence[float]) -> bytes:
+    def _targets_bytes(self, pulses: Sequence[float] | np.ndarray) -> bytes:
         if self._contiguous:
             first = self.rig.channels[self._order[0]].channel
             return set_multiple_targets(first, [pulses[i] for i in self._order], **self._proto)
         return b"".join(set_target(self.rig.channels[i].channel, pulses[i], **self._proto) for i in self._order)
 
-    def set_targets(self, pulses: Sequence[float]) -> None:
+    def set_targets(self, pulses: Sequence[float] | np.ndarray) -> None:
         """Command every channel in one write; ``pulses`` [us] in rig order."""
         self._write(self._targets_bytes(pulses))
 
-    def stream_frame(self, pulses: Sequence[float], index: int) -> str:
+    def stream_frame(self, pulses: Sequence[float] | np.ndarray, index: int) -> str:
         """Targets, Get Position of channel ``index % n``, Get Errors; see the base class."""
         k = index % len(self.rig.channels)
         channel = self.rig.channels[k]
@@ -201,7 +201,7 @@ class MaestroBus(ServoBus):
         """Go Home ``0xA2`` (the homes configured in the Maestro, not the rig's safe pose)."""
         self._write(go_home(**self._proto))
 
-    def go_safe(self, pulses: Sequence[float], speed: float) -> None:
+    def go_safe(self, pulses: Sequence[float] | np.ndarray, speed: float) -> None:
         """Limit every channel to ``speed`` [us/s], then target ``pulses`` [us] (Maestro ramps)."""
         units = speed_units(speed)
         self._write(

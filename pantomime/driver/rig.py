@@ -273,11 +273,11 @@ class Rig:
         """Safe-pose horn angles [rad], rig order."""
         return np.array([c.safe for c in self.channels])
 
-    def pulses(self, lambdas: Sequence[float]) -> np.ndarray:
+    def pulses(self, lambdas: Sequence[float] | np.ndarray) -> np.ndarray:
         """Pulse widths [us] for horn angles ``lambdas`` [rad] in rig order."""
         return np.array([c.pulse(float(x)) for c, x in zip(self.channels, lambdas, strict=True)])
 
-    def angles(self, pulses: Sequence[float]) -> np.ndarray:
+    def angles(self, pulses: Sequence[float] | np.ndarray) -> np.ndarray:
         """Horn angles [rad] for pulse widths [us] in rig order (nan stays nan)."""
         return np.array([c.angle(float(p)) for c, p in zip(self.channels, pulses, strict=True)])
 

@@ -45,7 +45,7 @@ def to_mjcf(arm, gravity: float = 9.81, timestep: float = 1e-4) -> str:
     shoulder, elbow = arm.shoulder_joint, arm.elbow_joint
     if model.joints[elbow].shortname() != "JointModelRZ":
         raise ValueError("the elbow must turn about z of its frame to be exported")
-    sites = {0: [], shoulder: [], elbow: []}
+    sites: dict[int, list] = {0: [], shoulder: [], elbow: []}
     for j, name in enumerate(layer.names):
         start = layer.seg_start[j]
         end = layer.seg_start[j + 1] if j + 1 < len(layer.names) else len(layer.seg_a)

@@ -142,7 +142,7 @@ def _number(table, key, where, path, positive=False, nonnegative=False) -> float
     return value
 
 
-def _vector(table, key, where, path, n=3) -> tuple[float, ...]:
+def _vector(table, key, where, path, n=3) -> tuple:  # n floats: the length is checked here, at run time
     if key not in table:
         raise ModelFileError(_where(path, f"{where} is missing field '{key}' (a list of {n})"))
     value = list(table[key])
@@ -312,7 +312,7 @@ def parse_muscle_file(text: str, path: Path | None = None) -> MuscleFile:
     rest = doc.get("rest_pose")
     if rest is None:
         raise ModelFileError(_where(path, "missing [rest_pose] table (phi, theta1, psi, theta2 [rad])"))
-    rest_pose = tuple(_number(rest, k, "[rest_pose]", path) for k in ("phi", "theta1", "psi", "theta2"))
+    rest_pose: tuple = tuple(_number(rest, k, "[rest_pose]", path) for k in ("phi", "theta1", "psi", "theta2"))
     working = {
         key: _vector(doc.get("working_range", {}), key, "[working_range]", path, n=2)
         for key in doc.get("working_range", {})

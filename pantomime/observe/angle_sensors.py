@@ -32,7 +32,7 @@ def from_table(table: Table, units: str | None = None, sync: float | None = None
         raise ObservationError(
             "no angle column", table.path, table.header_line, fix=f"name the columns among {ANGLE_NAMES}"
         )
-    angles = np.column_stack([table.si(table.find(n), "angle", units) for n in names])
+    angles = np.column_stack([table.si(table.need(n, n), "angle", units) for n in names])
     return AngleObservation(t, tuple(names), angles, str(table.path), table.sync(sync))
 
 

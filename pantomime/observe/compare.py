@@ -11,6 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..trajectory import Trajectory
 from .ensemble import BAND_SIGMAS, Ensemble
 from .errors import AlignmentError
 from .observable import Observable, observable
@@ -66,7 +67,7 @@ class Comparison:
     """
 
     observable: Observable
-    trajectory: object
+    trajectory: Trajectory
     transform: RigidTransform
     registration: Registration | None
     alignment: TimeAlignment
@@ -171,7 +172,7 @@ def compare(
     if ensemble is not None and ensemble.size > 0:
         if measurement_sigma is None:
             from_landmarks = registration is not None and obs.kind == "hand"
-            measurement_sigma = registration.rms / np.sqrt(3) if from_landmarks else 0.0
+            measurement_sigma = registration.rms / np.sqrt(3) if registration is not None and from_landmarks else 0.0
         band = band_check(obs, errors, ensemble, measurement_sigma)
     return Comparison(
         obs,

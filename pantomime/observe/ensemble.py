@@ -18,8 +18,13 @@ import os
 from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from ..instructions import InstructionSet
+    from .uncertainty import ParameterUncertainty
 
 BAND_SIGMAS = 2.0  # [-] half-width of the band in ensemble standard deviations
 
@@ -31,13 +36,13 @@ class MemberTask:
     urdf: str
     muscles: str
     shoulder: str
-    instructions: object
-    gravity: object
+    instructions: InstructionSet
+    gravity: object  # any gravity setting (pantomime.physics.gravity.as_gravity)
     tol: float
     servo: str
     sample_rate: float
     duration: float | None
-    uncertainty: object
+    uncertainty: ParameterUncertainty
     seed: np.random.SeedSequence
 
 

@@ -32,15 +32,14 @@ def from_table(table: Table, units: str | None = None, frame: str | None = None,
     d = table.si(table.need("distance", "distance", "d", "position"), "length", units)
     origin = table.vector("origin", "length", units)
     direction = table.vector("direction", None)
-    for key, value in (("origin", origin), ("direction", direction)):
-        if value is None:
-            raise ObservationError(
-                f"no '# {key}:' line",
-                table.path,
-                table.header_line,
-                fix="declare the detector's position ('# origin: x y z m') and beam direction "
-                "('# direction: ux uy uz') in the file's frame",
-            )
+    if origin is None or direction is None:
+        raise ObservationError(
+            f"no '# {'origin' if origin is None else 'direction'}:' line",
+            table.path,
+            table.header_line,
+            fix="declare the detector's position ('# origin: x y z m') and beam direction "
+            "('# direction: ux uy uz') in the file's frame",
+        )
     frame = table.frame(frame, "origin and direction", "add '# frame: inertial' or '# frame: camera', or pass --frame")
     if not abs(direction).sum() > 0:
         raise ObservationError(

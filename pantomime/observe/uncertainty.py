@@ -70,7 +70,7 @@ def from_records(arm, records_dir: str | Path | None = "calibration/records") ->
     k = {m.name: DEFAULT_K_REL for m in arm.muscle_file.muscles}
     damping = {m.name: DEFAULT_DAMPING_REL for m in arm.muscle_file.muscles}
     path = {(m.name, i): DEFAULT_PATH_SIGMA for m in arm.muscle_file.muscles for i in range(len(m.path))}
-    used = {"inertia": set(), "k": set(), "path": set()}
+    used: dict[str, set] = {"inertia": set(), "k": set(), "path": set()}
     records = sorted(Path(records_dir).glob("*-apply.json")) if records_dir and Path(records_dir).is_dir() else []
     for record_path in records:  # oldest first: a newer record overrides
         try:
@@ -137,7 +137,7 @@ def perturbed_arm(arm, uncertainty: ParameterUncertainty, rng: np.random.Generat
                 damping=m.damping * _factor(rng, uncertainty.damping_rel.get(m.name, 0.0)),
             )
         )
-    muscles = tuple(muscles)
-    muscle_file = replace(arm.muscle_file, muscles=muscles)
-    layer = MuscleLayer(model, muscles, source=f"{arm.muscles_path} (perturbed)")
+    perturbed = tuple(muscles)
+    muscle_file = replace(arm.muscle_file, muscles=perturbed)
+    layer = MuscleLayer(model, perturbed, source=f"{arm.muscles_path} (perturbed)")
     return Arm(model, model.createData(), arm.shoulder, muscle_file, layer, arm.urdf_path, arm.muscles_path)

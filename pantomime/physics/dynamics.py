@@ -42,17 +42,21 @@ def joint_damping(arm) -> tuple[float, float]:
 
 @dataclass(frozen=True)
 class Sample:
-    """Everything observable at one instant (SI units, inertial frame)."""
+    """Everything observable at one instant (SI units, inertial frame).
+
+    From :meth:`ArmDynamics.observe_many` every field gains a leading axis N, so the
+    energies [J] are (N,) arrays there and floats for one instant.
+    """
 
     hand: np.ndarray
     lam: np.ndarray
     tension: np.ndarray
     stretch: np.ndarray
     length: np.ndarray
-    kinetic: float
-    gravitational: float
-    elastic: float
-    stop_energy: float
+    kinetic: float | np.ndarray
+    gravitational: float | np.ndarray
+    elastic: float | np.ndarray
+    stop_energy: float | np.ndarray
     stop_penetration: np.ndarray
     servo_stalled: np.ndarray
 
@@ -302,10 +306,10 @@ class ArmDynamics:
                 s.tension[0],
                 s.stretch[0],
                 s.length[0],
-                float(s.kinetic[0]),
-                float(s.gravitational[0]),
-                float(s.elastic[0]),
-                float(s.stop_energy[0]),
+                float(np.asarray(s.kinetic)[0]),
+                float(np.asarray(s.gravitational)[0]),
+                float(np.asarray(s.elastic)[0]),
+                float(np.asarray(s.stop_energy)[0]),
                 s.stop_penetration[0],
                 s.servo_stalled[0],
             )
@@ -344,7 +348,7 @@ class ArmDynamics:
         """
         if self.reference:
             obs = [self.observe(ti, qi, yi) for ti, qi, yi in zip(t, q, y)]
-            return Sample(*(np.array([getattr(o, f) for o in obs]) for f in Sample.__dataclass_fields__))
+            return Sample(**{f: np.array([getattr(o, f) for o in obs]) for f in Sample.__dataclass_fields__})
         n, m = len(t), self.m
         muscle = np.empty((n, 4, m))  # lambda, tension, stretch, length
         stops = np.empty((n, 9))

@@ -66,7 +66,8 @@ class MuscleLayer:
         self.model = model
         self.muscles = muscles
         self.names = tuple(m.name for m in muscles)
-        points_joint, points_local = [], []
+        points_joint: list[int] = []
+        points_local: list[np.ndarray] = []
         seg_a, seg_b, seg_muscle = [], [], []
         for j, muscle in enumerate(muscles):
             first = len(points_local)

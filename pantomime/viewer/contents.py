@@ -3,11 +3,15 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ..errors import DataFileError, PantomimeError
 from ..table import CsvTable
+
+if TYPE_CHECKING:
+    from .scene import ArmScene
 
 HELD = 1.5  # [s] each pose of --poses / --calibration is held this long in an HTML page
 GAP = 1e-3  # [s] a pose's last key ends this long before the next pose's first
@@ -82,7 +86,7 @@ def _stepped(items: list, held: float = HELD) -> tuple[np.ndarray, list]:
     return np.array(times), out
 
 
-def build(args, vis) -> tuple[object, list, str]:
+def build(args, vis) -> tuple[ArmScene, list, str]:
     """Draw what ``args`` asks for into ``vis``; returns (scene, poses to step through live, summary)."""
     from .scene import ArmScene, Pose
 

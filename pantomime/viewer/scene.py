@@ -304,7 +304,7 @@ class ArmScene:
             pin.updateGeometryPlacements(self.arm.model, self.data, visual, vdata)
             for gid, g in enumerate(visual.geometryObjects):
                 frame[f"skeleton/visuals/{g.name}"].set_transform(vdata.oMg[gid].homogeneous)
-            if gvisual is not None and ghost_q is not None:
+            if gvisual is not None and gdata is not None and ghost_q is not None:
                 pin.forwardKinematics(self.arm.model, self.data, ghost_q[k])
                 pin.updateGeometryPlacements(self.arm.model, self.data, gvisual, gdata)
                 for gid, g in enumerate(gvisual.geometryObjects):

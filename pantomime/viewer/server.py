@@ -72,9 +72,12 @@ def start_server() -> tuple[subprocess.Popen, str, str]:
         start_new_session=True,
     )
     atexit.register(stop_server, proc)
-    lines = []
+    lines: list[str] = []
+    stdout = proc.stdout
+    if stdout is None:  # cannot happen with stdout=PIPE; says so to the type checker
+        raise PantomimeError("the meshcat server has no output pipe")
     while len(lines) < 2:
-        line = proc.stdout.readline().decode("utf-8").strip()
+        line = stdout.readline().decode("utf-8").strip()
         if not line and proc.poll() is not None:
             raise PantomimeError(f"the meshcat server exited (code {proc.returncode}) before it was ready")
         if line.startswith(("zmq_url=", "web_url=")):

@@ -85,8 +85,8 @@ class BrainStemEmulator(PtyDevice):
         if address not in self.modules:
             self.record(frame, "other_address", now)
             return
-        servo = payload[1] if n >= 2 else None
-        if servo is not None and servo > 3 and cmd != op.cmdHB:
+        servo = payload[1] if n >= 2 else -1  # every command below with a servo byte has n >= 2
+        if servo > 3 and cmd != op.cmdHB:
             self.record(frame, "bad_servo", now)
             return
         if cmd == op.cmdSRV_ABS and n == 3:

@@ -69,7 +69,7 @@ class MaestroEmulator(PtyDevice):
         self.errors = 0
         self.error_code = error_code
         self._buf = bytearray()
-        self._last = None
+        self._last: float | None = None
 
     def report_error(self) -> None:
         """Set bits of the error register; the next Get Errors reports them."""
