@@ -133,6 +133,9 @@ class ArmScene:
     def __init__(self, vis: meshcat.Visualizer, arm, muscles=None, ghost: bool = False):
         from pinocchio.visualize import MeshcatVisualizer
 
+        from .urdf_visuals import check_visuals
+
+        check_visuals(arm.urdf_path)  # a clear error naming the link, before Pinocchio loads the visuals
         self.vis, self.arm = vis, arm
         self.muscles = muscles if muscles is not None else arm.muscles
         self.root = vis[ROOT]
