@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
+from typing import Any
 
 from ..errors import ModelFileError
 
@@ -42,7 +43,7 @@ def check_visuals(urdf_path: str | Path) -> int:
 
 
 def _check_geometry(path: Path, where: str, geometry) -> None:
-    sizes: dict[str, object] = {}
+    sizes: dict[str, Any] = {}
     if geometry.box is not None:
         sizes = {"box size": geometry.box.size}
     elif geometry.cylinder is not None:
