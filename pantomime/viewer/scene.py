@@ -133,6 +133,9 @@ class ArmScene:
     def __init__(self, vis: meshcat.Visualizer, arm, muscles=None, ghost: bool = False):
         from pinocchio.visualize import MeshcatVisualizer
 
+        from .urdf_visuals import check_visuals
+
+        check_visuals(arm.urdf_path)  # a clear error naming the link, before Pinocchio loads the visuals
         self.vis, self.arm = vis, arm
         self.muscles = muscles if muscles is not None else arm.muscles
         self.root = vis[ROOT]
@@ -304,7 +307,7 @@ class ArmScene:
             pin.updateGeometryPlacements(self.arm.model, self.data, visual, vdata)
             for gid, g in enumerate(visual.geometryObjects):
                 frame[f"skeleton/visuals/{g.name}"].set_transform(vdata.oMg[gid].homogeneous)
-            if gvisual is not None and ghost_q is not None:
+            if gvisual is not None and gdata is not None and ghost_q is not None:
                 pin.forwardKinematics(self.arm.model, self.data, ghost_q[k])
                 pin.updateGeometryPlacements(self.arm.model, self.data, gvisual, gdata)
                 for gid, g in enumerate(gvisual.geometryObjects):
