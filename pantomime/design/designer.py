@@ -32,7 +32,7 @@ from ..physics.gravity import GravityProfile, as_gravity
 from ..physics.statics import DEFAULT_PRETENSION, moment_arms
 from .inverse_dynamics import muscle_torques
 from .inverse_kinematics import DEFAULT_STOP_MARGIN, solve_hand_path
-from .joint_path import JointPath
+from .joint_path import JointPath, quintic_spline
 from .servo_commands import ServoPlan, servo_plan
 from .stiffness import stiffness_terms
 from .targets import HandTarget, JointTarget, joint_key_poses
@@ -154,9 +154,7 @@ def _starts_at_rest_pose(arm, R_i_u: np.ndarray, theta2: float) -> bool:
 def _joint_samples(arm, target, gravity, options, t) -> tuple[np.ndarray, np.ndarray, tuple[bool, bool]]:
     """R_i_u (N, 3, 3) and theta2 (N,) of the target at the sample times ``t``."""
     if isinstance(target, HandTarget):
-        from .joint_path import _spline
-
-        hand = _spline(target.t, target.hand, target.at_rest)(t)
+        hand = quintic_spline(target.t, target.hand, target.at_rest)(t)
         rest_R, _ = _rest_pose(arm)
         start_hand = arm.hand_position(arm.rest_q())
         start_pose = rest_R if np.linalg.norm(hand[0] - start_hand) < 1e-9 else None

@@ -32,8 +32,8 @@ MAX_ROTATION = 0.9 * np.pi
 JACOBIAN_STEP = 1e-5
 
 
-def _spline(t: np.ndarray, y: np.ndarray, at_rest: tuple[bool, bool]) -> BSpline:
-    """Quintic interpolating spline; zero first and second derivatives at an end at rest."""
+def quintic_spline(t: np.ndarray, y: np.ndarray, at_rest: tuple[bool, bool]) -> BSpline:
+    """Quintic interpolating spline of samples y(t) (axis 0); zero first and second derivatives at an end at rest."""
     if t.size < 6:  # too few samples for a quintic: resample the cubic through them
         dense = np.linspace(t[0], t[-1], 6)
         y = make_interp_spline(t, y, k=min(3, t.size - 1), axis=0)(dense)
@@ -46,10 +46,6 @@ def _spline(t: np.ndarray, y: np.ndarray, at_rest: tuple[bool, bool]) -> BSpline
     # derivatives, the quintic's natural condition
     free = [(3, np.zeros(y.shape[1:])), (4, np.zeros(y.shape[1:]))]
     return make_interp_spline(t, y, k=5, bc_type=(start or free, end or free), axis=0)
-
-
-def _hat(w: np.ndarray) -> np.ndarray:
-    return np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
 
 
 @dataclass(frozen=True)
@@ -94,8 +90,8 @@ class JointPath:
             float(t[0]),
             float(t[-1]),
             anchor,
-            _spline(t, rotvec, at_rest),
-            _spline(t, np.asarray(theta2, dtype=float), at_rest),
+            quintic_spline(t, rotvec, at_rest),
+            quintic_spline(t, np.asarray(theta2, dtype=float), at_rest),
             at_rest,
         )
 
@@ -155,13 +151,5 @@ class JointPath:
             a[k, :3], a[k, 3] = lam @ alpha_u, edd[k]
         return q, v, a
 
-    def omega_world(self, t) -> np.ndarray:
-        """Angular velocity of the humerus [rad/s] in the inertial frame at times ``t``, (N, 3)."""
-        import pinocchio as pin
 
-        tc = self._clip(t)
-        r, rd = self.rotvec(tc), self.rotvec(tc, 1)
-        return np.array([self.anchor @ pin.exp3(ri) @ pin.Jexp3(ri) @ rdi for ri, rdi in zip(r, rd)])
-
-
-__all__ = ["JointPath", "MAX_ROTATION"]
+__all__ = ["MAX_ROTATION", "JointPath", "quintic_spline"]

@@ -67,11 +67,11 @@ def _basis(t: np.ndarray, knots: np.ndarray) -> np.ndarray:
 
 def _sharing(design) -> np.ndarray:
     """Per sample, the map from a torque change to tension changes, (N, m, nv)."""
+    from ..physics.statics import moment_arms
+
     lower = np.full(design.tensions.tension.shape[1], design.options.pretension)
     maps = []
     for k, qk in enumerate(design.q):
-        from ..physics.statics import moment_arms
-
         A = moment_arms(design.arm, qk)
         D = np.diag(design.tensions.tension[k] - lower + FLOOR_WEIGHT)
         maps.append(D @ A.T @ np.linalg.inv(A @ D @ A.T))

@@ -9,8 +9,9 @@ are redundant (12 tensions, 4 torques); the objective picks one solution:
 - ``"min-tension"``: minimum sum of squared tensions, sample by sample;
 - ``"min-tension-rate"``: Uno, Kawato and Suzuki's (1989) minimum torque change, applied
   to the tensions: minimum integral of the squared tension rate over the whole horizon
-  (one sparse QP), with a small ``RATE_REGULARISATION`` x sum of squared tensions that only
-  picks among equally smooth solutions (e.g. the least tension for a still hold).
+  (one sparse QP), plus ``RATE_REGULARISATION`` x the integral of the squared tensions
+  (1 s^-2: a rate of 1 N/s weighs like 1 N, so a still hold takes the least tensions and
+  a gesture does not carry more co-contraction than its smooth change needs).
 
 Both are quadratic programmes over all samples at once (sparse), solved by Clarabel, an
 interior-point solver, through qpsolvers. (ProxQP, tried first, needed minutes on the

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from pantomime.design.inverse_kinematics import ArmGeometry, solve_hand_path
+from pantomime.design.joint_path import quintic_spline
 from pantomime.design.targets import hand_key_poses
 from pantomime.errors import DesignError
 from pantomime.model import frames
@@ -20,9 +21,7 @@ def _reach(arm, to, duration=2.0):
     start = arm.hand_position(arm.rest_q())
     target = hand_key_poses(np.array([0.0, duration]), np.array([start, to]))
     t = np.linspace(0, duration, 101)
-    from pantomime.design.joint_path import _spline
-
-    return t, _spline(target.t, target.hand, (True, True))(t)
+    return t, quintic_spline(target.t, target.hand, (True, True))(t)
 
 
 def _hands(arm, path, t):
