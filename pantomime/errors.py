@@ -56,6 +56,14 @@ class DataFileError(PantomimeError, ValueError):
         return (type(self), (self.message, self.path, self.line, self.column, self.fix))
 
 
+class OptionError(PantomimeError, ValueError):
+    """A command-line option, or a function argument, is outside its allowed range; the message says which."""
+
+
+class OutputPathError(PantomimeError, OSError):
+    """An output path cannot be written (missing permission, a read-only file system, not a directory)."""
+
+
 class ModelFileError(PantomimeError, ValueError):
     """A URDF or muscle file is malformed or describes something unphysical."""
 

@@ -9,13 +9,15 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import SimulationError
+from .errors import InstructionSetError, OptionError, SimulationError
 from .instructions import InstructionSet
 from .numerics.integrator import StepFailure, integrate
 from .physics.dynamics import ArmDynamics
 from .trajectory import Trajectory
 
 DEFAULT_TOLERANCE = 1e-7  # relative local error per step; see docs/prediction.md
+#: tolerances accepted: below 1e-12 the steps shrink to rounding error, above 1e-2 the motion is not worth plotting
+TOLERANCE_RANGE = (1e-12, 1e-2)
 DEFAULT_SAMPLE_RATE = 100.0  # [Hz] output samples (a 100 fps camera)
 #: [m/s^2] a set starting at rest whose first commands accelerate the hand more than this is
 #: not at equilibrium on the arm: from rest the hand would drift 1 mm in the first second
@@ -45,6 +47,29 @@ def warn_if_not_at_equilibrium(arm, dynamics: ArmDynamics, t0: float, q: np.ndar
             dynamics.instructions.source or "the instruction set", arm.muscles_path, dynamics.gravity.label,
             accel, 1e3 * 0.5 * accel * 0.25, arm.urdf_path, arm.muscles_path,
         )  # fmt: skip
+
+
+def check_settings(instructions: InstructionSet, duration: float | None, tol: float, sample_rate: float) -> None:
+    """Refuse settings that cannot give a prediction (each would divide by zero, hang or say nothing).
+
+    Raises:
+        InstructionSetError: a set that spans no time (one row) and no ``duration``.
+        OptionError: a duration, tolerance or sample rate out of range.
+    """
+    if duration is None and not instructions.duration > instructions.t[0]:
+        raise InstructionSetError(
+            f"the set spans {instructions.duration - instructions.t[0]:g} s ({len(instructions.t)} row(s)): "
+            "nothing to predict",
+            instructions.source,
+            fix="add a row at the time the motion should end (e.g. the same angles 1 s later)",
+        )
+    if duration is not None and not (np.isfinite(duration) and duration > 0):
+        raise OptionError(f"duration {duration} s must be a finite number > 0")
+    low, high = TOLERANCE_RANGE
+    if not low <= tol <= high:
+        raise OptionError(f"tolerance {tol:g} must be in [{low:g}, {high:g}] (relative local error per step)")
+    if not (np.isfinite(sample_rate) and sample_rate > 0):
+        raise OptionError(f"sample rate {sample_rate} Hz must be a finite number > 0")
 
 
 def simulate(
@@ -84,11 +109,10 @@ def simulate(
         The trajectory. Raises :class:`~pantomime.errors.SimulationError` (with
         ``.trajectory`` holding the motion up to the failure) on a non-physical state.
     """
+    check_settings(instructions, duration, tol, sample_rate)
     dynamics = ArmDynamics(arm, instructions, gravity, servo)
     t0 = float(dynamics.instructions.t[0])
     t1 = t0 + (dynamics.instructions.duration - t0 if duration is None else float(duration))
-    if not t1 > t0:
-        raise ValueError(f"duration must be > 0 s (got {t1 - t0} s)")
     q = arm.rest_q() if q0 is None else np.asarray(q0, dtype=float)
     v = np.zeros(arm.nv) if v0 is None else np.asarray(v0, dtype=float)
     y0 = dynamics.initial_y(v, dynamics.instructions(t0))

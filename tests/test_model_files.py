@@ -66,7 +66,7 @@ def test_every_number_in_the_model_files_has_a_source_comment():
 @pytest.mark.parametrize(
     "urdf_edit, message",
     [
-        (lambda s: s.replace("<robot", "<robt", 1), "not a valid URDF"),
+        (lambda s: s.replace("<robot", "<robt", 1), r"line \d+, column \d+: not well-formed XML"),
         (lambda s: s.replace('name="elbow" type="revolute"', 'name="knee" type="revolute"'), "expects exactly"),
         (
             lambda s: s.replace('iyy="2.826e-3" iyz="0" izz="2.826e-3"', 'iyy="2.826e-3" iyz="0" izz="9.0e-3"'),

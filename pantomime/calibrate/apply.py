@@ -321,8 +321,9 @@ def apply_results(results, urdf=None, muscles=None, records_dir="calibration/rec
         tm.write_text(muscle_text, encoding="utf-8")
         try:
             checked = load_arm(tu, tm)
-        except ModelFileError as e:
-            raise CalibrationError(f"the calibrated model would not load ({e}); nothing written") from e
+        except ModelFileError as e:  # name the user's files, not the scratch copies checked here
+            told = str(e).replace(str(tu), f"{urdf} (as calibrated)").replace(str(tm), f"{muscles} (as calibrated)")
+            raise CalibrationError(f"the calibrated model would not load ({told}); nothing written") from None
     # Stiffness is stored per measured piece; say what each muscle's tubing length makes of it.
     stiffened = {c["target"][7:] for c in changes if c["field"] == "tubing.k" and c.get("new")}
     for m in checked.muscle_file.muscles:

@@ -7,12 +7,14 @@ the residuals, and writes ``OUT/<csv stem>.result.json`` (for ``apply``) and
 
 from __future__ import annotations
 
+import argparse
 from pathlib import Path
 
-from ..cli.options import positive
+from ..cli.options import number, output_dir
 
 DEFAULT_OUT = "calibration/results"
 DEFAULT_RECORDS = "calibration/records"
+MAX_BOUND = 0.2  # [m] a path point moved further than this is not the muscle the file describes
 
 
 #: subcommand -> one-line help (``pantomime --help`` lists these without importing the rest)
@@ -151,13 +153,23 @@ def add_parser(subparsers) -> None:
         help=COMMANDS["calibrate"],
         description="Calibration: fit raw measurements (CSV, SI units, calibration/PROTOCOL.md) "
         "and apply the results to the URDF and muscle file.",
+        epilog="examples:\n  pantomime calibrate hooke calibration/data/hooke_blue.csv\n"
+        "  pantomime calibrate apply calibration/results/hooke_blue.result.json --urdf my-arm/pantomime_arm.urdf",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     sub = parser.add_subparsers(dest="calibrate_command", metavar="MEASUREMENT", required=True)
 
-    def fit_parser(name, help_text, func):
-        p = sub.add_parser(name, help=help_text, description=help_text)
+    def fit_parser(name, help_text, func, example):
+        p = sub.add_parser(
+            name,
+            help=help_text,
+            description=help_text + " (calibration/PROTOCOL.md says how to measure).",
+            epilog=f"example:\n  pantomime calibrate {name} {example}",
+            formatter_class=argparse.RawDescriptionHelpFormatter,
+        )
         p.add_argument("data", help="raw-measurement CSV")
-        p.add_argument(
+        output_dir(
+            p,
             "-o",
             "--out",
             default=DEFAULT_OUT,
@@ -167,30 +179,54 @@ def add_parser(subparsers) -> None:
         p.set_defaults(func=func)
         return p
 
-    fit_parser("pendulum", "transverse inertias (and centre of mass) from pendulum swings", _run_pendulum)
-    fit_parser("torsion", "long-axis inertia from a bifilar suspension", _run_torsion)
-    fit_parser("hooke", "tubing stiffness k from force versus elongation", _run_hooke)
-    g = fit_parser("geometry", "muscle path points from tensions at many poses", _run_geometry)
+    data = "calibration/data"
+    fit_parser(
+        "pendulum",
+        "transverse inertias (and centre of mass) from pendulum swings",
+        _run_pendulum,
+        f"{data}/pendulum_upper_arm.csv",
+    )
+    fit_parser("torsion", "long-axis inertia from a bifilar suspension", _run_torsion, f"{data}/torsion_upper_arm.csv")
+    fit_parser("hooke", "tubing stiffness k from force versus elongation", _run_hooke, f"{data}/hooke_blue.csv")
+    g = fit_parser(
+        "geometry",
+        "muscle path points from tensions at many poses",
+        _run_geometry,
+        f"{data}/geometry_tensions.csv --urdf my-arm/pantomime_arm.urdf --muscles my-arm/muscles.toml",
+    )
     g.add_argument("--urdf", help="URDF (default: the bundled arm)")
     g.add_argument("--muscles", help="muscle file (default: muscles.toml beside the URDF)")
     g.add_argument("--only", nargs="+", metavar="MUSCLE", help="fit only these muscles")
     g.add_argument(
         "--bound",
-        type=positive,
+        type=number(0.0, MAX_BOUND, "m"),
         default=0.02,
-        help="box half-width around the nominal points [m] (default 0.02)",
+        help=f"box half-width around the nominal points [m], in (0, {MAX_BOUND:g}] (default %(default)s)",
     )
-    s = fit_parser("servo", "per-channel pulse-width maps and horn radii", _run_servo)
+    s = fit_parser(
+        "servo",
+        "per-channel pulse-width maps and horn radii",
+        _run_servo,
+        f"{data}/servo_pulse.csv --horn {data}/servo_horn.csv",
+    )
     s.add_argument("--horn", help="CSV of cord paid out versus horn turns")
+    _add_apply(sub)
+
+
+def _add_apply(sub) -> None:
     a = sub.add_parser(
         "apply",
         help="write result files into the URDF and muscle file",
         description="Write fitted values into the model files; backups and a provenance record go under --records.",
+        epilog="example:\n  pantomime calibrate apply calibration/results/*.result.json "
+        "--urdf my-arm/pantomime_arm.urdf --muscles my-arm/muscles.toml",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     a.add_argument("results", nargs="+", help="*.result.json files from the fits")
     a.add_argument("--urdf", help="URDF to update (default: the bundled arm)")
     a.add_argument("--muscles", help="muscle file to update (default: muscles.toml beside the URDF)")
-    a.add_argument(
+    output_dir(
+        a,
         "--records",
         default=DEFAULT_RECORDS,
         help=f"directory for records and backups (default {DEFAULT_RECORDS})",

@@ -9,8 +9,11 @@ checks of numbers on the command line live in :mod:`.options`.
 
 What a user sees: results on stdout, the library's log messages (``logging``, logger
 ``pantomime``) on stderr as ``pantomime COMMAND: message`` at level INFO (``-q``:
-warnings only, ``-v``: debugging detail), and errors as one line ``pantomime COMMAND:
-error: ...`` with exit code 1.
+warnings only, ``-v``: debugging detail), and any bad input (an option out of range, an
+unwritable output path, a malformed file) as one line ``pantomime COMMAND: error: ...``
+with exit code 1, before any work starts. Exit codes: 0 done, 1 bad input or a refused
+run, 2 no command given, 130 Ctrl-C, :data:`EXIT_BUG` an internal error: its traceback
+is shown, flagged as a bug to report. ``pantomime drive`` adds its own (``docs/driver.md``).
 """
 
 from __future__ import annotations
@@ -22,6 +25,10 @@ import sys
 from collections.abc import Sequence
 
 from ..errors import PantomimeError
+from .options import prepare_outputs
+
+#: exit code of an internal error (sysexits' EX_SOFTWARE): a bug, reported with its traceback
+EXIT_BUG = 70
 
 #: Modules that contribute subcommands, in the order ``--help`` lists them.
 COMMAND_MODULES = (
@@ -35,6 +42,26 @@ COMMAND_MODULES = (
 )
 
 
+class UsageError(PantomimeError):
+    """A bad command line: argparse's message, shown as one line (exit 1).
+
+    Attributes:
+        prog: the command as argparse names it (``pantomime calibrate hooke``).
+    """
+
+    def __init__(self, message: str, prog: str = "pantomime"):
+        super().__init__(message)
+        self.prog = prog
+
+
+class _Parser(argparse.ArgumentParser):
+    """An ArgumentParser whose errors are one line ``pantomime COMMAND: error: ...`` (exit 1), not usage + exit 2."""
+
+    def error(self, message: str):
+        """Raise :class:`UsageError` (``main`` prints it) instead of printing the usage and exiting 2."""
+        raise UsageError(f"{message} (see {self.prog} --help)", self.prog)
+
+
 def build_parser(command: str | None = None, full: bool = False) -> argparse.ArgumentParser:
     """The argument parser (SI units throughout).
 
@@ -44,7 +71,7 @@ def build_parser(command: str | None = None, full: bool = False) -> argparse.Arg
     """
     from .. import __version__
 
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="pantomime",
         description="Predict, drive and check the motion of the PANTOMIME muscle-driven arm. "
         "SI units: seconds, metres, radians, newtons (degrees only where an option says so).",
@@ -85,25 +112,51 @@ def _show_log(args: argparse.Namespace) -> logging.Handler:
     return handler
 
 
+def parse(argv: Sequence[str]) -> argparse.Namespace:
+    """Parse ``argv`` into the command's arguments, every number checked; raises :class:`UsageError`."""
+    return build_parser(_command_in(argv)).parse_args(list(argv))
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point; returns the process exit code."""
     argv = sys.argv[1:] if argv is None else argv
-    parser = build_parser(_command_in(argv))
-    args = parser.parse_args(argv)
-    if not getattr(args, "func", None):
-        parser.print_help()
-        return 2
-    handler = _show_log(args)
+    command = _command_in(argv) or "pantomime"
+    handler = None
     try:
+        parser = build_parser(_command_in(argv))
+        args = parser.parse_args(argv)
+        if not getattr(args, "func", None):
+            parser.print_help()
+            return 2
+        handler = _show_log(args)
+        prepare_outputs(args)
         return int(args.func(args) or 0)
+    except UsageError as e:
+        print(f"{e.prog}: error: {e}", file=sys.stderr)
+        return 1
     except PantomimeError as e:
-        print(f"pantomime {args.command}: error: {e}", file=sys.stderr)
+        print(f"pantomime {command}: error: {e}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:
-        print(f"pantomime {args.command}: interrupted", file=sys.stderr)
+        print(f"pantomime {command}: interrupted", file=sys.stderr)
         return 130
+    except OSError as e:  # the environment (a full disk, a vanished directory), not the input or a bug
+        where = f" ({e.filename})" if e.filename else ""
+        print(f"pantomime {command}: error: {e.strerror or e}{where}", file=sys.stderr)
+        return 1
+    except Exception:  # anything else is a bug: show where, and ask for a report
+        import traceback
+
+        traceback.print_exc()
+        print(
+            f"pantomime {command}: internal error: this is a bug in pantomime, not in your input; please report "
+            "it to the PANTOMIME maintainers with the command line and the traceback above",
+            file=sys.stderr,
+        )
+        return EXIT_BUG
     finally:
-        logging.getLogger("pantomime").removeHandler(handler)
+        if handler is not None:
+            logging.getLogger("pantomime").removeHandler(handler)
 
 
 if __name__ == "__main__":

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from .options import non_negative_int, number
+from .options import gravity_setting, number, output_dir, seed, servo_option
 
 COMMANDS = {
     "design": "design an instruction set that makes the arm follow a target motion",
@@ -14,14 +14,19 @@ COMMANDS = {
 BUNDLED = "bundled"
 
 
-def _numbers(text: str) -> tuple[float, ...]:
-    try:
-        values = tuple(float(x) for x in text.split(","))
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"'{text}' is not a comma-separated list of numbers") from None
-    if not values or any(not (v > 0 and v < float("inf")) for v in values):
-        raise argparse.ArgumentTypeError(f"every value must be a finite number > 0 (got {text})")
-    return values
+def _numbers(low: float, high: float, unit: str = "", low_inclusive: bool = False):
+    """An argparse ``type=``: comma-separated numbers, each in (low, high] (``[low`` with ``low_inclusive``)."""
+    each = number(low, high, unit, low_inclusive=low_inclusive)
+
+    def check(text: str) -> tuple[float, ...]:
+        return tuple(each(x) for x in text.split(","))
+
+    check.__name__ = "list of numbers"
+    return check
+
+
+MAX_SPEED_FACTOR = 10.0  # [-] a gesture 10 times slower or faster than nominal: beyond, hours of design
+MAX_FLOOR = 50.0  # [N] tension floor: far above any cord's working tension (muscles.toml)
 
 
 def _swivel(text: str):
@@ -29,14 +34,17 @@ def _swivel(text: str):
 
     if text in SWIVEL_CRITERIA:
         return text
-    try:
-        import math
+    import math
 
-        return math.radians(float(text))
+    try:
+        angle = float(text)
     except ValueError:
+        angle = math.nan
+    if not -180.0 <= angle <= 180.0:
         raise argparse.ArgumentTypeError(
-            f"'{text}' is neither a criterion ({', '.join(SWIVEL_CRITERIA)}) nor an angle [deg]"
-        ) from None
+            f"'{text}' is neither a criterion ({', '.join(SWIVEL_CRITERIA)}) nor an angle in [-180, 180] deg"
+        )
+    return math.radians(angle)
 
 
 def _options(args):
@@ -150,13 +158,13 @@ def _tension_options(p, default_margin: float, objective: str, floor: bool = Tru
     if floor:
         p.add_argument(
             "--pretension",
-            type=number(0.0, unit="N"),
+            type=number(0.0, MAX_FLOOR, unit="N"),
             default=DEFAULT_PRETENSION,
             help="tension floor [N]: every cord stays at least this taut (default %(default)s)",
         )
     p.add_argument(
         "--stiffness-margin",
-        type=number(0.0, unit="N m/rad", low_inclusive=True),
+        type=number(0.0, 100.0, unit="N m/rad", low_inclusive=True),
         default=default_margin,
         help="smallest stiffness eigenvalue [N m/rad] asked of every pose, 0 = none (default %(default)s)",
     )
@@ -176,7 +184,7 @@ def add_parser(subparsers) -> None:
         "and refinement by shooting. Writes NAME.csv (the set), NAME_predicted.csv, NAME_target.csv, plots and "
         "NAME_report.md. Inertial frame: x up, y right, z forward; SI units.",
         epilog="examples:\n  pantomime design reach --gravity 0 --out out/design\n"
-        "  pantomime design my_hand_path.csv --gravity parabola --servo servo --out out/flight\n"
+        "  pantomime design my_hand_path.csv --gravity parabola --servo limited --out out/flight\n"
         "  pantomime design bundled --urdf my-arm/pantomime_arm.urdf --muscles my-arm/muscles.toml --out my-arm/sets",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
@@ -188,21 +196,16 @@ def add_parser(subparsers) -> None:
     )
     p.add_argument(
         "--gravity",
+        type=gravity_setting,
         default="9.81",
         help="gravity: magnitude [m/s^2] along -x_i, 'parabola' (the gesture goes in the 0 g window, "
         "held through the 1.8 g phases), or a CSV 't [s],gx,gy,gz [m/s^2]' (default %(default)s)",
     )
-    p.add_argument("--out", default="pantomime-design", help="output directory (default %(default)s)")
+    output_dir(p, "--out", default="pantomime-design", help="output directory (default %(default)s)")
     p.add_argument("--name", help="file stem of the outputs (default: the target's name)")
     _model_options(p)
     _tension_options(p, DEFAULT_STIFFNESS_MARGIN, defaults.objective)
-    p.add_argument(
-        "--servo",
-        choices=("ideal", "servo"),
-        default="ideal",
-        help="servo model designed for: ideal (horn = command) or servo (slew- and stall-limited "
-        "position loop) (default %(default)s)",
-    )
+    servo_option(p, "servo model designed for")
     p.add_argument(
         "--swivel",
         type=_swivel,
@@ -226,24 +229,24 @@ def add_parser(subparsers) -> None:
     p.add_argument("--no-refine", action="store_true", help="skip the refinement by shooting")
     p.add_argument(
         "--tolerance",
-        type=number(0.0, unit="mm"),
+        type=number(0.0, 100.0, unit="mm"),
         default=defaults.tolerance * 1e3,
         help="hand RMS error [mm] at which refinement stops (default %(default)s)",
     )
     p.add_argument(
         "--max-iterations",
-        type=non_negative_int,
+        type=number(0, 100, low_inclusive=True, integer=True),
         default=defaults.max_iterations,
         help="refinement budget, Gauss-Newton iterations (default %(default)s)",
     )
     p.add_argument(
         "--ensemble",
-        type=non_negative_int,
+        type=number(0, 1000, low_inclusive=True, integer=True),
         default=8,
         help="predictions on arms drawn from the parameters' uncertainties, for the sensitivity "
         "figure; 0 = none (default %(default)s)",
     )
-    p.add_argument("--seed", type=int, default=0, help="seed of the ensemble draws (default %(default)s)")
+    p.add_argument("--seed", type=seed, default=0, help="seed of the ensemble draws, >= 0 (default %(default)s)")
     p.set_defaults(func=run_design)
 
     from ..design.contraction import DEFAULT_FLOORS, DEFAULT_SPEEDS
@@ -267,14 +270,18 @@ def add_parser(subparsers) -> None:
     )
     p.add_argument(
         "--speeds",
-        type=_numbers,
+        type=_numbers(1 / MAX_SPEED_FACTOR, MAX_SPEED_FACTOR, low_inclusive=True),
         default=DEFAULT_SPEEDS,
-        help="speeds, multiples of the gesture's nominal speed (default 0.5,1,2)",
+        help=f"speeds, multiples of the gesture's nominal speed, each {1 / MAX_SPEED_FACTOR:g} to "
+        f"{MAX_SPEED_FACTOR:g} (default 0.5,1,2)",
     )
     p.add_argument(
-        "--floors", type=_numbers, default=DEFAULT_FLOORS, help="tension floors [N] to compare (default 2,0.5,0.1)"
+        "--floors",
+        type=_numbers(0.0, MAX_FLOOR, "N"),
+        default=DEFAULT_FLOORS,
+        help=f"tension floors [N] to compare, each in (0, {MAX_FLOOR:g}] (default 2,0.5,0.1)",
     )
-    p.add_argument("--out", default="pantomime-contraction", help="output directory (default %(default)s)")
+    output_dir(p, "--out", default="pantomime-contraction", help="output directory (default %(default)s)")
     _model_options(p)
     _tension_options(p, 0.0, "min-tension", floor=False)
     p.set_defaults(func=run_contraction_compare)

@@ -6,7 +6,7 @@ import argparse
 from pathlib import Path
 
 from ..errors import SimulationError
-from .options import model_options
+from .options import gravity_magnitude, gravity_setting, model_options, output_dir
 from .plot_worker import PlotWorker
 from .progress import Progress
 
@@ -21,7 +21,7 @@ COMMANDS = {
 def _predict(args, gravity, label, out_dir: Path, stem: str, check_start: bool = True):
     from ..instructions import InstructionSet
     from ..model.arm import load_arm
-    from ..simulation import DEFAULT_TOLERANCE, simulate
+    from ..simulation import simulate
 
     arm = load_arm(args.urdf, args.muscles, shoulder=args.shoulder)
     instructions = InstructionSet.from_csv(args.set)
@@ -32,7 +32,7 @@ def _predict(args, gravity, label, out_dir: Path, stem: str, check_start: bool =
             arm,
             instructions,
             gravity,
-            tol=args.tol or DEFAULT_TOLERANCE,
+            tol=args.tol,
             servo=args.servo,
             sample_rate=args.rate,
             progress=progress,
@@ -78,8 +78,7 @@ def _summary(traj, label: str) -> str:
 
 def run_simulate(args) -> int:
     """``pantomime simulate``: one prediction, CSV and PNG plots."""
-    out_dir = Path(args.out)
-    out_dir.mkdir(parents=True, exist_ok=True)
+    out_dir = Path(args.out)  # created and checked writable before the command ran (options.output_dir)
     stem = Path(args.set).stem
     with PlotWorker() as plots:  # imports matplotlib while the prediction runs
         traj = _predict(args, args.gravity, f"simulate {stem}", out_dir, stem)
@@ -94,7 +93,7 @@ def run_simulate(args) -> int:
 def run_gravity_compare(args) -> int:
     """``pantomime gravity-compare``: the same set in 1 g and 0 g, and their difference."""
     out_dir = Path(args.out)
-    out_dir.mkdir(parents=True, exist_ok=True)
+    out_dir.mkdir(parents=True, exist_ok=True)  # demo's per-set directories (below a checked --out)
     stem = Path(args.set).stem
     with PlotWorker() as plots:  # draws the 1 g plots while the 0 g prediction runs
         one_g = _predict(args, args.g, f"{stem} in 1 g", out_dir, f"{stem}_1g")
@@ -154,21 +153,35 @@ def run_demo(args) -> int:
     return 0
 
 
+EPILOG_SIMULATE = """examples:
+  pantomime simulate pantomime/sets/reach.csv --gravity 0 --out out/0g
+  pantomime simulate pantomime/sets/wave.csv --gravity parabola --servo limited --out out/flight
+  pantomime simulate my_set.csv --gravity accelerometer_gravity.csv --urdf my-arm/pantomime_arm.urdf"""
+EPILOG_GRAVITY_COMPARE = """example:
+  pantomime gravity-compare pantomime/sets/salute.csv --out out/salute"""
+EPILOG_DEMO = """example:
+  pantomime demo --out pantomime-demo     # then open pantomime-demo/reach/reach_1g_vs_0g.png"""
+GRAVITY_HELP = (
+    "gravity: magnitude [m/s^2] along -x_i (9.81, 0, 1.8; within +/-50), 'parabola' (the built-in flight "
+    "profile, 0 g from t = 0 for 22 s), or a CSV 't [s],gx,gy,gz [m/s^2]' in the inertial frame "
+    "(default %(default)s)"
+)
+
+
 def add_parser(subparsers) -> None:
     """Register ``simulate``, ``gravity-compare`` and ``demo``."""
+    raw = argparse.RawDescriptionHelpFormatter
     p = subparsers.add_parser(
         "simulate",
         help=COMMANDS["simulate"],
         description="Integrate the equations of motion for SET.csv (servo angles [rad] vs time [s]) "
         "and write the trajectory CSV and PNG plots (inertial frame: x up, y right, z forward).",
+        epilog=EPILOG_SIMULATE,
+        formatter_class=raw,
     )
     p.add_argument("set", type=Path, help="instruction set CSV: 't [s]', then one 'NAME [rad]' column per muscle")
-    p.add_argument(
-        "--gravity",
-        default="9.81",
-        help="gravity: magnitude [m/s^2] along -x_i (9.81, 0, 1.8), 'parabola', or a CSV 't [s],gx,gy,gz [m/s^2]'",
-    )
-    p.add_argument("--out", default="pantomime-out", help="output directory (default pantomime-out)")
+    p.add_argument("--gravity", type=gravity_setting, default="9.81", help=GRAVITY_HELP)
+    output_dir(p, "--out", default="pantomime-out", help="output directory (default %(default)s)")
     model_options(p)
     p.set_defaults(func=run_simulate)
 
@@ -177,14 +190,28 @@ def add_parser(subparsers) -> None:
         help=COMMANDS["gravity-compare"],
         description="Run SET.csv in 1 g and in 0 g and plot how differently the arm moves "
         "for the exact same servo sequence (the seed's question).",
+        epilog=EPILOG_GRAVITY_COMPARE,
+        formatter_class=raw,
     )
     p.add_argument("set", type=Path, help="instruction set CSV")
-    p.add_argument("--g", type=float, default=9.81, help="the '1 g' gravity magnitude [m/s^2] (default 9.81)")
-    p.add_argument("--out", default="pantomime-out", help="output directory")
+    p.add_argument(
+        "--g",
+        type=gravity_magnitude,
+        default=9.81,
+        help="the '1 g' gravity magnitude [m/s^2] along -x_i, within +/-50 (default %(default)s)",
+    )
+    output_dir(p, "--out", default="pantomime-out", help="output directory (default %(default)s)")
     model_options(p)
     p.set_defaults(func=run_gravity_compare)
 
-    p = subparsers.add_parser("demo", help=COMMANDS["demo"])
-    p.add_argument("--out", default="pantomime-demo", help="output directory (default pantomime-demo)")
+    p = subparsers.add_parser(
+        "demo",
+        help=COMMANDS["demo"],
+        description="Predict the bundled sets (reach, wave, salute) in 1 g and in 0 g, as gravity-compare "
+        "does for each, and write OUT/<set>/: trajectory CSVs, PNG plots and <set>_1g_vs_0g.png comparing the two.",
+        epilog=EPILOG_DEMO,
+        formatter_class=raw,
+    )
+    output_dir(p, "--out", default="pantomime-demo", help="output directory (default %(default)s)")
     model_options(p)
     p.set_defaults(func=run_demo)

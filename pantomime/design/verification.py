@@ -70,7 +70,13 @@ def predict(arm, instructions, gravity, servo: str, q0: np.ndarray, tol: float |
     from ..simulation import DEFAULT_TOLERANCE, simulate
 
     return simulate(
-        arm, instructions, gravity, servo=servo, q0=q0, sample_rate=VERIFY_RATE, tol=tol or DEFAULT_TOLERANCE
+        arm,
+        instructions,
+        gravity,
+        servo=servo,
+        q0=q0,
+        sample_rate=VERIFY_RATE,
+        tol=DEFAULT_TOLERANCE if tol is None else tol,
     )
 
 

@@ -12,7 +12,7 @@ import datetime
 import sys
 from pathlib import Path
 
-from ..cli.options import number
+from ..cli.options import check_writable, number
 from ..errors import PantomimeError
 
 EXIT_OK, EXIT_REFUSED, EXIT_FAULT, EXIT_INTERRUPTED = 0, 1, 3, 130
@@ -118,6 +118,7 @@ def _drive(args: argparse.Namespace) -> int:
     log_path = (
         Path(args.log) if args.log else Path(f"drive-{Path(args.set).stem}-{datetime.datetime.now():%Y%m%d-%H%M%S}.csv")
     )
+    check_writable(log_path, "--log", "file")  # before any port opens
     report = _session(args, rig, instructions, trigger, log_path)
     return _summary(report, log_path)
 

@@ -181,8 +181,8 @@ def load_arm(
         raise ValueError(f"shoulder='{shoulder}' unknown; choose from {SHOULDER_FORMS}")
     urdf_path = Path(urdf) if urdf is not None else bundled_model_dir() / "pantomime_arm.urdf"
     muscles_path = Path(muscles) if muscles is not None else urdf_path.parent / "muscles.toml"
+    model = load_euler_model(urdf_path)  # first: a missing --urdf is reported as such, not as its muscles.toml
     muscle_file = load_muscle_file(muscles_path)
-    model = load_euler_model(urdf_path)
     _add_servo_masses(model, muscle_file, muscles_path)
     if shoulder == "spherical":
         model = spherical_from_euler(model)

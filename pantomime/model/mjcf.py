@@ -41,6 +41,12 @@ def to_mjcf(arm, gravity: float = 9.81, timestep: float = 1e-4) -> str:
     """MJCF text of a spherical-shoulder arm (``load_arm()``); gravity [m/s^2] along -x_i."""
     if arm.shoulder != "spherical":
         raise ValueError("export the spherical-shoulder arm: load_arm(..., shoulder='spherical')")
+    if not (np.isfinite(timestep) and timestep > 0) or not np.isfinite(gravity):
+        from ..errors import OptionError
+
+        raise OptionError(f"timestep {timestep} s must be > 0 and gravity {gravity} m/s^2 finite")
+    from ..physics.dynamics import joint_damping
+
     model, layer = arm.model, arm.muscles
     shoulder, elbow = arm.shoulder_joint, arm.elbow_joint
     if model.joints[elbow].shortname() != "JointModelRZ":
@@ -57,7 +63,7 @@ def to_mjcf(arm, gravity: float = 9.81, timestep: float = 1e-4) -> str:
     hand = model.frames[arm.hand_frame]
     sites[hand.parentJoint].append(f'<site name="hand" pos="{_vec(hand.placement.translation)}" size="0.01"/>')
     elbow_placement = model.jointPlacements[elbow]
-    d_shoulder, d_elbow = float(model.damping[0]), float(model.damping[-1])
+    d_shoulder, d_elbow = joint_damping(arm)  # the one reader of the URDF's damping
     tendons, actuators = [], []
     for j, name in enumerate(layer.names):
         n_points = len(arm.muscle_file.muscles[j].path)

@@ -12,6 +12,11 @@ theta2_dot)).
 
 from __future__ import annotations
 
+import contextlib
+import os
+import re
+import sys
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -33,10 +38,16 @@ def load_euler_model(urdf: Path) -> pin.Model:
     urdf = Path(urdf)
     if not urdf.is_file():
         raise ModelFileError(f"{urdf}: URDF file not found; pass the path of an existing .urdf")
-    try:
-        model = pin.buildModelFromUrdf(str(urdf))
-    except (RuntimeError, ValueError) as e:
-        raise ModelFileError(f"{urdf}: not a valid URDF ({e}); check the XML against the URDF spec") from e
+    tree = _parse_xml(urdf)
+    with _captured_stderr() as complaints:
+        try:
+            model = pin.buildModelFromUrdf(str(urdf))
+        except (RuntimeError, ValueError):
+            model = None
+    problems = _urdfdom_errors(complaints.text)
+    if model is None or problems:
+        # urdfdom prints its reasons on stderr (and may go on with a default for a bad number): name them
+        raise ModelFileError(_urdf_problem(urdf, tree, problems))
     names = list(model.names)[1:]
     expected = [*SHOULDER_JOINTS, ELBOW_JOINT]
     if names != expected:
@@ -61,6 +72,7 @@ def load_euler_model(urdf: Path) -> pin.Model:
                 f"{urdf}: the link after joint '{name}' has mass; the links between the "
                 "shoulder joints must be massless (remove their <inertial>)"
             )
+    check_damping(urdf, tree, model)
     if model.joints[4].shortname() not in ("JointModelRZ", "JointModelRevoluteUnaligned"):
         raise ModelFileError(f"{urdf}: joint 'elbow' must be revolute")
     for name in (UPPER_ARM_LINK, FOREARM_LINK, HAND_FRAME):
@@ -70,6 +82,92 @@ def load_euler_model(urdf: Path) -> pin.Model:
         check_inertia(model.inertias[model.frames[model.getFrameId(link)].parentJoint], f"{urdf}: link '{link}'")
     model.gravity = pin.Motion(np.array([-9.81, 0.0, 0.0, 0.0, 0.0, 0.0]))  # -x_i is down
     return model
+
+
+def _parse_xml(urdf: Path):
+    """The URDF's XML tree (lxml keeps each element's line); not well-formed XML names its line and column."""
+    from lxml import etree
+
+    try:
+        return etree.parse(str(urdf), etree.XMLParser(resolve_entities=False, no_network=True))
+    except etree.XMLSyntaxError as e:
+        line, column = e.position
+        raise ModelFileError(
+            f"{urdf}, line {line}, column {column}: not well-formed XML ({e.msg}); fix the tags there"
+        ) from None
+    except OSError as e:
+        raise ModelFileError(f"{urdf}: cannot read the URDF ({e})") from None
+
+
+class _Captured:
+    text = ""
+
+
+@contextlib.contextmanager
+def _captured_stderr():
+    """Collect what C++ code writes to file descriptor 2 inside the block (urdfdom's console messages)."""
+    captured = _Captured()
+    sys.stderr.flush()
+    saved = os.dup(2)
+    with tempfile.TemporaryFile(mode="w+b") as sink:
+        os.dup2(sink.fileno(), 2)
+        try:
+            yield captured
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+            sink.seek(0)
+            captured.text = sink.read().decode("utf-8", "replace")
+
+
+def _urdfdom_errors(text: str) -> list[str]:
+    """Urdfdom's ``Error:`` messages, without its own source locations (``at line N in model.cpp``)."""
+    return [m.strip() for m in re.findall(r"Error:\s*(.+)", text) if m.strip()]
+
+
+def _urdf_problem(urdf: Path, tree, problems: list[str]) -> str:
+    """The first of urdfdom's complaints, located at the line of the element it names."""
+    if not problems:
+        return f"{urdf}: not a valid URDF (urdfdom gave no reason); check it against the URDF spec"
+    where = str(urdf)
+    named = (m for p in problems for m in re.findall(r"(joint|link)\s*\[([^\]]+)\]", p, flags=re.IGNORECASE))
+    for kind, name in named:
+        found = tree.xpath(f"//{kind.lower()}[@name=$name]", name=name)
+        if found:
+            where += f", line {found[0].sourceline} ({kind.lower()} '{name}')"
+            break
+    more = f" ({'; '.join(problems[1:])})" if len(problems) > 1 else ""
+    return f"{where}: not a valid URDF: {problems[0]}{more}; fix it against the URDF spec"
+
+
+def check_damping(urdf: Path, tree, model: pin.Model) -> None:
+    """Refuse ``<dynamics>`` values the model would ignore, rather than let them change nothing silently.
+
+    The shoulder is a ball: its bursa friction is one isotropic damping, read from
+    ``shoulder_psi`` only (:func:`pantomime.physics.dynamics.joint_damping`); the elbow's
+    from ``elbow``. A damping on ``shoulder_phi`` or ``shoulder_theta1`` other than 0 (or
+    psi's own value) would be ignored, and so would any ``friction`` (not modelled).
+    """
+    psi_index = SHOULDER_JOINTS.index("shoulder_psi")
+
+    def line(name: str) -> str:
+        found = tree.xpath("//joint[@name=$name]/dynamics", name=name)
+        return f", line {found[0].sourceline}" if found else ""
+
+    for k, name in enumerate(SHOULDER_JOINTS[:psi_index]):
+        value, used = float(model.damping[k]), float(model.damping[psi_index])
+        if value != 0.0 and value != used:
+            raise ModelFileError(
+                f"{urdf}{line(name)}: joint '{name}' has damping {value:g} N m s/rad, which is ignored: the shoulder's "
+                f"bursa friction is one isotropic damping, read from shoulder_psi ({used:g} N m s/rad); put the value "
+                f"on shoulder_psi and 0 on {name}"
+            )
+    for k, name in enumerate([*SHOULDER_JOINTS, ELBOW_JOINT]):
+        if float(model.friction[k]) != 0.0:
+            raise ModelFileError(
+                f"{urdf}{line(name)}: joint '{name}' has friction {float(model.friction[k]):g} N m, which PANTOMIME "
+                'does not model (only viscous damping); set friction="0.0" and use damping'
+            )
 
 
 def check_inertia(inertia: pin.Inertia, where: str) -> None:

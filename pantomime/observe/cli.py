@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from ..cli.options import model_options, non_negative_int
+from ..cli.options import ensemble_size, gravity_setting, model_options, number, output_dir, output_file, seed
 
 #: subcommand -> one-line help (``pantomime --help`` lists these without importing the rest)
 COMMANDS = {
@@ -14,14 +14,24 @@ COMMANDS = {
 }
 
 
-def _rotation(text: str | None):
-    if text is None:
-        return None
+MAX_LAG = 120.0  # [s] cross-correlation search: beyond, give the sync event (--sync) instead
+MAX_DURATION = 3600.0  # [s] of prediction
+MAX_NOISE = 1.0  # [m or rad] a measurement noisier than this measures nothing of the arm
+MAX_WORKERS = 256
+
+
+def _rotation(text: str):
+    """An argparse ``type=``: R_i_s as 9 finite numbers, row by row (orthonormality is checked when used)."""
+    import math
+
     import numpy as np
 
-    values = [float(v) for v in text.replace(",", " ").split()]
-    if len(values) != 9:
-        raise argparse.ArgumentTypeError("give 9 numbers: R_i_s row by row")
+    try:
+        values = [float(v) for v in text.replace(",", " ").split()]
+    except ValueError:
+        values = []
+    if len(values) != 9 or not all(math.isfinite(v) for v in values):
+        raise argparse.ArgumentTypeError(f"'{text}': give 9 finite numbers, R_i_s row by row, e.g. '1 0 0 0 1 0 0 0 1'")
     return np.array(values).reshape(3, 3)
 
 
@@ -29,7 +39,7 @@ def run_accelerometer_gravity(args) -> int:
     """Convert an accelerometer log into the gravity CSV ``--gravity`` reads."""
     from .accelerometer import convert
 
-    out = convert(args.log, args.out, args.accel_units, _rotation(args.mounting))
+    out = convert(args.log, args.out, args.accel_units, args.mounting)
     print(f"gravity (inertial frame, = -specific force) written to {out}")
     return 0
 
@@ -42,8 +52,7 @@ def run_compare(args) -> int:
     from .report import write_report
     from .uncertainty import from_records
 
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = Path(args.out)  # created and checked writable before the command ran
     arm = load_arm(args.urdf, args.muscles, shoulder=args.shoulder)
     observation = load_observation(args.observed, args.kind, args.units, args.frame, args.sync)
     registration, transform = _registration(args, arm, observation)
@@ -120,9 +129,7 @@ def _gravity(args, out: Path):
     setting = args.gravity
     if args.accelerometer:
         setting = str(
-            convert(
-                args.accelerometer, out / "gravity_from_accelerometer.csv", args.accel_units, _rotation(args.mounting)
-            )
+            convert(args.accelerometer, out / "gravity_from_accelerometer.csv", args.accel_units, args.mounting)
         )
         print(f"gravity from the accelerometer log written to {setting}")
     return as_gravity(setting)
@@ -131,7 +138,7 @@ def _gravity(args, out: Path):
 def _prediction(args, arm, instructions, gravity, out: Path):
     """(trajectory, where it is): the given trajectory CSV, or a prediction written to prediction.csv."""
     from ..cli.progress import Progress
-    from ..simulation import DEFAULT_TOLERANCE, simulate
+    from ..simulation import simulate
     from ..trajectory import Trajectory
 
     if args.trajectory:
@@ -142,7 +149,7 @@ def _prediction(args, arm, instructions, gravity, out: Path):
         instructions,
         gravity,
         duration=args.duration,
-        tol=args.tol or DEFAULT_TOLERANCE,
+        tol=args.tol,
         servo=args.servo,
         sample_rate=args.rate,
         progress=progress,
@@ -154,7 +161,6 @@ def _prediction(args, arm, instructions, gravity, out: Path):
 def _ensemble(args, arm, instructions, gravity, uncertainty):
     """The prediction band's members, predicted in parallel."""
     from ..cli.progress import Progress
-    from ..simulation import DEFAULT_TOLERANCE
     from .ensemble import run_ensemble
 
     members = Progress("ensemble", "{done}/{total} members done", delay=0.0)
@@ -165,7 +171,7 @@ def _ensemble(args, arm, instructions, gravity, uncertainty):
         uncertainty,
         args.ensemble,
         args.seed,
-        tol=args.tol or DEFAULT_TOLERANCE,
+        tol=args.tol,
         servo=args.servo,
         sample_rate=args.rate,
         duration=args.duration,
@@ -193,46 +199,130 @@ def _print_scores(comparison) -> None:
         )
 
 
+COMPARE_EPILOG = """examples:
+  pantomime compare video.csv --set pantomime/sets/reach.csv --landmarks landmarks.csv --out out/cmp
+  pantomime compare sonic.csv --set flight.csv --drive-log flight1.csv --accelerometer accel.csv --out out/flight
+  pantomime compare elbow.csv --set reach.csv --trajectory out/reach.csv --ensemble 0 --out out/elbow
+(the bundled synthetic examples: pantomime/observe/examples/, docs/compare.md)"""
+
+
 def add_parser(subparsers) -> None:
     """Register ``compare`` and ``accelerometer-gravity``."""
-    from .compare import DEFAULT_MAX_LAG
+    _add_compare(subparsers)
+    _add_accelerometer_gravity(subparsers)
 
+
+def _add_compare(subparsers) -> None:
     p = subparsers.add_parser(
         "compare",
         help=COMMANDS["compare"],
         description="Import an observed motion, register its frame, align it in time with the prediction and "
-        "write error figures, plots and a Markdown report (docs/compare.md).",
+        "write error figures, plots and a Markdown report (docs/compare.md). Observations beyond the arm's "
+        "reach are flagged: far beyond (wrong units) refused, a few outliers left out and reported.",
+        epilog=COMPARE_EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument("observed", type=Path, help="observation CSV: video hand track, sonic range or joint angles")
     p.add_argument("--set", type=Path, required=True, help="the instruction set that was driven")
-    p.add_argument("--drive-log", type=Path, help="log of 'pantomime drive': predict the commands as sent")
-    p.add_argument("--gravity", default="9.81", help="number [m/s^2] down, 'parabola' or a gravity CSV (inertial)")
-    p.add_argument("--accelerometer", type=Path, help="aircraft accelerometer log (t, ax, ay, az): gravity = -a")
-    p.add_argument("--accel-units", help="unit of the accelerometer columns if the header has none (m/s^2, g)")
-    p.add_argument("--mounting", help="accelerometer axes in the arm frame: R_i_s as 9 numbers (default identity)")
-    p.add_argument("--trajectory", type=Path, help="use this predicted trajectory CSV instead of predicting")
-    p.add_argument("--kind", choices=("hand", "distance", "angles"), help="what was observed (default: from columns)")
-    p.add_argument("--units", help="length or angle unit of columns whose header has none (m, cm, mm, deg, rad)")
-    p.add_argument("--frame", help="frame of the observed positions: 'inertial' or a lab frame name like 'camera'")
-    p.add_argument("--landmarks", type=Path, help="landmark CSV (shoulder, elbow, hand at poses) for registration")
-    p.add_argument("--transform", type=Path, help="given camera -> inertial transform (JSON)")
-    p.add_argument("--sync", type=float, help="observation time [s] of the sync event (the stream's first frame)")
-    p.add_argument("--offset", type=float, help="known offset: set time - observation time [s]")
-    p.add_argument("--max-lag", type=float, default=DEFAULT_MAX_LAG, help="cross-correlation search +/- [s]")
-    p.add_argument("--duration", type=float, help="predict this long [s] (default: the set's span)")
-    p.add_argument("--ensemble", type=non_negative_int, default=8, help="ensemble members for the band (0: none)")
-    p.add_argument("--seed", type=int, default=0, help="ensemble base seed")
-    p.add_argument("--workers", type=int, help="ensemble processes (default: every core)")
-    p.add_argument("--records", default="calibration/records", help="calibration records directory (sigmas)")
-    p.add_argument("--noise", type=float, help="measurement 1-sigma per component [m or rad] (default from landmarks)")
-    p.add_argument("--title", help="report title")
-    p.add_argument("--out", required=True, help="output directory")
-    model_options(p)
+    output_dir(p, "--out", required=True, help="output directory")
+    p.add_argument("--title", help="report title (default: the observation file's name)")
+
+    g = p.add_argument_group("what was observed")
+    g.add_argument("--kind", choices=("hand", "distance", "angles"), help="what was observed (default: from columns)")
+    g.add_argument("--units", help="length or angle unit of columns whose header has none (m, cm, mm, deg, rad)")
+    g.add_argument("--frame", help="frame of the observed positions: 'inertial' or a lab frame name like 'camera'")
+    g.add_argument(
+        "--noise",
+        type=number(0.0, MAX_NOISE, "m or rad", low_inclusive=True),
+        help=f"measurement 1-sigma per component [m or rad], 0 to {MAX_NOISE:g} (default: the landmark "
+        "registration's RMS / sqrt(3), else 0)",
+    )
+
+    g = p.add_argument_group("registration (camera -> inertial frame)")
+    g.add_argument("--landmarks", type=Path, help="landmark CSV (shoulder, elbow, hand at poses) for registration")
+    g.add_argument("--transform", type=Path, help="given camera -> inertial transform (JSON)")
+
+    _alignment_options(p)
+    _prediction_options(p)
+    _band_options(p)
     p.set_defaults(func=run_compare)
 
-    g = subparsers.add_parser("accelerometer-gravity", help=COMMANDS["accelerometer-gravity"])
+
+def _alignment_options(p) -> None:
+    from .compare import DEFAULT_MAX_LAG
+
+    g = p.add_argument_group("time alignment (set time = observation time + offset)")
+    g.add_argument(
+        "--sync", type=number(unit="s"), help="observation time [s] of the sync event (the stream's first frame)"
+    )
+    g.add_argument("--offset", type=number(unit="s"), help="known offset: set time - observation time [s]")
+    g.add_argument(
+        "--max-lag",
+        type=number(0.0, MAX_LAG, "s"),
+        default=DEFAULT_MAX_LAG,
+        help=f"cross-correlation search +/- [s], in (0, {MAX_LAG:g}] (default %(default)g)",
+    )
+
+
+def _prediction_options(p) -> None:
+    g = p.add_argument_group("the prediction")
+    g.add_argument("--drive-log", type=Path, help="log of 'pantomime drive': predict the commands as sent")
+    g.add_argument("--trajectory", type=Path, help="use this predicted trajectory CSV instead of predicting")
+    g.add_argument(
+        "--gravity",
+        type=gravity_setting,
+        default="9.81",
+        help="magnitude [m/s^2] down, 'parabola' or a gravity CSV (inertial frame) (default %(default)s)",
+    )
+    g.add_argument("--accelerometer", type=Path, help="aircraft accelerometer log (t, ax, ay, az): gravity = -a")
+    g.add_argument("--accel-units", help="unit of the accelerometer columns if the header has none (m/s^2, g)")
+    g.add_argument(
+        "--mounting",
+        type=_rotation,
+        help="accelerometer axes in the arm frame: R_i_s as 9 numbers, row by row (default identity)",
+    )
+    g.add_argument(
+        "--duration",
+        type=number(0.0, MAX_DURATION, "s"),
+        help=f"predict this long [s], in (0, {MAX_DURATION:g}] (default: the set's span)",
+    )
+    model_options(g)
+
+
+def _band_options(p) -> None:
+    g = p.add_argument_group("prediction band (an ensemble over the calibrated parameters' uncertainties)")
+    g.add_argument(
+        "--ensemble",
+        type=ensemble_size(),
+        default=8,
+        help="ensemble members for the band: 0 (none) or 2 to 1000 (default %(default)s)",
+    )
+    g.add_argument("--seed", type=seed, default=0, help="ensemble base seed, >= 0 (default %(default)s)")
+    g.add_argument(
+        "--workers",
+        type=number(1, MAX_WORKERS, low_inclusive=True, integer=True),
+        help=f"ensemble processes, 1 to {MAX_WORKERS} (default: every core)",
+    )
+    g.add_argument(
+        "--records",
+        default="calibration/records",
+        help="calibration records directory, for the parameters' sigmas (default %(default)s)",
+    )
+
+
+def _add_accelerometer_gravity(subparsers) -> None:
+    g = subparsers.add_parser(
+        "accelerometer-gravity",
+        help=COMMANDS["accelerometer-gravity"],
+        description="Convert an aircraft accelerometer log (time, ax, ay, az: the specific force the sensor "
+        "measures) into the gravity CSV that --gravity reads: gravity = -specific force, rotated into the arm's "
+        "inertial frame i (x up, y right, z forward) by the mounting rotation R_i_s.",
+        epilog="example:\n  pantomime accelerometer-gravity pantomime/observe/examples/flight_accelerometer.csv "
+        "--out flight_gravity.csv\n  pantomime simulate pantomime/sets/wave.csv --gravity flight_gravity.csv",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     g.add_argument("log", type=Path, help="CSV: Time (s), ax, ay, az with units (m/s^2 or g)")
     g.add_argument("--accel-units", help="unit if the header has none (m/s^2, g)")
-    g.add_argument("--mounting", help="R_i_s as 9 numbers, row by row (default identity)")
-    g.add_argument("--out", type=Path, required=True, help="gravity CSV to write")
+    g.add_argument("--mounting", type=_rotation, help="R_i_s as 9 numbers, row by row (default identity)")
+    output_file(g, "--out", required=True, help="gravity CSV to write")
     g.set_defaults(func=run_accelerometer_gravity)

@@ -151,6 +151,12 @@ def as_gravity(setting) -> GravityProfile:
             return constant(float(setting))
         except ValueError:
             pass
+        if not Path(setting).exists():
+            raise GravityError(
+                f"gravity setting {setting!r} is not a number [m/s^2], 'parabola' or an existing CSV file",
+                fix="give a magnitude along -x_i such as 9.81 or 0, 'parabola', or the path of a gravity CSV "
+                "'t [s],gx [m/s^2],gy [m/s^2],gz [m/s^2]'",
+            )
         return from_csv(setting)
     if isinstance(setting, Path):
         return from_csv(setting)

@@ -6,6 +6,8 @@ import argparse
 import math
 from pathlib import Path
 
+from ..cli.options import gravity_magnitude, number, output_file
+
 #: subcommand -> one-line help (``pantomime --help`` lists these without importing the rest)
 COMMANDS = {
     "view": "show the arm in meshcat (poses, calibration poses, motions); --html writes an offline page",
@@ -30,6 +32,9 @@ def add_parser(subparsers) -> None:
         help=COMMANDS["view"],
         description="Show the arm (URDF skeleton, muscles coloured by tension, servos, hand, inertial axes) "
         "in a meshcat viewer served on 127.0.0.1 only, or write it as a self-contained HTML page.",
+        epilog="examples:\n  pantomime view --pose=-90,60,180,90\n"
+        "  pantomime view --trajectory out/reach.csv --ghost out/0g/reach.csv --html reach.html",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     what = p.add_mutually_exclusive_group()
     what.add_argument(
@@ -57,14 +62,19 @@ def add_parser(subparsers) -> None:
         metavar="TRAJ.csv",
         help="with --trajectory: a second motion drawn as a translucent ghost arm",
     )
-    p.add_argument("--html", type=Path, metavar="FILE", help="write a self-contained offline page and exit")
+    output_file(p, "--html", metavar="FILE", help="write a self-contained offline page and exit")
     p.add_argument(
         "--gravity",
-        type=float,
+        type=gravity_magnitude,
         default=9.81,
-        help="gravity [m/s^2] for the tensions that hold --pose/--poses still (default 9.81)",
+        help="gravity [m/s^2] for the tensions that hold --pose/--poses still, within +/-50 (default 9.81)",
     )
-    p.add_argument("--fps", type=int, default=30, help="animation frames per second [Hz] (default 30)")
+    p.add_argument(
+        "--fps",
+        type=number(1, 120, "Hz", low_inclusive=True, integer=True),
+        default=30,
+        help="animation frames per second [Hz], 1 to 120 (default 30)",
+    )
     p.add_argument("--urdf", type=Path, help="arm URDF (default: the trajectory's, else the bundled arm)")
     p.add_argument("--muscles", type=Path, help="muscle file (default: muscles.toml beside the URDF)")
     p.set_defaults(func=run)

@@ -97,6 +97,18 @@ def test_refuses_triangle_inequality_violation(tmp_path, model_copy):
     assert urdf.read_text() == before and not (tmp_path / "rec").exists()
 
 
+def test_a_model_that_would_not_load_is_named_by_the_users_file(tmp_path, model_copy):
+    # the user's URDF has a problem load_arm refuses (an ignored damping); apply checks a scratch copy
+    urdf, muscles = model_copy
+    urdf.write_text(urdf.read_text().replace('damping="0.0"', 'damping="0.3"', 1))  # on shoulder_phi
+    good = [{"file": "urdf", "link": "forearm", "field": "mass", "value": 0.21, "sigma": 1e-3, "unit": "kg"}]
+    with pytest.raises(CalibrationError, match="would not load") as refused:
+        apply_results([_fake("pendulum", good, tmp_path, "g.json")], urdf=urdf, muscles=muscles, records_dir=tmp_path)
+    message = str(refused.value)  # the user's file, not the scratch copy the check loaded (issue 13)
+    assert f"{urdf} (as calibrated), line 44: joint 'shoulder_phi'" in message, message
+    assert message.count(urdf.name) == message.count(str(urdf)), message
+
+
 def test_refuses_negative_mass(tmp_path, model_copy):
     urdf, muscles = model_copy
     bad = _fake(

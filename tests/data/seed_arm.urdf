@@ -44,7 +44,7 @@
     <!-- The bone stops of the shoulder are a cone and a twist range in muscles.toml;
          these Euler-angle limits only bound the angle values. -->
     <limit lower="-6.2832" upper="6.2832" effort="100" velocity="100"/>
-    <dynamics damping="0.0" friction="0.0"/>  <!-- [E] bursa friction, calibrate -->
+    <dynamics damping="0.0" friction="0.0"/>  <!-- not read: 0 or shoulder_psi's value (see there) -->
   </joint>
   <link name="shoulder_phi_link"/>
 
@@ -54,7 +54,7 @@
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
     <limit lower="-6.2832" upper="6.2832" effort="100" velocity="100"/>
-    <dynamics damping="0.0" friction="0.0"/>
+    <dynamics damping="0.0" friction="0.0"/>  <!-- not read: 0 or shoulder_psi's value (see there) -->
   </joint>
   <link name="shoulder_theta1_link"/>
 
@@ -64,6 +64,9 @@
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
     <limit lower="-6.2832" upper="6.2832" effort="100" velocity="100"/>
+    <!-- [E] bursa friction of the whole ball shoulder [N m s/rad], isotropic (-d omega on the
+         upper arm): the only shoulder damping read (physics/dynamics.py joint_damping); a
+         value on shoulder_phi or shoulder_theta1 is refused. Friction is not modelled: 0. -->
     <dynamics damping="0.0" friction="0.0"/>
   </joint>
   <!-- The seed's t frame: z_t along the humerus. Massless; the bone is `upper_arm`. -->
@@ -106,7 +109,7 @@
     <origin xyz="0.2904 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
     <limit lower="0.0" upper="2.53" effort="100" velocity="100"/>
-    <dynamics damping="0.0" friction="0.0"/>  <!-- [E] bursa friction, calibrate -->
+    <dynamics damping="0.0" friction="0.0"/>  <!-- [E] elbow bursa friction [N m s/rad], calibrate -->
   </joint>
 
   <!-- Radius and ulna fixed together, plus the hand: one rigid body. -->
