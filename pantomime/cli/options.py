@@ -89,7 +89,7 @@ def ensemble_size(high: int = 1000) -> Callable[[str], int]:
         value = whole(text)
         if value == 1:
             raise argparse.ArgumentTypeError("1 member has no spread; give 0 (no ensemble) or 2 to " + str(high))
-        return value
+        return int(value)
 
     check.__name__ = "integer"
     return check

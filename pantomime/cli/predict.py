@@ -78,7 +78,8 @@ def _summary(traj, label: str) -> str:
 
 def run_simulate(args) -> int:
     """``pantomime simulate``: one prediction, CSV and PNG plots."""
-    out_dir = Path(args.out)  # created and checked writable before the command ran (options.output_dir)
+    out_dir = Path(args.out)  # --out was created and checked writable before the command ran (options.output_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)  # demo's per-set directories below it
     stem = Path(args.set).stem
     with PlotWorker() as plots:  # imports matplotlib while the prediction runs
         traj = _predict(args, args.gravity, f"simulate {stem}", out_dir, stem)
@@ -93,7 +94,7 @@ def run_simulate(args) -> int:
 def run_gravity_compare(args) -> int:
     """``pantomime gravity-compare``: the same set in 1 g and 0 g, and their difference."""
     out_dir = Path(args.out)
-    out_dir.mkdir(parents=True, exist_ok=True)  # demo's per-set directories (below a checked --out)
+    out_dir.mkdir(parents=True, exist_ok=True)  # demo's per-set directories below a checked --out
     stem = Path(args.set).stem
     with PlotWorker() as plots:  # draws the 1 g plots while the 0 g prediction runs
         one_g = _predict(args, args.g, f"{stem} in 1 g", out_dir, f"{stem}_1g")
