@@ -119,15 +119,7 @@ def simulate(
     if check_start and not np.any(v):
         warn_if_not_at_equilibrium(arm, dynamics, t0, q, y0)
     breakpoints = np.concatenate([dynamics.instructions.breakpoints, dynamics.gravity.breakpoints])
-    metadata = {
-        "urdf": str(arm.urdf_path),
-        "muscles": str(arm.muscles_path),
-        "shoulder": arm.shoulder,
-        "instructions": str(instructions.source or "<python>"),
-        "gravity": dynamics.gravity.label,
-        "servo_model": servo,
-        "tolerance": f"{tol:g}",
-    }
+    metadata = _metadata(arm, instructions, dynamics, servo, tol)
     recorder = _Recorder(dynamics, metadata, t1, progress, partial_csv, partial_interval)
     started = wallclock.perf_counter()
     try:
@@ -154,6 +146,19 @@ def simulate(
     metadata["steps"] = f"{stats.accepted} accepted, {stats.rejected} rejected"
     metadata["wall_time_s"] = f"{wallclock.perf_counter() - started:.3f}"
     return build_trajectory(dynamics, recorder.samples, metadata)
+
+
+def _metadata(arm, instructions: InstructionSet, dynamics: ArmDynamics, servo: str, tol: float) -> dict[str, str]:
+    """The trajectory file's header fields known before the integration starts."""
+    return {
+        "urdf": str(arm.urdf_path),
+        "muscles": str(arm.muscles_path),
+        "shoulder": arm.shoulder,
+        "instructions": str(instructions.source or "<python>"),
+        "gravity": dynamics.gravity.label,
+        "servo_model": servo,
+        "tolerance": f"{tol:g}",
+    }
 
 
 def sample_times(t0: float, t1: float, sample_rate: float) -> np.ndarray:
