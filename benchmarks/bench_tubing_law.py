@@ -3,7 +3,7 @@
 Same process, same URDF, same state (mid-reach of the bundled reach set, cords taut and
 moving): the equations of motion (``ArmDynamics.derivative``) and the compiled force pass
 alone, once with Hooke's-law tubing (``tests/data/muscles_linear_k.toml``) and once with
-the toe curves (``tests/data/muscles_toe.toml``), timed interleaved (best of the
+the toe curves (the bundled ``urdf/muscles.toml``), timed interleaved (best of the
 repeats; the machine is shared). Goal: the nonlinear law within 20 % of the linear one.
 Run: ``python benchmarks/bench_tubing_law.py [--quick]``; ``benchmarks/run.py`` prints the
 same rows in its section 1. Not collected by pytest.
@@ -29,7 +29,7 @@ from pantomime.sets import set_path  # noqa: E402
 from pantomime.simulation import simulate  # noqa: E402
 
 DATA = HERE.parent / "tests" / "data"
-LAW_FILES = {"linear": DATA / "muscles_linear_k.toml", "toe": DATA / "muscles_toe.toml"}
+LAW_FILES = {"linear": DATA / "muscles_linear_k.toml", "toe": bundled_model_dir() / "muscles.toml"}
 RATIO_GOAL = 1.2  # nonlinear / linear cost of one evaluation
 
 

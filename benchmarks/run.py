@@ -176,9 +176,13 @@ def mujoco_prediction(arm, instructions, gravity, duration, sample_rate=100.0):
     q0 = arm.rest_q()
     x, y, z, w = q0[:4]  # Pinocchio (x, y, z, w) -> MuJoCo (w, x, y, z)
 
+    # the tubing law as the file holds it, tangents at the rest pose's holding stretches
+    # (docs/mujoco.md): rollout runs the file alone, without follow_law's per-step update
+    linearisation = mjcf.Linearisation.at_pose(arm, gravity=gravity)
+
     def run(h):
         start = time.perf_counter()
-        model = mujoco.MjModel.from_xml_string(mjcf.to_mjcf(arm, gravity, h))
+        model = mujoco.MjModel.from_xml_string(mjcf.to_mjcf(arm, gravity, h, linearisation))
         data = mujoco.MjData(model)
         data.qpos[:] = [w, x, y, z, q0[4]]
         mujoco.mj_forward(model, data)
@@ -194,7 +198,7 @@ def mujoco_prediction(arm, instructions, gravity, duration, sample_rate=100.0):
         inside = (mid >= ins.t[0]) & (mid <= ins.t[-1])
         lam = np.where(inside[:, None], ins.values[i] + slope * (mid - ins.t[i])[:, None], ins.values[-1])
         rate = np.where(inside[:, None], slope, 0.0)
-        control = mjcf.control(arm, lam, rate)
+        control = mjcf.control(arm, lam, rate, linearisation)
         states, _ = rollout.rollout(model, data, state0, control[None], nstep=n)
         wall = time.perf_counter() - start
         # states[k] is after step k + 1; (time, qpos (w, x, y, z, theta2), qvel, ...)

@@ -42,21 +42,21 @@ def undamped_files(tmp_path_factory):
 
 
 @pytest.fixture(scope="session")
-def toe_files():
-    """The bundled URDF with nonlinear tubing (tests/data/muscles_toe.toml)."""
-    return bundled_model_dir() / "pantomime_arm.urdf", data_file("muscles_toe.toml")
+def linear_files():
+    """The bundled URDF with Hooke's-law tubing, the muscle file before issue 12 (k only)."""
+    return bundled_model_dir() / "pantomime_arm.urdf", data_file("muscles_linear_k.toml")
 
 
 @pytest.fixture(scope="session")
-def toe_arm(toe_files):
-    """The bundled arm with nonlinear tubing curves, spherical shoulder."""
-    return load_arm(*toe_files)
+def linear_arm(linear_files):
+    """The arm of :func:`linear_files`, spherical shoulder."""
+    return load_arm(*linear_files)
 
 
 @pytest.fixture(scope="session")
-def undamped_toe_files(tmp_path_factory):
-    """:func:`toe_files` with every damper at zero."""
-    return _undamped(tmp_path_factory.mktemp("undamped_toe"), data_file("muscles_toe.toml"))
+def undamped_linear_files(tmp_path_factory):
+    """:func:`linear_files` with every damper at zero."""
+    return _undamped(tmp_path_factory.mktemp("undamped_linear"), data_file("muscles_linear_k.toml"))
 
 
 def random_states(arm, n, seed, speed=1.0, away_from_gimbal=0.2):

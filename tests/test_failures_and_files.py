@@ -32,8 +32,9 @@ def test_over_stretched_tubing_stops_the_run_and_keeps_the_motion(tmp_path, rest
     urdf, muscles = write_pair(
         tmp_path,
         muscles_edit=lambda s: s.replace(
-            'tubing = { colour = "gold", rest_length = 0.10, k = 332.6, damping = 3.16 }\ncord_length = 0.1600',
-            'tubing = { colour = "gold", rest_length = 0.01, k = 0.5, damping = 0.0 }\ncord_length = 0.2490',
+            'tubing = { colour = "gold", rest_length = 0.10, damping = 3.16 }\ncord_length = 0.1667',
+            'tubing = { colour = "soft", rest_length = 0.01, k = 0.5, k_measured_at = 0.19, damping = 0.0 }\n'
+            "cord_length = 0.2557",
         ),
     )
     arm = load_arm(urdf, muscles)

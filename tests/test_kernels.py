@@ -46,10 +46,10 @@ def assert_equal_scaled(fast, reference, what):
     assert worst <= EQUAL, f"{what}: fast path differs from the reference by {worst:.2e} of scale"
 
 
-@pytest.fixture(scope="module", params=["spherical", "euler", "toe"])
-def some_arm(request, arm, euler_arm, toe_arm):
-    """Both shoulder forms, and the nonlinear tubing law (toe: issue 12)."""
-    return {"spherical": arm, "euler": euler_arm, "toe": toe_arm}[request.param]
+@pytest.fixture(scope="module", params=["spherical", "euler", "hooke"])
+def some_arm(request, arm, euler_arm, linear_arm):
+    """Both shoulder forms (toe tubing law), and Hooke's-law tubing (a k-only muscle file)."""
+    return {"spherical": arm, "euler": euler_arm, "hooke": linear_arm}[request.param]
 
 
 @pytest.mark.parametrize("servo", ["ideal", "servo"])

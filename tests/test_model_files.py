@@ -91,13 +91,13 @@ def test_broken_urdf_is_refused_with_a_clear_message(tmp_path, urdf_edit, messag
             "link 'radius'",
         ),
         (
-            lambda s: s.replace("rest_length = 0.06, k = 107.9", "rest_length = -0.06, k = 107.9", 1),
+            lambda s: s.replace("rest_length = 0.06, damping = 1.71", "rest_length = -0.06, damping = 1.71", 1),
             "rest_length = -0.06 must be > 0",
         ),
         (lambda s: s.replace('name = "BRA"', 'name = "DELT1"'), "used twice"),
         (lambda s: s.replace('format = "pantomime-muscles/1"', ""), "format"),
         (lambda s: s.replace("[stops]", "[stops", 1), "TOML syntax error at line"),
-        (lambda s: s.replace("cord_length = 0.1567", "cord_length = nan", 1), "not finite"),
+        (lambda s: s.replace("cord_length = 0.1611", "cord_length = nan", 1), "not finite"),
         (
             lambda s: s.replace(
                 '  { link = "upper_arm", xyz = [0.1739, 0.0068, -0.0036] },',

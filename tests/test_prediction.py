@@ -13,15 +13,10 @@ FORMS_TOL = 1e-6  # [m] spherical vs Euler hand paths over 2 s (issue requiremen
 CONVERGED = 1e-6  # [m] hand-path change between the two tightest tolerances (issue)
 
 
-@pytest.fixture(scope="module")
-def undamped_arm(undamped_files):
-    return load_arm(*undamped_files)
-
-
 @pytest.mark.slow
-def test_energy_is_conserved_without_damping_linear_tubing(undamped_arm):
+def test_energy_is_conserved_without_damping_linear_tubing(undamped_linear_files):
     """Damping off, servos still, gravity on, Hooke's-law tubing: T + U_g + U_e stays constant over 10 s."""
-    arm = undamped_arm
+    arm = load_arm(*undamped_linear_files)
     hold = holding_angles(arm, arm.rest_q(), 9.81)
     q0 = arm.q_from_euler(arm.rest_euler + np.array([0.05, -0.05, 0.05, 0.1]))  # a swing, no stop touched
     traj = simulate(
@@ -36,14 +31,14 @@ def test_energy_is_conserved_without_damping_linear_tubing(undamped_arm):
 
 
 @pytest.mark.slow
-def test_energy_is_conserved_without_damping(undamped_toe_files):
+def test_energy_is_conserved_without_damping(undamped_files):
     """Damping off, servos still, gravity on: T + U_g + U_e stays constant over 10 s.
 
     U_e is the integral of the nonlinear tubing curve; the swing runs the cords up and
     down its toe (their slope changes by more than 10 %), so a U_e that was not the
     integral of the force the dynamics use would show.
     """
-    arm = load_arm(*undamped_toe_files)
+    arm = load_arm(*undamped_files)
     hold = holding_angles(arm, arm.rest_q(), 9.81)
     # a swing small enough that the 2 N cords stay taut on the steep toe, and no stop is touched
     q0 = arm.q_from_euler(arm.rest_euler + np.array([0.02, -0.02, 0.02, 0.04]))

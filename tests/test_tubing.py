@@ -107,11 +107,11 @@ def test_compiled_force_equals_numpy():
             assert np.array_equal(fast, ref)
 
 
-def test_muscle_layer_exposes_the_law_in_stretch(toe_arm):
+def test_muscle_layer_exposes_the_law_in_stretch(arm):
     """layer.elastic_force(stretch) = F(stretch / L0) of each muscle's curve, and its slope, energy, inverse."""
-    layer = toe_arm.muscles
+    layer = arm.muscles
     L0 = layer.tubing_rest_length
-    curves = [m.curve for m in toe_arm.muscle_file.muscles]
+    curves = [m.curve for m in arm.muscle_file.muscles]
     stretch = np.array([0.3, 0.01, 0.002, 0.05, 0.0, -0.01, 0.1, 0.02, 0.2, 0.001, 0.04, 0.07]) * L0
     expected = np.array([c.force(s / L) for c, s, L in zip(curves, stretch, L0, strict=True)])
     np.testing.assert_allclose(layer.elastic_force(stretch), expected, rtol=1e-14)
@@ -128,9 +128,9 @@ def test_muscle_layer_exposes_the_law_in_stretch(toe_arm):
     assert layer.elastic_force(batch).shape == (5, 12)
 
 
-def test_tension_uses_the_law(toe_arm):
+def test_tension_uses_the_law(arm):
     """tension = max(0, F(stretch) + c stretch_rate) while taut, with F the curve, not k stretch."""
-    arm, layer = toe_arm, toe_arm.muscles
+    arm, layer = arm, arm.muscles
     m = len(arm.muscle_names)
     pin.forwardKinematics(arm.model, arm.data, arm.rest_q(), np.zeros(arm.nv))
     L = layer.state(arm.data, np.zeros(m), np.zeros(m))[0].length
@@ -150,10 +150,10 @@ LAMBDA_REST = np.pi  # [rad] the cords are cut so the rest pose is held here (mu
 LAMBDA_ROUNDING = 0.005  # [rad] cords are written to 0.1 mm: 0.05 mm / 25 mm horn radius = 0.002 rad
 
 
-def test_holding_angles_invert_the_law(toe_arm):
+def test_holding_angles_invert_the_law(arm):
     from pantomime import InstructionSet, holding_angles, simulate
 
-    arm = toe_arm
+    arm = arm
     hold = holding_angles(arm, arm.rest_q(), 9.81)
     np.testing.assert_allclose(arm.muscles.elastic_force(hold.stretch), hold.tension, rtol=1e-13)
     assert hold.tension.min() >= 2.0 - 1e-9 and hold.stable
@@ -162,12 +162,12 @@ def test_holding_angles_invert_the_law(toe_arm):
     assert np.linalg.norm(traj.hand - traj.hand[0], axis=1).max() < HOLD_TOL
 
 
-def test_stiffness_matrix_uses_the_slope_of_the_curve(toe_arm):
+def test_stiffness_matrix_uses_the_slope_of_the_curve(arm):
     """K = A diag(dF/ds) A^T + geometric/gravity terms equals -dQ/dq of the full restoring force."""
     from pantomime import holding_angles
     from pantomime.physics.statics import moment_arms, restoring_force
 
-    arm = toe_arm
+    arm = arm
     q = arm.rest_q()
     hold = holding_angles(arm, q, 9.81)
     h = 1e-6  # [rad]: the full law is smooth at the taut holding stretch

@@ -7,17 +7,87 @@ MuJoCo (w, x, y, z), and its qvel is the angular velocity in the t frame, exactl
 core's spherical v[:3]. ``forearm`` carries the hinge (theta2 about its z). Inertias are
 the core's, servo masses included. Each muscle is a spatial tendon through sites at its
 path points and drives a position actuator, ``force = kp (ctrl - L) - kv dL/dt`` with
-kp = k, kv = c, clamped to pulling (force <= 0 shortens the tendon). The control is the
-effective rest length :func:`control`. Stops are not exported (no joint limits).
+kv = c, clamped to pulling (force <= 0 shortens the tendon). Stops are not exported (no
+joint limits).
+
+MuJoCo's actuator is linear in the tendon length; the tubing law is not
+(:mod:`pantomime.physics.tubing`). What the export does with it:
+
+- Hooke's-law tubing: kp = k / L0 and the control :func:`control` is the effective rest
+  length: exactly the core's law while the muscle is taut.
+- The toe law: the file holds its **tangent at a reference stretch** s0 per muscle,
+  kp = F'(s0), and :func:`control` the matching offset, so the actuator's pull is
+  F(s0) + F'(s0) (s - s0) + c stretch_rate: exact at s0, too strong elsewhere (the curve
+  is concave) by F''/2 (s - s0)^2. The reference is a :class:`Linearisation`, by default
+  the holding stretch of the rest pose in the export's gravity; it is written into the
+  file's header comment.
+- Driving MuJoCo from Python, :func:`follow_law` moves that tangent to every step: it sets
+  each actuator's kp and control from the tendon's length predicted at the step's
+  midpoint, so MuJoCo follows the core's nonlinear law to second order in the length
+  change over one step (measured in ``tests/mujoco/``, ``docs/mujoco.md``).
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
 MAX_PULL = 1e6  # [N] magnitude of the (pulling-only) actuator force range: no real limit
+LOOKAHEAD = 0.5  # [steps] follow_law linearises at the tendon length predicted half a step ahead
+
+
+@dataclass(frozen=True)
+class Linearisation:
+    """Tangents of the muscles' force laws at reference stretches (arrays over muscles, SI).
+
+    Attributes:
+        stretch: reference stretch s0 [m] per muscle.
+        force: F(s0) [N]. slope: F'(s0) [N/m] (kp of the actuators).
+        where: how s0 was chosen (written into the MJCF header).
+    """
+
+    stretch: np.ndarray
+    force: np.ndarray
+    slope: np.ndarray
+    where: str
+
+    @classmethod
+    def at_stretch(cls, arm, stretch, where: str = "given stretches") -> Linearisation:
+        """Tangents at ``stretch`` [m] (> 0 for every toe-law muscle; Hooke's law ignores it)."""
+        layer = arm.muscles
+        s = np.where(layer.tubing.linear, 0.0, np.asarray(stretch, dtype=float))
+        if np.any(~layer.tubing.linear & ~(s > 0)):
+            raise ValueError("linearise the toe law at a taut stretch (> 0 m) of every muscle")
+        slope = np.where(layer.tubing.linear, layer.tubing.stiffness, layer.elastic_stiffness(s))
+        return cls(s, layer.elastic_force(s), slope, where)
+
+    @classmethod
+    def at_pose(cls, arm, q=None, gravity: float = 9.81, pretension: float | None = None) -> Linearisation:
+        """Tangents at the stretches that hold pose ``q`` (default the rest pose) in ``gravity`` [m/s^2].
+
+        The holding tensions are :func:`~pantomime.physics.statics.holding_angles`' with at
+        least ``pretension`` [N] (default its 2 N).
+        """
+        from ..physics.statics import DEFAULT_PRETENSION, holding_angles
+
+        q = arm.rest_q() if q is None else np.asarray(q, dtype=float)
+        pretension = DEFAULT_PRETENSION if pretension is None else float(pretension)
+        hold = holding_angles(arm, q, gravity, pretension)
+        at_rest = np.allclose(q, arm.rest_q())
+        pose = "the rest pose" if at_rest else f"pose {np.round(np.degrees(arm.euler_from_q(q)), 2)} deg"
+        return cls.at_stretch(
+            arm, hold.stretch, f"holding stretches of {pose} in {gravity:g} m/s^2, {pretension:g} N pretension"
+        )
+
+
+def _default_linearisation(arm, gravity: float, linearisation: Linearisation | None) -> Linearisation:
+    if linearisation is not None:
+        return linearisation
+    if arm.muscles.tubing.linear.all():
+        return Linearisation.at_stretch(arm, np.zeros(len(arm.muscle_names)), "Hooke's law (exact)")
+    return Linearisation.at_pose(arm, gravity=gravity)
 
 
 def _vec(x) -> str:
@@ -37,8 +107,13 @@ def _inertial(inertia) -> str:
     return f'<inertial pos="{_vec(inertia.lever)}" mass="{inertia.mass:.17g}" fullinertia="{_vec(full)}"/>'
 
 
-def to_mjcf(arm, gravity: float = 9.81, timestep: float = 1e-4) -> str:
-    """MJCF text of a spherical-shoulder arm (``load_arm()``); gravity [m/s^2] along -x_i."""
+def to_mjcf(arm, gravity: float = 9.81, timestep: float = 1e-4, linearisation: Linearisation | None = None) -> str:
+    """MJCF text of a spherical-shoulder arm (``load_arm()``); gravity [m/s^2] along -x_i.
+
+    ``linearisation``: where the toe-law actuators are linearised (default
+    :meth:`Linearisation.at_pose` of the rest pose in ``gravity``).
+    """
+    lin = _default_linearisation(arm, gravity, linearisation)
     if arm.shoulder != "spherical":
         raise ValueError("export the spherical-shoulder arm: load_arm(..., shoulder='spherical')")
     if not (np.isfinite(timestep) and timestep > 0) or not np.isfinite(gravity):
@@ -71,7 +146,7 @@ def to_mjcf(arm, gravity: float = 9.81, timestep: float = 1e-4) -> str:
         tendons.append(f'<spatial name={quoteattr(name)} width="0.002">{refs}</spatial>')
         actuators.append(
             f"<position name={quoteattr(name)} tendon={quoteattr(name)} "
-            f'kp="{layer.tubing.stiffness[j]:.17g}" '
+            f'kp="{lin.slope[j]:.17g}" '
             f'kv="{layer.damping[j]:.17g}" ctrllimited="false" forcelimited="true" '
             f'forcerange="{-MAX_PULL:g} 0"/>'
         )
@@ -90,7 +165,8 @@ def to_mjcf(arm, gravity: float = 9.81, timestep: float = 1e-4) -> str:
   <!-- PANTOMIME arm exported by `pantomime export-mjcf` (docs/mujoco.md). SI units.
        World = inertial frame i: x up, y to the skeleton's right, z forward.
        Ball qpos (w, x, y, z) = R_i_t; Pinocchio stores the same quaternion (x, y, z, w).
-       Actuator control = effective rest length [m], pantomime.model.mjcf.control(). -->
+       Actuator control = effective rest length [m], pantomime.model.mjcf.control().
+       Tubing laws linearised at: {lin.where} (kp = slope there; docs/mujoco.md). -->
   <compiler angle="radian" inertiafromgeom="false" autolimits="true"/>
   <option timestep="{timestep:g}" integrator="RK4" gravity="{-gravity:.17g} 0 0">
     <flag contact="disable"/>
@@ -120,15 +196,49 @@ def to_mjcf(arm, gravity: float = 9.81, timestep: float = 1e-4) -> str:
 """
 
 
-def control(arm, lam: np.ndarray, lam_rate: np.ndarray) -> np.ndarray:
+def control(arm, lam: np.ndarray, lam_rate: np.ndarray, linearisation: Linearisation | None = None) -> np.ndarray:
     """Actuator controls [m] that reproduce the core's tension law for horn angles [rad].
 
     The core's damping acts on stretch_rate = dL/dt + r dlambda/dt, MuJoCo's kv on dL/dt
     only; the control is the effective rest length cord + tubing - r lambda, less
-    (c / k) r dlambda/dt, which makes ``kp (ctrl - L) - kv dL/dt`` equal to minus the core's
-    tension whenever the muscle is taut (with c = 0 the plain rest length).
+    (c / kp) r dlambda/dt, which makes ``kp (ctrl - L) - kv dL/dt`` equal to minus the core's
+    tension whenever the muscle is taut (with c = 0 the plain rest length). For the toe
+    law it is the offset of the tangent at ``linearisation``, which must be the one the
+    file was written with (``Linearisation.at_pose(arm, gravity=G)`` for the default file
+    of gravity G): ``s0 - F(s0) / F'(s0)`` is added.
     """
     layer = arm.muscles
     lam, lam_rate = np.asarray(lam, dtype=float), np.asarray(lam_rate, dtype=float)
     rest = layer.slack_length - layer.horn_radius * lam
-    return rest - layer.damping / layer.tubing.stiffness * layer.horn_radius * lam_rate
+    if linearisation is None:
+        if not layer.tubing.linear.all():
+            raise ValueError(
+                "this arm's tubing law is nonlinear: pass the mjcf.Linearisation the MJCF was written with "
+                "(Linearisation.at_pose(arm, gravity=G) for to_mjcf(arm, G)), or drive it with follow_law"
+            )
+        return rest - layer.damping / layer.tubing.stiffness * layer.horn_radius * lam_rate
+    lin = linearisation
+    offset = np.where(layer.tubing.linear, 0.0, lin.stretch - lin.force / lin.slope)
+    return rest + offset - layer.damping / lin.slope * layer.horn_radius * lam_rate
+
+
+def follow_law(arm, model, data, lam: np.ndarray, lam_rate: np.ndarray) -> None:
+    """Re-linearise every actuator for the next MuJoCo step (``model``, ``data``: MjModel, MjData).
+
+    Each actuator's kp becomes the slope of its muscle's law at the stretch its tendon is
+    predicted to have half a step ahead (``data.ten_length + LOOKAHEAD dt ten_velocity``
+    less the rest length at ``lam``: pass the command at the step's midpoint, as for
+    :func:`control`), and ``data.ctrl`` the matching tangent offset (as
+    :func:`control`): the actuator then pulls with the core's F(s) + c stretch_rate up to
+    F''/2 (s - s_mid)^2 over the step. A muscle predicted slack gets the tangent at zero
+    stretch (it pulls nothing while slack). Call before every ``mj_step``.
+    """
+    layer = arm.muscles
+    lam, lam_rate = np.asarray(lam, dtype=float), np.asarray(lam_rate, dtype=float)
+    rest = layer.slack_length - layer.horn_radius * lam
+    ahead = data.ten_length + LOOKAHEAD * model.opt.timestep * data.ten_velocity  # [m] mid-step length
+    s = np.maximum(ahead - rest, 0.0)
+    force, slope = layer.tubing.tangent(s)
+    model.actuator_gainprm[:, 0] = slope
+    model.actuator_biasprm[:, 1] = -slope
+    data.ctrl[:] = rest + s - force / slope - layer.damping / slope * layer.horn_radius * lam_rate

@@ -277,6 +277,12 @@ class TubingLaws:
         """Stored elastic energy [J], the integral of :meth:`force`."""
         return laws_energy(stretch, self.stiffness, self.toe_force, self.toe_stretch, self.inv_toe_stretch)
 
+    def tangent(self, stretch) -> tuple[np.ndarray, np.ndarray]:
+        """(F(s) [N], dF/ds [N/m]) at s = max(stretch, 0): the slope at zero strain where slack."""
+        s = np.maximum(np.asarray(stretch, dtype=float), 0.0)
+        slope = self.stiffness + self.toe_force * self.inv_toe_stretch * np.exp(-s * self.inv_toe_stretch)
+        return self.force(s), slope
+
     def stretch_for_force(self, force) -> np.ndarray:
         """Stretch [m] >= 0 at which the elastic force is ``force`` [N] (>= 0)."""
         return laws_stretch_for_force(force, self.stiffness, self.toe_force, self.inv_toe_stretch)

@@ -1,4 +1,9 @@
-"""The MJCF export and a cross-engine check: the core (Pinocchio ABA) against MuJoCo."""
+"""The MJCF export and a cross-engine check: the core (Pinocchio ABA) against MuJoCo.
+
+MuJoCo's actuators are linear in the tendon length. Hooke's-law tubing (a k-only muscle
+file) exports exactly; the nonlinear toe law either as the tangent at one pose written in
+the file, or followed step by step from Python with ``mjcf.follow_law`` (docs/mujoco.md).
+"""
 
 from __future__ import annotations
 
@@ -11,11 +16,15 @@ mujoco = pytest.importorskip("mujoco", reason="install the extra: pip install pa
 from pantomime import load_arm  # noqa: E402
 from pantomime.model import mjcf  # noqa: E402
 from pantomime.simulation import simulate  # noqa: E402
-from tests.appendix_a.predictions import start_pose, wiggle_set  # noqa: E402
+from tests.appendix_a.predictions import PRETENSION, start_pose, wiggle_set  # noqa: E402
 
 DURATION = 2.0  # [s] the issue's cross-engine span
 TIMESTEP = 5e-4  # [s] MuJoCo RK4 step: measured hand error ~5e-8 m at 1e-3 s, 2e-9 m at 1e-4 s
 HAND_BOUND = 1e-4  # [m] the issue's 0.1 mm
+# [m] the toe law linearised once at the start pose (the file alone, no follow_law): measured
+# 2.8e-3 m in 1 g and 6.2e-4 m in 0 g for the +/-0.03 rad wiggle: the tangent's error
+# F''/2 (s - s0)^2 is what moves the hand; this bound states that figure, it is no agreement
+TANGENT_BOUND = 5e-3
 CORE_TOLERANCE = 1e-9  # core integrator tolerance (its own error ~1e-9 m)
 GEOMETRY_AGREE = 1e-12  # [m] same points, same rotations: rounding only
 
@@ -58,28 +67,57 @@ def test_export_geometry_and_inertia(arm):
         np.testing.assert_allclose(M, np.triu(Mp) + np.triu(Mp, 1).T, atol=1e-13)
 
 
-def test_actuator_reproduces_the_tension_law(arm):
-    """Position actuator with the compensated control = minus the core's tension (taut muscles)."""
-    m = mujoco.MjModel.from_xml_string(mjcf.to_mjcf(arm, 9.81, TIMESTEP))
-    q = arm.q_from_euler(start_pose(arm, 9.81))
-    d = mj_state(m, arm, q)
-    rng = np.random.default_rng(8)
-    v = rng.normal(0, 1, 4)
-    d.qvel[:] = v
+@pytest.fixture(scope="module")
+def linear_arm(linear_files):
+    return load_arm(*linear_files)
+
+
+def taut_state(arm, m, rng):
     from pantomime import holding_angles
 
+    q = arm.q_from_euler(start_pose(arm, 9.81))
+    d = mj_state(m, arm, q)
+    v = rng.normal(0, 1, 4)
+    d.qvel[:] = v
     lam, rate = holding_angles(arm, q, 9.81).lam + 0.2, rng.normal(0, 1, 12)  # every cord taut
-    d.ctrl[:] = mjcf.control(arm, lam, rate)
-    mujoco.mj_forward(m, d)
     pin.forwardKinematics(arm.model, arm.data, q, v)
     state, _, _ = arm.muscles.state(arm.data, lam, rate)
-    taut = state.stretch > 0
-    assert taut.sum() >= 6
-    np.testing.assert_allclose(-d.actuator_force[taut], state.tension[taut], rtol=1e-12, atol=1e-12)
+    assert np.all(state.stretch > 0)
+    return d, lam, rate, state
 
 
-def run_mujoco(arm, instructions, gravity, q0, t_samples):
-    m = mujoco.MjModel.from_xml_string(mjcf.to_mjcf(arm, gravity, TIMESTEP))
+def test_actuator_reproduces_the_tension_law(linear_arm):
+    """Hooke's law: position actuator with the compensated control = minus the core's tension (taut)."""
+    arm = linear_arm
+    m = mujoco.MjModel.from_xml_string(mjcf.to_mjcf(arm, 9.81, TIMESTEP))
+    d, lam, rate, state = taut_state(arm, m, np.random.default_rng(8))
+    d.ctrl[:] = mjcf.control(arm, lam, rate)
+    mujoco.mj_forward(m, d)
+    np.testing.assert_allclose(-d.actuator_force, state.tension, rtol=1e-12, atol=1e-12)
+
+
+def test_tangent_actuator_is_exact_at_its_stretch(arm):
+    """Toe law: the tangent at the current stretch gives the core's tension there; elsewhere it pulls harder."""
+    d0_model = mujoco.MjModel.from_xml_string(mjcf.to_mjcf(arm, 9.81, TIMESTEP))
+    d, lam, rate, state = taut_state(arm, d0_model, np.random.default_rng(8))
+    here = mjcf.Linearisation.at_stretch(arm, state.stretch)
+    m = mujoco.MjModel.from_xml_string(mjcf.to_mjcf(arm, 9.81, TIMESTEP, here))
+    d.ctrl[:] = mjcf.control(arm, lam, rate, here)
+    mujoco.mj_forward(m, d)
+    np.testing.assert_allclose(-d.actuator_force, state.tension, rtol=1e-12, atol=1e-12)
+    # the file's default tangent (rest pose) is not at this stretch: a concave law's tangent pulls harder
+    default = mjcf.Linearisation.at_pose(arm, gravity=9.81)
+    m = mujoco.MjModel.from_xml_string(mjcf.to_mjcf(arm, 9.81, TIMESTEP))
+    d.ctrl[:] = mjcf.control(arm, lam, rate, default)
+    mujoco.mj_forward(m, d)
+    assert np.all(-d.actuator_force >= state.tension - 1e-9) and "rest pose" in default.where
+
+
+def run_mujoco(arm, instructions, gravity, q0, t_samples, follow=False):
+    linearisation = None  # Hooke's law: exact
+    if not arm.muscles.tubing.linear.all():  # the tangents at the start pose's holding stretches
+        linearisation = mjcf.Linearisation.at_pose(arm, q0, gravity, PRETENSION)
+    m = mujoco.MjModel.from_xml_string(mjcf.to_mjcf(arm, gravity, TIMESTEP, linearisation))
     d = mj_state(m, arm, q0)
     hand_site = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, "hand")
     instructions = instructions.reorder(arm.muscle_names)
@@ -89,7 +127,10 @@ def run_mujoco(arm, instructions, gravity, q0, t_samples):
         # the control held over one RK4 step is the command at the step's midpoint: for a
         # linearly interpolated command this is the RK4 average of the exact control
         lam, rate = instructions.value_and_rate((n + 0.5) * TIMESTEP)
-        d.ctrl[:] = mjcf.control(arm, lam, rate)
+        if follow:
+            mjcf.follow_law(arm, m, d, lam, rate)
+        else:
+            d.ctrl[:] = mjcf.control(arm, lam, rate, linearisation)
         mujoco.mj_step(m, d)
         if (n + 1) % every == 0:
             hand.append(d.site_xpos[hand_site].copy())
@@ -98,21 +139,24 @@ def run_mujoco(arm, instructions, gravity, q0, t_samples):
 
 @pytest.mark.slow
 @pytest.mark.parametrize("gravity", [9.81, 0.0])
-def test_hand_paths_agree_with_mujoco(arm, gravity):
+@pytest.mark.parametrize("law", ["hooke", "toe-follow", "toe-tangent"])
+def test_hand_paths_agree_with_mujoco(arm, linear_arm, gravity, law):
+    """MuJoCo against the core over 2 s: Hooke's law exactly; the toe law tangent-followed or linearised once."""
+    arm = linear_arm if law == "hooke" else arm
     instructions = wiggle_set(arm, gravity, DURATION)
     q0 = arm.q_from_euler(start_pose(arm, gravity))
     core = simulate(arm, instructions, gravity, tol=CORE_TOLERANCE, q0=q0)
     assert np.all(core.stop_penetration == 0.0), "stops are not exported: the motion must not touch them"
     assert np.all(core.stretch > 0.0), "a slack muscle with damping is where the two laws differ"
-    hand = run_mujoco(arm, instructions, gravity, q0, core.t)
+    hand = run_mujoco(arm, instructions, gravity, q0, core.t, follow=law == "toe-follow")
     difference = np.max(np.linalg.norm(hand - core.hand, axis=1))
     moved = np.max(np.linalg.norm(core.hand - core.hand[0], axis=1))
     print(
-        f"\n{gravity} m/s^2: hand moved up to {1e3 * moved:.1f} mm; MuJoCo vs core max hand "
+        f"\n{law}, {gravity} m/s^2: hand moved up to {1e3 * moved:.1f} mm; MuJoCo vs core max hand "
         f"difference over {DURATION} s: {difference:.2e} m"
     )
     assert moved > 0.01
-    assert difference <= HAND_BOUND
+    assert difference <= (TANGENT_BOUND if law == "toe-tangent" else HAND_BOUND)
 
 
 def test_export_mjcf_command(tmp_path):

@@ -157,3 +157,21 @@ def test_accelerometer_gravity_command(tmp_path):
     out = tmp_path / "g.csv"
     assert main(["accelerometer-gravity", str(EXAMPLES / "flight_accelerometer.csv"), "--out", str(out)]) == 0
     assert out.read_text().splitlines()[1] == "t [s],gx [m/s^2],gy [m/s^2],gz [m/s^2]"
+
+
+def test_curves_are_drawn_from_their_covariance(arm):
+    """Each member draws every tubing curve from its covariance, once per curve (shared by its muscles)."""
+    from pantomime.observe.uncertainty import ParameterUncertainty, draw_curve, perturbed_arm
+
+    blue = arm.muscle_file.curves["blue"]
+    rng = np.random.default_rng(5)
+    draws = np.array([draw_curve(blue, 0.0, rng).params for _ in range(4000)])
+    sigma = np.sqrt(np.diag(np.array(blue.covariance)))
+    # 4000 draws: the mean is within 4 standard errors, the spread within 5 % (the clip at
+    # 0.2 x nominal is 8 sigma away for k, toe_force and 2.4 sigma for toe_strain: its effect
+    # on the spread is below 1 %)
+    assert np.all(np.abs(draws.mean(axis=0) - blue.params) < 4 * sigma / np.sqrt(len(draws)))
+    np.testing.assert_allclose(draws.std(axis=0), sigma, rtol=0.05)
+    member = perturbed_arm(arm, ParameterUncertainty(), np.random.default_rng(1))
+    curves = {m.name: m.curve for m in member.muscle_file.muscles}
+    assert curves["BIClong"] is curves["TRIlong"] and curves["BIClong"].params[0] != blue.params[0]
