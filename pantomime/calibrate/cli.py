@@ -124,23 +124,37 @@ def _sig(sigma) -> str:
     return "?" if sigma is None else f"{sigma:.2g}"
 
 
+def _value(v) -> str:
+    if isinstance(v, dict):  # a tubing curve
+        return "{" + ", ".join(f"{k} {x:.6g}" if isinstance(x, float) else f"{k} {x}" for k, x in v.items()) + "}"
+    return str(v)
+
+
+def _unit(u) -> str:
+    return ", ".join(u) if isinstance(u, list) else str(u)
+
+
 def _run_apply(args) -> int:
     from .apply import apply_results
 
     report = apply_results(args.results, urdf=args.urdf, muscles=args.muscles, records_dir=args.records)
     for c in report.changes:
-        if c.get("new") is None:
+        if c.get("note"):
             print(f"  {c['target']}: {c['field']}: {c['note']}")
             continue
         print(
-            f"  {c['target']:18s} {c['field']:22s} {c['old']} -> {c['new']} "
-            f"(+/- {_sig(c['sigma'])}) [{c['unit']}]  "
+            f"  {c['target']:18s} {c['field']:22s} {_value(c['old'])} -> {_value(c['new'])} "
+            f"(+/- {_sig(c['sigma'])}) [{_unit(c['unit'])}]  "
             f"from {Path(c['data_file'].split(',')[0]).name}"
         )
     for note in report.notes:
         print(f"  note: {note}")
-    print(f"updated {report.urdf}")
-    print(f"updated {report.muscles}")
+    if not report.written:
+        print(f"nothing to change: {report.urdf} and {report.muscles} already hold these values (nothing written)")
+        return 0
+    for path in (report.urdf, report.muscles):
+        n = sum(1 for c in report.changes if c["file"] == str(path) and not c.get("note", "").startswith("no muscle"))
+        print(f"updated {path} ({n} values)" if path in report.written else f"unchanged {path}")
     print(f"record  {report.record}")
     print("backups " + ", ".join(str(b) for b in report.backups))
     return 0
@@ -187,7 +201,12 @@ def add_parser(subparsers) -> None:
         f"{data}/pendulum_upper_arm.csv",
     )
     fit_parser("torsion", "long-axis inertia from a bifilar suspension", _run_torsion, f"{data}/torsion_upper_arm.csv")
-    fit_parser("hooke", "tubing stiffness k from force versus elongation", _run_hooke, f"{data}/hooke_blue.csv")
+    fit_parser(
+        "hooke",
+        "tubing force law (toe curve and linear range) from force versus elongation",
+        _run_hooke,
+        f"{data}/hooke_blue.csv",
+    )
     g = fit_parser(
         "geometry",
         "muscle path points from tensions at many poses",
@@ -223,8 +242,11 @@ def _add_apply(sub) -> None:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     a.add_argument("results", nargs="+", help="*.result.json files from the fits")
-    a.add_argument("--urdf", help="URDF to update (default: the bundled arm)")
-    a.add_argument("--muscles", help="muscle file to update (default: muscles.toml beside the URDF)")
+    a.add_argument(
+        "--urdf",
+        help="URDF to update (required; copy the bundled urdf/pantomime_arm.urdf and muscles.toml first)",
+    )
+    a.add_argument("--muscles", help="muscle file to update (default: muscles.toml beside the --urdf file)")
     output_dir(
         a,
         "--records",

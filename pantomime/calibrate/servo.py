@@ -35,6 +35,29 @@ def _per_muscle(table, min_points):
         yield name, sub
 
 
+def _check_varies(table, sub, name: str, column: str, fix: str) -> None:
+    """Refuse a channel whose ``column`` takes fewer than 2 values: no line through it."""
+    if np.unique(sub.columns[column]).size < 2:
+        raise CalibrationDataError(
+            f"'{name}': every row has the same {column} ({sub.columns[column][0]:g}): a line needs two or more",
+            table.path,
+            int(sub.lines[-1]),
+            fix=fix,
+        )
+
+
+def _check_slope(table, sub, name: str, fit, what: str, fix: str) -> None:
+    """Refuse a fit whose slope is not distinguishable from zero (within 3 sigma)."""
+    sigma = float(np.sqrt(fit.cov[1, 1]))
+    if not abs(fit.slope) > 3 * sigma:
+        raise CalibrationDataError(
+            f"'{name}': {what} (slope {fit.slope:.3g} +/- {sigma:.2g}, not different from zero)",
+            table.path,
+            int(sub.lines[0]),
+            fix=fix,
+        )
+
+
 def fit_servo(path, horn: str | None = None, plot: str | None = None) -> CalibrationResult:
     """Fit pulse-angle maps (and horn radii from a second CSV).
 
@@ -82,14 +105,10 @@ def _pulse_maps(table: Table):
     """Per muscle: the line angle(pulse) inverted to pulse_at_zero [us] and us_per_rad [us/rad]."""
     estimates, rig, residuals, fits = {}, {}, {}, {}
     for name, sub in _per_muscle(table, MIN_POINTS):
+        _check_varies(table, sub, name, "pulse", "command at least 3 different pulse widths (7 recommended)")
         fit = line_fit(sub.columns["pulse"], sub.columns["angle"], sub.columns["angle_sigma"])
-        if fit.slope == 0:
-            raise CalibrationDataError(
-                f"'{name}': the angle does not change with the pulse",
-                table.path,
-                int(sub.lines[0]),
-                fix="check the servo is powered and the channel is right",
-            )
+        what, fix = "the angle does not change with the pulse", "check the servo is powered and the channel is right"
+        _check_slope(table, sub, name, fit, what, fix)
         y, ycov = propagate(
             lambda v: np.array([-v[0] / v[1], 1.0 / v[1]]),
             np.array([fit.intercept, fit.slope]),
@@ -133,7 +152,9 @@ def _horn_radii(htable: Table, estimates: dict, rig: dict, residuals: dict) -> l
     """Per muscle the horn radius r [m] from paid_out = c + 2 pi r turns; adds to the other outputs."""
     updates = []
     for name, sub in _per_muscle(htable, MIN_POINTS):
+        _check_varies(htable, sub, name, "turns", "wind the cord over 1, 2, ... 5 turns of the horn")
         fit = line_fit(sub.columns["turns"], sub.columns["paid_out"], sub.columns["paid_out_sigma"])
+        _check_slope(htable, sub, name, fit, "the cord paid out does not change with the turns", "check the turns")
         r = Estimate(fit.slope / (2 * math.pi), math.sqrt(fit.cov[1, 1]) / (2 * math.pi), "m")
         if not 0 < r.value < 0.1:
             raise CalibrationDataError(

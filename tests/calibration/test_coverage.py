@@ -58,15 +58,22 @@ def test_torsion_inertia_coverage(tmp_path):
     assert abs(frac - P_1SIGMA) < TOLERANCE
 
 
-def test_hooke_k_coverage(tmp_path):
-    # Linear tubing in the measured range (no knee): the coverage of k itself.
-    tubing = dict(S.BLUE, knee=1e-3)
-    frac = _coverage(
-        lambda rng: S.hooke_csv(rng, tubing=tubing, strains=np.arange(0.5, 2.51, 0.1)),
-        fit_hooke,
-        "k",
-        tubing["k"],
-        tmp_path,
-    )
-    print(f"hooke k 1-sigma coverage: {frac:.3f}")
-    assert abs(frac - P_1SIGMA) < TOLERANCE
+def test_hooke_band_coverage(tmp_path):
+    """The fitted tubing curve's 1-sigma band holds the true force at 25, 100 and 200 % strain.
+
+    Truth: the toe law with a realistic toe (toe_strain 0.12, toe_force about half the force
+    at 100 %: :data:`~pantomime.calibrate.synthetic.BLUE`); every repetition draws new force
+    noise, ruler noise and a new measured rest length, and goes through ``fit_hooke``
+    end to end (CSV, fit, band). Each strain's coverage is tested on its own.
+    """
+    truth = S.true_curve(S.BLUE)
+    strains = np.array([0.25, 1.0, 2.0])
+    hits = np.zeros(3)
+    for seed in range(N_REPEATS):
+        rng = np.random.default_rng(1000 + seed)
+        r = fit_hooke(write(tmp_path, "c.csv", S.hooke_csv(rng)))
+        est = [r.estimates[f"F_at_{100 * e:.0f}_percent"] for e in strains]
+        hits += [abs(x.value - truth.force(e)) <= x.sigma for x, e in zip(est, strains, strict=True)]
+    frac = hits / N_REPEATS
+    print(f"hooke band 1-sigma coverage at 25, 100, 200 %: {np.round(frac, 3)}")
+    assert np.all(np.abs(frac - P_1SIGMA) < TOLERANCE)

@@ -33,3 +33,41 @@ def test_pulse_in_milliseconds_is_refused(tmp_path, rng):
     lines[i] = ",".join(cells)
     with pytest.raises(CalibrationDataError, match=rf"line {i + 1}: pulse = 1.5 .*microseconds"):
         fit_servo(write(tmp_path, "ms.csv", "\n".join(lines) + "\n"))
+
+
+def _channel(pulse_text: str, edit) -> str:
+    """The pulse CSV with ``edit(cells)`` applied to every DELT1 row."""
+    lines = pulse_text.splitlines()
+    for i, line in enumerate(lines):
+        if line.startswith("DELT1,"):
+            cells = line.split(",")
+            edit(cells)
+            lines[i] = ",".join(cells)
+    return "\n".join(lines) + "\n"
+
+
+def test_constant_angle_is_refused_not_written(tmp_path, rng, capsys):
+    """A horn that does not move used to give 5.8e18 us/rad in the rig file, with exit 0."""
+    from pantomime.cli import main
+
+    pulse, _ = S.servo_csvs(S.servo_truth(["DELT1"], rng), rng)
+    csv = write(tmp_path, "still.csv", _channel(pulse, lambda c: c.__setitem__(3, "1.2000")))
+    with pytest.raises(CalibrationDataError, match="'DELT1': the angle does not change with the pulse"):
+        fit_servo(csv)
+    assert main(["calibrate", "servo", str(csv), "-o", str(tmp_path / "out")]) == 1
+    assert not (tmp_path / "out" / "still.rig.toml").exists()
+
+
+def test_constant_pulse_is_refused_without_a_traceback(tmp_path, rng):
+    pulse, _ = S.servo_csvs(S.servo_truth(["DELT1"], rng), rng)
+    csv = write(tmp_path, "one.csv", _channel(pulse, lambda c: c.__setitem__(2, "1500")))
+    with pytest.raises(CalibrationDataError, match="'DELT1': every row has the same pulse"):
+        fit_servo(csv)
+
+
+def test_zero_horn_turns_are_refused_without_a_traceback(tmp_path, rng):
+    pulse, horn = S.servo_csvs(S.servo_truth(["DELT1"], rng), rng)
+    lines = horn.splitlines()
+    lines = [",".join([ln.split(",")[0], "0", *ln.split(",")[2:]]) if ln.startswith("DELT1,") else ln for ln in lines]
+    with pytest.raises(CalibrationDataError, match="'DELT1': every row has the same turns"):
+        fit_servo(write(tmp_path, "p.csv", pulse), write(tmp_path, "h.csv", "\n".join(lines) + "\n"))

@@ -39,3 +39,20 @@ def test_thread_separation_in_centimetres(tmp_path, rng):
     csv = write(tmp_path, "cm.csv", text)
     with pytest.raises(CalibrationDataError, match=r"cm.csv, line 6: .*centimetres"):
         fit_torsion(csv)
+
+
+def test_negligible_suspension_needs_no_tare(tmp_path, rng):
+    """No tare rows and no tare_mass: I_xx from (4) for the segment alone, and the result says so."""
+    text = S.torsion_csv(S.UPPER_ARM, rng, tare_mass=1e-9, tare_inertia=1e-14)  # a weightless suspension
+    lines = [ln for ln in text.splitlines() if not ln.startswith(("tare,", "# param: tare_mass"))]
+    r = fit_torsion(write(tmp_path, "bare.csv", "\n".join(lines) + "\n"))
+    est = r.estimates["I_xx"]
+    assert abs(est.value - S.UPPER_ARM["I_xx"]) < RECOVERY_SIGMAS * est.sigma
+    assert "T_tare" not in r.estimates and any("no tare measured" in n for n in r.notes)
+
+
+def test_half_a_tare_is_refused(tmp_path, rng):
+    text = S.torsion_csv(S.UPPER_ARM, rng)
+    lines = [ln for ln in text.splitlines() if not ln.startswith("tare,")]
+    with pytest.raises(CalibrationDataError, match="the tare is half given: 'tare' rows"):
+        fit_torsion(write(tmp_path, "half.csv", "\n".join(lines) + "\n"))
