@@ -183,3 +183,24 @@ def test_stiffness_matrix_uses_the_slope_of_the_curve(arm):
     linear_range = arm.muscles.tubing.stiffness  # [N/m] the slope beyond the toe
     tubing = A @ (arm.muscles.elastic_stiffness(hold.stretch)[:, None] * A.T)
     assert np.linalg.norm(tubing) > 2 * np.linalg.norm(A @ (linear_range[:, None] * A.T)), "held on the stiff toe"
+
+
+def test_bundled_curves_pass_through_the_published_points(arm):
+    """Each [tubing_curve] reproduces the F(100 %), F(200 %) its source cites (theraband.md [S])."""
+    import re
+
+    points = re.compile(r"F\(100 %\) = ([0-9.]+) N, F\(200 %\) = ([0-9.]+) N")
+    published = {  # theraband.md, N
+        "green": (20.5, 29.8),
+        "blue": (25.8, 38.3),
+        "black": (32.5, 45.4),
+        "silver": (45.4, 68.1),
+        "gold": (63.2, 94.7),
+    }
+    curves = arm.muscle_file.curves
+    assert set(curves) == {m.colour for m in arm.muscle_file.muscles} == set(published)
+    for colour, curve in curves.items():
+        cited = tuple(float(x) for x in points.search(curve.source).groups())
+        assert cited == published[colour] and "[S theraband.md]" in curve.source and "[E]" in curve.source
+        # 5 significant digits in the file: within 1e-4 N of the chart (rounded to 0.13 N itself)
+        np.testing.assert_allclose(curve.force(np.array([1.0, 2.0])), published[colour], atol=1e-4)
