@@ -11,14 +11,18 @@ Prints one table, the issue's target beside every figure. Sections:
    tolerance tightened until the hand path stops changing), and the reference path's
    wall time on the same prediction;
 3. MuJoCo (RK4) on the exported MJCF at the step that reaches the same hand error
-   (each engine against its own converged solution), timed in this process;
+   (each engine against its own converged solution), timed in this process, on the
+   Hooke's-law arm (which the MJCF holds exactly) and its set ``flight20_linear_k.csv``;
 4. scaling with duration (5, 20, 80 s) and muscle count (12, 24, 48: every path
    duplicated, stiffness, damping and servo mass shared out so the motion is the same),
    and an ensemble of 64 predictions across the cores.
 
 Baseline: the hot path before issue 8 (commit ``--baseline``, default 493e91e), loaded
 from git into this process as the package ``pantomime_baseline`` and run on the same
-model files and instruction set, so every speed-up is a ratio measured side by side.
+instruction set, so every speed-up is a ratio measured side by side. The baseline knows
+only Hooke's-law tubing: it runs, and is compared with ours on, the k-only muscle file of
+before issue 12 (``tests/data/muscles_linear_k.toml``, same URDF); our other figures are
+the bundled arm's (the toe law).
 
 Options: ``--quick`` (fewer repeats, no ensemble), ``--no-mujoco``, ``--no-ensemble``,
 ``--baseline COMMIT`` (``--baseline none`` to skip).
@@ -53,6 +57,7 @@ from pantomime.physics.dynamics import ArmDynamics  # noqa: E402
 from pantomime.simulation import DEFAULT_TOLERANCE, simulate  # noqa: E402
 
 SET20 = HERE / "sets" / "flight20.csv"
+SET20_LINEAR = HERE / "sets" / "flight20_linear_k.csv"  # built for the Hooke's-law arm (baseline, MuJoCo)
 SET80 = HERE / "sets" / "flight80.csv"
 GRAVITIES = {"1 g": 9.81, "0 g": 0.0}
 CONVERGED = 1e-8  # [m] the reference is converged when tightening changes the hand path less
@@ -133,9 +138,16 @@ def load_baseline(commit: str, tmp: Path):
     return pantomime_baseline
 
 
+LINEAR_MUSCLES = HERE.parent / "tests" / "data" / "muscles_linear_k.toml"  # Hooke's law, before issue 12
+
+
+def linear_arm():
+    """Our arm with the baseline's tubing law (Hooke's), for the side-by-side ratios."""
+    return load_arm(bundled_model_dir() / "pantomime_arm.urdf", LINEAR_MUSCLES)
+
+
 def baseline_arm(base):
-    model_dir = bundled_model_dir()
-    return base.arm.load_arm(model_dir / "pantomime_arm.urdf", model_dir / "muscles.toml")
+    return base.arm.load_arm(bundled_model_dir() / "pantomime_arm.urdf", LINEAR_MUSCLES)
 
 
 # ---------------------------------------------------------------------- 1. micro
@@ -161,6 +173,8 @@ def micro(arm, instructions, repeat, base=None):
     if base is not None:
         old = base.dynamics.ArmDynamics(baseline_arm(base), base.instructions.InstructionSet.from_csv(SET20), 9.81)
         result["baseline"] = best_time(lambda: old.derivative(t, q, y, seg), number // 4, repeat)
+        ours = ArmDynamics(linear_arm(), instructions, 9.81)  # the same law as the baseline's
+        result["eom_linear"] = best_time(lambda: ours.derivative(t, q, y, seg), number, repeat)
     return result
 
 
@@ -176,9 +190,9 @@ def mujoco_prediction(arm, instructions, gravity, duration, sample_rate=100.0):
     q0 = arm.rest_q()
     x, y, z, w = q0[:4]  # Pinocchio (x, y, z, w) -> MuJoCo (w, x, y, z)
 
-    # the tubing law as the file holds it, tangents at the rest pose's holding stretches
-    # (docs/mujoco.md): rollout runs the file alone, without follow_law's per-step update
-    linearisation = mjcf.Linearisation.at_pose(arm, gravity=gravity)
+    # the tubing law as the file holds it: exact for Hooke's law; for the toe law the tangents
+    # at the rest pose's holding stretches (docs/mujoco.md), without follow_law's update
+    linearisation = None if arm.muscles.tubing.linear.all() else mjcf.Linearisation.at_pose(arm, gravity=gravity)
 
     def run(h):
         start = time.perf_counter()
@@ -251,10 +265,12 @@ def mujoco_at_equal_error(arm, instructions, gravity, duration, target_error):
 
 # ---------------------------------------------------------------------- 4. scaling
 def duplicated_model(times: int, out_dir: Path):
-    """Muscle file with every muscle ``times`` times: k, c and servo mass divided by ``times``."""
+    """Muscle file with every muscle ``times`` times: tubing forces, c and servo mass divided by ``times``."""
     source = bundled_model_dir()
     text = (source / "muscles.toml").read_text(encoding="utf-8")
     head, *blocks = re.split(r"(?m)^\[\[muscle\]\]\s*$", text)
+    # the [tubing_curve] tables: k and toe_force scale the whole force curve
+    head = re.sub(r"(?m)^((?:k|toe_force) = )([0-9.]+)", lambda m: f"{m.group(1)}{float(m.group(2)) / times!r}", head)
     copies = []
     for block in blocks:
         block = re.sub(r"(k = )([0-9.]+)", lambda m: f"{m.group(1)}{float(m.group(2)) / times!r}", block)
@@ -364,9 +380,9 @@ def main(argv=None) -> int:
     )
     if "baseline" in m:
         table.add(
-            f"  baseline {args.baseline} (before issue 8), same process",
+            f"  baseline {args.baseline} (before issue 8), Hooke's-law arm, same process",
             f"{1e6 * m['baseline']:.1f} us",
-            f"speed-up x{m['baseline'] / m['eom']:.1f}",
+            f"speed-up x{m['baseline'] / m['eom_linear']:.1f} (ours on that arm {1e6 * m['eom_linear']:.1f} us)",
         )
     from bench_tubing_law import RATIO_GOAL, law_cost
 
@@ -412,15 +428,17 @@ def main(argv=None) -> int:
         )
         table.add("  faster than real time", f"x{20.0 / wall:.0f}", "x70")
         if base is not None:
-            old_ins = base.instructions.InstructionSet.from_csv(SET20)
+            old_ins = base.instructions.InstructionSet.from_csv(SET20_LINEAR)
             start = time.perf_counter()
             old = base.simulate.simulate(baseline_arm(base), old_ins, g)
             base_wall = time.perf_counter() - start
             evaluations = old.metadata["evaluations"]
+            set_linear = InstructionSet.from_csv(SET20_LINEAR)
+            _, linear_wall = timed_simulate(linear_arm(), set_linear, g, repeat)  # ours, the baseline's arm and set
             table.add(
-                f"  baseline {args.baseline}, same process",
+                f"  baseline {args.baseline}, Hooke's-law arm, same process",
                 f"{base_wall:.3f} s, {evaluations} evaluations",
-                f"speed-up x{base_wall / wall:.1f}",
+                f"speed-up x{base_wall / linear_wall:.1f} (ours on that arm {linear_wall:.3f} s)",
             )
         print(f"section 2 ({label}) done", flush=True)
 
@@ -433,17 +451,23 @@ def main(argv=None) -> int:
         except ImportError as e:
             table.section(f"3. MuJoCo: skipped ({e}); pip install pantomime[mujoco]")
         else:
+            # on the Hooke's-law arm, which the MJCF holds exactly: MuJoCo's actuators are linear,
+            # and the toe law needs mjcf.follow_law's Python update every step (docs/mujoco.md)
+            hooke, set_linear = linear_arm(), InstructionSet.from_csv(SET20_LINEAR)
             for label, g in GRAVITIES.items():
-                mj = mujoco_at_equal_error(arm, set20, g, 20.0, ours[label]["error"])
+                ref_hand, _, _ = converged(hooke, set_linear, g)
+                our_error = hand_error(simulate(hooke, set_linear, g).hand, ref_hand)
+                mj = mujoco_at_equal_error(hooke, set_linear, g, 20.0, our_error)
                 ours_wall, mj_wall = math.inf, math.inf
                 for _ in range(repeat):  # interleaved, so both see the same machine load
                     start = time.perf_counter()
-                    simulate(arm, set20, g)
+                    simulate(hooke, set_linear, g)
                     ours_wall = min(ours_wall, time.perf_counter() - start)
                     mj_wall = min(mj_wall, mj["run"](mj["h"])[1])
                 mj["wall"] = mj_wall
                 ratio = ours_wall / mj_wall
-                table.section(f"3. MuJoCo RK4 on the exported MJCF, {label}, same hand error")
+                table.section(f"3. MuJoCo RK4 on the exported MJCF, {label}, same hand error, Hooke's-law arm")
+                table.add("our hand error vs converged reference", f"{our_error:.2e} m")
                 table.add("our wall time (timed alternately with MuJoCo)", f"{ours_wall:.3f} s")
                 table.add("MuJoCo step for our hand error", f"{1e3 * mj['h']:.3g} ms (error {mj['error']:.1e} m)")
                 table.add("MuJoCo wall time", f"{mj['wall']:.3f} s")
@@ -453,7 +477,7 @@ def main(argv=None) -> int:
                 sweep = ", ".join(f"{1e3 * h:.3g} ms {e:.0e}" for h, e in mj["sweep"].items())
                 table.add("  MuJoCo hand error by step", sweep)
                 table.add("  MuJoCo reference (25 us) vs 50 us", f"{mj['ref_change']:.1e} m")
-                gap = hand_error(mj["reference_hand"], ours[label]["ref_hand"])
+                gap = hand_error(mj["reference_hand"], ref_hand)
                 table.add(
                     "  model gap: converged MuJoCo vs converged ours",
                     f"{gap:.1e} m",

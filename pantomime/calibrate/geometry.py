@@ -357,7 +357,7 @@ def _fit_muscle(table: Table, kin: PoseKinematics, muscle, rows: np.ndarray, bou
     if fit.status <= 0:
         raise CalibrationFitError(
             f"{table.path}: the path fit of '{muscle.name}' did not converge ({fit.message}); "
-            "check the stiffness k in the muscle file, the horn angles and the pose angles"
+            "check the tubing curve in the muscle file, the horn angles and the pose angles"
         )
     r = fit.fun[: len(rows)]
     chi2, dof = float(r @ r), len(r) - n_par

@@ -12,7 +12,8 @@ A result file holds what was fitted (``estimates``), which model-file fields it 
 
 Update targets: ``file = "urdf"`` with ``link`` and ``field`` one of mass, com_x, ixx,
 iyy, izz; ``file = "muscles"`` with ``muscle`` (a name) or ``colour`` (every muscle of
-that tubing colour) and ``field`` one of ``tubing.k``, ``tubing.k_measured_at``,
+that tubing colour) and ``field`` one of ``tubing_curve`` (a colour's force law: ``value`` =
+{law, k, toe_force, toe_strain}, ``covariance`` 3x3), ``tubing.k``, ``tubing.k_measured_at``,
 ``servo.horn_radius``, ``path[i].xyz``.
 """
 

@@ -107,6 +107,23 @@ def _inertial(inertia) -> str:
     return f'<inertial pos="{_vec(inertia.lever)}" mass="{inertia.mass:.17g}" fullinertia="{_vec(full)}"/>'
 
 
+def _tendons_and_actuators(arm, lin: Linearisation) -> tuple[list[str], list[str]]:
+    """One spatial tendon through its sites and one position actuator (kp = the law's slope) per muscle."""
+    layer = arm.muscles
+    tendons, actuators = [], []
+    for j, name in enumerate(layer.names):
+        n_points = len(arm.muscle_file.muscles[j].path)
+        refs = "".join(f'<site site="{name}_{k}"/>' for k in range(n_points))
+        tendons.append(f'<spatial name={quoteattr(name)} width="0.002">{refs}</spatial>')
+        actuators.append(
+            f"<position name={quoteattr(name)} tendon={quoteattr(name)} "
+            f'kp="{lin.slope[j]:.17g}" '
+            f'kv="{layer.damping[j]:.17g}" ctrllimited="false" forcelimited="true" '
+            f'forcerange="{-MAX_PULL:g} 0"/>'
+        )
+    return tendons, actuators
+
+
 def to_mjcf(arm, gravity: float = 9.81, timestep: float = 1e-4, linearisation: Linearisation | None = None) -> str:
     """MJCF text of a spherical-shoulder arm (``load_arm()``); gravity [m/s^2] along -x_i.
 
@@ -139,17 +156,7 @@ def to_mjcf(arm, gravity: float = 9.81, timestep: float = 1e-4, linearisation: L
     sites[hand.parentJoint].append(f'<site name="hand" pos="{_vec(hand.placement.translation)}" size="0.01"/>')
     elbow_placement = model.jointPlacements[elbow]
     d_shoulder, d_elbow = joint_damping(arm)  # the one reader of the URDF's damping
-    tendons, actuators = [], []
-    for j, name in enumerate(layer.names):
-        n_points = len(arm.muscle_file.muscles[j].path)
-        refs = "".join(f'<site site="{name}_{k}"/>' for k in range(n_points))
-        tendons.append(f'<spatial name={quoteattr(name)} width="0.002">{refs}</spatial>')
-        actuators.append(
-            f"<position name={quoteattr(name)} tendon={quoteattr(name)} "
-            f'kp="{lin.slope[j]:.17g}" '
-            f'kv="{layer.damping[j]:.17g}" ctrllimited="false" forcelimited="true" '
-            f'forcerange="{-MAX_PULL:g} 0"/>'
-        )
+    tendons, actuators = _tendons_and_actuators(arm, lin)
     nl = "\n        "
     visual = 'contype="0" conaffinity="0"'  # drawing only: contacts are disabled anyway
     humerus_geom = (

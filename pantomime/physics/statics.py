@@ -85,7 +85,7 @@ def gravity_torque(arm, q: np.ndarray, gravity) -> np.ndarray:
         arm.model.gravity.linear = saved
 
 
-DEFAULT_PRETENSION = 2.0  # [N] keeps cords taut; 5 N already destabilises the rest pose (tests)
+DEFAULT_PRETENSION = 2.0  # [N] keeps cords taut; pretension adds a destabilising geometric stiffness
 STIFFNESS_STEP = 1e-6  # [rad] central differences for the stiffness matrix
 
 

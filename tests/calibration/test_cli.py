@@ -56,7 +56,7 @@ def test_full_run_from_examples_to_model_files(tmp_path, capsys, model_copy):
         )
         == 0
     )
-    # Geometry after the stiffness and horn radii are in: its stretch = F / k uses them.
+    # Geometry after the tubing curve and horn radii are in: its stretch = F^-1(tension) uses them.
     assert (
         main(
             [

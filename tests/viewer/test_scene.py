@@ -138,3 +138,20 @@ def test_calibration_lengths_match_the_fit(tmp_path):
         pose = by_pose[row["pose"]]
         j = arm.muscle_names.index(row["muscle"])
         assert np.isclose(pose.model[j] - pose.measured[j], row["stretch_residual_m"], atol=1e-9)
+
+
+def test_pose_colours_are_the_tubing_laws_tensions():
+    """--pose colours muscles by the tension the tubing law gives at the holding horn angles."""
+    from pantomime import holding_angles
+    from pantomime.viewer.cli import _holding_pose
+    from pantomime.viewer.scene import tension_bin
+
+    arm = load_arm()
+    euler = arm.rest_euler + np.array([0.0, -0.5, 0.0, 0.6])
+    pose = _holding_pose(arm, "test", euler, 9.81)
+    lam = holding_angles(arm, arm.q_from_euler(euler), 9.81).lam
+    pin.forwardKinematics(arm.model, arm.data, arm.q_from_euler(euler), np.zeros(arm.nv))
+    state = arm.muscles.state(arm.data, lam, np.zeros(len(lam)))[0]
+    np.testing.assert_allclose(pose.tension, arm.muscles.elastic_force(state.stretch), rtol=1e-9)
+    away = np.abs(pose.tension - 2.0) > 1e-6  # (held cords sit on the 2 N bin edge: rounding picks the side)
+    assert np.array_equal(tension_bin(pose.tension)[away], tension_bin(state.tension)[away])
