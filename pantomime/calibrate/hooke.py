@@ -35,7 +35,7 @@ from scipy.stats import chi2 as chi2_dist
 
 from ..physics.tubing import PARAMETER_UNITS, PARAMETERS, TubingCurve
 from . import limits
-from .errors import CalibrationDataError
+from .errors import CalibrationDataError, CalibrationFitError
 from .estimate import Estimate
 from .residual_pattern import PATTERN_P, PatternTest, pattern_tests
 from .results import CalibrationResult, utc_now
@@ -188,20 +188,30 @@ def _fit_at(data: HookeData, rest_length: np.ndarray, sigma: np.ndarray):
     return fit_toe_curve(strain, np.broadcast_to(data.force, strain.shape), np.broadcast_to(sigma, strain.shape))
 
 
+def _increasing(data: HookeData, params: np.ndarray) -> np.ndarray:
+    """``params`` if the fitted linear range rises (k > 0), else a fit error naming the file."""
+    if not params[0] > 0:
+        raise CalibrationFitError(
+            f"{data.path}: the fitted slope of the linear range is k = {params[0]:.3g} N (not > 0): the force "
+            "stops rising at large elongation; check the last rows (a slipping clamp, the sensor's range)"
+        )
+    return params
+
+
 def fit_curve(data: HookeData) -> CurveFitResult:
     """The toe law with the force, ruler and rest-length errors in its covariance."""
     L0 = np.array([data.rest_length])
     sigma = data.force_sigma
     first = _fit_at(data, L0, sigma)
     if data.elongation_sigma > 0:  # the ruler's error through the fitted slope [N/m]
-        slope = TubingCurve(*first.params[0]).stiffness(data.strain) / data.rest_length
+        slope = TubingCurve(*_increasing(data, first.params[0])).stiffness(data.strain) / data.rest_length
         sigma = np.sqrt(sigma**2 + (slope * data.elongation_sigma) ** 2)
     steps = data.rest_length + np.array([0.0, L0_STEP, -L0_STEP])
     fits = _fit_at(data, steps, sigma)  # the fit and its neighbours at L0 +/- a step: one batch
     gradient = (fits.params[1] - fits.params[2]) / (2 * L0_STEP)  # d(params)/d(L0)
     gradient[np.diag(fits.cov[0]) == 0] = 0.0  # a parameter held (no toe, or toe_strain at its edge) stays held
     cov = fits.cov[0] + np.outer(gradient, gradient) * data.rest_sigma**2
-    params = fits.params[0]
+    params = _increasing(data, fits.params[0])
     curve = TubingCurve(
         float(params[0]),
         float(params[1]),

@@ -113,3 +113,16 @@ def test_too_few_points(tmp_path):
     csv = write(tmp_path, "one.csv", text)
     with pytest.raises(CalibrationDataError, match="too few data rows: 1, need at least 2"):
         fit_hooke(csv)
+
+
+def test_saturating_force_is_refused_not_a_traceback(tmp_path, rng):
+    """Forces that stop rising (a slipping clamp) give no positive slope: a clear fit error."""
+    from pantomime.calibrate import CalibrationFitError
+
+    lines = S.hooke_csv(rng).splitlines()
+    header = next(i for i, line in enumerate(lines) if line.startswith("elongation"))
+    for i in range(header + 1, len(lines)):
+        e, f, s = lines[i].split(",")
+        lines[i] = f"{e},{min(float(f), 25.0) - 0.5 * max(float(e) - 0.25, 0.0) * 10:.4f},{s}"
+    with pytest.raises(CalibrationFitError, match="the force stops rising"):
+        fit_hooke(write(tmp_path, "slip.csv", "\n".join(lines) + "\n"))
