@@ -56,7 +56,11 @@ def test_tensions_balance_the_torque_and_keep_the_floor(arm, objective):
     assert plan.tension.min() >= 2.0 - 1e-12 and np.all(plan.tension <= upper + 1e-12)
 
 
-def test_the_stiffness_margin_stabilises_the_forward_reach_that_the_least_tensions_do_not(arm):
+def test_the_stiffness_margin_stabilises_the_forward_reach_that_the_least_tensions_do_not(linear_arm):
+    # Hooke's-law tubing (tests/data/muscles_linear_k.toml): on the bundled arm's nonlinear
+    # tubing the stiff toe already holds this pose stably at 0.5 N (issue 12), and the
+    # margin has nothing to add; this checks that the margin repairs an unstable hold.
+    arm = linear_arm
     q, A, tau, lower, upper, terms = _hold_problem(arm, FORWARD_REACH, pretension=0.5)
     args = (np.zeros(1), A[None], tau[None], lower, upper, arm.muscle_names, "min-tension", [terms])
     least = distribute_tensions(*args, margin=None, elastic_stiffness=_slope(arm))

@@ -143,7 +143,7 @@ def test_calibration_lengths_match_the_fit(tmp_path):
 def test_pose_colours_are_the_tubing_laws_tensions():
     """--pose colours muscles by the tension the tubing law gives at the holding horn angles."""
     from pantomime import holding_angles
-    from pantomime.viewer.cli import _holding_pose
+    from pantomime.viewer.contents import _holding_pose
     from pantomime.viewer.scene import tension_bin
 
     arm = load_arm()
