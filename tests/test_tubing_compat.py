@@ -1,7 +1,8 @@
 """Muscle files keep working: k-only files predict bit for bit as before issue 12; curve tables parse.
 
 The golden outputs in tests/data/golden_linear_*.csv were written by commit 83903ff (the
-linear-only model) from tests/data/muscles_linear_k.toml with exactly the calls below;
+linear-only model) from tests/data/muscles_linear_k.toml and that commit's reach set
+(tests/data/reach_keypose_blend.csv) with exactly the calls below;
 the comparison is exact (np.array_equal): Hooke's law is evaluated by the same
 floating-point operations as before (k * stretch with k = k_measured * k_measured_at /
 rest_length, 0.5 k stretch^2), so nothing may change.
@@ -19,11 +20,6 @@ from tests.conftest import data_file
 from tests.test_model_files import write_pair
 
 URDF = bundled_model_dir() / "pantomime_arm.urdf"
-
-
-@pytest.fixture(scope="module")
-def linear_arm():
-    return load_arm(URDF, data_file("muscles_linear_k.toml"))
 
 
 def test_k_only_file_loads_as_hooke_law(linear_arm):
@@ -63,9 +59,9 @@ def test_k_only_file_forces_and_energies_bit_for_bit(linear_arm):
     assert np.array_equal(np.array(rows), golden)
 
 
-def test_curve_tables_and_inline_curves_parse(tmp_path, toe_files):
-    text = toe_files[1].read_text()
-    arm = load_arm(*toe_files)
+def test_curve_tables_and_inline_curves_parse(tmp_path):
+    text = (bundled_model_dir() / "muscles.toml").read_text()
+    arm = load_arm()
     blue = arm.muscle_file.curves["blue"]
     assert blue.law == "toe" and blue.toe_strain == 0.15 and "[S theraband.md]" in blue.source
     assert np.array(blue.covariance).shape == (3, 3)
@@ -101,8 +97,8 @@ def test_curve_tables_and_inline_curves_parse(tmp_path, toe_files):
         ),
     ],
 )
-def test_broken_curves_are_refused_with_a_clear_message(tmp_path, toe_files, edit, message):
-    text = toe_files[1].read_text()
+def test_broken_curves_are_refused_with_a_clear_message(tmp_path, edit, message):
+    text = (bundled_model_dir() / "muscles.toml").read_text()
     assert edit(text) != text, "the edit must change the file"
     urdf, muscles = write_pair(tmp_path, muscles_edit=lambda _s: edit(text))
     with pytest.raises(ModelFileError, match=message) as info:

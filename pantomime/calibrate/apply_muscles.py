@@ -119,10 +119,10 @@ def _apply_field(doc, m, field, u, muscles, rpath, provenance) -> dict:
                 f"{rpath}: {name}.path[{i}] is on link '{point['link']}' in {muscles}, "
                 f"the fit used '{u['link']}'; re-run the geometry fit on this file"
             )
-        value = [float(fmt(v)) for v in u["value"]]
-        old = [float(v) for v in point["xyz"]]
-        point["xyz"] = value
-        return _change(muscles, f"muscle {name}", field, old, value, u, provenance)
+        xyz = [float(fmt(v)) for v in u["value"]]
+        old_xyz = [float(v) for v in point["xyz"]]
+        point["xyz"] = xyz
+        return _change(muscles, f"muscle {name}", field, old_xyz, xyz, u, provenance)
     if field not in MUSCLE_FIELDS:
         raise CalibrationError(
             f"{rpath}: unknown muscle-file field {field!r}; expected one of "

@@ -53,19 +53,29 @@ def _set_attr(block: str, tag: str, attr: str, fn, where: str) -> str:
     return block[: m.start(2)] + fn(m.group(2)) + block[m.end(2) :]
 
 
+def _element(parent, tag: str, where: str):
+    """``parent``'s child ``tag``, or a CalibrationError naming what is missing."""
+    child = parent.find(tag)
+    if child is None:
+        raise CalibrationError(f"{where}: no <{tag}> inside it; add one first")
+    return child
+
+
 def current_inertial(urdf_text: str, link: str) -> dict:
     """Mass [kg], com_x [m] and the six inertia entries [kg m^2] of ``link`` as written."""
     root = ET.fromstring(urdf_text)
     for el in root.findall("link"):
-        if el.get("name") == link and el.find("inertial") is not None:
-            inertial = el.find("inertial")
-            inertia = inertial.find("inertia")
-            origin = inertial.find("origin")
-            xyz = [float(v) for v in (origin.get("xyz", "0 0 0") if origin is not None else "0 0 0").split()]
-            out = {"mass": float(inertial.find("mass").get("value")), "com_x": xyz[0]}
-            for key in ("ixx", "iyy", "izz", "ixy", "ixz", "iyz"):
-                out[key] = float(inertia.get(key, "0"))
-            return out
+        inertial = el.find("inertial")
+        if el.get("name") != link or inertial is None:
+            continue
+        where = f"link '{link}' <inertial>"
+        inertia = _element(inertial, "inertia", where)
+        origin = inertial.find("origin")
+        xyz = [float(v) for v in (origin.get("xyz", "0 0 0") if origin is not None else "0 0 0").split()]
+        out = {"mass": float(_element(inertial, "mass", where).get("value", "nan")), "com_x": xyz[0]}
+        for key in ("ixx", "iyy", "izz", "ixy", "ixz", "iyz"):
+            out[key] = float(inertia.get(key, "0"))
+        return out
     raise CalibrationError(f"URDF has no link '{link}' with an <inertial>")
 
 

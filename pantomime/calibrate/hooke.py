@@ -310,14 +310,15 @@ def _notes(data: HookeData, fit: CurveFitResult, line: LinearRange | None, tests
 def make_result(data: HookeData, fit: CurveFitResult, line: LinearRange | None, tests: dict) -> CalibrationResult:
     """The result file's content: estimates, the curve update for ``apply``, residuals, notes."""
     c = fit.curve
+    cov = np.array(c.covariance)  # fit_curve always gives one
     curve_table = {"law": c.law, "k": c.k, "toe_force": c.toe_force, "toe_strain": c.toe_strain}
     update = {
         "file": "muscles",
         "colour": data.colour,
         "field": "tubing_curve",
         "value": curve_table,
-        "sigma": np.sqrt(np.diag(np.array(c.covariance))).tolist(),
-        "covariance": [list(row) for row in c.covariance],
+        "sigma": np.sqrt(np.diag(cov)).tolist(),
+        "covariance": cov.tolist(),
         "unit": list(PARAMETER_UNITS),
     }
     in_range = np.zeros(len(data.force), bool)
@@ -336,7 +337,11 @@ def make_result(data: HookeData, fit: CurveFitResult, line: LinearRange | None, 
             for ln, e, r, ir in zip(data.lines, data.strain, fit.residuals, in_range, strict=True)
         ],
     }
-    extra = {"colour": data.colour, "curve": curve_table, "model": "F = k e + toe_force (1 - exp(-e / toe_strain))"}
+    extra: dict = {
+        "colour": data.colour,
+        "curve": curve_table,
+        "model": "F = k e + toe_force (1 - exp(-e / toe_strain))",
+    }
     if line is not None:
         extra["linear_range_strain"] = [line.strain_from, float(data.strain[-1])]
     return CalibrationResult(

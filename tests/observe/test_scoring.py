@@ -23,13 +23,14 @@ REGISTRATION_BOUND = 0.0025  # [m]
 
 @pytest.fixture(scope="module")
 def truth(arm, reach):
-    """The 'real' arm: DELT1's tubing 50 % stiffer than the model says.
+    """The 'real' arm: DELT1's tubing pulling twice as hard as the model says.
 
-    (50 %: the designed reach set holds its poses with a stiffness margin, so a 20 % error moved
-    the hand only 6 mm RMS vertically, too close to the 2 mm noise for the test's premise.)
+    (x2: the designed reach set holds its poses with a stiffness margin and the tubing's stiff
+    toe (issue 12) adds to it, so a 50 % error moved the hand only 8 mm RMS vertically, too
+    close to the 2 mm noise for the test's 5-sigma premise.)
     """
     return simulate(
-        with_stiffness(arm, "DELT1", 1.5), reach, 9.81, duration=DURATION, sample_rate=RATE, check_start=False
+        with_stiffness(arm, "DELT1", 2.0), reach, 9.81, duration=DURATION, sample_rate=RATE, check_start=False
     )
 
 

@@ -2,7 +2,7 @@
 
 Run from the repository root: ``python -m pantomime.observe.examples.make_examples``.
 Truth: the bundled 'reach' set in 1 g on the bundled arm with the anterior deltoid's
-tubing 20 % stiffer (DELT1 k x 1.2), i.e. a miscalibrated model. Seen by:
+tubing pulling 20 % harder (DELT1's force curve x 1.2), i.e. a miscalibrated model. Seen by:
 
 - ``reach_video.csv``: a two-view video track digitised at 30 fps, camera frame, [cm],
   2 mm noise per axis, recording started 1.30 s before the stream (no sync line:
