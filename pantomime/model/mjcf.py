@@ -130,13 +130,13 @@ def to_mjcf(arm, gravity: float = 9.81, timestep: float = 1e-4, linearisation: L
     ``linearisation``: where the toe-law actuators are linearised (default
     :meth:`Linearisation.at_pose` of the rest pose in ``gravity``).
     """
-    lin = _default_linearisation(arm, gravity, linearisation)
     if arm.shoulder != "spherical":
         raise ValueError("export the spherical-shoulder arm: load_arm(..., shoulder='spherical')")
     if not (np.isfinite(timestep) and timestep > 0) or not np.isfinite(gravity):
         from ..errors import OptionError
 
         raise OptionError(f"timestep {timestep} s must be > 0 and gravity {gravity} m/s^2 finite")
+    lin = _default_linearisation(arm, gravity, linearisation)
     from ..physics.dynamics import joint_damping
 
     model, layer = arm.model, arm.muscles

@@ -231,4 +231,5 @@ def test_apply_needs_its_target_named(tmp_path, rng, capsys):
         apply_results([res], records_dir=tmp_path / "rec")
     assert main(["calibrate", "apply", str(res), "--records", str(tmp_path / "rec")]) == 1
     assert "cp " in capsys.readouterr().err
-    assert {p: p.read_text() for p in bundled} == bundled and not (tmp_path / "rec").exists()
+    assert {p: p.read_text() for p in bundled} == bundled
+    assert not any((tmp_path / "rec").rglob("*"))  # (the CLI creates --records up front; nothing goes in)
