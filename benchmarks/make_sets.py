@@ -3,7 +3,8 @@
 ``flight20.csv`` is 20 s, the length of a parabola's 0 g window (flight.md: about 22 s):
 from rest to a ready pose, reach forward, swing out sideways with the forearm up and
 turn the humerus (a slow wave), back through the ready pose to rest. Every key pose is
-held still in 1 g (:func:`pantomime.sets.build.build_set`).
+held still in 1 g (:func:`pantomime.holding_angles`), blended by a smoothstep: the way the
+bundled sets were made before the designer, kept here so the benchmark's input stays the same kind.
 ``flight80.csv`` repeats it four times (the duration-scaling benchmark).
 Rebuild both after changing the bundled arm.
 """
@@ -12,8 +13,10 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from pantomime import load_arm
-from pantomime.sets.build import build_set
+import numpy as np
+
+from pantomime import InstructionSet, holding_angles, load_arm
+from pantomime.model.poses import euler_from_anatomical
 
 HERE = Path(__file__).resolve().parent / "sets"
 REST = (0.0, 0.0, 0.0, 0.3)  # (elevation, plane, twist, theta2) [rad]
@@ -36,6 +39,26 @@ FLIGHT = [
     (19.0, *REST),
     (20.0, *REST),
 ]
+
+
+PRETENSION = 2.0  # [N] tension floor of the holding angles
+SAMPLE_INTERVAL = 0.05  # [s] 20 Hz command samples
+
+
+def build_set(arm, poses) -> InstructionSet:
+    """The key poses' holding angles (1 g) blended by a smoothstep, sampled every SAMPLE_INTERVAL."""
+    times = np.array([p[0] for p in poses])
+    lams = np.array(
+        [
+            holding_angles(arm, arm.q_from_euler(euler_from_anatomical(arm.rest_euler, *p[1:])), 9.81, PRETENSION).lam
+            for p in poses
+        ]
+    )
+    t = np.arange(0.0, times[-1] + 1e-9, SAMPLE_INTERVAL)
+    k = np.clip(np.searchsorted(times, t, side="right") - 1, 0, len(times) - 2)
+    s = np.clip((t - times[k]) / (times[k + 1] - times[k]), 0.0, 1.0)
+    s = s * s * (3.0 - 2.0 * s)
+    return InstructionSet(t, arm.muscle_names, lams[k] + s[:, None] * (lams[k + 1] - lams[k]))
 
 
 def repeated(poses, times: int, period: float):

@@ -104,6 +104,8 @@ def plot_servos(design, path: Path) -> Path:
 
 def plot_contractions(comparison, path: Path) -> Path:
     """1 g / 0 g degree-of-contraction ratio against speed: overall (thick) and per muscle, per floor."""
+    from matplotlib.ticker import NullLocator
+
     plt = _pyplot()
     floors = sorted({row.floor for row in comparison.rows}, reverse=True)
     fig, axes = plt.subplots(
@@ -120,6 +122,9 @@ def plot_contractions(comparison, path: Path) -> Path:
         ax.axhline(10.0, color="0.5", ls=":", lw=1.0)
         ax.set_xscale("log")
         ax.set_yscale("log")
+        all_speeds = sorted({row.speed for row in comparison.rows})
+        ax.set_xticks(all_speeds, [f"{v:g}" for v in all_speeds])  # plain labels: log ones overlap
+        ax.xaxis.set_minor_locator(NullLocator())
         ax.set_xlabel("speed [x nominal]")
         ax.set_title(f"floor {floor:g} N", fontsize="medium")
     axes[0, 0].set_ylabel("contraction 1 g / 0 g [-]")

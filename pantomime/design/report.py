@@ -71,6 +71,19 @@ def sensitivity(design, members: int, seed: int = 0, records="calibration/record
     )
 
 
+def arm_label(arm) -> str:
+    """Which arm, for headers: 'the bundled arm' or its two files (relative to here when inside it)."""
+    from ..model.arm import bundled_model_dir
+
+    bundled = bundled_model_dir().resolve()
+    files = [Path(arm.urdf_path).resolve(), Path(arm.muscles_path).resolve()]
+    if files == [bundled / "pantomime_arm.urdf", bundled / "muscles.toml"]:
+        return "the bundled arm (urdf/pantomime_arm.urdf, urdf/muscles.toml)"
+    here = Path.cwd().resolve()
+    shown = [str(f.relative_to(here)) if f.is_relative_to(here) else str(f) for f in files]
+    return f"{shown[0]} + {shown[1]}"
+
+
 def set_comment(design) -> str:
     """The instruction set's header: what, for which arm and gravity, how, and how well."""
     from .. import __version__
@@ -79,7 +92,7 @@ def set_comment(design) -> str:
     lines = [
         f"PANTOMIME instruction set designed by pantomime design (version {__version__})",
         f"target: {design.target.label}",
-        f"arm: {design.arm.urdf_path} + {design.arm.muscles_path}",
+        f"arm: {arm_label(design.arm)}",
         f"gravity: {design.gravity.label}",
         f"servo model: {o.servo}; objective: {o.objective}; pretension {o.pretension:g} N; "
         f"stiffness margin {'none' if o.stiffness_margin is None else f'{o.stiffness_margin:g} N m/rad'}; "
@@ -107,7 +120,7 @@ def report_markdown(design, files: list[Path], spread: Sensitivity | None = None
         "",
         "## What it is for",
         "",
-        f"- arm: `{design.arm.urdf_path}`, `{design.arm.muscles_path}`",
+        f"- arm: {arm_label(design.arm)}",
         f"- gravity: {design.gravity.label}; servo model: {o.servo}",
         f"- {design.t[0]:.2f}-{design.t[-1]:.2f} s, {design.t.size} command samples ({o.rate:g} Hz where it moves)",
         f"- objective: {o.objective}; tension floor {o.pretension:g} N; swivel criterion: {o.swivel}",

@@ -1,11 +1,14 @@
 import json
 import shutil
 
+import numpy as np
 import pytest
 
 import pantomime.calibrate as calibrate
 from pantomime.cli import main
 from tests.calibration.calib_helpers import EXAMPLES
+
+HOLD_DRIFT = 1e-3  # [m] over 2 s: the bound for a set designed for the calibrated arm
 
 
 def test_public_names_exist():
@@ -97,6 +100,15 @@ def test_full_run_from_examples_to_model_files(tmp_path, capsys, model_copy):
 
     arm = load_arm(urdf, muscles)
     assert arm.muscle_file.muscles[0].servo.horn_radius != 0.025
+    # The walk-through ends with a set designed for the calibrated arm, which holds it still.
+    sets = tmp_path / "sets"
+    model = ["--urdf", str(urdf), "--muscles", str(muscles)]
+    assert main(["design", "hold", *model, "--out", str(sets), "--ensemble", "0"]) == 0
+    from pantomime import InstructionSet, simulate
+
+    held = simulate(arm, InstructionSet.from_csv(sets / "hold.csv"), 9.81, duration=2.0)
+    drift = np.linalg.norm(held.hand - held.hand[0], axis=1).max()
+    assert drift < HOLD_DRIFT, f"hand drifted {1e3 * drift:.3f} mm over 2 s"
 
 
 def test_bad_data_exits_1_naming_file_and_line(tmp_path, capsys):

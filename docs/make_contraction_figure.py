@@ -1,0 +1,27 @@
+"""The seed's 1 g / 0 g contraction question on the bundled arm: ``python docs/make_contraction_figure.py``.
+
+Runs ``pantomime contraction-compare reach --speeds 0.25,0.5,1,2 --floors 2,0.5,0.1``
+(the designer's min-tension plans of the bundled reach in 1 g and in 0 g, deterministic)
+and writes docs/contraction.png, docs/contraction.csv and docs/contraction.md, which the
+README and docs/design.md quote. About 20 s on 2 cores.
+"""
+
+import sys
+from pathlib import Path
+
+DOCS = Path(__file__).resolve().parent
+sys.path.insert(0, str(DOCS.parent))  # this source tree's package and urdf/
+from pantomime.cli import main  # noqa: E402
+
+if __name__ == "__main__":
+    out = DOCS / "_contraction"
+    code = main(
+        ["contraction-compare", "reach", "--speeds", "0.25,0.5,1,2", "--floors", "2,0.5,0.1", "--out", str(out)]
+    )
+    for suffix in ("png", "csv", "md"):
+        (out / f"contraction_compare.{suffix}").replace(DOCS / f"contraction.{suffix}")
+    (DOCS / "contraction.md").write_text(
+        (DOCS / "contraction.md").read_text().replace("contraction_compare.png", "contraction.png")
+    )
+    out.rmdir()
+    raise SystemExit(code)
