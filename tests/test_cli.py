@@ -32,6 +32,7 @@ def test_simulate_writes_csv_and_plots(tmp_path, arm, rest_lambdas, capsys):
     out = capsys.readouterr().out
     traj = Trajectory.from_csv(tmp_path / "out" / "lift.csv")
     assert traj.t[-1] == 0.6 and traj.metadata["gravity"] == "9.81 m/s^2 down"
+    assert (tmp_path / "out" / "lift.mot").is_file() and (tmp_path / "out" / "lift.sto").is_file()  # for OpenSim
     for name, figure in (("hand", hand_figure), ("angles", angles_figure), ("muscles", muscles_figure)):
         png = tmp_path / "out" / f"lift_{name}.png"
         assert str(png) in out

@@ -79,6 +79,21 @@ def _target(arm, text: str):
     return read_target(path), path.stem
 
 
+def _motion_files(result, out_dir: Path, name: str) -> list[Path]:
+    """OpenSim's NAME.mot (planned coordinates), NAME.sto (designed tensions, servo commands), the prediction's."""
+    import numpy as np
+
+    from ..motion_files import write_beside, write_trajectory
+
+    euler = np.unwrap(np.array([result.arm.euler_from_q(q) for q in result.q]), axis=0)
+    files = write_beside(
+        out_dir / f"{name}.csv", result.t, euler, result.arm.muscle_names, result.tensions.tension, result.servo.command
+    )
+    if result.prediction is not None:
+        files += write_trajectory(result.prediction, out_dir / f"{name}_predicted.csv")
+    return files
+
+
 def _design_one(arm, target, name: str, gravity, args, out_dir: Path) -> list[Path]:
     from ..design import design
     from ..design.report import sensitivity, write_design
@@ -93,7 +108,7 @@ def _design_one(arm, target, name: str, gravity, args, out_dir: Path) -> list[Pa
         say(f"sensitivity: {args.ensemble} predictions on arms drawn from the parameters' uncertainties")
         spread = sensitivity(result, args.ensemble, args.seed)
         say(spread.summary())
-    files = write_design(result, out_dir, name, spread)
+    files = write_design(result, out_dir, name, spread) + _motion_files(result, out_dir, name)
     print("  wrote " + ", ".join(str(f) for f in files), flush=True)
     return files
 

@@ -77,22 +77,27 @@ def _summary(traj, label: str) -> str:
 
 
 def run_simulate(args) -> int:
-    """``pantomime simulate``: one prediction, CSV and PNG plots."""
+    """``pantomime simulate``: one prediction, CSV, OpenSim .mot/.sto and PNG plots."""
+    from ..motion_files import write_trajectory
+
     out_dir = Path(args.out)  # --out was created and checked writable before the command ran (options.output_dir)
     out_dir.mkdir(parents=True, exist_ok=True)  # demo's per-set directories below it
     stem = Path(args.set).stem
     with PlotWorker() as plots:  # imports matplotlib while the prediction runs
         traj = _predict(args, args.gravity, f"simulate {stem}", out_dir, stem)
         csv_path = traj.to_csv(out_dir / f"{stem}.csv")
+        motion = write_trajectory(traj, csv_path)  # OpenSim's .mot (coordinates) and .sto (muscles)
         _submit_trajectory_plots(plots, traj, out_dir, stem)
         print(_summary(traj, f"{stem} ({traj.metadata['gravity']})"))
         pngs = plots.results()
-    print("wrote " + ", ".join(str(p) for p in [csv_path, *pngs]))
+    print("wrote " + ", ".join(str(p) for p in [csv_path, *motion, *pngs]))
     return 0
 
 
 def run_gravity_compare(args) -> int:
     """``pantomime gravity-compare``: the same set in 1 g and 0 g, and their difference."""
+    from ..motion_files import write_trajectory
+
     out_dir = Path(args.out)
     out_dir.mkdir(parents=True, exist_ok=True)  # demo's per-set directories below a checked --out
     stem = Path(args.set).stem
@@ -104,6 +109,7 @@ def run_gravity_compare(args) -> int:
         _submit_trajectory_plots(plots, zero_g, out_dir, f"{stem}_0g")
         plots.submit("plot_comparison", one_g, zero_g, ("1 g", "0 g"), out_dir / f"{stem}_1g_vs_0g.png")
         files = [one_g.to_csv(out_dir / f"{stem}_1g.csv"), zero_g.to_csv(out_dir / f"{stem}_0g.csv")]
+        files += [*write_trajectory(one_g, files[0]), *write_trajectory(zero_g, files[1])]
         print(f"Same servo sequence '{stem}', 1 g ({args.g} m/s^2) versus 0 g:")
         print(_summary(one_g, "  1 g"))
         print(_summary(zero_g, "  0 g"))

@@ -146,6 +146,9 @@ def _shoulder(osim, arm, torso, upper_arm) -> object:
     Rz(psi) = Rx(pi/2) Ry(psi) Rx(-pi/2): R_i_t = Rz(phi) Rx(theta1 + pi/2) Ry(psi) Rx(-pi/2),
     body-fixed rotations about z, x, y (the second one's function theta1 + pi/2) and the
     fixed Rx(-pi/2) in the child frame. Singular where the seed's angles are (theta1 = 0, pi).
+    The functions are LinearFunctions of slope 1, so OpenSim treats the three as rotational
+    coordinates (degrees in .mot files); :func:`write_osim` restores the pi/2 that OpenSim's
+    writer rounds to 6 digits.
     """
     transform = osim.SpatialTransform()
     axes = (((0, 0, 1), 0.0), ((1, 0, 0), np.pi / 2), ((0, 1, 0), 0.0))
@@ -155,7 +158,7 @@ def _shoulder(osim, arm, torso, upper_arm) -> object:
         rotation = transform.updTransformAxis(k)
         rotation.setCoordinateNames(names)
         rotation.setAxis(osim.Vec3(*axis))
-        rotation.set_function(_shifted(osim, offset))
+        rotation.set_function(osim.LinearFunction(1.0, offset))  # slope 1: OpenSim calls it Rotational
     for k in range(3, 6):
         transform.updTransformAxis(k).set_function(osim.Constant(0.0))
     _, u_in_t = link_placement(arm, "upper_arm")
@@ -171,19 +174,6 @@ def _shoulder(osim, arm, torso, upper_arm) -> object:
         _vec3(osim, _xyz_body_fixed(R_u_child)),
         transform,
     )
-
-
-def _shifted(osim, offset: float):
-    """The function q + offset [rad] of a coordinate, as a ``PolynomialFunction``.
-
-    It keeps the offset to the last digit in the .osim (a LinearFunction's coefficients are
-    written with 6 digits) and has the right second derivative (OpenSim 4.6's
-    ExpressionBasedFunction returns 1 for it).
-    """
-    coefficients = osim.Vector(2, 0.0)
-    coefficients.set(0, 1.0)
-    coefficients.set(1, float(offset))
-    return osim.PolynomialFunction(coefficients)
 
 
 def _elbow(osim, arm, upper_arm, forearm) -> object:
@@ -342,8 +332,26 @@ def write_osim(arm, path, **options) -> object:
     path = Path(path)
     tmp = path.with_name(path.name + ".tmp")
     model.printToXML(str(tmp))
+    text = _full_precision_offset(tmp.read_text(encoding="utf-8"))
+    tmp.write_text(text, encoding="utf-8")
     tmp.replace(path)
     return path
+
+
+def _full_precision_offset(text: str) -> str:
+    """The .osim text with theta1's offset pi/2 to the last digit.
+
+    OpenSim writes a LinearFunction's coefficients with 6 significant digits ("1 1.5708",
+    3.7e-6 rad off) and reads back whatever is there; a PolynomialFunction would keep the
+    digits but makes OpenSim call theta1 "coupled" (no degree conversion in .mot files).
+    """
+    import re
+
+    pattern = re.compile(r'(<TransformAxis name="rotation2">.*?<coefficients>)\s*1 1\.5708(\s*</coefficients>)', re.S)
+    text, count = pattern.subn(rf"\g<1>1 {np.pi / 2!r}\g<2>", text, count=1)
+    if count != 1:
+        raise PantomimeError("OpenSim wrote the shoulder's theta1 offset in an unexpected form; report this")
+    return text
 
 
 def torso_from_ground(p_ground: np.ndarray) -> np.ndarray:

@@ -49,12 +49,16 @@ def run_compare(args) -> int:
     from ..model.arm import load_arm
     from .compare import compare
     from .load import load_observation
+    from .markers import is_marker_file, read_markers
     from .report import write_report
     from .uncertainty import from_records
 
     out = Path(args.out)  # created and checked writable before the command ran
     arm = load_arm(args.urdf, args.muscles, shoulder=args.shoulder)
-    observation = load_observation(args.observed, args.kind, args.units, args.frame, args.sync)
+    if is_marker_file(args.observed):  # motion capture: the --marker track of a .trc or .c3d
+        observation = read_markers(args.observed, args.marker, args.frame, args.sync)
+    else:
+        observation = load_observation(args.observed, args.kind, args.units, args.frame, args.sync)
     registration, transform = _registration(args, arm, observation)
     instructions, sync_set = _commands(args)
     gravity = _gravity(args, out)
@@ -138,6 +142,7 @@ def _gravity(args, out: Path):
 def _prediction(args, arm, instructions, gravity, out: Path):
     """(trajectory, where it is): the given trajectory CSV, or a prediction written to prediction.csv."""
     from ..cli.progress import Progress
+    from ..motion_files import write_trajectory
     from ..simulation import simulate
     from ..trajectory import Trajectory
 
@@ -155,7 +160,9 @@ def _prediction(args, arm, instructions, gravity, out: Path):
         progress=progress,
     )
     progress.done()
-    return trajectory, str(trajectory.to_csv(out / "prediction.csv"))
+    prediction = trajectory.to_csv(out / "prediction.csv")
+    write_trajectory(trajectory, prediction)  # prediction.mot and prediction.sto for OpenSim
+    return trajectory, str(prediction)
 
 
 def _ensemble(args, arm, instructions, gravity, uncertainty):
@@ -222,13 +229,18 @@ def _add_compare(subparsers) -> None:
         epilog=COMPARE_EPILOG,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    p.add_argument("observed", type=Path, help="observation CSV: video hand track, sonic range or joint angles")
+    p.add_argument(
+        "observed",
+        type=Path,
+        help="observation: CSV (video hand track, sonic range, joint angles) or motion capture (.trc, .c3d)",
+    )
     p.add_argument("--set", type=Path, required=True, help="the instruction set that was driven")
     output_dir(p, "--out", required=True, help="output directory")
     p.add_argument("--title", help="report title (default: the observation file's name)")
 
     g = p.add_argument_group("what was observed")
     g.add_argument("--kind", choices=("hand", "distance", "angles"), help="what was observed (default: from columns)")
+    g.add_argument("--marker", default="hand", help="the hand's marker in a .trc or .c3d file (default: hand)")
     g.add_argument("--units", help="length or angle unit of columns whose header has none (m, cm, mm, deg, rad)")
     g.add_argument("--frame", help="frame of the observed positions: 'inertial' or a lab frame name like 'camera'")
     g.add_argument(

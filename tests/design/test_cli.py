@@ -20,7 +20,8 @@ def test_design_writes_a_set_that_says_what_it_was_designed_for(tmp_path, capsys
     assert "hand tracking RMS" in printed and "hand spread over 2 ensemble members" in printed
     names = {p.name for p in out.iterdir()}
     assert {"salute.csv", "salute_predicted.csv", "salute_target.csv", "salute_report.md", "salute_hand.png",
-            "salute_tensions.png", "salute_servos.png"} <= names  # fmt: skip
+            "salute_tensions.png", "salute_servos.png", "salute.mot", "salute.sto", "salute_predicted.mot",
+            "salute_predicted.sto"} <= names  # fmt: skip
     header = [c.text for c in CsvTable.read(out / "salute.csv").comments]
     assert "target: gesture 'salute'" in header and "gravity: 0 m/s^2 down" in header
     assert any(line.startswith("verified: hand tracking RMS") for line in header)
