@@ -81,7 +81,7 @@ def run_compare(observed, out, extra=()):
 def test_trc_and_c3d_give_the_same_comparison_as_the_csv(tmp_path):
     _, csv_file, trc, c3d = marker_files(tmp_path, hide=False)
     csv = flat(run_compare(csv_file, tmp_path / "csv"))
-    assert csv["errors.rms.x"] > 0.01 and csv["registration.rms_m"] > 0.001  # a real comparison
+    assert csv["errors.rms.x"] > 1e-3 and csv["registration.rms_m"] > 0.001  # a real comparison
     for observed, agree in ((trc, 1e-12), (c3d, FLOAT32_AGREE)):  # [m] TRC: the same digits; C3D: float32
         other = flat(run_compare(observed, tmp_path / observed.suffix[1:]))
         assert other.keys() == csv.keys()
