@@ -18,7 +18,7 @@ osim = need_opensim()
 GEOMETRY_AGREE = 1e-9  # [m, kg, kg m^2] the issue's bound; measured ~3e-16 (same numbers, rounding only)
 ACCELERATION_AGREE = 1e-9  # [rad/s^2] relative to the largest; measured ~3e-14: same equations of motion
 DURATION = 2.0  # [s] the issue's forward span
-HAND_BOUND = 1e-4  # [m] the issue's 0.1 mm; measured 1.4e-10 m (1 g) and 4.6e-10 m (0 g)
+HAND_BOUND = 1e-4  # [m] the issue's 0.1 mm; measured 1.8e-9 m (1 g) and 2.5e-9 m (0 g)
 INTEGRATOR_ACCURACY = 1e-10  # OpenSim's Runge-Kutta-Merson accuracy; the core at the same tolerance
 RELEASE_OFFSET = np.array([0.12, -0.1, 0.1, 0.35])  # [rad] seed angles from the rest pose: 0.45 m of hand travel
 
@@ -84,7 +84,7 @@ def test_masses_inertias_markers_and_path_lengths_are_the_cores(exported, euler_
         np.testing.assert_allclose(lengths, core, rtol=0, atol=GEOMETRY_AGREE)
 
 
-@pytest.mark.parametrize("muscles", [None, "tests/data/muscles_toe.toml"], ids=["hooke", "toe-curve"])
+@pytest.mark.parametrize("muscles", [None, "tests/data/muscles_linear_k.toml"], ids=["toe-curve", "hooke"])
 def test_equations_of_motion_are_the_cores(muscles):
     """Accelerations of OpenSim's model = the core's ABA at random states: tubing law, damping, stops, gravity."""
     arm = load_arm(None, muscles, shoulder="euler")
