@@ -32,7 +32,9 @@ def muscle_colours(n: int) -> list:
 
 
 def _title(design) -> str:
-    return f"{design.target.label} - gravity {design.gravity.label}"
+    """The target, and the gravity unless the target's name already says it (a flight)."""
+    label, gravity = design.target.label, design.gravity.label
+    return label if gravity in label else f"{label}, gravity {gravity}"
 
 
 def plot_hand(design, path: Path) -> Path:
