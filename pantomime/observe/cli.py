@@ -50,6 +50,7 @@ def run_compare(args) -> int:
     from .compare import compare
     from .load import load_observation
     from .markers import is_marker_file, read_markers
+    from .plausibility import Reach
     from .report import write_report
     from .uncertainty import from_records
 
@@ -75,7 +76,10 @@ def run_compare(args) -> int:
         max_lag=args.max_lag,
         ensemble=ensemble,
         measurement_sigma=args.noise,
+        reach=Reach.of(arm),
     )
+    if comparison.screening is not None:
+        print(f"plausibility: {comparison.screening.summary()}")
     context = {
         "title": args.title or Path(args.observed).stem,
         "observed": str(args.observed),

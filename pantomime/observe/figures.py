@@ -63,17 +63,17 @@ def components_figure(comparison: Comparison):
     for j, name in enumerate(obs.names):
         top, bottom = axes[0, j], axes[1, j]
         top.plot(traj.t, predicted_all[:, j] * scale, color="C0", label="predicted")
-        if band is not None:
-            half = BAND_SIGMAS * band.sigma[:, j]
+        if band is not None:  # the band's edges, cut where the arm cannot reach
             top.fill_between(
                 err.t,
-                (comparison.predicted[:, j] - half) * scale,
-                (comparison.predicted[:, j] + half) * scale,
+                band.lower[:, j] * scale,
+                band.upper[:, j] * scale,
                 color="C0",
                 alpha=0.25,
-                label=f"band (+/-{BAND_SIGMAS:g} sigma, {band.members} members)",
+                label=f"band (+/-{BAND_SIGMAS:g} sigma, {band.members} members, within reach)",
             )
-            bottom.fill_between(err.t, -half * err_scale, half * err_scale, color="C0", alpha=0.25)
+            below, above = band.lower[:, j] - comparison.predicted[:, j], band.upper[:, j] - comparison.predicted[:, j]
+            bottom.fill_between(err.t, below * err_scale, above * err_scale, color="C0", alpha=0.25)
         top.plot(err.t, comparison.observed[:, j] * scale, ".", color="C3", markersize=2.5, label="observed")
         label = f"{name}_i" if obs.kind == "hand" else name
         top.set_ylabel(f"{label} [{unit}]")

@@ -44,6 +44,12 @@ def summary(comparison: Comparison, context: dict) -> dict:
             "landmarks": list(c.registration.names),
             "residuals_m": c.registration.residuals.tolist(),
         }
+    if c.screening is not None:
+        out["plausibility"] = {
+            "reach_m": c.screening.reach.radius if c.screening.reach is not None else None,
+            "samples": c.screening.samples,
+            "discarded": [{"t_s": d.t, "reason": d.reason, "detail": d.detail} for d in c.screening.discarded],
+        }
     if c.band is not None:
         out["band"] = {
             "members": c.band.members,
@@ -99,6 +105,10 @@ def write_report(comparison: Comparison, out_dir: str | Path, context: dict) -> 
         + ")"
     ]
     lines += [f"- Prediction: `{context.get('prediction', '?')}`; gravity: {context.get('gravity', '?')}"]
+    if c.screening is not None:
+        reach = c.screening.reach
+        against = f" against the arm's reach ({reach.radius:.3f} m) and" if reach is not None else ""
+        lines += [f"- Plausibility, checked{against} for spikes: {c.screening.summary()}"]
     if c.registration is not None:
         lines += [
             f"- Registration: {c.transform.label}; RMS residual {_fmt(c.registration.rms, 'm')}, "
