@@ -5,9 +5,14 @@ no checksum, payload at most 8 bytes; the target module's (even) address goes fi
 A module sends heartbeats ``[addr][2][cmdHB][type]``; the host answers type 0 with 2 and
 type 1 with 3, from a reader thread, or the module takes the link as down.
 
-The numeric opcodes of cmdSRV_ABS, cmdSRV_CFG, cmdSRV_LMT and cmdHB are NOT confirmed by
-any source: they come from the rig file (``[brainstem.opcodes]``) and the start-up
-prints :data:`OPCODE_WARNING`.
+Opcodes (``[brainstem.opcodes]``, :class:`~pantomime.driver.rig.BrainStemOpcodes`):
+cmdSRV_ABS = 21 and cmdHB = 0 are sourced; cmdSRV_CFG and cmdSRV_LMT are confirmed by no
+source and are never sent unless the rig file says the user confirmed them. Without
+cmdSRV_CFG nothing configures the servos (enable them and save it in the module first)
+and the move to the safe pose is ramped by the host at the rig's ``safe_speed``, one
+absolute-position packet per channel per step; ``release`` needs cmdSRV_CFG. No
+configuration packet goes out at open: the first one (with cmdSRV_CFG confirmed) goes
+with the first target, after every check and the present pose's read.
 """
 
 from __future__ import annotations
@@ -33,12 +38,12 @@ CFG_INVERT = 0x40
 CFG_SPEED = 0x0F
 HB_ANSWER = {0: 2, 1: 3}
 
+#: Logged at open when a code the driver sends has no public source (the user confirmed it).
 OPCODE_WARNING = (
-    "WARNING: the BrainStem GP 1.0 opcodes cmdSRV_ABS={cmdSRV_ABS}, cmdSRV_CFG={cmdSRV_CFG}, "
-    "cmdSRV_LMT={cmdSRV_LMT}, cmdHB={cmdHB} come from the rig file and are NOT confirmed by "
-    "any source; check them against the module (watch its traffic with pyserial's "
-    "spy://PORT?file=log.txt) before trusting this rig."
+    "WARNING: BrainStem opcode(s) {codes} come from your rig file's confirmed list, not from a public source; "
+    "the driver sends them on your word that they were checked against the module"
 )
+SAFE_RAMP_RATE = 20.0  # [Hz] steps of the host's own ramp to the safe pose (without cmdSRV_CFG)
 
 
 def packet(address: int, payload: Sequence[int]) -> bytes:
@@ -52,30 +57,37 @@ def servo_abs(address: int, servo: int, position: int, op: BrainStemOpcodes) -> 
     """Servo absolute position ``[addr][3][cmdSRV_ABS][servo][position 0-255]``."""
     if not 0 <= position <= 255:
         raise ValueError(f"servo position {position} must be 0-255")
-    return packet(address, [op.cmdSRV_ABS, servo, position])
+    return packet(address, [_code(op, "cmdSRV_ABS"), servo, position])
 
 
 def servo_abs_query(address: int, servo: int, op: BrainStemOpcodes) -> bytes:
     """Ask a servo's position ``[addr][2][cmdSRV_ABS][servo]``; the module replies with 3 bytes."""
-    return packet(address, [op.cmdSRV_ABS, servo])
+    return packet(address, [_code(op, "cmdSRV_ABS"), servo])
+
+
+def _code(op: BrainStemOpcodes, name: str) -> int:
+    value = getattr(op, name)
+    if value is None:
+        raise ValueError(f"{name} is not confirmed (no value in [brainstem.opcodes]): the driver does not send it")
+    return value
 
 
 def servo_cfg(address: int, servo: int, cfg: int, op: BrainStemOpcodes) -> bytes:
-    """Servo configuration ``[addr][3][cmdSRV_CFG][servo][cfg]``.
+    """Servo configuration ``[addr][3][cmdSRV_CFG][servo][cfg]`` (cmdSRV_CFG must be confirmed).
 
     ``cfg``: enable 0x80, invert 0x40, speed 0x0F (0 immediate, 1 slowest .. 15 fastest).
     """
-    return packet(address, [op.cmdSRV_CFG, servo, cfg & 0xFF])
+    return packet(address, [_code(op, "cmdSRV_CFG"), servo, cfg & 0xFF])
 
 
 def servo_lmt(address: int, servo: int, low: int, high: int, op: BrainStemOpcodes) -> bytes:
-    """Servo travel window ``[addr][4][cmdSRV_LMT][servo][low][high]``."""
-    return packet(address, [op.cmdSRV_LMT, servo, low, high])
+    """Servo travel window ``[addr][4][cmdSRV_LMT][servo][low][high]`` (cmdSRV_LMT must be confirmed)."""
+    return packet(address, [_code(op, "cmdSRV_LMT"), servo, low, high])
 
 
 def heartbeat_answer(address: int, kind: int, op: BrainStemOpcodes) -> bytes:
     """The host's answer to heartbeat type 0 (answer 2) or 1 (answer 3)."""
-    return packet(address, [op.cmdHB, HB_ANSWER[kind]])
+    return packet(address, [_code(op, "cmdHB"), HB_ANSWER[kind]])
 
 
 class BrainStemBus(ServoBus):
@@ -84,7 +96,8 @@ class BrainStemBus(ServoBus):
     Args:
         rig: the rig.
         port: serial device or URL.
-        warn: called once at open with :data:`OPCODE_WARNING` (default: a logged warning).
+        warn: called once at open with :data:`OPCODE_WARNING` when a code in use has no public
+            source (default: a logged warning).
     """
 
     def __init__(self, rig: Rig, port: str | None = None, warn: Callable[[str], None] | None = None):
@@ -99,10 +112,14 @@ class BrainStemBus(ServoBus):
         self._failure: DriverError | None = None
         self._stop = threading.Event()
         self._reader: threading.Thread | None = None
+        self._enabled = False  # servos enabled by this session (cmdSRV_CFG confirmed only)
+        self._last_positions: np.ndarray | None = None  # the last positions sent, rig order
 
     # ------------------------------------------------------------------ lifecycle
     def _setup(self) -> None:
-        self._warn(OPCODE_WARNING.format(**vars(self.op)))
+        unsourced = [self.op.status(n) for n in self.op.confirmed if not self.op.is_sourced(n)]
+        if unsourced:
+            self._warn(OPCODE_WARNING.format(codes="; ".join(unsourced)))
         self._stop.clear()
         self._reader = threading.Thread(target=self._read_loop, name="brainstem-reader", daemon=True)
         self._reader.start()
@@ -118,7 +135,7 @@ class BrainStemBus(ServoBus):
                 f"{self.rig.link.heartbeat_timeout} s; check power, cable, module addresses "
                 f"and [brainstem.opcodes] cmdHB = {self.op.cmdHB}"
             )
-        self._write(b"".join(servo_cfg(c.controller, c.channel, CFG_ENABLE, self.op) for c in self.rig.channels))
+        # no configuration packet here: the first goes with the first target (set_targets)
 
     def close(self) -> None:
         """Stop the reader thread, then close the port."""
@@ -163,11 +180,7 @@ class BrainStemBus(ServoBus):
                 return
             self.heartbeats_answered += 1
             self._last_heartbeat[address] = time.monotonic()
-        elif address in self.modules and payload[0] in (
-            op.cmdSRV_ABS,
-            op.cmdSRV_CFG,
-            op.cmdSRV_LMT,
-        ):
+        elif address in self.modules and payload[0] in {op.cmdSRV_ABS, op.cmdSRV_CFG, op.cmdSRV_LMT} - {None}:
             self._replies.put((address, payload))
         else:
             self._failure = DeviceReportedError(
@@ -192,18 +205,58 @@ class BrainStemBus(ServoBus):
 
     # ------------------------------------------------------------------ interface
     def position(self, pulse: float) -> int:
-        """Servo position 0-255 for a pulse width [us]."""
+        """Servo position 0-255 for a pulse width [us] (no range clipping: see :meth:`positions`)."""
         link = self.rig.link
         return int(min(255, max(0, round((pulse - link.pulse_at_position_0) / link.us_per_position))))
 
+    def positions(self, pulses: Sequence[float] | np.ndarray) -> np.ndarray:
+        """Servo positions 0-255 for ``pulses`` [us], rig order, rounded toward the inside of each range."""
+        link = self.rig.link
+        return np.clip(self._quantised(pulses, link.us_per_position, link.pulse_at_position_0), 0, 255)
+
+    def encoded(self, pulses: Sequence[float] | np.ndarray) -> np.ndarray:
+        """The pulses [us] the position packets carry (see the base class)."""
+        link = self.rig.link
+        return link.pulse_at_position_0 + self.positions(pulses) * link.us_per_position
+
     def set_targets(self, pulses: Sequence[float] | np.ndarray) -> None:
-        """One absolute-position packet per channel, in one write; ``pulses`` [us], rig order."""
-        self._write(
-            b"".join(
-                servo_abs(c.controller, c.channel, self.position(p), self.op)
-                for c, p in zip(self.rig.channels, pulses, strict=True)
+        """One absolute-position packet per channel, in one write; ``pulses`` [us], rig order.
+
+        With cmdSRV_CFG confirmed, the first call enables the servos first (the session's
+        first configuration packets, after every check).
+        """
+        self._send_positions(self.positions(pulses))
+
+    def _send_positions(self, positions: np.ndarray) -> None:
+        enable = b""
+        if self.op.usable("cmdSRV_CFG") and not self._enabled:
+            enable = b"".join(servo_cfg(c.controller, c.channel, CFG_ENABLE, self.op) for c in self.rig.channels)
+        channels = zip(self.rig.channels, positions, strict=True)
+        self._write(enable + b"".join(servo_abs(c.controller, c.channel, int(q), self.op) for c, q in channels))
+        self._enabled = self._enabled or bool(enable)
+        self._last_positions = np.array(positions, dtype=int)
+
+    @classmethod
+    def describe_packets(cls, rig: Rig) -> list[str]:
+        """What a session sends and why each code is trusted (the dry run prints it)."""
+        op = rig.link.opcodes
+        lines = [
+            f"servo positions [addr][3][{op.cmdSRV_ABS}][servo][0-255] ({op.status('cmdSRV_ABS')})",
+            f"position queries [addr][2][{op.cmdSRV_ABS}][servo] before the approach",
+            f"heartbeat answers [addr][2][{op.cmdHB}][2|3] ({op.status('cmdHB')})",
+        ]
+        if op.usable("cmdSRV_CFG"):
+            lines.append(
+                f"servo configuration [addr][3][{op.cmdSRV_CFG}][servo][cfg]: enable with the first target, speed "
+                f"code {rig.link.safe_speed_code} for the safe pose, 0 to release ({op.status('cmdSRV_CFG')})"
             )
-        )
+        else:
+            lines.append(
+                "no configuration packets (cmdSRV_CFG unconfirmed): the servos must already be enabled; the move "
+                f"to the safe pose is ramped by the host at {rig.safe_speed:g} rad/s"
+            )
+        lines.append("no travel-window packets (cmdSRV_LMT is never sent)")
+        return lines
 
     def stream_frame(self, pulses: Sequence[float] | np.ndarray, index: int) -> str:
         """Check heartbeats, then send the frame; see the base class."""
@@ -244,21 +297,45 @@ class BrainStemBus(ServoBus):
         return 0
 
     def go_home(self) -> None:
-        """The GP 1.0 has no home command known to us: drive to the rig's safe pose."""
-        self.go_safe(self.rig.pulses(self.rig.safe_pose), 0.0)
+        """The GP 1.0 has no home command known to us: drive to the rig's safe pose at its safe speed."""
+        self.go_safe(
+            self.rig.pulses(self.rig.safe_pose), self.rig.safe_speed * min(c.us_per_rad for c in self.rig.channels)
+        )
 
     def go_safe(self, pulses: Sequence[float] | np.ndarray, speed: float) -> None:
-        """Enable each servo at ``[brainstem] safe_speed_code``, then send ``pulses`` [us].
+        """Drive to ``pulses`` [us], no channel faster than ``speed`` [us/s].
 
-        ``speed`` [us/s] is not used: the module's speed codes have no documented unit.
+        With cmdSRV_CFG confirmed: each servo at ``[brainstem] safe_speed_code`` (the
+        module ramps), then the targets. Without: the host ramps, one packet per channel
+        every step, whole positions per step so that the speed is never exceeded.
         """
-        code = self.rig.link.safe_speed_code
-        self._write(b"".join(servo_cfg(c.controller, c.channel, CFG_ENABLE | code, self.op) for c in self.rig.channels))
-        self.set_targets(pulses)
+        target = self.positions(pulses)
+        if self.op.usable("cmdSRV_CFG"):
+            code = self.rig.link.safe_speed_code
+            cfg = b"".join(servo_cfg(c.controller, c.channel, CFG_ENABLE | code, self.op) for c in self.rig.channels)
+            self._write(cfg)
+            self._enabled = True
+            self._send_positions(target)
+            return
+        start = self._last_positions if self._last_positions is not None else target
+        step_us = self.rig.link.us_per_position
+        per_step = max(1, int(np.floor(speed / SAFE_RAMP_RATE / step_us + 1e-9)))  # whole positions per step
+        period = per_step * step_us / speed  # [s] so that per_step positions take at least this long
+        n = int(np.ceil(np.max(np.abs(target - start)) / per_step)) if speed > 0 else 1
+        for k in range(1, n + 1):
+            self.check_health()
+            self._send_positions(np.rint(start + (target - start) * k / n).astype(int))
+            if k < n:
+                time.sleep(period)
+        if n == 0:
+            self._send_positions(target)
 
     def release(self) -> None:
-        """Clear each servo's enable bit: the module stops its pulses."""
+        """Clear each servo's enable bit: the module stops its pulses (needs cmdSRV_CFG confirmed)."""
+        if not self.op.usable("cmdSRV_CFG"):
+            raise DeviceReportedError("cannot release the servos: cmdSRV_CFG is not confirmed, so it is never sent")
         self._write(b"".join(servo_cfg(c.controller, c.channel, 0, self.op) for c in self.rig.channels))
+        self._enabled = False
 
     @classmethod
     def frame_bytes(cls, rig: Rig) -> tuple[int, int]:

@@ -33,6 +33,11 @@ class ServoBus(abc.ABC):
         self.port = port or rig.link.port
         self.serial: serial.SerialBase | None = None
         self._write_lock = threading.Lock()
+        #: Writes that completed (every byte handed to the port); a failed write does not count.
+        self.writes = 0
+        pulses = np.array([[c.pulse(c.lambda_min), c.pulse(c.lambda_max)] for c in rig.channels])
+        #: Each channel's allowed pulses [us] (its range, whichever way it turns): no encoding leaves them.
+        self.pulse_low, self.pulse_high = pulses.min(axis=1), pulses.max(axis=1)
 
     # ------------------------------------------------------------------ lifecycle
     def open(self) -> ServoBus:
@@ -95,6 +100,14 @@ class ServoBus(abc.ABC):
         """
 
     @abc.abstractmethod
+    def encoded(self, pulses: Sequence[float] | np.ndarray) -> np.ndarray:
+        """The pulses [us] the bytes for ``pulses`` [us] carry, rig order.
+
+        Quantised to the controller's step, each rounded toward the inside of its
+        channel's range: an encoding never leaves the range.
+        """
+
+    @abc.abstractmethod
     def get_positions(self) -> np.ndarray:
         """Positions the controller reports [us], rig order; nan where unknown or off."""
 
@@ -120,6 +133,11 @@ class ServoBus(abc.ABC):
         """Bytes (host to device, device to host) that one streamed frame costs."""
 
     @classmethod
+    def describe_packets(cls, rig: Rig) -> list[str]:
+        """What a session sends, one line per kind of command (the dry run prints it)."""
+        return []
+
+    @classmethod
     def background_bytes_per_s(cls, rig: Rig) -> tuple[float, float]:
         """Bytes per second (host to device, device to host) spent outside frames [1/s]."""
         return 0.0, 0.0
@@ -130,6 +148,7 @@ class ServoBus(abc.ABC):
         try:
             with self._write_lock:
                 ser.write(data)
+                self.writes += 1
         except serial.SerialTimeoutException as e:
             raise DeviceTimeout(
                 f"write to {self.port} timed out after {self.rig.link.write_timeout} s "
@@ -150,6 +169,13 @@ class ServoBus(abc.ABC):
                 f"({len(data)} of {n} bytes); check power, cable and the controller's serial mode"
             )
         return data
+
+    def _quantised(self, pulses: Sequence[float] | np.ndarray, step: float, origin: float) -> np.ndarray:
+        """Whole steps ``n`` with ``origin + n step`` nearest ``pulses`` [us], inside each channel's range."""
+        n = np.rint((np.asarray(pulses, dtype=float) - origin) / step)
+        low = np.ceil((self.pulse_low - origin) / step - 1e-9)
+        high = np.floor((self.pulse_high - origin) / step + 1e-9)
+        return np.clip(n, low, high).astype(int)
 
     def _require_open(self) -> serial.SerialBase:
         if self.serial is None:

@@ -13,7 +13,7 @@ import numpy as np
 
 from ..instructions import InstructionSet
 from .errors import LimitViolationError, LinkBudgetError, Violation
-from .rig import Rig
+from .rig import Rig, RigFileError
 
 #: Bits on the wire per byte: start bit, 8 data bits, stop bit.
 BITS_PER_BYTE = 10
@@ -124,4 +124,13 @@ def check_link_budget(rig: Rig, rate: float) -> None:
             f"link can do is {best:g} Hz: use --rate {best:g} or raise the baud rate",
             rate,
             best,
+        )
+
+
+def check_at_end(rig: Rig, at_end: str) -> None:
+    """Refuse an end-of-stream action the rig's controller cannot do with its confirmed commands."""
+    if at_end == "release" and rig.link.backend == "brainstem" and not rig.link.opcodes.usable("cmdSRV_CFG"):
+        raise RigFileError(
+            f"{rig.source}: --at-end release needs cmdSRV_CFG, which is not confirmed (the driver does not send it); "
+            "use --at-end hold or safe_pose, or confirm cmdSRV_CFG in [brainstem.opcodes]"
         )

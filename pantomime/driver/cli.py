@@ -1,8 +1,10 @@
 """``pantomime drive``: stream an instruction set to the rig's servos, safely.
 
-Exit codes: 0 the set was streamed to the end; 1 refused before any byte moved a servo
-(bad file, limit violations, link budget, no port); 3 stopped on a link or device fault
-(safe pose or release commanded where the link allowed); 130 interrupted by Ctrl-C.
+Exit codes: 0 the set was streamed to the end; 1 refused before any byte was sent (bad
+file, limit violations, link budget, no port, an unwritable log, an unconfirmed opcode:
+every problem listed at once); 3 stopped on a link or device fault (safe pose or release
+commanded where the link allowed); 128 + the signal's number when stopped by one: 130
+SIGINT (Ctrl-C), 143 SIGTERM, 129 SIGHUP.
 """
 
 from __future__ import annotations
@@ -15,7 +17,7 @@ from pathlib import Path
 from ..cli.options import check_writable, number
 from ..errors import PantomimeError
 
-EXIT_OK, EXIT_REFUSED, EXIT_FAULT, EXIT_INTERRUPTED = 0, 1, 3, 130
+EXIT_OK, EXIT_REFUSED, EXIT_FAULT, EXIT_INTERRUPTED = 0, 1, 3, 130  # and 128 + signal (signals.StopSignal)
 #: the live status line: phase, frame, set time, worst deadline error
 DRIVE_STATUS = "{phase:8s} frame {done:6d}/{total:<6d} t = {t:8.3f} s  worst deadline error = {worst:.3e} s"
 
@@ -88,85 +90,147 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Run ``drive``; returns the exit code and prints what happened to stderr."""
+    """Run ``drive``; returns the exit code and prints what happened to stderr.
+
+    SIGINT, SIGTERM and SIGHUP stop it safely at any moment from here on (:mod:`.signals`).
+    """
     from .errors import DriverError
+    from .signals import StopSignal, StopSignals
 
+    with StopSignals() as signals:
+        try:
+            return _drive(args, signals)
+        except StopSignal as e:
+            print(f"pantomime drive: stopped by {e.name} before streaming; nothing was sent", file=sys.stderr)
+            return e.exit_code
+        except DriverError as e:
+            print(f"pantomime drive: link or device fault before streaming: {e}", file=sys.stderr)
+            return EXIT_FAULT
+        except PantomimeError as e:
+            print(f"pantomime drive: refused, nothing was sent: {e}", file=sys.stderr)
+            return EXIT_REFUSED
+
+
+class PreflightError(PantomimeError, ValueError):
+    """Everything the pre-flight checks found wrong, listed at once (nothing was sent).
+
+    Attributes:
+        problems: one message per problem.
+    """
+
+    def __init__(self, problems: list[str]):
+        self.problems = list(problems)
+        listed = "\n".join(f"  {k}. {p}" for k, p in enumerate(self.problems, start=1))
+        super().__init__(f"{len(self.problems)} problem(s) found before any byte was sent:\n{listed}")
+
+
+def _attempt(problems: list[str], check, *args):
+    """``check(*args)``, or None with its refusal added to ``problems``."""
     try:
-        return _drive(args)
-    except DriverError as e:
-        print(f"pantomime drive: link or device fault before streaming: {e}", file=sys.stderr)
-        return EXIT_FAULT
+        return check(*args)
     except PantomimeError as e:
-        print(f"pantomime drive: refused, nothing was sent: {e}", file=sys.stderr)
-        return EXIT_REFUSED
+        problems.append(str(e))
+        return None
 
 
-def _drive(args: argparse.Namespace) -> int:
+def _preflight(args: argparse.Namespace):
+    """(rig, instructions, trigger, log path) once every check passed; else every problem at once."""
     from ..instructions import InstructionSet
-    from .checks import check_limits, check_link_budget
-    from .errors import LinkError
+    from .checks import check_at_end, check_limits, check_link_budget
     from .rig import load_rig
     from .trigger import parse_trigger
 
-    rig = load_rig(args.rig)
-    instructions = InstructionSet.from_csv(args.set, args.interpolation).reorder(rig.names)
-    check_limits(rig, instructions, args.rate)
-    check_link_budget(rig, args.rate)
-    if not args.dry_run and not args.port:
-        raise LinkError(f"give --port PORT (the rig's [link] port is {rig.link.port!r}) or --dry-run")
-    trigger = parse_trigger(args.trigger) if args.trigger else None
+    problems: list[str] = []
+    rig = _attempt(problems, load_rig, args.rig)
+    instructions = _attempt(problems, InstructionSet.from_csv, args.set, args.interpolation)
+    if rig is not None and instructions is not None:
+        instructions = _attempt(problems, instructions.reorder, rig.names)
+    if rig is not None and instructions is not None:
+        _attempt(problems, check_limits, rig, instructions, args.rate)
+    if rig is not None:
+        _attempt(problems, check_link_budget, rig, args.rate)
+        _attempt(problems, check_at_end, rig, args.at_end)
+        if not args.dry_run and not args.port:
+            problems.append(f"no port: give --port PORT (the rig's [link] port is {rig.link.port!r}) or --dry-run")
+    elif not args.dry_run and not args.port:
+        problems.append("no port: give --port PORT or --dry-run")
     log_path = (
         Path(args.log) if args.log else Path(f"drive-{Path(args.set).stem}-{datetime.datetime.now():%Y%m%d-%H%M%S}.csv")
     )
-    check_writable(log_path, "--log", "file")  # before any port opens
-    report = _session(args, rig, instructions, trigger, log_path)
+    _attempt(problems, check_writable, log_path, "--log", "file")  # before any port opens
+    if problems:
+        raise PreflightError(problems)
+    trigger = parse_trigger(args.trigger) if args.trigger else None
+    return rig, instructions, trigger, log_path
+
+
+def _drive(args: argparse.Namespace, signals) -> int:
+    rig, instructions, trigger, log_path = _preflight(args)
+    report = _session(args, rig, instructions, trigger, log_path, signals)
     return _summary(report, log_path)
 
 
-def _session(args: argparse.Namespace, rig, instructions, trigger, log_path: Path):
-    """Open the link (or an emulator for --dry-run), stream the set with its frame log; the report."""
+def _session(args: argparse.Namespace, rig, instructions, trigger, log_path: Path, signals):
+    """Open the link (or an emulator for --dry-run), stream the set with its frame log; the report.
+
+    The log is opened first, so a stop before streaming (a signal, a port that will not
+    open) still ends it with its ``# end:`` line.
+    """
     from ..cli.progress import Progress
-    from .backends import make_bus, make_emulator
+    from .backends import bus_class, make_bus, make_emulator
     from .frame_log import FrameLog
+    from .signals import StopSignal
     from .stream import Streamer
 
+    meta = {
+        "set": args.set,
+        "rig": rig.source,
+        "backend": rig.link.backend,
+        "port": "emulator (dry run)" if args.dry_run else args.port,
+        "rate": f"{args.rate:g} Hz",
+        "dry run": bool(args.dry_run),
+        "on fault": rig.on_fault,
+    }
+    log = FrameLog(log_path, rig.names, meta)
+    print(f"pantomime drive: logging every frame to {log_path}", file=sys.stderr)
     emulator = None
-    port = args.port
-    if args.dry_run:
-        emulator = make_emulator(rig).start()
-        port = emulator.port
+    try:
+        port = args.port
+        if args.dry_run:
+            emulator = make_emulator(rig).start()
+            port = emulator.port
+            print(
+                f"pantomime drive: dry run: a {rig.link.backend} emulator plays the controller on {port}",
+                file=sys.stderr,
+            )
+            for line in bus_class(rig).describe_packets(rig):
+                print(f"pantomime drive: dry run sends: {line}", file=sys.stderr)
+                log.note(f"sends: {line}")
+        with make_bus(rig, port) as bus:
+            _note_errors_at_open(bus)
+            status = Progress("drive", DRIVE_STATUS, delay=0.0, period=0.2)
+            streamer = Streamer(bus, rig, instructions, args.rate, log, status, trigger, args.at_end, signals=signals)
+            return streamer.run()
+    except BaseException as e:  # a signal or a fault before the stream started: the log still ends
+        with signals.shielded():
+            told = f"interrupted by {e.name}" if isinstance(e, StopSignal) else f"stopped: {e}"
+            log.finish(f"{told} before streaming; no frame sent")
+        raise
+    finally:
+        with signals.shielded():
+            log.finish("ended")  # no-op when the session finished it
+            if emulator is not None:
+                emulator.stop()
+
+
+def _note_errors_at_open(bus) -> None:
+    errors_at_open = getattr(bus, "errors_at_open", 0)
+    if errors_at_open:
         print(
-            f"pantomime drive: dry run: a {rig.link.backend} emulator plays the controller on {port}",
+            f"pantomime drive: note: the controller had errors 0x{errors_at_open:04X} "
+            "from before this session (now cleared)",
             file=sys.stderr,
         )
-    try:
-        with make_bus(rig, port) as bus:
-            errors_at_open = getattr(bus, "errors_at_open", 0)
-            if errors_at_open:
-                print(
-                    f"pantomime drive: note: the controller had errors 0x{errors_at_open:04X} "
-                    "from before this session (now cleared)",
-                    file=sys.stderr,
-                )
-            meta = {
-                "set": args.set,
-                "rig": rig.source,
-                "backend": rig.link.backend,
-                "port": port,
-                "rate": f"{args.rate:g} Hz",
-                "dry run": bool(args.dry_run),
-                "on fault": rig.on_fault,
-            }
-            log = FrameLog(log_path, rig.names, meta)
-            print(f"pantomime drive: logging every frame to {log_path}", file=sys.stderr)
-            status = Progress("drive", DRIVE_STATUS, delay=0.0, period=0.2)
-            streamer = Streamer(
-                bus, rig, instructions, args.rate, log=log, status=status, trigger=trigger, at_end=args.at_end
-            )
-            return streamer.run()
-    finally:
-        if emulator is not None:
-            emulator.stop()
 
 
 def _summary(report, log_path: Path) -> int:
@@ -185,7 +249,7 @@ def _summary(report, log_path: Path) -> int:
         )
     print(f"pantomime drive: {report.outcome}; port closed; log {log_path}", file=sys.stderr)
     if isinstance(report.fault, KeyboardInterrupt):
-        return EXIT_INTERRUPTED
+        return getattr(report.fault, "exit_code", EXIT_INTERRUPTED)
     return EXIT_FAULT if report.fault is not None else EXIT_OK
 
 

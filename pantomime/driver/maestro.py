@@ -15,7 +15,7 @@ import numpy as np
 
 from .bus import ServoBus
 from .errors import DeviceReportedError
-from .rig import Rig
+from .rig import MAESTRO_SLOWEST_SPEED, Rig
 
 SET_TARGET = 0x84
 SET_SPEED = 0x87
@@ -120,9 +120,19 @@ def describe_errors(code: int) -> str:
     return ", ".join(names) or f"unknown error bits 0x{code:04X}"
 
 
+SLOWEST_SPEED = MAESTRO_SLOWEST_SPEED  # [us/s] 1 unit = 0.25 us per 10 ms (0 means unlimited)
+
+
 def speed_units(speed: float) -> int:
-    """A speed [us/s] in Maestro units (0.25 us per 10 ms), rounded up, at least 1."""
-    return max(1, min(0x3FFF, math.ceil(speed * 4 * 0.010)))
+    """A speed limit [us/s] in Maestro units (0.25 us per 10 ms), rounded down: never above ``speed``.
+
+    Raises:
+        ValueError: ``speed`` is below one unit (:data:`SLOWEST_SPEED`): 0 would mean no limit at all.
+    """
+    units = min(0x3FFF, math.floor(speed * 4 * 0.010 + 1e-9))
+    if units < 1:
+        raise ValueError(f"a speed limit of {speed:g} us/s is below the Maestro's slowest, {SLOWEST_SPEED:g} us/s")
+    return units
 
 
 class MaestroBus(ServoBus):
@@ -153,7 +163,12 @@ class MaestroBus(ServoBus):
         )
         self._write(out)
 
-    def _targets_bytes(self, pulses: Sequence[float] | np.ndarray) -> bytes:
+    def encoded(self, pulses: Sequence[float] | np.ndarray) -> np.ndarray:
+        """Targets [us] as the Maestro receives them: whole quarter-microseconds inside each range."""
+        return self._quantised(pulses, 0.25, 0.0) / 4.0
+
+    def _targets_bytes(self, pulses: Sequence[float] | np.ndarray, raw: bool = False) -> bytes:
+        pulses = np.asarray(pulses, dtype=float) if raw else self.encoded(pulses)
         if self._contiguous:
             first = self.rig.channels[self._order[0]].channel
             return set_multiple_targets(first, [pulses[i] for i in self._order], **self._proto)
@@ -211,12 +226,24 @@ class MaestroBus(ServoBus):
 
     def release(self) -> None:
         """Target 0 on every channel: the Maestro stops the pulses."""
-        self._write(self._targets_bytes([0.0] * len(self.rig.channels)))
+        self._write(self._targets_bytes([0.0] * len(self.rig.channels), raw=True))
+
+    @classmethod
+    def describe_packets(cls, rig: Rig) -> list[str]:
+        """What a session sends (Pololu 0J40 codes, all documented: hardware.md)."""
+        proto = rig.link.protocol
+        return [
+            f"at open: Get Errors 0xA1 (read and clear), then Set Speed 0x87 (each channel's max_slew, rounded down) "
+            f"and Set Acceleration 0x89 (0) per channel; {proto} protocol",
+            "Get Position 0x90 of every channel, before the approach",
+            "each frame: Set Multiple Targets 0x9F (or Set Target 0x84 each), Get Position 0x90, Get Errors 0xA1",
+            "safe pose: Set Speed 0x87 (safe_speed, rounded down), then the targets; release: target 0",
+        ]
 
     @classmethod
     def frame_bytes(cls, rig: Rig) -> tuple[int, int]:
         """Bytes of one frame: targets, Get Position and Get Errors out; 4 reply bytes in."""
         bus = cls(rig)
-        out = len(bus._targets_bytes([1500.0] * len(rig.channels)))
+        out = len(bus._targets_bytes([1500.0] * len(rig.channels), raw=True))
         out += len(get_position(0, **bus._proto)) + len(get_errors(**bus._proto))
         return out, 4

@@ -25,6 +25,8 @@ FORMAT = "pantomime-rig/1"
 BACKENDS = ("maestro", "brainstem")
 PROTOCOLS = ("compact", "pololu")
 FAULT_ACTIONS = ("safe_pose", "release")
+#: The slowest speed limit a Maestro can set [us/s]: 1 unit = 0.25 us per 10 ms (0 would mean none).
+MAESTRO_SLOWEST_SPEED = 25.0
 #: The rigs shipped with the package, by name (``--rig default_maestro``).
 RIGS_DIR = Path(__file__).parent / "rigs"
 
@@ -91,26 +93,79 @@ class Channel:
         return (pulse - self.pulse_at_zero) / (self.sign * self.us_per_rad)
 
 
+#: Opcodes with a public source, for BrainStem GP 1.0 (``../shared/reference/hardware.md``).
+SOURCED_OPCODES = {
+    "cmdSRV_ABS": (21, "a public BrainStem 1.0 host program (BASIC packet wrappers, 2001): [2][3][21][servo][pos]"),
+    "cmdHB": (0, "Acroname's BrainStem 2 protocol header (2018); only ever sent as the answer to a module's "
+              "own heartbeat, so a wrong value fails safe (no heartbeat recognised, the session is refused)"),
+}  # fmt: skip
+OPCODE_NAMES = ("cmdSRV_ABS", "cmdSRV_CFG", "cmdSRV_LMT", "cmdHB")
+
+
 @dataclass(frozen=True)
 class BrainStemOpcodes:
     """Command bytes of the BrainStem GP 1.0 servo and heartbeat commands.
 
-    NOT CONFIRMED by any source found: the defaults are placeholders and must be
-    checked against the module (watch its traffic with pyserial's ``spy://``).
+    cmdSRV_ABS = 21 and cmdHB = 0 are sourced (:data:`SOURCED_OPCODES`). cmdSRV_CFG
+    (servo enable, speed, invert) and cmdSRV_LMT (travel window) are confirmed by no
+    source: unset (None) by default, and never sent. A code other than its sourced value,
+    or a code with no source, is used only if the rig file lists it in ``confirmed``: the
+    user's word that it was checked against the module (e.g. by watching a known-good host
+    program's traffic with pyserial's ``spy://``).
+
+    Attributes:
+        cmdSRV_ABS, cmdSRV_CFG, cmdSRV_LMT, cmdHB: the command bytes (None: not known, not sent).
+        confirmed: names of the codes the user confirmed against the module.
     """
 
-    cmdSRV_ABS: int = 32  # noqa: N815  (Acroname's names)
-    cmdSRV_CFG: int = 30  # noqa: N815
-    cmdSRV_LMT: int = 31  # noqa: N815
-    cmdHB: int = 0  # noqa: N815
+    cmdSRV_ABS: int | None = SOURCED_OPCODES["cmdSRV_ABS"][0]  # noqa: N815  (Acroname's names)
+    cmdSRV_CFG: int | None = None  # noqa: N815
+    cmdSRV_LMT: int | None = None  # noqa: N815
+    cmdHB: int | None = SOURCED_OPCODES["cmdHB"][0]  # noqa: N815
+    confirmed: tuple[str, ...] = ()
 
     def __post_init__(self):
-        values = {k: getattr(self, k) for k in ("cmdSRV_ABS", "cmdSRV_CFG", "cmdSRV_LMT", "cmdHB")}
+        object.__setattr__(self, "confirmed", tuple(self.confirmed))
+        where = "[brainstem.opcodes]"
+        unknown = sorted(set(self.confirmed) - set(OPCODE_NAMES))
+        if unknown:
+            raise RigFileError(f"{where} confirmed lists {unknown}; the codes are {list(OPCODE_NAMES)}")
+        values = {k: getattr(self, k) for k in OPCODE_NAMES if getattr(self, k) is not None}
         for key, value in values.items():
             if not 0 <= value <= 255:
-                raise RigFileError(f"[brainstem.opcodes] {key} = {value} must be a byte 0-255")
+                raise RigFileError(f"{where} {key} = {value} must be a byte 0-255")
+            if not self.is_sourced(key) and key not in self.confirmed:
+                sourced = SOURCED_OPCODES.get(key)
+                known = f"its sourced value is {sourced[0]}" if sourced else "no source confirms any value"
+                raise RigFileError(
+                    f"{where} {key} = {value} is not confirmed ({known}): the driver never sends an unconfirmed "
+                    f'command; check it against your module and add confirmed = ["{key}"], or remove the line'
+                )
+        for key in ("cmdSRV_ABS", "cmdHB"):
+            if key not in values:
+                raise RigFileError(f"{where} {key} is needed; its sourced value is {SOURCED_OPCODES[key][0]}")
+        for key in self.confirmed:
+            if key not in values:
+                raise RigFileError(f"{where} confirmed lists {key}, which has no value; set {key} = ...")
         if len(set(values.values())) != len(values):
-            raise RigFileError(f"[brainstem.opcodes] two commands share one opcode: {values}")
+            raise RigFileError(f"{where} two commands share one opcode: {values}")
+
+    def is_sourced(self, name: str) -> bool:
+        """True if ``name`` has the value a public source gives it."""
+        return name in SOURCED_OPCODES and getattr(self, name) == SOURCED_OPCODES[name][0]
+
+    def usable(self, name: str) -> bool:
+        """True if the driver may send ``name``: sourced, or confirmed by the user (checked at load)."""
+        return getattr(self, name) is not None
+
+    def status(self, name: str) -> str:
+        """Where the code comes from, for the dry run and the log."""
+        value = getattr(self, name)
+        if value is None:
+            return f"{name}: unconfirmed, never sent"
+        if self.is_sourced(name):
+            return f"{name} = {value}: sourced ({SOURCED_OPCODES[name][1]})"
+        return f"{name} = {value}: confirmed by you in the rig file (no public source)"
 
 
 @dataclass(frozen=True)
@@ -133,7 +188,7 @@ class Link:
         pulse_at_position_0: BrainStem: pulse at servo position 0 [us].
         us_per_position: BrainStem: pulse change per position step [us].
         safe_speed_code: BrainStem: servo speed code 1 (slowest)-15 for the move to the safe pose.
-        opcodes: BrainStem command bytes (unconfirmed defaults).
+        opcodes: BrainStem command bytes (:class:`BrainStemOpcodes`: sourced or confirmed ones only).
     """
 
     backend: str
@@ -217,6 +272,22 @@ class Rig:
                 f"{where}: [safety] approach_speed = {self.approach_speed} rad/s exceeds the "
                 f"lowest max_slew ({slowest} rad/s); lower it"
             )
+        if self.link.backend == "maestro" and self.safe_speed * min(c.us_per_rad for c in self.channels) < (
+            MAESTRO_SLOWEST_SPEED
+        ):
+            raise RigFileError(
+                f"{where}: [safety] safe_speed = {self.safe_speed} rad/s is below the slowest speed limit the "
+                f"Maestro can set ({MAESTRO_SLOWEST_SPEED:g} us/s); raise it"
+            )
+        if (
+            self.link.backend == "brainstem"
+            and self.on_fault == "release"
+            and not self.link.opcodes.usable("cmdSRV_CFG")
+        ):
+            raise RigFileError(
+                f'{where}: [safety] on_fault = "release" needs cmdSRV_CFG, which is not confirmed (the driver does not '
+                'send it): use on_fault = "safe_pose", or confirm cmdSRV_CFG in [brainstem.opcodes]'
+            )
         names = [c.name for c in self.channels]
         dup = sorted({n for n in names if names.count(n) > 1})
         if dup:
@@ -241,6 +312,11 @@ class Rig:
                 )
             if not 0 <= c.channel < link.channels:
                 raise RigFileError(f"{where}: channel = {c.channel} must be 0-{link.channels - 1} on this Maestro")
+            if c.max_slew * c.us_per_rad < MAESTRO_SLOWEST_SPEED:
+                raise RigFileError(
+                    f"{where}: max_slew = {c.max_slew} rad/s is {c.max_slew * c.us_per_rad:.3g} us/s, below the "
+                    f"slowest speed limit the Maestro can set ({MAESTRO_SLOWEST_SPEED:g} us/s): it could not limit it"
+                )
         else:
             if not (2 <= c.controller <= 254 and c.controller % 2 == 0):
                 raise RigFileError(f"{where}: controller = {c.controller}; a BrainStem module address is even, 2-254")
@@ -363,11 +439,14 @@ def _rig_from_dict(doc: Mapping, where: str) -> Rig:
     opcodes = bs.pop("opcodes", {})
     if not isinstance(opcodes, Mapping):
         raise RigFileError("[brainstem] opcodes must be a table [brainstem.opcodes]")
-    extra = set(opcodes) - {"cmdSRV_ABS", "cmdSRV_CFG", "cmdSRV_LMT", "cmdHB"}
+    extra = set(opcodes) - {*OPCODE_NAMES, "confirmed"}
     if extra:
         raise RigFileError(
-            f"[brainstem.opcodes] unknown key(s) {sorted(extra)}; known: cmdSRV_ABS, cmdSRV_CFG, cmdSRV_LMT, cmdHB"
+            f"[brainstem.opcodes] unknown key(s) {sorted(extra)}; known: {', '.join(OPCODE_NAMES)}, confirmed"
         )
+    confirmed = opcodes.get("confirmed", [])
+    if not (isinstance(confirmed, list) and all(isinstance(x, str) for x in confirmed)):
+        raise RigFileError(f'[brainstem.opcodes] confirmed = {confirmed!r} must be a list of names: ["cmdSRV_CFG"]')
     link = _build(
         Link,
         "[link]",
@@ -436,7 +515,7 @@ def _build(cls, label: str, values: Mapping):
     kwargs = {}
     for key, value in values.items():
         want = _TYPES.get(key)
-        if key in ("link", "channels", "opcodes") and not isinstance(value, (int, str)):
+        if key in ("link", "channels", "opcodes", "confirmed") and not isinstance(value, (int, str)):
             kwargs[key] = value
         elif want is str or want is bool:
             if not isinstance(value, want):

@@ -11,9 +11,16 @@ collection takes tens of milliseconds here (measured 51 ms), longer than a 20 ms
 and dropped one frame in every 25 s benchmark run. Reference counting still frees
 everything the loop allocates; the collector runs again when streaming ends.
 
-On Ctrl-C or a :class:`~pantomime.driver.errors.DriverError` the stream stops, the rig's
-``on_fault`` action (safe pose or release) is commanded if the link still works, and the
-log is finished; the caller closes the port.
+On Ctrl-C, SIGTERM or SIGHUP (:mod:`.signals`) or a
+:class:`~pantomime.driver.errors.DriverError` the stream stops, the rig's ``on_fault``
+action (safe pose or release) is commanded if the link still works and a frame was sent,
+and the log is finished with its ``# end:`` line; the caller closes the port. A signal
+never cuts a frame in two: the frame being written is finished and logged first, and the
+safe stop itself runs to its end.
+
+Every frame is logged as sent: the angles [rad] the bytes encode (the controller's
+quantisation, :meth:`~.bus.ServoBus.encoded`), ``sent = 1`` only when the write
+completed; a frame whose write failed is logged ``sent = 0`` with the fault.
 """
 
 from __future__ import annotations
@@ -33,6 +40,7 @@ from .checks import frame_times, frame_values
 from .errors import DeviceReportedError, DriverError
 from .frame_log import FrameLog
 from .rig import Rig
+from .signals import NoSignals, StopSignal, StopSignals
 
 AT_END = ("hold", "safe_pose", "release")
 
@@ -91,6 +99,8 @@ class Streamer:
             may start (``health()`` raises if the controller failed meanwhile), or None.
         at_end: after the last frame: ``hold``, ``safe_pose`` or ``release``.
         spin: the last part of each wait spent polling the clock instead of sleeping [s].
+        signals: the active :class:`~.signals.StopSignals` (default: none handled here;
+            Ctrl-C still raises ``KeyboardInterrupt``, at any byte).
     """
 
     def __init__(
@@ -104,6 +114,7 @@ class Streamer:
         trigger: Callable | None = None,
         at_end: str = "hold",
         spin: float = 0.0005,
+        signals: StopSignals | None = None,
     ):
         if at_end not in AT_END:
             raise ValueError(f"at_end {at_end!r}: choose from {AT_END}")
@@ -113,7 +124,9 @@ class Streamer:
         self.at_end, self.spin = at_end, spin
         self._pulse_at_zero = np.array([c.pulse_at_zero for c in rig.channels])
         self._us_per_rad = np.array([c.sign * c.us_per_rad for c in rig.channels])
-        self._index = 0  # frames sent to the bus so far (approach included)
+        self._index = 0  # frames handed to the bus so far (approach included)
+        self._written = 0  # frames whose write completed (approach included)
+        self.signals = signals if signals is not None else NoSignals()
 
     # ------------------------------------------------------------------ session
     def run(self) -> StreamReport:
@@ -134,18 +147,27 @@ class Streamer:
             self._end(report)
         except KeyboardInterrupt as e:
             report.fault = e
-            report.outcome = "interrupted (Ctrl-C)"
+            report.outcome = f"interrupted by {e.name}" if isinstance(e, StopSignal) else "interrupted (Ctrl-C)"
         except DriverError as e:
             report.fault = e
             report.outcome = f"stopped on a fault: {e}"
-        if report.fault is not None:
-            report.outcome += "; " + self._safe_stop()
-        if self.status is not None and hasattr(self.status, "done"):
-            self.status.done()
-        if self.log is not None:
-            for note in report.notes:
-                self.log.note(note)
-            self.log.finish(report.outcome)
+        except Exception as e:  # a bug: stop the servos all the same, then let it be reported
+            report.fault = e
+            report.outcome = f"stopped on an internal error (a bug in pantomime): {e!r}"
+        with self.signals.shielded():  # a second signal does not cut the safe stop short
+            if report.fault is not None:
+                report.outcome += "; " + self._safe_stop()
+            if self.status is not None and hasattr(self.status, "done"):
+                self.status.done()
+            later = [s.name for s in self.signals.received[1 if isinstance(report.fault, StopSignal) else 0 :]]
+            if later:
+                report.notes.append(f"{', '.join(later)} received while stopping: the stop ran to its end")
+            if self.log is not None:
+                for note in report.notes:
+                    self.log.note(note)
+                self.log.finish(report.outcome)
+        if report.fault is not None and not isinstance(report.fault, (KeyboardInterrupt, DriverError)):
+            raise report.fault
         return report
 
     def pulses(self, lambdas: np.ndarray) -> np.ndarray:
@@ -179,6 +201,7 @@ class Streamer:
 
     def _phase(self, phase: str, times: np.ndarray, values: np.ndarray, report: StreamReport | None) -> None:
         pulses = self.pulses(values)
+        sent_values = np.array([self.rig.angles(self.bus.encoded(p)) for p in pulses])  # as the bytes say
         n = len(times)
         errors = np.full(n, np.nan)
         clock = time.monotonic
@@ -190,43 +213,35 @@ class Streamer:
             if k + 1 < n and now > start + (times[k + 1] - times[0]):
                 if report is not None:
                     report.frames_dropped += 1
-                self._log(
-                    k,
-                    phase,
-                    False,
-                    times[k],
-                    now - start,
-                    now - deadline,
-                    values[k],
-                    "dropped: late",
-                )
+                self._log(k, phase, False, times[k], now - start, now - deadline, sent_values[k], "dropped: late")
                 continue
             sent_at = clock()
-            try:
-                reply = self.bus.stream_frame(pulses[k], self._index)
-            except DriverError as e:
-                self._log(
-                    k,
-                    phase,
-                    True,
-                    times[k],
-                    sent_at - start,
-                    sent_at - deadline,
-                    values[k],
-                    f"FAULT: {e}",
-                )
-                raise
-            finally:
-                self._index += 1
+            with self.signals.deferred():  # written and logged, or neither: a signal waits for both
+                self._send(k, phase, times[k], sent_at - start, sent_at - deadline, pulses[k], sent_values[k])
             errors[k] = sent_at - deadline
             worst = max(worst, errors[k])
             if report is not None:
                 report.frames_sent += 1
-            self._log(k, phase, True, times[k], sent_at - start, errors[k], values[k], reply)
             if self.status is not None:
                 self.status(k + 1, n, force=k == n - 1, phase=phase, t=float(times[k]), worst=worst)
         if report is not None:
             report.deadline_errors = errors[np.isfinite(errors)]
+
+    def _send(self, k, phase, t, clock, error, pulses, values) -> None:
+        """Stream one frame and log it as sent: ``sent = 1`` only if its write completed."""
+        writes = self.bus.writes
+        try:
+            reply = self.bus.stream_frame(pulses, self._index)
+        except DriverError as e:
+            written = self.bus.writes > writes
+            self._written += written
+            told = f"FAULT: {e}" if written else f"FAULT: not sent: {e}"
+            self._log(k, phase, written, t, clock, error, values, told)
+            raise
+        finally:
+            self._index += 1
+        self._written += 1
+        self._log(k, phase, True, t, clock, error, values, reply)
 
     def _wait_until(self, deadline: float) -> float:
         clock, spin = time.monotonic, self.spin
@@ -260,6 +275,8 @@ class Streamer:
 
     def _safe_stop(self) -> str:
         action = self.rig.on_fault
+        if self._written == 0:  # nothing has moved: commanding a pose now would be the first move
+            return "no frame had been sent: nothing commanded"
         try:
             if action == "safe_pose":
                 self._go_safe()

@@ -44,7 +44,13 @@ def test_decode_and_speed_units():
 
 
 def test_brainstem_packets():
-    op = BrainStemOpcodes(cmdSRV_ABS=32, cmdSRV_CFG=30, cmdSRV_LMT=31, cmdHB=0)
+    op = BrainStemOpcodes()  # the sourced codes only: cmdSRV_ABS = 21, cmdHB = 0
+    assert b.servo_abs(2, 0, 128, op) == bytes([2, 3, 21, 0, 128])  # as the BrainStem 1.0 host program sends it
+    with pytest.raises(ValueError, match="cmdSRV_CFG is not confirmed"):
+        b.servo_cfg(6, 0, 0x80, op)  # never encoded without a confirmed code
+    op = BrainStemOpcodes(
+        cmdSRV_ABS=32, cmdSRV_CFG=30, cmdSRV_LMT=31, confirmed=("cmdSRV_ABS", "cmdSRV_CFG", "cmdSRV_LMT")
+    )
     assert b.servo_abs(4, 1, 200, op) == bytes([4, 3, 32, 1, 200])
     assert b.servo_abs_query(2, 3, op) == bytes([2, 2, 32, 3])
     assert b.servo_cfg(6, 0, 0x80 | 0x0F, op) == bytes([6, 3, 30, 0, 0x8F])

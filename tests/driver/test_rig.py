@@ -64,8 +64,39 @@ def test_missing_file_lists_bundled_rigs(tmp_path):
 
 
 def test_brainstem_opcodes_come_from_the_file(tmp_path):
-    path = write_rig(tmp_path, "brainstem", **{"cmdSRV_ABS = 32": "cmdSRV_ABS = 40"})
+    confirmed = {"confirmed = []": 'confirmed = ["cmdSRV_ABS"]'}
+    path = write_rig(tmp_path, "brainstem", **{"cmdSRV_ABS = 21": "cmdSRV_ABS = 40", **confirmed})
     assert load_rig(path).link.opcodes.cmdSRV_ABS == 40
-    path = write_rig(tmp_path, "brainstem", **{"cmdSRV_ABS = 32": "cmdSRV_ABS = 30"})
+    path = write_rig(tmp_path, "brainstem", **{"cmdSRV_ABS = 21": "cmdSRV_ABS = 0", **confirmed})
     with pytest.raises(RigFileError, match="share one opcode"):
         load_rig(path)
+
+
+def test_the_bundled_brainstem_rig_uses_only_sourced_opcodes():
+    op = load_rig("default_brainstem").link.opcodes
+    assert (op.cmdSRV_ABS, op.cmdHB, op.cmdSRV_CFG, op.cmdSRV_LMT, op.confirmed) == (21, 0, None, None, ())
+    assert op.is_sourced("cmdSRV_ABS") and "BrainStem 1.0 host program" in op.status("cmdSRV_ABS")
+
+
+@pytest.mark.parametrize(
+    "edit, words",
+    [
+        ({"# cmdSRV_CFG = ...": "cmdSRV_CFG = 30"}, ["cmdSRV_CFG = 30 is not confirmed", 'confirmed = ["cmdSRV_CFG"]']),
+        ({"cmdSRV_ABS = 21": "cmdSRV_ABS = 32"}, ["cmdSRV_ABS = 32 is not confirmed", "its sourced value is 21"]),
+        ({"confirmed = []": 'confirmed = ["cmdSRV_LMT"]'}, ["confirmed lists cmdSRV_LMT, which has no value"]),
+        ({"confirmed = []": 'confirmed = ["cmdFOO"]'}, ["confirmed lists ['cmdFOO']"]),
+        ({'on_fault = "safe_pose"': 'on_fault = "release"'}, ["needs cmdSRV_CFG", "not confirmed"]),
+    ],
+)
+def test_an_unconfirmed_opcode_is_refused_not_sent(tmp_path, edit, words):
+    # the issue: placeholder codes went out at open (32 is cmdINH_ON in the BrainStem 1.0 source)
+    with pytest.raises(RigFileError) as refused:
+        load_rig(write_rig(tmp_path, "brainstem", **edit))
+    for word in words:
+        assert word in str(refused.value), str(refused.value)
+
+
+def test_a_speed_limit_below_the_maestros_step_is_refused(tmp_path):
+    with pytest.raises(RigFileError, match="below the slowest speed limit the Maestro can set"):
+        slow = {"max_slew = 6.98": "max_slew = 0.05", "approach_speed = 0.5": "approach_speed = 0.01"}
+        load_rig(write_rig(tmp_path, "maestro", **slow))  # 0.05 rad/s * 286 us/rad = 14 us/s < 25 us/s

@@ -1,10 +1,13 @@
 """Each backend round-trips through its emulator over a real pty (pyserial on /dev/pts/N)."""
 
+import time
+
 import numpy as np
 import pytest
 
 from pantomime.driver.brainstem import CFG_ENABLE, BrainStemBus
 from pantomime.driver.emulator import BrainStemEmulator, MaestroEmulator
+from pantomime.driver.errors import DriverError
 from pantomime.driver.maestro import MaestroBus
 from pantomime.driver.rig import load_rig
 
@@ -20,7 +23,9 @@ def test_maestro_roundtrip(tmp_path, protocol):
         assert bus.errors_at_open == 0
         np.testing.assert_array_equal(bus.get_positions(), initial)
         assert [r.name for r in emu.commands()][:1] == ["get_errors"]
-        assert emu.speeds == [80] * 12  # max_slew 6.98 rad/s * 286.479 us/rad = 20 us per 10 ms -> 80 units
+        # max_slew 6.98 rad/s * 286.479 us/rad = 1999.6 us/s = 79.98 units: 79, rounded down (80 would be
+        # 2000 us/s, above the rig's limit)
+        assert emu.speeds == [79] * 12
         pulses = [1500.0 + k for k in range(12)]
         bus.set_targets(pulses)
         reply = bus.stream_frame(pulses, 0)
@@ -55,26 +60,52 @@ def test_emulator_flags_protocol_errors(maestro_rig):
         assert bus._read(2, "errors") == bytes([0x10, 0x00])
 
 
-def test_brainstem_roundtrip(brainstem_rig):
+def test_brainstem_roundtrip_with_the_sourced_codes_only(brainstem_rig):
     messages = []
     with (
         BrainStemEmulator(heartbeat_period=0.05) as emu,
         BrainStemBus(brainstem_rig, emu.port, warn=messages.append) as bus,
     ):
-        assert "NOT confirmed" in messages[0] and "spy://" in messages[0]
+        assert messages == []  # every code in use is sourced: nothing to warn about
         np.testing.assert_allclose(bus.get_positions(), 500 + 128 * 7.8125)
-        assert all(cfg == [CFG_ENABLE] * 4 for cfg in emu.configs.values())
         pulses = [1000.0 + 100 * k for k in range(12)]
         bus.stream_frame(pulses, 0)
         np.testing.assert_allclose(bus.get_positions(), pulses, atol=7.8125 / 2)
         modules = zip((0, 4, 8), (2, 4, 6), strict=True)
         expected = {a: [bus.position(p) for p in pulses[i : i + 4]] for i, a in modules}
         assert emu.positions == expected
-        bus.go_safe([600.0] * 12, 0.0)
+        started = time.monotonic()
+        bus.go_safe([600.0] * 12, speed=2000.0)  # the host ramps: 2000 us/s, 12 positions per 50 ms step
+        ramp = time.monotonic() - started
         bus.get_positions()  # replies: the emulator has parsed what came before
+        assert all(p == [bus.position(600.0)] * 4 for p in emu.positions.values())
+        assert ramp >= (1000.0 + 1100.0 - 600.0 - 1e-9) / 2000.0 * 0.9  # the largest move, never faster
+        with pytest.raises(DriverError, match="cmdSRV_CFG is not confirmed"):
+            bus.release()
+    names = {r.name for r in emu.received}
+    assert names <= {"servo_abs", "servo_abs_query", "heartbeat_answer"}  # no configuration packet, ever
+    assert all(r.data[2] == 21 for r in emu.received if r.name.startswith("servo_abs"))
+
+
+def test_brainstem_configures_only_with_a_confirmed_code_and_only_after_the_checks(tmp_path):
+    confirmed = {"# cmdSRV_CFG = ...": "cmdSRV_CFG = 30", "confirmed = []": 'confirmed = ["cmdSRV_CFG"]'}
+    rig = load_rig(write_rig(tmp_path, "brainstem", **confirmed))
+    messages = []
+    with (
+        BrainStemEmulator(opcodes=rig.link.opcodes, heartbeat_period=0.05) as emu,
+        BrainStemBus(rig, emu.port, warn=messages.append) as bus,
+    ):
+        assert "cmdSRV_CFG = 30: confirmed by you" in messages[0]
+        bus.get_positions()
+        assert not emu.commands("servo_cfg")  # nothing configured at open or by the present-pose read
+        bus.stream_frame([1000.0] * 12, 0)
+        bus.get_positions()
+        first_target = emu.commands("servo_abs")[0].time
+        assert all(r.time <= first_target for r in emu.commands("servo_cfg"))
+        assert all(cfg == [CFG_ENABLE] * 4 for cfg in emu.configs.values())
+        bus.go_safe([600.0] * 12, 0.0)
+        bus.get_positions()
         assert all(cfg == [CFG_ENABLE | 4] * 4 for cfg in emu.configs.values())
         bus.release()
         bus.get_positions()
         assert all(cfg == [0] * 4 for cfg in emu.configs.values())
-    names = {r.name for r in emu.received}
-    assert names <= {"servo_cfg", "servo_abs", "servo_abs_query", "heartbeat_answer"}

@@ -53,6 +53,7 @@ class BrainStemEmulator(PtyDevice):
         self._next_heartbeat = 0.0
         self._heartbeat_type = 0
         self._buf = bytearray()
+        self._heartbeat_code = 0 if self.op.cmdHB is None else self.op.cmdHB
 
     def report_error(self) -> None:
         """Send an unsolicited packet with ``error_command`` from the first module."""
@@ -65,7 +66,7 @@ class BrainStemEmulator(PtyDevice):
             kind, self._heartbeat_type = self._heartbeat_type, 1 - self._heartbeat_type
             for address in self.modules:
                 self.heartbeats_sent.append((now, address, kind))
-                self.send(packet(address, [self.op.cmdHB, kind]))
+                self.send(packet(address, [self._heartbeat_code, kind]))
 
     def feed(self, byte: int, now: float) -> None:
         """Collect ``[addr][len][payload]``; a bad length byte drops the packet."""

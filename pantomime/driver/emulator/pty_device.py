@@ -6,8 +6,10 @@ device path, through pyserial like any serial port: it is a real serial peer, no
 mock. Subclasses parse the protocol byte by byte in :meth:`feed`.
 
 Faults: :meth:`mute` (stop answering, still reading), :meth:`disappear` (close the pty
-as a pulled cable does), :meth:`report_error` (the device reports an error); each can
-be scheduled to happen at the n-th target command with :meth:`schedule_fault`.
+as a pulled cable does), :meth:`report_error` (the device reports an error), :meth:`hold`
+(answer late: replies wait ``hold_time`` seconds, as a busy device's do); each can be
+scheduled at the n-th target command, or at the first command of a given name after it,
+with :meth:`schedule_fault`.
 """
 
 from __future__ import annotations
@@ -19,7 +21,7 @@ import time
 import tty
 from dataclasses import dataclass
 
-FAULTS = ("mute", "disappear", "error")
+FAULTS = ("mute", "disappear", "error", "hold")
 
 
 @dataclass(frozen=True)
@@ -60,7 +62,15 @@ class PtyDevice:
         self.target_commands = 0
         self.muted = False
         self.gone = False
-        self._schedule: list[tuple[int, str]] = []
+        #: how long :meth:`hold` keeps replies back [s]
+        self.hold_time = 1.0
+        self._held: list[bytes] = []
+        self._hold_until = 0.0
+        self._schedule: list[tuple[int, str, str | None]] = []
+        self._armed: list[tuple[str, str]] = []
+        self._delays: dict[tuple[int, str], float] = {}
+        self._due: list[tuple[float, str]] = []  # (time [s], fault) injections waiting for their delay
+        self._armed_delays: dict[str, float] = {}
         self._stop = threading.Event()
         self._lock = threading.Lock()
         self._thread = threading.Thread(target=self._serve, name=f"{self.kind}-emulator", daemon=True)
@@ -99,15 +109,22 @@ class PtyDevice:
         """Make the device report an error (protocol specific)."""
         raise NotImplementedError
 
-    def schedule_fault(self, kind: str, after_targets: int) -> None:
-        """Inject fault ``kind`` (``mute``, ``disappear``, ``error``) at a target command.
+    def hold(self) -> None:
+        """Keep every reply back for :attr:`hold_time` seconds from now (still reading)."""
+        self._hold_until = time.monotonic() + self.hold_time
+
+    def schedule_fault(self, kind: str, after_targets: int, on: str | None = None, delay: float = 0.0) -> None:
+        """Inject fault ``kind`` (``mute``, ``disappear``, ``error``, ``hold``) at a command.
 
         The fault happens once the ``after_targets``-th target command (counting from 1)
-        has been parsed and recorded.
+        has been parsed and recorded, or, with ``on``, once the first command named ``on``
+        after it has been (its reply sent: ``on="get_errors"`` ends a Maestro frame), plus
+        ``delay`` seconds (time for the host to read that reply).
         """
         if kind not in FAULTS:
             raise ValueError(f"fault {kind!r} unknown; choose from {FAULTS}")
-        self._schedule.append((after_targets, kind))
+        self._schedule.append((after_targets, kind, on))
+        self._delays[(after_targets, kind)] = delay
 
     # ------------------------------------------------------------------ for subclasses
     def feed(self, byte: int, now: float) -> None:
@@ -118,24 +135,53 @@ class PtyDevice:
         """Called every ``tick`` seconds from the serving thread (subclasses)."""
 
     def send(self, data: bytes) -> None:
-        """Write ``data`` to the host, unless muted or gone."""
+        """Write ``data`` to the host, unless muted or gone (later, while held)."""
         if self.muted or self.gone:
+            return
+        if time.monotonic() < self._hold_until or self._held:
+            self._held.append(bytes(data))
             return
         try:
             os.write(self._master, data)
         except OSError:
             self.gone = True
 
+    def _release_held(self, now: float) -> None:
+        if self._held and now >= self._hold_until:
+            held, self._held = self._held, []
+            for data in held:
+                self.send(data)
+
     def record(self, data: bytes, name: str, now: float, counts_as_target: bool = False) -> None:
         """Record a parsed command; a target command may trigger a scheduled fault."""
         with self._lock:
             self.received.append(Received(now, bytes(data), name))
+        for kind, after in list(self._armed):
+            if after == name:
+                self._armed.remove((kind, after))
+                self._due.append((now + self._delay_of(kind), kind))
         if counts_as_target:
             self.target_commands += 1
-            for n, kind in list(self._schedule):
+            for n, kind, on in list(self._schedule):
                 if n == self.target_commands:
-                    self._schedule.remove((n, kind))
-                    {"mute": self.mute, "disappear": self.disappear, "error": self.report_error}[kind]()
+                    self._schedule.remove((n, kind, on))
+                    if on is None:
+                        self._due.append((now + self._delays.get((n, kind), 0.0), kind))
+                    else:
+                        self._armed.append((kind, on))
+                        self._armed_delays[kind] = self._delays.get((n, kind), 0.0)
+        self._inject_due(now)
+
+    def _delay_of(self, kind: str) -> float:
+        return self._armed_delays.pop(kind, 0.0)
+
+    def _inject_due(self, now: float) -> None:
+        for due in [d for d in self._due if d[0] <= now]:
+            self._due.remove(due)
+            self._inject(due[1])
+
+    def _inject(self, kind: str) -> None:
+        {"mute": self.mute, "disappear": self.disappear, "error": self.report_error, "hold": self.hold}[kind]()
 
     def commands(self, name: str | None = None) -> list[Received]:
         """A snapshot of the recorded commands, optionally only those called ``name``."""
@@ -147,12 +193,20 @@ class PtyDevice:
         next_tick = time.monotonic()
         while not self._stop.is_set():
             timeout = max(0.0, next_tick - time.monotonic())
+            if self._held:
+                timeout = min(timeout, max(0.0, self._hold_until - time.monotonic()))
+            if self._due:
+                timeout = min(timeout, max(0.0, min(d[0] for d in self._due) - time.monotonic()))
             try:
                 ready, _, _ = select.select([self._master], [], [], timeout)
                 chunk = os.read(self._master, 4096) if ready else b""
             except (OSError, ValueError, TypeError):  # closed by disappear() or stop()
                 return
             now = time.monotonic()
+            self._inject_due(now)
+            if self.gone:
+                return
+            self._release_held(now)
             for byte in chunk:
                 self.raw.append((now, byte))
                 self.feed(byte, now)
