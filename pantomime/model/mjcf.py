@@ -7,8 +7,13 @@ MuJoCo (w, x, y, z), and its qvel is the angular velocity in the t frame, exactl
 core's spherical v[:3]. ``forearm`` carries the hinge (theta2 about its z). Inertias are
 the core's, servo masses included. Each muscle is a spatial tendon through sites at its
 path points and drives a position actuator, ``force = kp (ctrl - L) - kv dL/dt`` with
-kv = c, clamped to pulling (force <= 0 shortens the tendon). Stops are not exported (no
-joint limits).
+kv = c, clamped to pulling (force <= 0 shortens the tendon).
+
+Bone stops: the elbow's range is a MuJoCo joint limit whose soft-constraint parameters
+make its torque the core's ``k pen + c pen_rate`` (:func:`elbow_limit`); MuJoCo has no
+limit for the shoulder's cone-plus-twist (a ball joint's ``range`` bounds its total
+rotation angle, swing and twist together), so :func:`follow_stops` applies the core's
+shoulder stop torques from Python before each step.
 
 MuJoCo's actuator is linear in the tendon length; the tubing law is not
 (:mod:`pantomime.physics.tubing`). What the export does with it:
@@ -35,6 +40,9 @@ from xml.sax.saxutils import quoteattr
 import numpy as np
 
 MAX_PULL = 1e6  # [N] magnitude of the (pulling-only) actuator force range: no real limit
+#: MuJoCo's smallest constraint impedance (mjMINIMP): the limit's force is then the spring-damper
+#: torque of its solref to a relative 1e-4, whatever the other forces (elbow_limit, docs/mujoco.md)
+STOP_IMPEDANCE = 1e-4
 LOOKAHEAD = 0.5  # [steps] follow_law linearises at the tendon length predicted half a step ahead
 
 
@@ -88,6 +96,52 @@ def _default_linearisation(arm, gravity: float, linearisation: Linearisation | N
     if arm.muscles.tubing.linear.all():
         return Linearisation.at_stretch(arm, np.zeros(len(arm.muscle_names)), "Hooke's law (exact)")
     return Linearisation.at_pose(arm, gravity=gravity)
+
+
+def elbow_limit(arm) -> str:
+    """MJCF attributes of the elbow's stop: range, and solref/solimp that make its torque k pen + c rate.
+
+    MuJoCo's limit force is (aref - a0) / (A + R) with the reference acceleration aref =
+    (S pen + B pen_rate) / d for a negative ``solreflimit = (-S, -B)`` and impedance d
+    (``solimplimit = d d ...``), the regulariser R = (1 - d) / d A_hat, A the elbow's inverse
+    inertia now and A_hat at qpos0 (MuJoCo's ``dof_invweight0``). So the force is
+    (S pen + B pen_rate - d a0) / ((1 - d) A_hat + d A): with d = :data:`STOP_IMPEDANCE` and
+    (S, B) = (k, c) A_hat it is k pen + c pen_rate to a relative d (1 - A / A_hat) ~ 1e-4,
+    plus d a0 / A_hat (~1e-5 N m) from the other forces. Measured in ``tests/mujoco/``.
+    """
+    import pinocchio as pin
+
+    from ..physics.bone_stops import Stops
+
+    stops = Stops(arm)
+    qpos0 = np.zeros(arm.model.nq)
+    qpos0[3] = 1.0  # MuJoCo's qpos0: identity ball (x, y, z, w = 0, 0, 0, 1), theta2 = 0
+    a_hat = float(pin.computeMinverse(arm.model, arm.model.createData(), qpos0)[-1, -1])  # [1/(kg m^2)]
+    d = STOP_IMPEDANCE
+    stiffness, damping = stops.k * a_hat, stops.c * a_hat  # [1/s^2 per rad], [1/s per rad/s]
+    return (
+        f'limited="true" range="{stops.elbow_lo:.17g} {stops.elbow_hi:.17g}" '
+        f'solreflimit="{-stiffness:.17g} {-damping:.17g}" solimplimit="{d:g} {d:g} 0.001 0.5 2"'
+    )
+
+
+def follow_stops(arm, model, data) -> None:
+    """Set ``data.qfrc_applied`` to the core's shoulder cone and twist stop torques for the next step.
+
+    The torque of :class:`pantomime.physics.bone_stops.Stops` on the upper arm (inertial
+    frame) becomes the ball joint's generalised force (its t frame). The elbow's stop is the
+    file's joint limit. Held over the step (first order in the step); call before ``mj_step``.
+    """
+    from ..physics.bone_stops import Stops
+    from .frames import rotation_from_quaternion
+
+    stops = Stops(arm)
+    w, x, y, z = data.qpos[:4]
+    R_i_t = rotation_from_quaternion(np.array([x, y, z, w]))
+    R_i_u = R_i_t @ arm.model.frames[arm.upper_arm_frame].placement.rotation
+    omega_world = R_i_t @ data.qvel[:3]
+    result = stops.evaluate(R_i_u, omega_world, 0.5 * (stops.elbow_lo + stops.elbow_hi), 0.0)
+    data.qfrc_applied[:3] = R_i_t.T @ result.shoulder_torque_world
 
 
 def _vec(x) -> str:
@@ -175,6 +229,8 @@ def to_mjcf(arm, gravity: float = 9.81, timestep: float = 1e-4, linearisation: L
        Actuator control = effective rest length [m], pantomime.model.mjcf.control().
        Tubing laws linearised at: {lin.where} (kp = slope there; docs/mujoco.md). -->
   <compiler angle="radian" inertiafromgeom="false" autolimits="true"/>
+  <!-- Elbow stop: a joint limit whose force is the core's k pen + c pen_rate (mjcf.elbow_limit);
+       the shoulder's cone and twist stops: mjcf.follow_stops from Python. -->
   <option timestep="{timestep:g}" integrator="RK4" gravity="{-gravity:.17g} 0 0">
     <flag contact="disable"/>
   </option>
@@ -186,7 +242,7 @@ def to_mjcf(arm, gravity: float = 9.81, timestep: float = 1e-4, linearisation: L
       {humerus_geom}
       {nl.join(sites[shoulder])}
       {forearm_open}
-        <joint name="elbow" type="hinge" axis="0 0 1" damping="{d_elbow:.17g}"/>
+        <joint name="elbow" type="hinge" axis="0 0 1" damping="{d_elbow:.17g}" {elbow_limit(arm)}/>
         {_inertial(model.inertias[elbow])}
         {forearm_geom}
         {nl.join(sites[elbow])}
