@@ -481,7 +481,7 @@ def main(argv=None) -> int:
                 table.add(
                     "  model gap: converged MuJoCo vs converged ours",
                     f"{gap:.1e} m",
-                    "(stops not exported; slack-cord damping differs)",
+                    "(file alone: elbow stop in, shoulder cone/twist need follow_stops; slack damping differs)",
                 )
                 print(f"section 3 ({label}) done", flush=True)
 
