@@ -18,15 +18,6 @@
 -->
 <robot name="pantomime_arm">
 
-  <!-- For MuJoCo's own URDF importer only (Pinocchio and yourdfpy ignore this element): MuJoCo
-       refuses moving massless bodies, so it gives the three massless gimbal links of the
-       shoulder 1e-9 kg and 1e-15 kg m^2 (a 1e-8 relative change of the arm's 0.38 kg and
-       ~1.6e-3 kg m^2). The servos are not in the URDF (muscles.toml); `pantomime export-mjcf`
-       writes the complete arm. -->
-  <mujoco>
-    <compiler boundmass="1e-9" boundinertia="1e-15" discardvisual="true" fusestatic="false"/>
-  </mujoco>
-
   <link name="torso">
     <!-- Fixed to the bench or the aircraft; its inertia never enters the dynamics. -->
     <inertial>
@@ -149,5 +140,14 @@
     <origin xyz="0.443 0 0" rpy="0 0 0"/>
   </joint>
   <link name="hand"/>
+
+  <!-- For MuJoCo's own URDF importer only (Pinocchio and yourdfpy ignore this element): MuJoCo
+       refuses moving massless bodies, so it gives the three massless gimbal links of the
+       shoulder 1e-9 kg and 1e-15 kg m^2 (a 1e-8 relative change of the arm's 0.38 kg and
+       ~1.6e-3 kg m^2). The servos are not in the URDF (muscles.toml); `pantomime export-mjcf`
+       writes the complete arm. -->
+  <mujoco>
+    <compiler boundmass="1e-9" boundinertia="1e-15" discardvisual="true" fusestatic="false"/>
+  </mujoco>
 
 </robot>
