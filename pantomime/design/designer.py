@@ -198,7 +198,7 @@ def _check_path_stops(arm, t, R_i_u, theta2, margin) -> None:
         raise DesignError(
             f"the joint path passes within {np.degrees(clearance[k].min()):.1f} deg of the {stop} bone stop "
             f"(margin {np.degrees(margin):.1f} deg) at t = {time_ranges(t, close)} s; move the target inside "
-            "the stops ([stops] in the muscle file)",
+            "the stops ([stops] in the muscle file), lower the stop margin, or slow the target",
             ("stops",),
         )
 

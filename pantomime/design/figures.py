@@ -2,6 +2,7 @@
 
 Every plot names the target and the gravity setting in its title; times in s, lengths in
 mm, tensions in N, angles in rad; vectors in the inertial frame (x up, y right, z forward).
+Drawn in the style of :mod:`pantomime.plots` (its figures, PNG writer and muscle colours).
 """
 
 from __future__ import annotations
@@ -10,25 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-#: twelve colours that stay apart (matplotlib's tab20, dark shades first, then light)
-PALETTE_INDICES = (0, 2, 4, 6, 8, 10, 12, 14, 16, 18, 1, 7)
-
-
-def _pyplot():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
-def muscle_colours(n: int) -> list:
-    """``n`` (<= 12) distinguishable colours."""
-    import matplotlib
-
-    cmap = matplotlib.colormaps["tab20"]
-    return [cmap(PALETTE_INDICES[k % len(PALETTE_INDICES)]) for k in range(n)]
+from ..plots import muscle_colour, new_figure, save_png
 
 
 def _title(design) -> str:
@@ -39,8 +22,8 @@ def _title(design) -> str:
 
 def plot_hand(design, path: Path) -> Path:
     """Target and predicted hand coordinates [mm] versus time, and their distance."""
-    plt = _pyplot()
-    fig, axes = plt.subplots(4, 1, figsize=(8, 9), sharex=True, constrained_layout=True)
+    fig = new_figure(8, 9)
+    axes = fig.subplots(4, 1, sharex=True)
     t = design.t
     target = design.target_hand * 1e3
     prediction = design.prediction
@@ -57,40 +40,34 @@ def plot_hand(design, path: Path) -> Path:
     axes[3].set_ylabel("distance [mm]")
     axes[3].set_xlabel("t [s]")
     fig.suptitle(f"Hand, target vs predicted\n{_title(design)}", fontsize="medium")
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_png(fig, path)
 
 
 def plot_tensions(design, path: Path) -> Path:
     """Planned cord tensions [N] versus time, with the floor."""
-    plt = _pyplot()
-    fig, ax = plt.subplots(figsize=(9, 5), constrained_layout=True)
-    colours = muscle_colours(len(design.arm.muscle_names))
+    fig = new_figure(9, 5)
+    ax = fig.subplots()
     for j, name in enumerate(design.arm.muscle_names):
-        ax.plot(design.t, design.tensions.tension[:, j], color=colours[j], label=name)
+        ax.plot(design.t, design.tensions.tension[:, j], color=muscle_colour(j), label=name)
     ax.axhline(design.options.pretension, color="0.4", ls="--", lw=0.8, label="floor")
     ax.set_xlabel("t [s]")
     ax.set_ylabel("tension [N]")
     ax.legend(loc="center left", bbox_to_anchor=(1.0, 0.5), fontsize="small")
     ax.set_title(f"Planned tensions ({design.options.objective})\n{_title(design)}", fontsize="medium")
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_png(fig, path)
 
 
 def plot_servos(design, path: Path) -> Path:
     """Horn angles lambda_j(t) [rad] (commands dashed when they differ), each with its servo range."""
-    plt = _pyplot()
     names = design.arm.muscle_names
-    fig, axes = plt.subplots(4, 3, figsize=(11, 9), sharex=True, constrained_layout=True)
-    colours = muscle_colours(len(names))
+    fig = new_figure(11, 9)
+    axes = fig.subplots(4, 3, sharex=True)
     for j, (ax, name) in enumerate(zip(axes.ravel(), names)):
         lo, hi = design.arm.muscle_file.muscles[j].servo.range
         ax.axhspan(lo, hi, color="0.92", zorder=0)
-        ax.plot(design.t, design.servo.lam[:, j], color=colours[j])
+        ax.plot(design.t, design.servo.lam[:, j], color=muscle_colour(j))
         if not np.allclose(design.servo.command[:, j], design.servo.lam[:, j]):
-            ax.plot(design.t, design.servo.command[:, j], color=colours[j], ls="--", lw=0.8)
+            ax.plot(design.t, design.servo.command[:, j], color=muscle_colour(j), ls="--", lw=0.8)
         ax.set_title(name, fontsize="small")
         pad = 0.05 * (hi - lo)
         ax.set_ylim(lo - pad, hi + pad)
@@ -99,28 +76,23 @@ def plot_servos(design, path: Path) -> Path:
     for ax in axes[:, 0]:
         ax.set_ylabel("lambda [rad]")
     fig.suptitle(f"Servo horn angles (grey: servo range)\n{_title(design)}", fontsize="medium")
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_png(fig, path)
 
 
 def plot_contractions(comparison, path: Path) -> Path:
     """1 g / 0 g degree-of-contraction ratio against speed: overall (thick) and per muscle, per floor."""
     from matplotlib.ticker import NullLocator
 
-    plt = _pyplot()
     floors = sorted({row.floor for row in comparison.rows}, reverse=True)
-    fig, axes = plt.subplots(
-        1, len(floors), figsize=(4.2 * len(floors), 4.5), sharey=True, squeeze=False, constrained_layout=True
-    )
-    colours = muscle_colours(len(comparison.muscle_names))
+    fig = new_figure(4.2 * len(floors) + 1.2, 4.5)
+    axes = fig.subplots(1, len(floors), sharey=True, squeeze=False)
     for ax, floor in zip(axes[0], floors):
         rows = [row for row in comparison.rows if row.floor == floor]
         speeds = np.array([row.speed for row in rows])
         ratios = np.array([row.ratio for row in rows])
         for j, name in enumerate(comparison.muscle_names):
-            ax.plot(speeds, ratios[:, j], color=colours[j], lw=0.8, marker=".", label=name)
-        ax.plot(speeds, [row.overall for row in rows], color="k", lw=2.5, marker="o", label="overall")
+            ax.plot(speeds, ratios[:, j], color=muscle_colour(j), lw=0.8, marker=".", label=name)
+        ax.plot(speeds, [row.overall for row in rows], color="0.35", ls="--", lw=2.5, marker="o", label="overall")
         ax.axhline(10.0, color="0.5", ls=":", lw=1.0)
         ax.set_xscale("log")
         ax.set_yscale("log")
@@ -136,9 +108,7 @@ def plot_contractions(comparison, path: Path) -> Path:
         f"({comparison.objective}); dotted: 10x",
         fontsize="medium",
     )
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_png(fig, path)
 
 
-__all__ = ["muscle_colours", "plot_contractions", "plot_hand", "plot_servos", "plot_tensions"]
+__all__ = ["plot_contractions", "plot_hand", "plot_servos", "plot_tensions"]

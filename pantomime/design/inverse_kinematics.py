@@ -341,7 +341,6 @@ def solve_hand_path(
     )
     if start_pose is not None:
         R_i_u[0] = start_pose
-    _check_clearance(stops, t, R_i_u, theta2, margin)
     return JointPath.from_samples(t, R_i_u, theta2, at_rest)
 
 
@@ -365,19 +364,6 @@ def _smooth_swivel(t, costs, path, pinned_start: bool) -> np.ndarray:
     smooth = make_smoothing_spline(t, raw, w=weights, lam=rate / (2 * np.pi * SWIVEL_CUTOFF) ** 4)(t)
     # the smoothing must not move the swivel by more than a grid step: else keep the raw angles
     return smooth if np.max(np.abs(smooth - raw)) <= 2 * step else raw
-
-
-def _check_clearance(stops, t, R_i_u, theta2, margin) -> None:
-    clearance = stops.clearance(R_i_u, theta2)
-    close = clearance.min(axis=1) < 0.5 * margin
-    if close.any():
-        k = int(np.argmin(clearance.min(axis=1)))
-        stop = STOP_NAMES[int(np.argmin(clearance[k]))]
-        raise DesignError(
-            f"the smoothed joint path comes within {np.degrees(clearance[k].min()):.1f} deg of the {stop} stop "
-            f"at t = {time_ranges(t, close)} s; lower the margin or slow the target",
-            ("stops",),
-        )
 
 
 __all__ = ["DEFAULT_STOP_MARGIN", "SWIVEL_CRITERIA", "ArmGeometry", "shoulder_rotations", "solve_hand_path"]

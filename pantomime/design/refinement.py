@@ -58,6 +58,13 @@ class Refinement:
     correction: np.ndarray
     message: str
 
+    def summary(self) -> str:
+        """One line for a report."""
+        return (
+            f"{self.iterations} iterations, {self.predictions} predictions: hand RMS "
+            f"{1e3 * self.rms_before:.3f} -> {1e3 * self.rms_after:.3f} mm ({self.message})"
+        )
+
 
 def _basis(t: np.ndarray, knots: np.ndarray) -> np.ndarray:
     """Hat functions: value of each knot's piecewise-linear basis at times t, (N, K)."""

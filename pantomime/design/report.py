@@ -102,11 +102,7 @@ def set_comment(design) -> str:
     if design.tracking is not None:
         lines.append(f"verified: {design.tracking.summary()}")
     if design.refinement is not None:
-        r = design.refinement
-        lines.append(
-            f"refined: {r.iterations} iterations, {r.predictions} predictions, "
-            f"RMS {1e3 * r.rms_before:.3f} -> {1e3 * r.rms_after:.3f} mm ({r.message})"
-        )
+        lines.append(f"refined: {design.refinement.summary()}")
     return "\n".join(lines)
 
 
@@ -147,11 +143,7 @@ def report_markdown(design, files: list[Path], spread: Sensitivity | None = None
     if design.tracking is not None:
         lines.append(f"- {design.tracking.summary()}")
     if design.refinement is not None:
-        r = design.refinement
-        lines.append(
-            f"- refinement: {r.iterations} iterations, {r.predictions} predictions: "
-            f"RMS {1e3 * r.rms_before:.3f} -> {1e3 * r.rms_after:.3f} mm ({r.message})"
-        )
+        lines.append(f"- refinement: {design.refinement.summary()}")
     if spread is not None:
         lines += [f"- sensitivity: {spread.summary()}", *[f"  - {s}" for s in spread.sources]]
     lines += ["", "## Files", "", *[f"- `{f.name}`" for f in files], ""]
