@@ -71,6 +71,17 @@ def save_png(fig, path: str | Path) -> Path:
     return path
 
 
+def warm_up() -> None:
+    """Import matplotlib and draw one small figure, so that fonts and caches are loaded before real work."""
+    fig = new_figure(2.0, 1.5)
+    ax = fig.subplots()
+    ax.plot([0.0, 1.0], [0.0, 1.0], label="warm-up")
+    ax.set_xlabel("t [s]")
+    ax.set_title("warm-up")
+    ax.legend()
+    fig.canvas.draw()
+
+
 def muscle_colour(index: int) -> str:
     """The colour of the ``index``-th muscle (muscle-file order)."""
     return MUSCLE_COLOURS[index % len(MUSCLE_COLOURS)]

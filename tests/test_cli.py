@@ -108,3 +108,17 @@ def test_library_log_messages_reach_the_user_unless_quiet(tmp_path, monkeypatch,
     err = capsys.readouterr().err
     assert "compiling" not in err and "pantomime simulate: check the opcodes" in err
     assert not logging.getLogger("pantomime").handlers  # main leaves no handler behind
+
+
+def test_quiet_hides_the_progress_line(monkeypatch, capsys):
+    from pantomime.cli.progress import Progress
+
+    def show(args):
+        Progress("simulate x", delay=0.0)(6.0, 6.0)
+        return 0
+
+    monkeypatch.setattr(predict, "run_simulate", show)
+    assert main(["simulate", "x.csv"]) == 0
+    assert "simulate x:    6.00 / 6.00 s simulated" in capsys.readouterr().err
+    assert main(["-q", "simulate", "x.csv"]) == 0
+    assert capsys.readouterr().err == ""

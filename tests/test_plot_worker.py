@@ -16,17 +16,17 @@ def traj(arm, rest_lambdas):
 def test_helpers_draw_the_same_files_as_drawing_here_in_the_order_submitted(traj, tmp_path):
     names = ("hand", "muscles", "angles")
     results = {}
-    for helpers in (2, 1):  # 1: no helper process, everything drawn here
+    for helpers in (2, 0):  # 0: no helper process, everything drawn here
         out = tmp_path / str(helpers)
         out.mkdir()
         with PlotWorker(helpers) as plots:
-            assert len(plots._processes) == (2 if helpers == 2 else 0)
+            assert len(plots._processes) == helpers
             for name in names:
                 plots.submit(f"plot_{name}", traj, out / f"{name}.png")
             results[helpers] = plots.results()
         assert results[helpers] == [out / f"{name}.png" for name in names]
     for name in names:
-        assert (tmp_path / "2" / f"{name}.png").read_bytes() == (tmp_path / "1" / f"{name}.png").read_bytes()
+        assert (tmp_path / "2" / f"{name}.png").read_bytes() == (tmp_path / "0" / f"{name}.png").read_bytes()
 
 
 def test_a_failed_plot_is_raised_in_the_command(traj, tmp_path):

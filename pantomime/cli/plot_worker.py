@@ -1,11 +1,13 @@
 """Plots drawn by helper processes, so that a command's prediction and its plots overlap.
 
 ``pantomime simulate`` spends about as long importing matplotlib and drawing as it does
-predicting (numba's start, Pinocchio, the integration). The helpers, forked before
-either starts, import matplotlib while the command predicts, then draw the figures as
-they are submitted, one per core at a time. Where forking is not safe (no ``fork`` on
-the platform, or threads already running in this process) or there is one core, the
-figures are drawn here, in order, with the same results.
+predicting (numba's start, Pinocchio, the integration). A helper process, forked before
+either starts, imports matplotlib and draws a first small figure (fonts, caches) while
+the command predicts, then draws the figures as they are submitted. One helper: a second
+would draw the three figures sooner but takes CPU from the prediction while it warms
+up, and on a loaded machine costs more than it saves. Where forking is not safe (no
+``fork`` on the platform, or threads already running in this process) or there is one
+core, the figures are drawn here, in order, with the same results.
 """
 
 from __future__ import annotations
@@ -22,6 +24,8 @@ def _serve(jobs, results) -> None:
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the command's to handle; it stops us
     from .. import plots
+
+    plots.warm_up()  # matplotlib's import and first draw, while the command still predicts
 
     while True:
         try:
@@ -55,14 +59,15 @@ class PlotWorker:
     first error.
 
     Args:
-        helpers: processes to fork (default: one per core, at most 2).
+        helpers: processes to fork (default: 1 on a machine with two cores or more, else 0:
+            everything drawn here).
     """
 
     def __init__(self, helpers: int | None = None) -> None:
-        count = min(2, os.cpu_count() or 1) if helpers is None else helpers
+        count = (1 if (os.cpu_count() or 1) > 1 else 0) if helpers is None else helpers
         self._processes: list[Any] = []
         self._submitted: list[Any] = []  # per job: its result when drawn here, else None
-        if count < 2 or "fork" not in multiprocessing.get_all_start_methods() or threading.active_count() > 1:
+        if count < 1 or "fork" not in multiprocessing.get_all_start_methods() or threading.active_count() > 1:
             return
         context = multiprocessing.get_context("fork")
         self._jobs, self._results = context.SimpleQueue(), context.SimpleQueue()

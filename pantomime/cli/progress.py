@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import logging
 import sys
 import time
 from typing import TextIO
@@ -19,6 +20,8 @@ class Progress:
         delay: nothing is shown before this much wall time [s] (short runs stay quiet).
         period: shortest time between two updates on a terminal [s].
         stream: where to write (default ``sys.stderr``).
+
+    Silent when the package's log level hides INFO (``pantomime -q``).
     """
 
     def __init__(
@@ -33,9 +36,12 @@ class Progress:
         self.stream = stream or sys.stderr
         self.started = time.monotonic()
         self.shown = 0.0
+        self.quiet = not logging.getLogger("pantomime").isEnabledFor(logging.INFO)
 
     def __call__(self, done: float, total: float, force: bool = False, **fields) -> None:
         """Show ``done`` of ``total`` (simulated seconds, members, frames); ``force`` shows it now."""
+        if self.quiet:
+            return
         now = time.monotonic()
         live = self.stream.isatty()
         due = now - self.shown >= (self.period if live else 5.0)
