@@ -199,6 +199,11 @@ def prepare_outputs(args: argparse.Namespace) -> None:
 
 
 # ---------------------------------------------------------------------- shared groups
+def prediction_settings(args: argparse.Namespace) -> dict:
+    """The keyword arguments of ``simulate`` that :func:`model_options` sets: tol, servo, sample_rate."""
+    return {"tol": args.tol, "servo": args.servo, "sample_rate": args.rate}
+
+
 def model_options(parser: argparse.ArgumentParser) -> None:
     """The arm, integrator and output-rate options of every command that predicts a motion."""
     from ..simulation import DEFAULT_SAMPLE_RATE, DEFAULT_TOLERANCE, TOLERANCE_RANGE

@@ -6,7 +6,7 @@ import argparse
 from pathlib import Path
 
 from ..errors import SimulationError
-from .options import gravity_magnitude, gravity_setting, model_options, output_dir
+from .options import gravity_magnitude, gravity_setting, model_options, output_dir, prediction_settings
 from .plot_worker import PlotWorker
 from .progress import Progress
 
@@ -32,9 +32,7 @@ def _predict(args, gravity, label, out_dir: Path, stem: str, check_start: bool =
             arm,
             instructions,
             gravity,
-            tol=args.tol,
-            servo=args.servo,
-            sample_rate=args.rate,
+            **prediction_settings(args),
             progress=progress,
             partial_csv=partial,
             check_start=check_start,

@@ -5,7 +5,16 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from ..cli.options import ensemble_size, gravity_setting, model_options, number, output_dir, output_file, seed
+from ..cli.options import (
+    ensemble_size,
+    gravity_setting,
+    model_options,
+    number,
+    output_dir,
+    output_file,
+    prediction_settings,
+    seed,
+)
 
 #: subcommand -> one-line help (``pantomime --help`` lists these without importing the rest)
 COMMANDS = {
@@ -154,14 +163,7 @@ def _prediction(args, arm, instructions, gravity, out: Path):
         return Trajectory.from_csv(args.trajectory), str(args.trajectory)
     progress = Progress("prediction")
     trajectory = simulate(
-        arm,
-        instructions,
-        gravity,
-        duration=args.duration,
-        tol=args.tol,
-        servo=args.servo,
-        sample_rate=args.rate,
-        progress=progress,
+        arm, instructions, gravity, duration=args.duration, **prediction_settings(args), progress=progress
     )
     progress.done()
     prediction = trajectory.to_csv(out / "prediction.csv")
@@ -182,9 +184,7 @@ def _ensemble(args, arm, instructions, gravity, uncertainty):
         uncertainty,
         args.ensemble,
         args.seed,
-        tol=args.tol,
-        servo=args.servo,
-        sample_rate=args.rate,
+        **prediction_settings(args),
         duration=args.duration,
         workers=args.workers,
         progress=members,
