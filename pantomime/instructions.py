@@ -8,8 +8,12 @@ CSV format (``docs/instruction-sets.md``)::
 
 One time column, then one column per muscle, named as in the muscle file, with the
 unit in brackets. Time strictly increasing; values finite and inside each servo's range.
-Between samples the command is interpolated (``linear`` by default, ``previous`` holds
-each value, ``pchip`` is a shape-preserving cubic that never overshoots the samples).
+Between samples the command is interpolated: ``linear`` by default, ``previous`` holds
+each value, ``pchip`` is a shape-preserving cubic that never overshoots the samples (C1),
+``cubic`` the C2 cubic spline through them (not-a-knot ends), for sets sampled from a
+smooth motion: the servos cannot follow a kink anyway, and the prediction then steps
+over the samples instead of restarting at each (docs/instruction-sets.md). A file says
+its interpolation in a ``# interpolation: cubic`` line; without one it is ``linear``.
 """
 
 from __future__ import annotations
@@ -23,7 +27,8 @@ import numpy as np
 from .errors import InstructionSetError
 from .table import CsvTable, header_cell, write_csv
 
-INTERPOLATIONS = ("linear", "previous", "pchip")
+INTERPOLATIONS = ("linear", "previous", "pchip", "cubic")
+SMOOTH = ("pchip", "cubic")  # a cubic through the samples: no restart at each sample
 
 
 @dataclass(frozen=True)
@@ -34,7 +39,7 @@ class InstructionSet:
         t: sample times [s], strictly increasing, shape (N,).
         names: muscle names, one per column.
         values: horn angles lambda [rad], shape (N, len(names)).
-        interpolation: how commands vary between samples: 'linear', 'previous', 'pchip'.
+        interpolation: how commands vary between samples: 'linear', 'previous', 'pchip', 'cubic'.
         source: file the set was read from, if any.
     """
 
@@ -77,16 +82,31 @@ class InstructionSet:
         object.__setattr__(self, "t", t)
         object.__setattr__(self, "values", values)
         object.__setattr__(self, "names", tuple(self.names))
-        if self.interpolation == "pchip" and t.size > 1:
-            from scipy.interpolate import PchipInterpolator
+        if self.interpolation in SMOOTH and t.size > 1:
+            from scipy.interpolate import CubicSpline, PchipInterpolator
 
-            object.__setattr__(self, "_pchip", PchipInterpolator(t, values, axis=0))
+            if self.interpolation == "pchip":
+                smooth = PchipInterpolator(t, values, axis=0)
+            else:
+                smooth = CubicSpline(t, values, axis=0, bc_type="not-a-knot")
+            object.__setattr__(self, "_smooth", smooth)
 
     # ------------------------------------------------------------------ building
     @classmethod
-    def from_csv(cls, path: str | Path, interpolation: str = "linear") -> InstructionSet:
-        """Read a CSV instruction set; errors name the file, line and column."""
+    def from_csv(cls, path: str | Path, interpolation: str | None = None) -> InstructionSet:
+        """Read a CSV instruction set; errors name the file, line and column.
+
+        ``interpolation`` overrides the file's ``# interpolation:`` line (default: that
+        line, else ``linear``).
+        """
         table = CsvTable.read(path, InstructionSetError, example="t [s],NAME [rad],...")
+        if interpolation is None:
+            interpolation = table.meta_value("interpolation", "linear")
+            if interpolation not in INTERPOLATIONS:
+                line = table.meta["interpolation"][1]
+                table.fail(
+                    f"interpolation '{interpolation}' unknown", line, fix=f"write one of {', '.join(INTERPOLATIONS)}"
+                )
         time, *muscles = table.columns
         if time.name != "t":
             table.fail(f"first column is '{time.label}'; it must be 't [s]'", table.header_line, fix="rename it")
@@ -126,7 +146,18 @@ class InstructionSet:
     @property
     def breakpoints(self) -> np.ndarray:
         """Times [s] where the command's slope may jump (integration restarts there)."""
-        return self.t if self.interpolation in ("linear", "previous") else self.t[[0, -1]]
+        return self.t if self.interpolation not in SMOOTH else self.t[[0, -1]]
+
+    @property
+    def slopes(self) -> np.ndarray:
+        """The command's rate [rad/s] at each sample for the smooth interpolations (N, m); zeros otherwise.
+
+        With the values, these define the cubic on every interval (cubic Hermite form, the
+        compiled kernel's ``HERMITE`` mode).
+        """
+        if self.interpolation in SMOOTH and self.t.size > 1:
+            return np.ascontiguousarray(self._smooth(self.t, 1), dtype=float)
+        return np.zeros_like(self.values)
 
     def __call__(self, time: float) -> np.ndarray:
         """Commanded horn angles [rad] at ``time`` [s] (held constant outside the samples)."""
@@ -141,7 +172,7 @@ class InstructionSet:
         the one that starts there at a sample time.
         """
         t, v = self.t, self.values
-        if segment_time is not None and self.interpolation != "pchip" and t.size > 1:
+        if segment_time is not None and self.interpolation not in SMOOTH and t.size > 1:
             if segment_time < t[0] or segment_time > t[-1]:
                 return self.value_and_rate(segment_time)[0], np.zeros(v.shape[1])
             i = min(int(np.searchsorted(t, segment_time, side="right")) - 1, t.size - 2)
@@ -150,13 +181,13 @@ class InstructionSet:
             rate = (v[i + 1] - v[i]) / (t[i + 1] - t[i])
             return v[i] + rate * (time - t[i]), rate
         if t.size == 1 or time <= t[0]:
-            if self.interpolation == "pchip" and t.size > 1 and time == t[0]:
-                return self._pchip(time), self._pchip(time, 1)
+            if self.interpolation in SMOOTH and t.size > 1 and time == t[0]:
+                return self._smooth(time), self._smooth(time, 1)
             return v[0].copy(), np.zeros(v.shape[1])
         if time >= t[-1]:
             return v[-1].copy(), np.zeros(v.shape[1])
-        if self.interpolation == "pchip":
-            return self._pchip(time), self._pchip(time, 1)
+        if self.interpolation in SMOOTH:
+            return self._smooth(time), self._smooth(time, 1)
         i = int(np.searchsorted(t, time, side="right")) - 1
         if self.interpolation == "previous":
             return v[i].copy(), np.zeros(v.shape[1])
@@ -195,7 +226,8 @@ class InstructionSet:
         """Write the set as CSV (with unit header) atomically; returns the path."""
         header = ["t [s]"] + [header_cell(n, "rad") for n in self.names]
         rows = ([repr(float(ti))] + [f"{x:.10g}" for x in row] for ti, row in zip(self.t, self.values))
-        return write_csv(path, header, rows, comment.splitlines())
+        meta = {"interpolation": self.interpolation} if self.interpolation != "linear" else None
+        return write_csv(path, header, rows, comment.splitlines(), meta)
 
 
 def _first_bad(x: np.ndarray) -> int:

@@ -11,6 +11,7 @@ import numpy as np
 
 from .errors import SimulationError
 from .instructions import InstructionSet
+from .numerics.compiled_cache import compile_seconds
 from .numerics.integrator import StepFailure, integrate
 from .physics.dynamics import ArmDynamics
 from .trajectory import Trajectory
@@ -81,6 +82,7 @@ def simulate(
         The trajectory. Raises :class:`~pantomime.errors.SimulationError` (with
         ``.trajectory`` holding the motion up to the failure) on a non-physical state.
     """
+    compiled_before = compile_seconds()  # the first prediction after install compiles (reported apart)
     dynamics = ArmDynamics(arm, instructions, gravity, servo)
     t0 = float(dynamics.instructions.t[0])
     t1 = t0 + (dynamics.instructions.duration - t0 if duration is None else float(duration))
@@ -118,7 +120,7 @@ def simulate(
             build_trajectory(dynamics, samples, running).to_csv(partial_csv)
             last_write[0] = wallclock.monotonic()
 
-    started = wallclock.perf_counter()
+    started, compiled_started = wallclock.perf_counter(), compile_seconds()
     try:
         stats = integrate(
             arm.model,
@@ -141,8 +143,12 @@ def simulate(
     metadata["status"] = "completed"
     metadata["evaluations"] = str(stats.evaluations)
     metadata["steps"] = f"{stats.accepted} accepted, {stats.rejected} rejected"
-    metadata["wall_time_s"] = f"{wallclock.perf_counter() - started:.3f}"
-    return build_trajectory(dynamics, samples, metadata)
+    # the prediction's own time: numba compiling the hot path (once per installation) is not part of it
+    metadata["wall_time_s"] = f"{wallclock.perf_counter() - started - (compile_seconds() - compiled_started):.3f}"
+    trajectory = build_trajectory(dynamics, samples, metadata)
+    if compile_seconds() > compiled_before:
+        trajectory.metadata["compile_time_s"] = f"{compile_seconds() - compiled_before:.3f}"
+    return trajectory
 
 
 def build_trajectory(dynamics: ArmDynamics, samples, metadata) -> Trajectory:

@@ -43,6 +43,34 @@ def test_csv_round_trip(tmp_path):
     np.testing.assert_array_equal(back.values, ins.values)
 
 
+def test_cubic_interpolation_is_the_c2_spline_and_its_file_says_so(tmp_path):
+    t = np.linspace(0.0, 2.0, 9)
+    values = np.column_stack([np.sin(t), np.cos(2 * t)])
+    ins = InstructionSet(t, ("A", "B"), values, "cubic")
+    assert list(ins.breakpoints) == [0.0, 2.0]  # smooth: no restart at the samples
+    # a cubic spline reproduces a cubic polynomial exactly (not-a-knot ends)
+    cubic = InstructionSet(t, ("A",), (t**3 - t)[:, None], "cubic")
+    value, rate = cubic.value_and_rate(1.3)
+    np.testing.assert_allclose([value[0], rate[0]], [1.3**3 - 1.3, 3 * 1.3**2 - 1], rtol=1e-12)
+    np.testing.assert_allclose(cubic.slopes[:, 0], 3 * t**2 - 1, rtol=1e-12, atol=1e-12)
+    # the file declares it; reading it back gives the same set, and an override wins
+    path = ins.to_csv(tmp_path / "smooth.csv")
+    assert "# interpolation: cubic" in path.read_text()
+    back = InstructionSet.from_csv(path)
+    assert back.interpolation == "cubic"
+    np.testing.assert_allclose(back.value_and_rate(0.7)[1], ins.value_and_rate(0.7)[1], rtol=1e-9)
+    assert InstructionSet.from_csv(path, "linear").interpolation == "linear"
+    # a linear set's file stays as before (no interpolation line)
+    assert "interpolation" not in InstructionSet(t, ("A", "B"), values).to_csv(tmp_path / "lin.csv").read_text()
+
+
+def test_unknown_interpolation_line_names_file_and_line(tmp_path):
+    path = write(tmp_path, "# interpolation: spline\n" + header(["A", "B"]) + "\n0,1,1\n1,1,1\n")
+    with pytest.raises(InstructionSetError, match=r"line 1.*interpolation 'spline' unknown") as info:
+        InstructionSet.from_csv(path)
+    assert str(path) in str(info.value)
+
+
 @pytest.mark.parametrize(
     "body, message",
     [

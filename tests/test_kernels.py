@@ -72,7 +72,7 @@ def test_derivative_fast_equals_reference(some_arm, servo, gravity):
     assert_equal_scaled(stretch["fast"], stretch["reference"], "last_stretch")
 
 
-@pytest.mark.parametrize("interpolation", ["previous", "pchip"])
+@pytest.mark.parametrize("interpolation", ["previous", "pchip", "cubic"])
 @pytest.mark.parametrize("servo", ["ideal", "servo"])
 def test_other_interpolations_fast_equals_reference(arm, servo, interpolation):
     wave = InstructionSet.from_csv(set_path("wave"))

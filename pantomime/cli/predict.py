@@ -55,7 +55,8 @@ def _summary(traj, label: str) -> str:
     reach = np.linalg.norm(hand, axis=1)
     lines = [
         f"{label}: {traj.t[-1] - traj.t[0]:.2f} s, {traj.metadata.get('steps', '?')} steps, "
-        f"{traj.metadata.get('wall_time_s', '?')} s wall",
+        f"{traj.metadata.get('wall_time_s', '?')} s wall"
+        + (f" (and {traj.metadata['compile_time_s']} s compiling, once)" if "compile_time_s" in traj.metadata else ""),
         f"  hand start {np.round(hand[0], 4).tolist()} m, end {np.round(hand[-1], 4).tolist()} m"
         " (x up, y right, z forward)",
         f"  hand travelled {np.sum(np.linalg.norm(np.diff(hand, axis=0), axis=1)):.3f} m, "

@@ -10,6 +10,12 @@ anything compiled is loaded.
 
 A read-only install caches elsewhere and is rewritten whole by a reinstall, which numba
 notices by itself. With ``NUMBA_CACHE_DIR`` set, clear that directory after editing.
+
+Compiling is announced and timed (:class:`CompileClock`, a listener on numba's
+``numba:compile`` event, which numba raises only for a real compile, never for a cache
+load): the first compile of a process logs "compiling the force kernels, once per
+installation: ~N s", and :func:`compile_seconds` lets a caller keep compile time out of
+what it reports as prediction time.
 """
 
 from __future__ import annotations
@@ -17,14 +23,61 @@ from __future__ import annotations
 import hashlib
 import logging
 import os
+import threading
+import time
 from pathlib import Path
+
+from numba.core import event
 
 PACKAGE = Path(__file__).resolve().parent
 #: the modules with compiled functions (they call each other across files)
 COMPILED_SOURCES = ("manifold_chart.py", "dopri5.py", "kernels/*.py")
 STAMP = "compiled-sources.sha256"
 
+#: [s] what compiling the hot path takes on the 2-core development machine, idle
+#: (benchmarks/run.py, "first prediction"); the message quotes it
+COMPILE_ESTIMATE_S = 10
+
 log = logging.getLogger(__name__)
+
+
+class CompileClock(event.Listener):
+    """Wall time spent in numba compiles (outermost ones only), and the first-compile message."""
+
+    def __init__(self):
+        self.seconds = 0.0
+        self._depth = 0
+        self._started = 0.0
+        self._announced = False
+        self._lock = threading.Lock()
+
+    def on_start(self, ev):
+        """A compile starts (a nested one, of a callee, is inside its caller's time)."""
+        with self._lock:
+            self._depth += 1
+            if self._depth > 1:
+                return
+            self._started = time.perf_counter()
+            announce = not self._announced
+            self._announced = True
+        if announce:
+            log.info("compiling the force kernels, once per installation: ~%d s", COMPILE_ESTIMATE_S)
+
+    def on_end(self, ev):
+        """A compile ends."""
+        with self._lock:
+            self._depth -= 1
+            if self._depth == 0:
+                self.seconds += time.perf_counter() - self._started
+
+
+CLOCK = CompileClock()
+event.register("numba:compile", CLOCK)
+
+
+def compile_seconds() -> float:
+    """Wall time [s] this process has spent compiling so far (subtract two readings around a call)."""
+    return CLOCK.seconds
 
 
 def refresh(package: Path = PACKAGE) -> bool:

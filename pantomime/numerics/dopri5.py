@@ -136,49 +136,62 @@ def new_state(
 
 
 # ---------------------------------------------------------------------- the method
-@njit(cache=True)
+# Compile time (docs/performance.md): the helpers used once are inlined by numba
+# (inline="always": no compiled function of their own), and nothing copies arrays with
+# ``a[:] = b`` (that compiles numba's shape-error message, seconds).
+START, RESUME, ADVANCE = 0, 1, 2  # what step() and step_arm() are asked to do
+
+
+@njit(cache=True, inline="always")
 def _request(S, s):
     """Set up stage s of the current step: z_req, q_req and the request time."""
     h = S.clock[H]
     n_terms = 6 if s == 6 else s  # stage 6 is the new state (weights B)
-    S.z_req[:] = S.z0
+    n = S.z0.shape[0]
+    for i in range(n):
+        S.z_req[i] = S.z0[i]
     for k in range(n_terms):
         a = h * (B[k] if s == 6 else A[s, k])
         if a != 0.0:
-            for i in range(S.z_req.shape[0]):
+            for i in range(n):
                 S.z_req[i] += a * S.K[k, i]
     chart_point(S.q, S.z_req[: S.nv], S.layout, S.q_req)
     S.clock[T_REQ] = S.clock[T] + C[s] * h
     S.counters[STAGE] = s
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _request_first_stage(S):
     """Stage 0 at the step's start (the interval's first point, or after FSAL is unusable)."""
-    S.z_req[:] = S.z0
-    S.q_req[:] = S.q
+    for i in range(S.z0.shape[0]):
+        S.z_req[i] = S.z0[i]
+    for i in range(S.q.shape[0]):
+        S.q_req[i] = S.q[i]
     S.clock[T_REQ] = S.clock[T]
     S.counters[STAGE] = 0
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _write_samples(S, t_new):
     """Dense output at every output time up to t_new, from the step just accepted."""
     t, h, nv = S.clock[T], S.clock[H], S.nv
+    n = S.z0.shape[0]
     while S.counters[NEXT_SAMPLE] < S.t_eval.shape[0] and S.t_eval[S.counters[NEXT_SAMPLE]] <= t_new:
         row = S.counters[NEXT_SAMPLE]
         theta = (S.t_eval[row] - t) / h
-        S.z_dense[:] = S.z0
+        for i in range(n):
+            S.z_dense[i] = S.z0[i]
         for k in range(7):
             b = P[k, 0] * theta + P[k, 1] * theta**2 + P[k, 2] * theta**3 + P[k, 3] * theta**4
-            for i in range(S.z_dense.shape[0]):
+            for i in range(n):
                 S.z_dense[i] += h * b * S.K[k, i]
         chart_point(S.q, S.z_dense[:nv], S.layout, S.out_q[row])
-        S.out_y[row] = S.z_dense[nv:]
+        for i in range(n - nv):
+            S.out_y[row, i] = S.z_dense[nv + i]
         S.counters[NEXT_SAMPLE] += 1
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _error_norm(S):
     """RMS of the weighted local error estimate h * E.K relative to 1 + |z| (Hairer's norm)."""
     total = 0.0
@@ -186,7 +199,8 @@ def _error_norm(S):
         e = 0.0
         for k in range(7):
             e += E[k] * S.K[k, i]
-        e *= S.clock[H] * S.w_err[i] / (1.0 + max(abs(S.z0[i]), abs(S.z_req[i])))
+        a, b = abs(S.z0[i]), abs(S.z_req[i])
+        e *= S.clock[H] * S.w_err[i] / (1.0 + (a if a > b else b))
         total += e * e
     return math.sqrt(total)
 
@@ -195,10 +209,13 @@ def _error_norm(S):
 def start(S):
     """Write the output rows at the start time, then request the first stage."""
     t0 = S.cuts[0]
+    nv, n = S.nv, S.z0.shape[0]
     while S.counters[NEXT_SAMPLE] < S.t_eval.shape[0] and S.t_eval[S.counters[NEXT_SAMPLE]] <= t0:
         row = S.counters[NEXT_SAMPLE]
-        S.out_q[row] = S.q
-        S.out_y[row] = S.z0[S.nv :]
+        for i in range(S.q.shape[0]):
+            S.out_q[row, i] = S.q[i]
+        for i in range(n - nv):
+            S.out_y[row, i] = S.z0[nv + i]
         S.counters[NEXT_SAMPLE] += 1
     S.clock[T] = t0
     S.clock[SEG_END] = t0
@@ -222,11 +239,12 @@ def resume(S):
         return NEED
     # equal steps to the end of the interval, none longer than the proposal
     remaining = S.clock[SEG_END] - t
-    n_left = max(1, math.ceil(remaining / S.clock[PROPOSAL] - 1e-9))
+    n_left = math.ceil(remaining / S.clock[PROPOSAL] - 1e-9)
+    n_left = 1 if n_left < 1 else n_left
     h = remaining / n_left
     S.clock[H] = h
     S.counters[LAST_STEP] = n_left == 1
-    if h < 1e-12 * max(1.0, abs(t)):
+    if h < 1e-12 * (1.0 if abs(t) < 1.0 else abs(t)):
         return UNDERFLOW
     _request(S, 1)
     return NEED
@@ -236,9 +254,11 @@ def resume(S):
 def advance(S):
     """Take the derivative in (v_in, ydot_in) at the requested stage and go on to the next request."""
     nv, s = S.nv, S.counters[STAGE]
+    n = S.z0.shape[0]
     S.counters[EVALUATIONS] += 1
     chart_rate(S.z_req[:nv], S.v_in, S.layout, S.K[s, :nv])
-    S.K[s, nv:] = S.ydot_in
+    for i in range(n - nv):
+        S.K[s, nv + i] = S.ydot_in[i]
     if s == 0:
         return resume(S)
     if s < 6:
@@ -251,29 +271,46 @@ def advance(S):
     if err > 1.0:
         S.counters[N_REJECTED] += 1
         S.counters[REJECTED_LAST] = 1
-        S.clock[PROPOSAL] = h * max(MIN_FACTOR, SAFETY * err**-0.2)
+        shrink = SAFETY * err**-0.2
+        S.clock[PROPOSAL] = h * (shrink if shrink > MIN_FACTOR else MIN_FACTOR)
         return resume(S)
     t_new = S.clock[SEG_END] if S.counters[LAST_STEP] else S.clock[T] + h
     _write_samples(S, t_new)
     S.counters[N_ACCEPTED] += 1
-    factor = MAX_FACTOR if err == 0.0 else min(MAX_FACTOR, SAFETY * err**-0.2)
-    if S.counters[REJECTED_LAST]:
-        factor = min(1.0, factor)
+    factor = MAX_FACTOR
+    if err != 0.0 and SAFETY * err**-0.2 < MAX_FACTOR:
+        factor = SAFETY * err**-0.2
+    if S.counters[REJECTED_LAST] and factor > 1.0:
+        factor = 1.0
     S.counters[REJECTED_LAST] = 0
     S.clock[PROPOSAL] = h * factor
     # the new state, and first-same-as-last: in the new chart (delta = 0, Jr = I) the
     # last stage's raw derivative is the new first stage
     S.clock[T] = t_new
-    S.q[:] = S.q_req
-    S.z0[:nv] = 0.0
-    S.z0[nv:] = S.z_req[nv:]
-    S.K[0, :nv] = S.v_in
-    S.K[0, nv:] = S.K[6, nv:]
+    for i in range(S.q.shape[0]):
+        S.q[i] = S.q_req[i]
+    for i in range(n):
+        S.z0[i] = 0.0 if i < nv else S.z_req[i]
+        S.K[0, i] = S.v_in[i] if i < nv else S.K[6, i]
     return ACCEPTED
 
 
-# ---------------------------------------------------------------------- the arm's fast path
 @njit(cache=True)
+def step(S, action):
+    """Driver's entry for a Python right-hand side: ``action`` START, RESUME or ADVANCE.
+
+    Returns NEED (evaluate at the request, then ADVANCE), ACCEPTED (check, then RESUME),
+    DONE or UNDERFLOW.
+    """
+    if action == ADVANCE:
+        return advance(S)
+    if action == RESUME:
+        return resume(S)
+    return start(S)
+
+
+# ---------------------------------------------------------------------- the arm's fast path
+@njit(cache=True, inline="always")
 def _arm_forces(S, kernel):
     """Everything of the requested derivative but ABA, by the compiled arm kernel.
 
@@ -282,17 +319,29 @@ def _arm_forces(S, kernel):
     """
     y = S.z_req[S.nv :]
     kernels.arm_forces_packed(S.clock[T_REQ], S.clock[SEG_MID], S.q_req, y, S.ydot_in, kernel)
-    S.v_in[:] = y[: S.nv]
+    for i in range(S.nv):
+        S.v_in[i] = y[i]
 
 
 @njit(cache=True)
-def _arm_next(S, kernel, status):
-    """Go on past accepted steps that pass the state check and complete no sample; forces at a request.
+def step_arm(S, kernel, acceleration, action):
+    """Driver's entry on the arm's fast path: START, RESUME, or ADVANCE with the accelerations [rad/s^2] from ABA.
 
-    Returns ACCEPTED only for a state that breaks a limit (the driver's check names it),
-    SAMPLES when a step completed output samples.
+    Goes on past accepted steps that pass the state check and complete no sample, and
+    evaluates the kernel at every request. Returns NEED (call ABA, then ADVANCE),
+    SAMPLES (a step completed output samples: RESUME), ACCEPTED only for a state that
+    breaks a limit (the driver's check names it), DONE or UNDERFLOW.
     """
     nv = S.nv
+    if action == ADVANCE:
+        for i in range(nv):
+            S.ydot_in[i] = acceleration[i]
+        status = advance(S)
+    elif action == RESUME:
+        status = resume(S)
+    else:
+        S.counters[REPORTED] = S.counters[NEXT_SAMPLE]
+        status = start(S)
     while status == ACCEPTED:
         y = S.z0[nv:]
         if kernels.state_check(S.q, y, nv, kernel.out_muscle[2], kernel.inv_tubing, kernel.limits) != kernels.STATE_OK:
@@ -305,23 +354,3 @@ def _arm_next(S, kernel, status):
     if status == NEED:
         _arm_forces(S, kernel)
     return status
-
-
-@njit(cache=True)
-def start_arm(S, kernel):
-    """:func:`start` on the arm's fast path."""
-    S.counters[REPORTED] = S.counters[NEXT_SAMPLE]
-    return _arm_next(S, kernel, start(S))
-
-
-@njit(cache=True)
-def resume_arm(S, kernel):
-    """:func:`resume` on the arm's fast path."""
-    return _arm_next(S, kernel, resume(S))
-
-
-@njit(cache=True)
-def advance_arm(S, kernel, acceleration):
-    """:func:`advance` with the accelerations [rad/s^2] from ABA, on the arm's fast path."""
-    S.ydot_in[: S.nv] = acceleration
-    return _arm_next(S, kernel, advance(S))

@@ -28,7 +28,7 @@ import numpy as np
 import pinocchio as pin
 
 from . import dopri5
-from .dopri5 import ACCEPTED, DONE, NEED, SAMPLES
+from .dopri5 import ACCEPTED, ADVANCE, DONE, NEED, RESUME, SAMPLES
 from .manifold_chart import chart_layout
 
 
@@ -196,10 +196,10 @@ def integrate(
             )
         check = rhs.check
         kernel, data, tau, gravity = rhs.kernel, rhs.data, rhs.tau, rhs.gravity
-        start, resume = (_entry(f, state, kernel) for f in (dopri5.start_arm, dopri5.resume_arm))
-        advance = _entry(dopri5.advance_arm, state, kernel, np.zeros(nv))
+        acceleration = np.zeros(nv)
+        step = _entry(dopri5.step_arm, state, kernel, acceleration, dopri5.START)
         v_req = z_req[nv : 2 * nv]
-        status = start(state, kernel)
+        status = step(state, kernel, acceleration, dopri5.START)
         emit()
         constant_gravity, gravity_set = rhs.constant_gravity, False
         while True:
@@ -207,29 +207,29 @@ def integrate(
                 if not gravity_set:  # the kernel filled it at this request
                     model.gravity.linear = gravity
                     gravity_set = constant_gravity
-                status = advance(state, kernel, pin.aba(model, data, q_req, v_req, tau))
+                status = step(state, kernel, pin.aba(model, data, q_req, v_req, tau), ADVANCE)
             elif status == SAMPLES:  # checked in the compiled loop
                 emit()
-                status = resume(state, kernel)
+                status = step(state, kernel, acceleration, RESUME)
             elif status == ACCEPTED:  # a limit broken: the check names it
                 accepted()
-                status = resume(state, kernel)
+                status = step(state, kernel, acceleration, RESUME)
             else:
                 break
     else:
-        start, advance, resume = (_entry(f, state) for f in (dopri5.start, dopri5.advance, dopri5.resume))
+        step = _entry(dopri5.step, state, dopri5.START)
         y_req = z_req[nv:]
-        status = start(state)
+        status = step(state, dopri5.START)
         emit()
         while True:
             if status == NEED:
                 v, ydot = rhs(float(clock[dopri5.T_REQ]), q_req, y_req, float(clock[dopri5.SEG_MID]))
                 v_in[:] = v
                 ydot_in[:] = ydot
-                status = advance(state)
+                status = step(state, ADVANCE)
             elif status == ACCEPTED:
                 accepted()
-                status = resume(state)
+                status = step(state, RESUME)
             else:
                 break
     emit()

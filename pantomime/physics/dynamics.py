@@ -124,7 +124,7 @@ class ArmDynamics:
             ]
         )
         modes = {"linear": kernels.LINEAR, "previous": kernels.PREVIOUS}
-        self._command_mode = modes.get(self.instructions.interpolation, kernels.PCHIP)
+        self._command_mode = modes.get(self.instructions.interpolation, kernels.HERMITE)  # pchip, cubic
         self._damping = np.array([self.shoulder_damping, self.elbow_damping])  # [N m s/rad]
         self._tau = np.zeros(self.nv)
         self._muscle = np.zeros((9, self.m))  # see arm_forces: muscle rows, lambda, rate, command, rate
@@ -141,6 +141,7 @@ class ArmDynamics:
             self._muscle_params,
             self.instructions.t,
             self.instructions.values,
+            self.instructions.slopes,
             self._command_mode,
             self.servo == "servo",
             self.gravity.t,
@@ -166,11 +167,8 @@ class ArmDynamics:
         self._inertia = np.array([i.inertia for i in inertias])  # [kg m^2] about the centre of mass
 
     def compiled_forces(self) -> CompiledForces | None:
-        """The fast path as the integrator's right-hand side; None on the reference path.
-
-        None too for pchip commands, which are evaluated in Python (use :meth:`derivative`).
-        """
-        if self.reference or self._command_mode == kernels.PCHIP:
+        """The fast path as the integrator's right-hand side; None on the reference path."""
+        if self.reference:
             return None
         return CompiledForces(self._packed, self.data, self._tau, self._g, self.gravity.is_constant, self.check)
 
@@ -207,8 +205,6 @@ class ArmDynamics:
     # ------------------------------------------------------------------ physics
     def _kernel(self, t, q, y, segment_time, ydot):
         """Fast path: fill ``self._tau``, ``self._muscle``, ``self._stop_out``, ``self._g`` and ydot[nv:]."""
-        if self._command_mode == kernels.PCHIP:
-            self._muscle[7], self._muscle[8] = self.instructions.value_and_rate(t, segment_time)
         kernels.arm_forces_packed(t, np.nan if segment_time is None else segment_time, q, y, ydot, self._packed)
 
     def _forces(self, t, q, v, y, segment_time):
@@ -350,29 +346,11 @@ class ArmDynamics:
         stops = np.empty((n, 9))
         body = np.empty((n, 5))  # hand (3), kinetic, gravitational
         hand_joint, hand_local = self._hand
-        if self._command_mode != kernels.PCHIP:  # one compiled pass over all samples
-            t, q, y = (np.ascontiguousarray(a, dtype=float) for a in (t, q, y))
-            kernels.observe_batch(
-                t, q, y, self._packed, self._mass, self._com, self._inertia, hand_joint, hand_local, muscle, stops, body
-            )
-        else:
-            ydot = np.empty(self.y_size)
-            for i in range(n):
-                self._kernel(float(t[i]), q[i], y[i], None, ydot)
-                kernels.body_observables(
-                    q[i],
-                    y[i, : self.nv],
-                    *self._tree,
-                    self._mass,
-                    self._com,
-                    self._inertia,
-                    self._g,
-                    hand_joint,
-                    hand_local,
-                    body[i],
-                )
-                muscle[i] = self._muscle[[5, 4, 2, 0]]
-                stops[i] = self._stop_out
+        t, q, y = (np.ascontiguousarray(a, dtype=float) for a in (t, q, y))
+        kernels.observe_batch(  # one compiled pass over all samples
+            t, q, y, self._packed, self._mass, self._com, self._inertia, hand_joint, hand_local, np.empty(self.y_size),
+            muscle, stops, body,
+        )  # fmt: skip
         tension, stretch = muscle[:, 1], muscle[:, 2]
         elastic = np.sum(self.layer.elastic_energy(stretch), axis=1)
         stalled = tension * self.layer.horn_radius >= self.stall_torque

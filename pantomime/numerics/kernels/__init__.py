@@ -58,19 +58,20 @@ from .kinematics import (
     REVOLUTE,
     SPHERICAL,
     add_generalized_force,
+    body_energies,
     body_observables,
     forward_kinematics,
     joint_kinematics,
     kinematic_tree,
 )
-from .schedules import LINEAR, PCHIP, PREVIOUS, commands, gravity_at
+from .schedules import HERMITE, LINEAR, PREVIOUS, commands, gravity_at
 
 __all__ = [
     "ARM_FIELDS",
+    "HERMITE",
     "LINEAR",
     "NOT_FINITE",
     "OVERSTRETCHED",
-    "PCHIP",
     "PREVIOUS",
     "REVOLUTE",
     "SPHERICAL",
@@ -80,6 +81,7 @@ __all__ = [
     "add_generalized_force",
     "arm_forces",
     "arm_forces_packed",
+    "body_energies",
     "body_observables",
     "commands",
     "elastic_force",

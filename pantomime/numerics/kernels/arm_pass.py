@@ -13,13 +13,13 @@ from numba.experimental import structref
 
 from .bone_stops import stops_pass
 from .cords import elastic_force, muscle_paths, muscle_tension, servo_rates
-from .kinematics import add_generalized_force, body_observables, forward_kinematics
-from .schedules import PCHIP, commands, gravity_at
+from .kinematics import add_generalized_force, body_energies, forward_kinematics
+from .schedules import commands, gravity_at
 
 STATE_OK, NOT_FINITE, TOO_FAST, OVERSTRETCHED = 0, 1, 2, 3
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def state_check(q, y, nv, stretch, inv_tubing, limits):
     """Which limit the state breaks, :data:`STATE_OK` if none.
 
@@ -43,7 +43,7 @@ def state_check(q, y, nv, stretch, inv_tubing, limits):
     return STATE_OK
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, no_cpython_wrapper=True)
 def arm_forces(
     time,
     segment_time,
@@ -62,6 +62,7 @@ def arm_forces(
     muscle_params,
     command_t,
     command_values,
+    command_slopes,
     command_mode,
     servo_model,
     gravity_t,
@@ -93,8 +94,8 @@ def arm_forces(
         muscle_params: (9, m) cord slack length [m], horn radius [m], stiffness [N/m],
             damping [N s/m], servo gain [1/s], speed [rad/s], stall torque [N m], toe force
             [N], inverse toe stretch [1/m] (the tubing law: :func:`.cords.elastic_force`).
-        command_t, command_values, command_mode: the instruction set (LINEAR, PREVIOUS
-            or PCHIP: then rows 7 and 8 of ``out_muscle`` are already filled).
+        command_t, command_values, command_slopes, command_mode: the instruction set
+            (:func:`.schedules.commands`).
         servo_model: False = ideal (lambda = command), True = servo (lambda in y).
         gravity_t, gravity_g: gravity profile samples [s], [m/s^2].
         stop_R_rest, stop_cone_axis, stop_params: bone stops (:func:`stops_pass`).
@@ -125,8 +126,7 @@ def arm_forces(
     unit, R_i_u, omega_world = rows[a : a + n_seg], rows[a + n_seg : a + n_seg + 3], rows[a + n_seg + 3]
     forward_kinematics(q, v, tree, axes, lp_R, lp_p, R, p, w, vl)
     gravity_at(time, gravity_t, gravity_g, out_g)
-    if command_mode != PCHIP:
-        commands(time, segment_time, command_t, command_values, command_mode, out_muscle, 7)
+    commands(time, segment_time, command_t, command_values, command_slopes, command_mode, out_muscle, 7)
     slack, horn, k, c = muscle_params[0], muscle_params[1], muscle_params[2], muscle_params[3]
     toe, inv_toe = muscle_params[7], muscle_params[8]
     muscle_paths(R, p, w, vl, point_local, point_joint, seg_a, seg_b, seg_muscle, out_muscle, x, xd, unit)
@@ -231,6 +231,7 @@ ARM_FIELDS = (
     "muscle_params",
     "command_t",
     "command_values",
+    "command_slopes",
     "command_mode",
     "servo_model",
     "gravity_t",
@@ -300,6 +301,7 @@ def new_kernel_data(
     muscle_params,
     command_t,
     command_values,
+    command_slopes,
     command_mode,
     servo_model,
     gravity_t,
@@ -336,6 +338,7 @@ def new_kernel_data(
         muscle_params,
         command_t,
         command_values,
+        command_slopes,
         command_mode,
         servo_model,
         gravity_t,
@@ -356,7 +359,7 @@ def new_kernel_data(
     )
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def arm_forces_packed(time, segment_time, q, y, out_ydot, k):
     """:func:`arm_forces` with its constant inputs and buffers in one :class:`ArmKernelData`."""
     arm_forces(
@@ -377,6 +380,7 @@ def arm_forces_packed(time, segment_time, q, y, out_ydot, k):
         k.muscle_params,
         k.command_t,
         k.command_values,
+        k.command_slopes,
         k.command_mode,
         k.servo_model,
         k.gravity_t,
@@ -396,31 +400,24 @@ def arm_forces_packed(time, segment_time, q, y, out_ydot, k):
 
 
 @njit(cache=True)
-def observe_batch(t, q, y, k, mass, com, inertia, hand_joint, hand_local, out_muscle, out_stops, out_body):
-    """:func:`arm_forces` and :func:`body_observables` at N samples (no segment time).
+def observe_batch(t, q, y, k, mass, com, inertia, hand_joint, hand_local, ydot, out_muscle, out_stops, out_body):
+    """:func:`arm_forces` and the body observables (:func:`.kinematics.body_observables`) at N samples.
 
-    out_muscle (N, 4, m): lambda [rad], tension [N], stretch [m], length [m];
-    out_stops (N, 9) as :func:`stops_pass`; out_body (N, 5) as :func:`body_observables`.
+    No segment time. ydot: (y size,) scratch. out_muscle (N, 4, m): lambda [rad], tension
+    [N], stretch [m], length [m]; out_stops (N, 9) as :func:`stops_pass`; out_body (N, 5):
+    hand [m], kinetic and gravitational energy [J].
     """
-    nv = k.out_tau.shape[0]
-    ydot = np.empty(y.shape[1])
+    nj = k.tree.shape[0]
+    R, rows = k.work[0], k.work[1]
     for i in range(t.shape[0]):
-        arm_forces_packed(t[i], np.nan, q[i], y[i], ydot, k)
-        body_observables(
-            q[i],
-            y[i, :nv],
-            k.tree,
-            k.axes,
-            k.lp_R,
-            k.lp_p,
-            mass,
-            com,
-            inertia,
-            k.out_g,
-            hand_joint,
-            hand_local,
-            out_body[i],
-        )
-        for r, row in enumerate((5, 4, 2, 0)):
-            out_muscle[i, r] = k.out_muscle[row]
-        out_stops[i] = k.out_stops
+        arm_forces_packed(t[i], math.nan, q[i], y[i], ydot, k)
+        # arm_forces left the joint kinematics of this state in its scratch (see work_buffers)
+        body_energies(
+            R, rows[0:nj], rows[nj : 2 * nj], rows[2 * nj : 3 * nj], mass, com, inertia, k.out_g, hand_joint,
+            hand_local, out_body[i],
+        )  # fmt: skip
+        for r, row in ((0, 5), (1, 4), (2, 2), (3, 0)):
+            for j in range(out_muscle.shape[2]):
+                out_muscle[i, r, j] = k.out_muscle[row, j]
+        for j in range(9):
+            out_stops[i, j] = k.out_stops[j]

@@ -7,7 +7,7 @@ import math
 from numba import njit
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _one_sided(k, c, penetration, rate):
     magnitude = k * penetration + c * rate
     if magnitude < 0.0:
@@ -15,7 +15,7 @@ def _one_sided(k, c, penetration, rate):
     return magnitude, 0.5 * k * penetration * penetration, (magnitude - k * penetration) * rate
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, inline="always")
 def stops_pass(R_i_u, omega_world, theta2, theta2_dot, R_rest, cone_axis, params, out):
     """Bone-stop torques; same formulas as :meth:`pantomime.physics.bone_stops.Stops.evaluate`.
 
@@ -51,7 +51,8 @@ def stops_pass(R_i_u, omega_world, theta2, theta2_dot, R_rest, cone_axis, params
     # cone
     x0, x1, x2 = R_i_u[0, 0], R_i_u[1, 0], R_i_u[2, 0]
     a0, a1, a2 = cone_axis[0], cone_axis[1], cone_axis[2]
-    cos_alpha = min(1.0, max(-1.0, a0 * x0 + a1 * x1 + a2 * x2))
+    cos_alpha = a0 * x0 + a1 * x1 + a2 * x2
+    cos_alpha = 1.0 if cos_alpha > 1.0 else (-1.0 if cos_alpha < -1.0 else cos_alpha)
     pen = math.acos(cos_alpha) - half_angle
     if pen > 0.0:
         n0, n1, n2 = a1 * x2 - a2 * x1, a2 * x0 - a0 * x2, a0 * x1 - a1 * x0

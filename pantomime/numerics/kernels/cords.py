@@ -90,7 +90,7 @@ def muscle_forces(
 
 # The two halves of muscle_forces, in the caller's scratch (allocating it costs ~0.03 us an
 # array): the servo model needs the tension twice for one geometry.
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, inline="always")
 def muscle_paths(R, p, w, vl, point_local, point_joint, seg_a, seg_b, seg_muscle, out_muscle, x, xd, unit):
     """Rows 0-1 of :func:`muscle_forces`'s ``out_muscle`` (length [m], its rate [m/s]) and ``unit``.
 
@@ -127,7 +127,7 @@ def muscle_paths(R, p, w, vl, point_local, point_joint, seg_a, seg_b, seg_muscle
         out_muscle[1, seg_muscle[s]] += rate
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, inline="always")
 def muscle_tension(
     R,
     point_local,
@@ -184,7 +184,7 @@ def muscle_tension(
         out_wrench[j, 5] += pl0 * f1 - pl1 * f0
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def elastic_force(stretch, k, toe_force, inv_toe_stretch):
     """Elastic force [N] of the tubing law (:func:`pantomime.physics.tubing.laws_force`); 0 while slack."""
     if stretch <= 0.0:
@@ -195,19 +195,22 @@ def elastic_force(stretch, k, toe_force, inv_toe_stretch):
     return f
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def tension_of(stretch, stretch_rate, k, c, toe_force, inv_toe_stretch):
     """Cord tension [N]: elastic force plus damping, tension only, and nothing while slack."""
     if stretch <= 0.0:
         return 0.0
-    return max(0.0, elastic_force(stretch, k, toe_force, inv_toe_stretch) + c * stretch_rate)
+    tension = elastic_force(stretch, k, toe_force, inv_toe_stretch) + c * stretch_rate
+    return tension if tension > 0.0 else 0.0  # (no builtin max: each use compiles an overload)
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, inline="always")
 def servo_rates(command, lam, tension, horn, gain, speed, stall_torque, out):
     """Horn rates [rad/s] of the 'servo' model (same formula as :func:`pantomime.physics.servo.servo_rate`)."""
     for j in range(lam.shape[0]):
-        rate = min(speed[j], max(-speed[j], gain[j] * (command[j] - lam[j])))
+        rate = gain[j] * (command[j] - lam[j])
+        rate = speed[j] if rate > speed[j] else (-speed[j] if rate < -speed[j] else rate)
         if rate > 0.0:
-            rate *= min(1.0, max(0.0, 1.0 - tension[j] * horn[j] / stall_torque[j]))
+            load = 1.0 - tension[j] * horn[j] / stall_torque[j]
+            rate *= 1.0 if load > 1.0 else (0.0 if load < 0.0 else load)
         out[j] = rate

@@ -13,7 +13,7 @@ from numba import njit
 REVOLUTE, SPHERICAL = 0, 1
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def forward_kinematics(q, v, tree, axes, lp_R, lp_p, R, p, w, vl):
     """Fill R, p (world placement) and w, vl (LOCAL velocity) of every joint from q, v."""
     # the joint's rotation Rj and its placement in the parent's frame lp_R Rj are scalars:
@@ -77,7 +77,7 @@ def joint_kinematics(q, v, tree, axes, lp_R, lp_p):
     return R, p, w, vl
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def add_generalized_force(j, f_local, m_local, tree, axes, R, p, tau):
     """Tau += J_j^T (f, m): a wrench on joint j's link (LOCAL frame, about its origin)."""
     f0 = R[j, 0, 0] * f_local[0] + R[j, 0, 1] * f_local[1] + R[j, 0, 2] * f_local[2]
@@ -111,8 +111,13 @@ def body_observables(q, v, tree, axes, lp_R, lp_p, mass, com, inertia, gravity, 
     mass (nj,) [kg], com (nj, 3) [m] in the joint frame, inertia (nj, 3, 3) [kg m^2] about
     the centre of mass in the joint frame (Pinocchio's ``model.inertias``).
     """
-    nj = tree.shape[0]
     R, p, w, vl = joint_kinematics(q, v, tree, axes, lp_R, lp_p)
+    body_energies(R, p, w, vl, mass, com, inertia, gravity, hand_joint, hand_local, out)
+
+
+@njit(cache=True, inline="always")
+def body_energies(R, p, w, vl, mass, com, inertia, gravity, hand_joint, hand_local, out):
+    """:func:`body_observables` from the joint kinematics (R, p, w, vl) of :func:`forward_kinematics`."""
     for r in range(3):
         out[r] = (
             R[hand_joint, r, 0] * hand_local[0]
@@ -122,18 +127,18 @@ def body_observables(q, v, tree, axes, lp_R, lp_p, mass, com, inertia, gravity, 
         )
     kinetic = 0.0
     gravitational = 0.0
-    for j in range(1, nj):
-        c = com[j]
-        wj = w[j]
-        vc0 = vl[j, 0] + wj[1] * c[2] - wj[2] * c[1]
-        vc1 = vl[j, 1] + wj[2] * c[0] - wj[0] * c[2]
-        vc2 = vl[j, 2] + wj[0] * c[1] - wj[1] * c[0]
+    for j in range(1, mass.shape[0]):
+        c0, c1, c2 = com[j, 0], com[j, 1], com[j, 2]
+        w0, w1, w2 = w[j, 0], w[j, 1], w[j, 2]
+        vc0 = vl[j, 0] + w1 * c2 - w2 * c1
+        vc1 = vl[j, 1] + w2 * c0 - w0 * c2
+        vc2 = vl[j, 2] + w0 * c1 - w1 * c0
         rotational = 0.0
         for r in range(3):
-            rotational += wj[r] * (inertia[j, r, 0] * wj[0] + inertia[j, r, 1] * wj[1] + inertia[j, r, 2] * wj[2])
+            rotational += w[j, r] * (inertia[j, r, 0] * w0 + inertia[j, r, 1] * w1 + inertia[j, r, 2] * w2)
         kinetic += 0.5 * (mass[j] * (vc0 * vc0 + vc1 * vc1 + vc2 * vc2) + rotational)
         for r in range(3):
-            x_com = p[j, r] + R[j, r, 0] * c[0] + R[j, r, 1] * c[1] + R[j, r, 2] * c[2]
+            x_com = p[j, r] + R[j, r, 0] * c0 + R[j, r, 1] * c1 + R[j, r, 2] * c2
             gravitational -= mass[j] * gravity[r] * x_com
     out[3] = kinetic
     out[4] = gravitational
