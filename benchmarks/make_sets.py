@@ -5,14 +5,23 @@ from rest to a ready pose, reach forward, swing out sideways with the forearm up
 turn the humerus (a slow wave), back through the ready pose to rest. Every key pose is
 held still in 1 g (:func:`pantomime.sets.build.build_set`).
 ``flight80.csv`` repeats it four times (the duration-scaling benchmark).
-Rebuild both after changing the bundled arm.
+``smooth20.csv`` is the same poses as a smooth, taut set (issue 15): holding angles with
+3 N of pretension (every cord stays taut, no stop touched), blended with a C2
+smootherstep and sampled at 100 Hz, declared ``cubic`` (read as the C2 spline through the
+samples). ``python benchmarks/make_sets.py [NAME ...]`` rebuilds the named sets (default
+all) after changing the bundled arm.
 """
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
-from pantomime import load_arm
+import numpy as np
+
+from pantomime import InstructionSet, load_arm
+from pantomime.model.poses import euler_from_anatomical
+from pantomime.physics.statics import holding_angles
 from pantomime.sets.build import build_set
 
 HERE = Path(__file__).resolve().parent / "sets"
@@ -46,11 +55,42 @@ def repeated(poses, times: int, period: float):
     return out
 
 
-def main() -> int:
-    """Write flight20.csv and flight80.csv beside this script."""
+SMOOTH_PRETENSION = 3.0  # [N] at the key poses: with 2 N a cord goes slack between two of them
+SMOOTH_RATE = 100.0  # [Hz]
+
+
+def smooth_set(arm, poses) -> InstructionSet:
+    """Holding angles at the key poses, blended by the C2 smootherstep, 100 Hz, interpolation 'cubic'."""
+    times = np.array([p[0] for p in poses])
+    lams = np.array(
+        [
+            holding_angles(
+                arm, arm.q_from_euler(euler_from_anatomical(arm.rest_euler, *p[1:])), 9.81, SMOOTH_PRETENSION
+            ).lam
+            for p in poses
+        ]
+    )
+    t = np.arange(0.0, times[-1] + 1e-9, 1.0 / SMOOTH_RATE)
+    k = np.clip(np.searchsorted(times, t, side="right") - 1, 0, len(times) - 2)
+    s = np.clip((t - times[k]) / (times[k + 1] - times[k]), 0.0, 1.0)
+    s = s**3 * (10.0 - 15.0 * s + 6.0 * s * s)  # smootherstep: zero rate and acceleration at the poses
+    return InstructionSet(t, arm.muscle_names, lams[k] + s[:, None] * (lams[k + 1] - lams[k]), "cubic")
+
+
+def main(argv=None) -> int:
+    """Write the named sets (default flight20, flight80, smooth20) beside this script."""
+    names = (sys.argv[1:] if argv is None else argv) or ["flight20", "flight80", "smooth20"]
     HERE.mkdir(exist_ok=True)
     arm = load_arm()
+    if "smooth20" in names:
+        comment = (
+            "PANTOMIME benchmark set 'smooth20' (benchmarks/make_sets.py): key poses held in 1 g with 3 N "
+            "pretension, C2 smootherstep blends, 100 Hz samples, read as a cubic spline"
+        )
+        print(f"wrote {smooth_set(arm, FLIGHT).to_csv(HERE / 'smooth20.csv', comment)}")
     for name, poses in (("flight20", FLIGHT), ("flight80", repeated(FLIGHT, 4, 20.0))):
+        if name not in names:
+            continue
         comment = (
             f"PANTOMIME benchmark set '{name}' (benchmarks/make_sets.py): key poses held still "
             "in 1 g, smoothstep blends, 20 Hz samples"

@@ -54,6 +54,7 @@ from pantomime.simulation import DEFAULT_TOLERANCE, simulate  # noqa: E402
 
 SET20 = HERE / "sets" / "flight20.csv"
 SET80 = HERE / "sets" / "flight80.csv"
+SMOOTH20 = HERE / "sets" / "smooth20.csv"  # 100 Hz, cubic (issue 15)
 GRAVITIES = {"1 g": 9.81, "0 g": 0.0}
 CONVERGED = 1e-8  # [m] the reference is converged when tightening changes the hand path less
 CONVERGED_SHARE = 0.01  # ... or less than this share of the error measured against it
@@ -64,6 +65,10 @@ EOM_TARGET_US = 30.0
 WALL_TARGET_S = 0.3
 HAND_TARGET_M = 1e-4
 MUJOCO_RATIO_TARGET = 1.0
+# issue 15 targets
+SMOOTH_RATIO_TARGET = 0.5  # ours / MuJoCo on the smooth set at equal hand error
+SMOOTH_ERRORS = (1e-4, 1e-5)  # [m] the equal hand errors compared
+SMOOTH_TOLERANCES = (1e-3, 3e-4, 1e-4, 3e-5, 1e-5, 3e-6, 1e-6, 3e-7, 1e-7, 3e-8, 1e-8)
 
 
 # ---------------------------------------------------------------------- helpers
@@ -188,12 +193,8 @@ def mujoco_prediction(arm, instructions, gravity, duration, sample_rate=100.0):
         n = int(round(duration / h))
         # the control held over a step is the command at its midpoint (the RK4 average of
         # a linearly interpolated command), vectorised over all steps
-        mid = (np.arange(n) + 0.5) * h + ins.t[0]
-        i = np.clip(np.searchsorted(ins.t, mid, side="right") - 1, 0, ins.t.size - 2)
-        slope = (ins.values[i + 1] - ins.values[i]) / (ins.t[i + 1] - ins.t[i])[:, None]
-        inside = (mid >= ins.t[0]) & (mid <= ins.t[-1])
-        lam = np.where(inside[:, None], ins.values[i] + slope * (mid - ins.t[i])[:, None], ins.values[-1])
-        rate = np.where(inside[:, None], slope, 0.0)
+        # (the set's own interpolation: linear, or the cubic spline of a smooth set)
+        lam, rate = ins.sample((np.arange(n) + 0.5) * h + ins.t[0])
         control = mjcf.control(arm, lam, rate)
         states, _ = rollout.rollout(model, data, state0, control[None], nstep=n)
         wall = time.perf_counter() - start
@@ -211,6 +212,9 @@ def _hand(arm, q):
     return arm.data.oMf[arm.hand_frame].translation.copy()
 
 
+_MUJOCO_REFERENCES: dict = {}
+
+
 def mujoco_at_equal_error(arm, instructions, gravity, duration, target_error):
     """MuJoCo's step where its hand error (against its own converged path) matches ours.
 
@@ -219,8 +223,10 @@ def mujoco_at_equal_error(arm, instructions, gravity, duration, target_error):
     Returns the run function for timing, the step, its measured error and the sweep.
     """
     run = mujoco_prediction(arm, instructions, gravity, duration)
-    reference, _ = run(2.5e-5)
-    check, _ = run(5e-5)
+    key = (instructions.source, instructions.interpolation, str(gravity), duration)
+    if key not in _MUJOCO_REFERENCES:  # 0.8 million steps: once per set and gravity
+        _MUJOCO_REFERENCES[key] = (run(2.5e-5)[0], run(5e-5)[0])
+    reference, check = _MUJOCO_REFERENCES[key]
     steps = [0.01 / k for k in (1, 2, 4, 8, 16, 32, 64)]
     sweep = {}
     for h in steps:
@@ -243,6 +249,49 @@ def mujoco_at_equal_error(arm, instructions, gravity, duration, target_error):
         "sweep": sweep,
         "reference_hand": reference,
     }
+
+
+def smooth_against_mujoco(arm, table: Table, repeat: int) -> None:
+    """Section 3b: the smooth 20 s set (100 Hz, cubic) against MuJoCo RK4 at equal hand error, both targets."""
+    cubic = InstructionSet.from_csv(SMOOTH20)
+    linear = InstructionSet.from_csv(SMOOTH20, "linear")
+    reference, ref_tol, ref_change = converged(arm, cubic, 9.81)
+    errors = {}
+    for tol in SMOOTH_TOLERANCES:  # our hand error by tolerance, against our converged path
+        traj = simulate(arm, cubic, 9.81, tol=tol)
+        errors[tol] = (hand_error(traj.hand, reference), int(traj.metadata["evaluations"]))
+    table.section("3b. smooth 20 s set smooth20.csv (100 Hz samples, cubic, taut, no stop), 1 g, vs MuJoCo RK4")
+    table.add("  our reference: tolerance, last change", f"{ref_tol:g}, {ref_change:.1e} m")
+    table.add(
+        "  our hand error, evaluations by tolerance",
+        ", ".join(f"{tol:g} {e:.0e} m {n}" for tol, (e, n) in errors.items() if tol >= 1e-7),
+    )
+    for target in SMOOTH_ERRORS:
+        tol = max((t for t, (e, _) in errors.items() if e <= target), default=SMOOTH_TOLERANCES[-1])
+        mj = mujoco_at_equal_error(arm, cubic, 9.81, 20.0, target)
+        ours, theirs, floor = math.inf, math.inf, math.inf
+        for _ in range(repeat):  # interleaved: the same machine load for all three
+            start = time.perf_counter()
+            simulate(arm, cubic, 9.81, tol=tol)
+            ours = min(ours, time.perf_counter() - start)
+            theirs = min(theirs, mj["run"](mj["h"])[1])
+            start = time.perf_counter()
+            simulate(arm, linear, 9.81, tol=tol)
+            floor = min(floor, time.perf_counter() - start)
+        ratio = ours / theirs
+        table.add(
+            f"hand error <= {1e3 * target:g} mm: ours (tol {tol:g}, {errors[tol][0]:.1e} m) / MuJoCo "
+            f"({1e3 * mj['h']:.3g} ms, {mj['error']:.1e} m)",
+            f"{ours:.4f} / {theirs:.4f} s = {ratio:.2f}",
+            f"<= {SMOOTH_RATIO_TARGET:g}",
+            ratio <= SMOOTH_RATIO_TARGET,
+        )
+        table.add(
+            "  the same samples read linear (a restart at every sample), same tolerance",
+            f"{floor:.4f} s = {floor / theirs:.2f} x MuJoCo",
+        )
+    gap = hand_error(simulate(arm, linear, 9.81, tol=1e-10).hand, reference)
+    table.add("  cubic vs linear reading of the samples, converged hand paths", f"{gap:.1e} m")
 
 
 # ---------------------------------------------------------------------- 4. scaling
@@ -456,6 +505,9 @@ def main(argv=None) -> int:
                     "(stops not exported; slack-cord damping differs)",
                 )
                 print(f"section 3 ({label}) done", flush=True)
+
+            smooth_against_mujoco(arm, table, repeat)
+            print("section 3b (smooth set) done", flush=True)
 
     # 4. scaling
     table.section("4. scaling (1 g, default tolerance)")

@@ -18,6 +18,7 @@ its interpolation in a ``# interpolation: cubic`` line; without one it is ``line
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -82,14 +83,6 @@ class InstructionSet:
         object.__setattr__(self, "t", t)
         object.__setattr__(self, "values", values)
         object.__setattr__(self, "names", tuple(self.names))
-        if self.interpolation in SMOOTH and t.size > 1:
-            from scipy.interpolate import CubicSpline, PchipInterpolator
-
-            if self.interpolation == "pchip":
-                smooth = PchipInterpolator(t, values, axis=0)
-            else:
-                smooth = CubicSpline(t, values, axis=0, bc_type="not-a-knot")
-            object.__setattr__(self, "_smooth", smooth)
 
     # ------------------------------------------------------------------ building
     @classmethod
@@ -148,7 +141,16 @@ class InstructionSet:
         """Times [s] where the command's slope may jump (integration restarts there)."""
         return self.t if self.interpolation not in SMOOTH else self.t[[0, -1]]
 
-    @property
+    @functools.cached_property
+    def _smooth(self):
+        """The pchip or cubic interpolant (SciPy), built on first use (a few ms for 2000 samples)."""
+        from scipy.interpolate import CubicSpline, PchipInterpolator
+
+        if self.interpolation == "pchip":
+            return PchipInterpolator(self.t, self.values, axis=0)
+        return CubicSpline(self.t, self.values, axis=0, bc_type="not-a-knot")
+
+    @functools.cached_property
     def slopes(self) -> np.ndarray:
         """The command's rate [rad/s] at each sample for the smooth interpolations (N, m); zeros otherwise.
 
@@ -195,6 +197,32 @@ class InstructionSet:
         rate = (v[i + 1] - v[i]) / dt
         return v[i] + rate * (time - t[i]), rate
 
+    def sample(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`value_and_rate` at many times [s] at once: angles [rad] and rates [rad/s], (len(times), m).
+
+        At a sample time the interval that starts there (no segment time); held outside the samples.
+        """
+        times = np.asarray(times, dtype=float)
+        t, v = self.t, self.values
+        value, rate = np.repeat(v[:1], times.size, axis=0), np.zeros((times.size, v.shape[1]))
+        if t.size == 1:
+            return value, rate
+        inside = (times > t[0]) & (times < t[-1])
+        value[times >= t[-1]] = v[-1]
+        x = times[inside]
+        if self.interpolation in SMOOTH:  # from the first sample on (its rate is the cubic's)
+            inside |= times == t[0]
+            x = times[inside]
+            value[inside], rate[inside] = self._smooth(x), self._smooth(x, 1)
+            return value, rate
+        i = np.clip(np.searchsorted(t, x, side="right") - 1, 0, t.size - 2)
+        if self.interpolation == "previous":
+            value[inside] = v[i]
+            return value, rate
+        slope = (v[i + 1] - v[i]) / (t[i + 1] - t[i])[:, None]
+        value[inside], rate[inside] = v[i] + slope * (x - t[i])[:, None], slope
+        return value, rate
+
     def reorder(self, names: Sequence[str]) -> InstructionSet:
         """Columns in the order ``names``; every muscle must be present, no extras."""
         missing = [n for n in names if n not in self.names]
@@ -207,7 +235,10 @@ class InstructionSet:
         if missing:
             raise InstructionSetError(f"{where}: no column for muscle(s) {missing}; add a column per muscle")
         index = [self.names.index(n) for n in names]
-        return InstructionSet(self.t, tuple(names), self.values[:, index], self.interpolation, self.source)
+        out = InstructionSet(self.t, tuple(names), self.values[:, index], self.interpolation, self.source)
+        if "slopes" in self.__dict__:  # computed already: the same columns, reordered
+            out.__dict__["slopes"] = self.slopes[:, index]
+        return out
 
     def check_range(self, ranges: Sequence[tuple[float, float]]) -> None:
         """Raise if a value lies outside its servo's (min, max) range [rad]."""

@@ -99,7 +99,8 @@ def simulate(
         warn_if_not_at_equilibrium(arm, dynamics, t0, q, y0)
     breakpoints = np.concatenate([dynamics.instructions.breakpoints, dynamics.gravity.breakpoints])
 
-    samples: list[tuple[float, np.ndarray, np.ndarray]] = []
+    out_q, out_y = np.zeros((t_eval.size, arm.nq)), np.zeros((t_eval.size, dynamics.y_size))  # the method writes rows
+    done = [0]  # rows final so far
     last_write = [wallclock.monotonic()]
     metadata = {
         "urdf": str(arm.urdf_path),
@@ -111,13 +112,18 @@ def simulate(
         "tolerance": f"{tol:g}",
     }
 
-    def on_sample(t, q_s, y_s):
-        samples.append((t, q_s, y_s))
+    def so_far(meta) -> Trajectory:
+        n = done[0]
+        return trajectory_from_arrays(dynamics, t_eval[:n], out_q[:n], out_y[:n], meta)
+
+    def on_samples(n: int) -> None:
+        done[0] = n
+        if n == 0:
+            return
         if progress is not None:
-            progress(t, t1)
+            progress(float(t_eval[n - 1]), t1)
         if partial_csv is not None and wallclock.monotonic() - last_write[0] > partial_interval:
-            running = {**metadata, "status": f"running, reached {t:.3f} s"}
-            build_trajectory(dynamics, samples, running).to_csv(partial_csv)
+            so_far({**metadata, "status": f"running, reached {t_eval[n - 1]:.3f} s"}).to_csv(partial_csv)
             last_write[0] = wallclock.monotonic()
 
     started, compiled_started = wallclock.perf_counter(), compile_seconds()
@@ -132,11 +138,12 @@ def simulate(
             tol,
             weights=dynamics.error_weights(),
             check=dynamics.check,
-            on_sample=on_sample,
+            samples=(out_q, out_y),
+            on_samples=on_samples,
         )
     except StepFailure as failure:
         metadata["status"] = f"failed: {failure}"
-        trajectory = build_trajectory(dynamics, samples, metadata)
+        trajectory = so_far(metadata)
         if partial_csv is not None:
             trajectory.to_csv(partial_csv)
         raise SimulationError(f"prediction stopped: {failure}", trajectory, failure.time) from None
@@ -145,7 +152,8 @@ def simulate(
     metadata["steps"] = f"{stats.accepted} accepted, {stats.rejected} rejected"
     # the prediction's own time: numba compiling the hot path (once per installation) is not part of it
     metadata["wall_time_s"] = f"{wallclock.perf_counter() - started - (compile_seconds() - compiled_started):.3f}"
-    trajectory = build_trajectory(dynamics, samples, metadata)
+    done[0] = t_eval.size
+    trajectory = so_far(metadata)
     if compile_seconds() > compiled_before:
         trajectory.metadata["compile_time_s"] = f"{compile_seconds() - compiled_before:.3f}"
     return trajectory
@@ -153,12 +161,18 @@ def simulate(
 
 def build_trajectory(dynamics: ArmDynamics, samples, metadata) -> Trajectory:
     """Evaluate the observables at every sample (one vectorised pass) and assemble a :class:`Trajectory`."""
-    arm = dynamics.arm
-    m, nv = dynamics.m, dynamics.nv
     n = len(samples)
     t = np.array([s[0] for s in samples], dtype=float)
-    q = np.array([s[1] for s in samples], dtype=float).reshape(n, arm.nq)
+    q = np.array([s[1] for s in samples], dtype=float).reshape(n, dynamics.arm.nq)
     y = np.array([s[2] for s in samples], dtype=float).reshape(n, dynamics.y_size)
+    return trajectory_from_arrays(dynamics, t, q, y, metadata)
+
+
+def trajectory_from_arrays(dynamics: ArmDynamics, t: np.ndarray, q: np.ndarray, y: np.ndarray, metadata) -> Trajectory:
+    """:func:`build_trajectory` from the sample arrays t (N,) [s], q (N, nq), y (N, y size)."""
+    arm = dynamics.arm
+    m, nv = dynamics.m, dynamics.nv
+    n = t.shape[0]
     obs = dynamics.observe_many(t, q, y)
     euler = _euler_many(arm, q)
     if n:

@@ -119,3 +119,16 @@ def test_out_of_range_command_is_refused_before_integrating(arm, tmp_path):
 def test_from_function():
     ins = InstructionSet.from_function(("A",), lambda t: [np.sin(t)], np.linspace(0, 1, 11))
     np.testing.assert_allclose(ins.values[:, 0], np.sin(np.linspace(0, 1, 11)))
+
+
+@pytest.mark.parametrize("interpolation", ["linear", "previous", "pchip", "cubic"])
+def test_sample_is_value_and_rate_at_many_times(interpolation):
+    t = np.array([0.0, 0.4, 1.0, 1.5, 2.5])
+    values = np.column_stack([np.sin(3 * t), t**2])
+    ins = InstructionSet(t, ("A", "B"), values, interpolation)
+    times = np.array([-1.0, 0.0, 0.1, 0.4, 0.77, 1.5, 2.2, 2.5, 3.0])
+    value, rate = ins.sample(times)
+    for k, time in enumerate(times):
+        expected = ins.value_and_rate(float(time))
+        np.testing.assert_allclose(value[k], expected[0], rtol=1e-13, atol=1e-15)
+        np.testing.assert_allclose(rate[k], expected[1], rtol=1e-13, atol=1e-15)

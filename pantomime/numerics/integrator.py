@@ -114,6 +114,8 @@ def integrate(
     check: Callable | None = None,
     on_sample: Callable | None = None,
     first_step: float | None = None,
+    samples: tuple[np.ndarray, np.ndarray] | None = None,
+    on_samples: Callable | None = None,
 ) -> Stats:
     """Integrate ``(q_dot, y_dot) = rhs(t, q, y, segment_time)`` and report samples.
 
@@ -131,6 +133,11 @@ def integrate(
             With :class:`CompiledForces` the check is compiled: pass None or ``rhs.check``.
         on_sample: ``on_sample(t, q, y)`` at each output time, in order (own copies).
         first_step: initial step [s]; default from the tolerance.
+        samples: ``(q_out, y_out)`` arrays (len(t_eval), nq) and (len(t_eval), y size),
+            float64 C-contiguous, that the method writes row by row: the cheap way to
+            collect the output (no call per sample).
+        on_samples: ``on_samples(n)`` whenever rows up to n (exclusive) of ``samples``
+            are final (the rows of steps that passed the check), for progress reports.
     """
     t_eval = np.ascontiguousarray(t_eval, dtype=float)
     t0, t1 = float(t_eval[0]), float(t_eval[-1])
@@ -149,7 +156,12 @@ def integrate(
     z0 = np.zeros(n)
     z0[nv:] = y0
     z_req, q_req, v_in, ydot_in = np.zeros(n), np.zeros(nq), np.zeros(nv), np.zeros(n - nv)
-    out_q, out_y = np.zeros((t_eval.size, nq)), np.zeros((t_eval.size, n - nv))
+    if samples is None:
+        out_q, out_y = np.zeros((t_eval.size, nq)), np.zeros((t_eval.size, n - nv))
+    else:
+        out_q, out_y = samples
+        if out_q.shape != (t_eval.size, nq) or out_y.shape != (t_eval.size, n - nv):
+            raise ValueError(f"samples must be arrays of shapes {(t_eval.size, nq)} and {(t_eval.size, n - nv)}")
     q = np.array(q0, dtype=float)
     state = dopri5.new_state(
         chart_layout(model),
@@ -179,6 +191,8 @@ def integrate(
             for row in range(emitted, int(counters[dopri5.NEXT_SAMPLE])):
                 on_sample(float(t_eval[row]), out_q[row].copy(), out_y[row].copy())
         emitted = int(counters[dopri5.NEXT_SAMPLE])
+        if on_samples is not None:
+            on_samples(emitted)
 
     def accepted() -> None:
         """Run the check on the state just accepted, then hand on its samples."""
