@@ -32,6 +32,7 @@ from .errors import (
 #: public name -> module that defines it (imported on first access)
 _LAZY = {
     "Arm": "pantomime.model.arm",
+    "Batch": "pantomime.batch",
     "GravityProfile": "pantomime.physics.gravity",
     "InstructionSet": "pantomime.instructions",
     "Trajectory": "pantomime.trajectory",
@@ -45,6 +46,7 @@ _LAZY = {
 
 __all__ = [
     "Arm",
+    "Batch",
     "GravityError",
     "GravityProfile",
     "InstructionSet",

@@ -16,10 +16,15 @@ prediction itself in the loop:
 - scipy's ``least_squares`` (trust-region reflective) with a finite-difference Jacobian,
   every column a forward prediction, until the hand RMS error reaches the tolerance or
   the budget of iterations is spent. Progress is reported after every prediction batch.
+
+The columns of a Jacobian are independent: they run as one :class:`pantomime.batch.Batch`
+on every core (each worker gets the design's data once and makes the set and its
+prediction from a parameter vector), with the same numbers as one after the other.
 """
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -78,9 +83,57 @@ def _sharing(design) -> np.ndarray:
     return np.array(maps)
 
 
-def refine(design, say=lambda text: None):
-    """A refined copy of ``design`` (``.refinement`` says what was done)."""
+@dataclass(frozen=True)
+class _Shooting:
+    """What a residual needs of the design, picklable (sent once to each worker)."""
+
+    t: np.ndarray
+    q: np.ndarray
+    v: np.ndarray
+    tension: np.ndarray
+    basis: np.ndarray
+    sharing: np.ndarray
+    lengths: tuple
+    pretension: float
+    servo: str
+    interpolation: str
+    gravity: object
+    target_hand: np.ndarray
+    source: str | None
+    nv: int
+
+    def commands(self, arm, p: np.ndarray) -> InstructionSet:
+        """The set for the torque correction at the knots ``p`` [N m]."""
+        delta_tau = self.basis @ p.reshape(-1, self.nv)  # (N, nv)
+        tension = np.maximum(self.tension + np.einsum("kmv,kv->km", self.sharing, delta_tau), self.pretension)
+        plan = servo_plan(arm, self.t, self.q, self.v, tension, self.servo, self.lengths, self.interpolation)
+        return InstructionSet(self.t, arm.muscle_names, plan.command, self.interpolation, self.source)
+
+    def residuals(self, arm, p: np.ndarray) -> np.ndarray:
+        """Hand minus target at every sample [m] (1 m where a blown-up prediction stopped), then the Tikhonov term."""
+        from ..errors import SimulationError
+
+        try:
+            hand = predict(arm, self.commands(arm, p), self.gravity, self.servo, self.q[0]).hand
+        except SimulationError as e:  # a correction that blew up: penalise the missing samples
+            hand = e.trajectory.hand if e.trajectory is not None else np.zeros((0, 3))
+        n = min(len(hand), len(self.target_hand))
+        error = np.concatenate([(hand[:n] - self.target_hand[:n]).ravel(), np.ones(3 * (len(self.target_hand) - n))])
+        return np.concatenate([error, REGULARISATION * p])
+
+
+def _residuals_in_worker(arm, shooting: _Shooting, p: np.ndarray) -> np.ndarray:
+    return shooting.residuals(arm, p)
+
+
+def refine(design, say=lambda text: None, workers: int | None = None):
+    """A refined copy of ``design`` (``.refinement`` says what was done).
+
+    ``workers``: processes for the Jacobian's predictions (default every core; 1 = here).
+    """
     from scipy.optimize import least_squares
+
+    from ..batch import Batch
 
     options = design.options
     nv = design.torque.shape[1]
@@ -93,26 +146,17 @@ def refine(design, say=lambda text: None):
     target_hand = design.hand_at(design.prediction.t)
     count = {"predictions": 0}
     best = {"rms": design.tracking.rms, "p": None}
+    shooting = _Shooting(
+        design.t, design.q, design.v, design.tensions.tension, basis, sharing, lengths, options.pretension,
+        options.servo, design.instructions.interpolation, design.gravity, target_hand, design.instructions.source, nv,
+    )  # fmt: skip
 
     def commands(p: np.ndarray) -> InstructionSet:
-        delta_tau = basis @ p.reshape(-1, nv)  # (N, nv)
-        tension = design.tensions.tension + np.einsum("kmv,kv->km", sharing, delta_tau)
-        tension = np.maximum(tension, options.pretension)
-        plan = servo_plan(design.arm, design.t, design.q, design.v, tension, options.servo, lengths)
-        return InstructionSet(design.t, design.arm.muscle_names, plan.command, source=design.instructions.source)
+        return shooting.commands(design.arm, p)
 
     def residuals(p: np.ndarray) -> np.ndarray:
-        from ..errors import SimulationError
-
-        try:
-            trajectory = predict(design.arm, commands(p), design.gravity, options.servo, design.q[0])
-            hand = trajectory.hand
-        except SimulationError as e:  # a correction that blew up: penalise the missing samples
-            hand = e.trajectory.hand if e.trajectory is not None else np.zeros((0, 3))
         count["predictions"] += 1
-        n = min(len(hand), len(target_hand))
-        error = np.concatenate([(hand[:n] - target_hand[:n]).ravel(), np.ones(3 * (len(target_hand) - n))])
-        return np.concatenate([error, REGULARISATION * p])
+        return shooting.residuals(design.arm, p)
 
     n_params = basis.shape[1] * nv
     iterations = {"n": 0}
@@ -128,14 +172,14 @@ def refine(design, say=lambda text: None):
             raise _Converged
         return r
 
+    batch = Batch(design.arm, workers or os.cpu_count(), shooting, warm_up=design.instructions)
+
     def jacobian(p: np.ndarray) -> np.ndarray:
         iterations["n"] += 1
-        base = residuals(p)
-        J = np.empty((base.size, n_params))
-        for i in range(n_params):
-            step = np.zeros(n_params)
-            step[i] = DIFF_STEP
-            J[:, i] = (residuals(p + step) - base) / DIFF_STEP
+        steps = [p] + [p + DIFF_STEP * np.eye(n_params)[i] for i in range(n_params)]
+        base, *shifted = batch.map(_residuals_in_worker, steps)  # the columns side by side
+        count["predictions"] += len(steps)
+        J = np.column_stack([(r - base) / DIFF_STEP for r in shifted])
         say(
             f"refinement iteration {iterations['n']}: hand RMS {1e3 * rms_of(base):.3f} mm "
             f"({count['predictions']} predictions)"
@@ -159,6 +203,8 @@ def refine(design, say=lambda text: None):
         message = str(result.message)
     except _Converged:
         message = f"hand RMS within the tolerance {1e3 * options.tolerance:.3f} mm"
+    finally:
+        batch.close()
     if best["p"] is None:
         return replace(
             design,

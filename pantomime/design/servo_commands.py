@@ -5,9 +5,11 @@ stretch s plus the sheath damping c) with ``s = L - (cord + tubing rest - r lamb
 (:mod:`pantomime.physics.muscle_layer`). Along a planned path the length L(t) is known, so:
 
 1. the stretch that carries the planned tension solves ``c s_dot = f(t) - F(s)``, the
-   damping not dropped but taken into account the way the prediction will see it: with
-   the set's horn angles linear between samples, the law holds on average over every
-   sample interval (:func:`stretch_carrying`; with c = 0 it is ``s = F^-1(f)``);
+   damping not dropped but taken into account the way the prediction will see it, for
+   the set's interpolation (:func:`stretch_carrying`; with c = 0 it is ``s = F^-1(f)``):
+   ``linear`` horn angles (the default) keep the law on average over every sample
+   interval; a ``cubic`` set (the C2 spline through the samples) keeps it at every
+   sample, with the spline's own rates;
 2. ``lambda = (s - L + cord + tubing rest) / r``;
 3. for the ``servo`` model (a position loop of gain G slewing at most ``speed``, slowed by
    the load when spooling in, :mod:`pantomime.physics.servo`), the command that makes the
@@ -26,6 +28,7 @@ import numpy as np
 from .timeline import time_ranges
 
 SERVO_MODELS = ("ideal", "servo")
+INTERPOLATIONS = ("linear", "cubic")  # how the designed set is read (pantomime.instructions)
 NEWTON_ITERATIONS = 30  # at most, per sample of the stretch equation
 NEWTON_TOLERANCE = 1e-12  # [N] tension residual at which Newton stops
 
@@ -66,15 +69,31 @@ def path_lengths(arm, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndar
     return L, Ld
 
 
-def stretch_carrying(layer, t: np.ndarray, tension: np.ndarray) -> np.ndarray:
+def stretch_carrying(
+    layer,
+    t: np.ndarray,
+    tension: np.ndarray,
+    interpolation: str = "linear",
+    length: np.ndarray | None = None,
+    length_rate: np.ndarray | None = None,
+) -> np.ndarray:
     """Stretch s [m] per sample whose tension ``F(s) + c s_dot`` follows ``tension`` (N, m) [N].
 
-    The set's horn angles are linear between samples (how ``simulate`` reads a set), so the
-    stretch moves at a steady rate across each interval; the law is kept on average over it
-    (the trapezoidal rule, second order): ``(F(s_k) + F(s_k+1)) / 2 + c (s_k+1 - s_k) / h =
-    (f_k + f_k+1) / 2``, solved for s_k+1 by Newton (monotone in s), from the quasi-static
-    start ``F(s_0) = f_0``.
+    ``linear`` (how ``simulate`` reads a set by default): the horn angles are linear
+    between samples, so the stretch moves at a steady rate across each interval; the law
+    is kept on average over it (the trapezoidal rule, second order): ``(F(s_k) +
+    F(s_k+1)) / 2 + c (s_k+1 - s_k) / h = (f_k + f_k+1) / 2``, solved for s_k+1 by Newton
+    (monotone in s), from the quasi-static start ``F(s_0) = f_0``.
+
+    ``cubic`` (:func:`stretch_carrying_cubic`) needs the path ``length`` (N, m) [m] and its
+    rate ``length_rate`` [m/s] too.
     """
+    if interpolation not in INTERPOLATIONS:
+        raise ValueError(f"interpolation {interpolation!r} unknown: choose from {INTERPOLATIONS}")
+    if interpolation == "cubic":
+        if length is None or length_rate is None:
+            raise ValueError("a cubic set's stretch needs the path lengths and their rates (length=, length_rate=)")
+        return stretch_carrying_cubic(layer, t, tension, length, length_rate)
     t, f = np.asarray(t, dtype=float), np.asarray(tension, dtype=float)
     c = layer.damping
     s = np.empty_like(f)
@@ -92,18 +111,97 @@ def stretch_carrying(layer, t: np.ndarray, tension: np.ndarray) -> np.ndarray:
     return s
 
 
-def servo_plan(arm, t, q, v, tension, servo: str = "ideal", lengths=None) -> ServoPlan:
+def _spline_slopes(t: np.ndarray):
+    """The not-a-knot cubic spline's slopes at the samples: ``S @ values`` (see :class:`_SplineSlopes`)."""
+    return _SplineSlopes(np.asarray(t, dtype=float))
+
+
+class _SplineSlopes:
+    """The not-a-knot spline's slope operator ``S = M^-1 B`` (M tridiagonal, B banded), for N >= 4 samples.
+
+    The equations of SciPy's ``CubicSpline``, so ``S @ y`` equals ``CubicSpline(t, y)(t, 1)``
+    (tested); M and B are kept for Newton's banded systems.
+    """
+
+    def __init__(self, t: np.ndarray):
+        from scipy import sparse
+
+        n = t.size
+        if n < 4:
+            raise ValueError(f"a cubic set needs at least 4 samples, got {n}")
+        dx = np.diff(t)
+        M = sparse.lil_matrix((n, n))
+        B = sparse.lil_matrix((n, n))
+        for i in range(1, n - 1):  # interior: the C2 condition at sample i
+            M[i, i - 1], M[i, i], M[i, i + 1] = dx[i], 2.0 * (dx[i - 1] + dx[i]), dx[i - 1]
+            a, b = 3.0 * dx[i] / dx[i - 1], 3.0 * dx[i - 1] / dx[i]
+            B[i, i - 1], B[i, i], B[i, i + 1] = -a, a - b, b
+        for i, (h0, h1, j) in enumerate(((dx[0], dx[1], 0), (dx[-1], dx[-2], n - 1))):  # not-a-knot ends
+            d = h0 + h1
+            p, r = (h0 + 2.0 * d) * h1, h0 * h0
+            k = 1 if i == 0 else -1  # towards the inside
+            M[j, j], M[j, j + k] = h1, d
+            B[j, j] += -k * p / (d * h0)  # (k: mirrored at the end, slopes change sign)
+            B[j, j + k] += k * (p / (d * h0) - r / (d * h1))
+            B[j, j + 2 * k] += k * r / (d * h1)
+        self.M, self.B = M.tocsc(), B.tocsc()
+
+    def __matmul__(self, y: np.ndarray) -> np.ndarray:
+        """Slopes [per s] of the spline through the columns of y (N, ...) at the samples."""
+        from scipy.sparse.linalg import splu
+
+        if not hasattr(self, "_lu"):
+            self._lu = splu(self.M)
+        by = self.B @ y.reshape(y.shape[0], -1)
+        return self._lu.solve(np.asarray(by)).reshape(y.shape)
+
+
+def stretch_carrying_cubic(
+    layer, t: np.ndarray, tension: np.ndarray, length: np.ndarray, length_rate: np.ndarray
+) -> np.ndarray:
+    """:func:`stretch_carrying` for a ``cubic`` set: the law holds at every sample with the spline's rates.
+
+    The horn angles are the C2 spline through their samples, so the stretch rate at a sample
+    is ``s_dot_k = L_dot_k + r (S lambda)_k = (S s)_k + (L_dot_k - (S L)_k)`` (S: the spline's
+    slope operator, which reproduces constants). The law ``F(s_k) + c s_dot_k = f_k`` at all
+    samples at once is solved by Newton, each step a banded system ``(M diag(F') + c B) ds =
+    -M residual`` (S = M^-1 B), from the quasi-static stretch.
+    """
+    from scipy.sparse import diags
+    from scipy.sparse.linalg import spsolve
+
+    t, f, L, Ld = (np.asarray(a, dtype=float) for a in (t, tension, length, length_rate))
+    S = _spline_slopes(t)
+    c = np.broadcast_to(layer.damping, f.shape[1:])
+    path_rate = Ld - S @ L  # the path's own rate less what the spline of lambda carries of it
+    s = layer.stretch_for_force(f)  # the quasi-static stretch: a start near the root
+    for _ in range(NEWTON_ITERATIONS):
+        residual = layer.elastic_force(s) + c * (S @ s + path_rate) - f
+        if np.max(np.abs(residual)) < NEWTON_TOLERANCE:
+            break
+        slope = layer.elastic_stiffness(s)
+        Mr = S.M @ residual
+        for j in range(f.shape[1]):
+            system = (S.M @ diags(slope[:, j]) + c[j] * S.B).tocsc()
+            s[:, j] -= spsolve(system, Mr[:, j])
+    return s
+
+
+def servo_plan(arm, t, q, v, tension, servo: str = "ideal", lengths=None, interpolation: str = "linear") -> ServoPlan:
     """Horn angles and commands that produce ``tension`` (N, m) [N] along the states (q, v).
 
     ``lengths``: the (L, L_dot) of :func:`path_lengths` for these states, if already known.
+    ``interpolation``: how the set will be read, ``linear`` or ``cubic`` (make the
+    :class:`~pantomime.instructions.InstructionSet` with the same).
     """
     if servo not in SERVO_MODELS:
         raise ValueError(f"servo model {servo!r} unknown: choose from {SERVO_MODELS}")
     layer = arm.muscles
     L, Ld = lengths if lengths is not None else path_lengths(arm, q, v)
-    s = stretch_carrying(layer, t, tension)
+    s = stretch_carrying(layer, t, tension, interpolation, L, Ld)
     lam = (s - L + layer.slack_length) / layer.horn_radius
-    lam_rate = np.gradient(lam, t, axis=0)  # the set's own rate, for the slew checks and the servo model
+    # the set's own rate, for the slew checks and the servo model
+    lam_rate = np.gradient(lam, t, axis=0) if interpolation == "linear" else _spline_slopes(t) @ lam
     command = lam.copy()
     servos = [mu.servo for mu in arm.muscle_file.muscles]
     load = np.ones_like(lam)

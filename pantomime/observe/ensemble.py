@@ -1,10 +1,11 @@
 """Prediction uncertainty: an ensemble of predictions over the parameters' uncertainties.
 
-Each member loads the arm, draws its parameters (:func:`.uncertainty.perturbed_arm`)
-from its own seed (``SeedSequence(seed).spawn``: results do not depend on which
-process runs which member) and predicts the motion. Members run in a
-``ProcessPoolExecutor`` on every core; progress is printed as members finish. A member
-whose prediction fails (an unphysical draw) is counted and left out of the band.
+Each member draws its parameters (:func:`.uncertainty.perturbed_arm`) from its own seed
+(``SeedSequence(seed).spawn``: results do not depend on which process runs which member)
+and predicts the motion. Members run as one :class:`pantomime.batch.Batch` on every core
+(each worker holds the arm once, members travel in chunks and send back only the
+hand and the seed angles); progress is reported as members finish. A member whose
+prediction fails (an unphysical draw) is counted and left out of the band.
 
 The band at each time and axis is ``nominal +/- BAND_SIGMAS x`` the members' standard
 deviation about their mean (about 95 % if the spread is Gaussian). With few members the
@@ -14,9 +15,7 @@ deviation is about 1/sqrt(2(n - 1)): 41 % for 4, 16 % for 20); the report says n
 
 from __future__ import annotations
 
-import os
 from collections.abc import Callable
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 
 import numpy as np
@@ -39,6 +38,20 @@ class MemberTask:
     duration: float | None
     uncertainty: object
     seed: np.random.SeedSequence
+
+
+@dataclass(frozen=True)
+class Perturbation:
+    """A member's draw as a batch job's ``arm_change``: the arm with parameters from ``seed`` (picklable)."""
+
+    uncertainty: object
+    seed: np.random.SeedSequence
+
+    def __call__(self, arm):
+        """The perturbed copy of ``arm``."""
+        from .uncertainty import perturbed_arm
+
+        return perturbed_arm(arm, self.uncertainty, np.random.default_rng(self.seed))
 
 
 def run_member(task: MemberTask):
@@ -115,7 +128,7 @@ def run_ensemble(
     """Predict ``members`` perturbed arms in parallel.
 
     Args:
-        arm: the nominal arm (its model files are reloaded in each worker).
+        arm: the nominal arm (sent to each worker once).
         instructions, gravity, tol, servo, sample_rate, duration: as for ``simulate``.
         uncertainty: a :class:`~.uncertainty.ParameterUncertainty`.
         members: ensemble size (>= 2 for a band).
@@ -123,30 +136,16 @@ def run_ensemble(
         workers: processes; default every core (``os.cpu_count()``).
         progress: ``progress(done, total)`` after each member, or None.
     """
+    from ..batch import Batch, Job
+
     seeds = np.random.SeedSequence(seed).spawn(members)
-    tasks = [
-        MemberTask(
-            str(arm.urdf_path),
-            str(arm.muscles_path),
-            arm.shoulder,
-            instructions,
-            gravity,
-            tol,
-            servo,
-            sample_rate,
-            duration,
-            uncertainty,
-            s,
-        )
+    jobs = [
+        Job(instructions, gravity, tol, servo, sample_rate, duration, arm_change=Perturbation(uncertainty, s))
         for s in seeds
     ]
-    results: list = [None] * members
-    with ProcessPoolExecutor(max_workers=workers or os.cpu_count() or 1) as pool:
-        futures = {pool.submit(run_member, task): k for k, task in enumerate(tasks)}
-        for done, future in enumerate(as_completed(futures), start=1):
-            results[futures[future]] = future.result()
-            if progress is not None:
-                progress(done, members)
+    with Batch(arm, workers, warm_up=instructions) as batch:
+        outcomes = batch.predict(jobs, ("t", "hand", "euler"), progress)
+    results = [(o.values["t"], o.values["hand"], o.values["euler"]) if o.ok else o.error for o in outcomes]
     good = [r for r in results if not isinstance(r, str)]
     failed = tuple(r for r in results if isinstance(r, str))
     if not good:

@@ -94,6 +94,23 @@ def test_stretch_inversion_keeps_the_tension_law_over_every_interval(arm):
     np.testing.assert_allclose(layer.elastic_force(s[0]), f[0], atol=1e-12)
 
 
+def test_stretch_inversion_for_a_cubic_set_keeps_the_law_at_every_sample_with_the_spline_rates(arm):
+    """A ``cubic`` set: F(s_k) + c s_dot_k = f_k, s_dot the true path rate plus the spline's horn rate."""
+    from scipy.interpolate import CubicSpline
+
+    layer = arm.muscles
+    t = np.linspace(0.0, 1.0, 51)
+    f = 5.0 + 3.0 * np.sin(2 * np.pi * t)[:, None] * np.linspace(0.5, 1.5, 12)
+    L = 0.3 + 0.02 * np.cos(3 * t)[:, None] * np.ones(12)  # [m] a made-up path, and its rate
+    Ld = -0.06 * np.sin(3 * t)[:, None] * np.ones(12)
+    s = stretch_carrying(layer, t, f, "cubic", L, Ld)
+    lam = (s - L + layer.slack_length) / layer.horn_radius  # what the set says (servo_plan)
+    s_dot = Ld + layer.horn_radius * CubicSpline(t, lam)(t, 1)  # how the prediction reads it
+    np.testing.assert_allclose(layer.elastic_force(s) + layer.damping * s_dot, f, atol=1e-9)
+    with pytest.raises(ValueError, match="path lengths"):
+        stretch_carrying(layer, t, f, "cubic")
+
+
 def test_servo_limits_are_reported_by_muscle_and_time(arm):
     q = np.repeat(arm.rest_q()[None], 3, axis=0)
     v = np.zeros((3, 4))
