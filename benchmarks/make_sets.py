@@ -3,12 +3,14 @@
 ``flight20.csv`` is 20 s, the length of a parabola's 0 g window (flight.md: about 22 s):
 from rest to a ready pose, reach forward, swing out sideways with the forearm up and
 turn the humerus (a slow wave), back through the ready pose to rest. Every key pose is
-held still in 1 g (:func:`pantomime.sets.build.build_set`).
+held still in 1 g (:func:`pantomime.holding_angles`), blended by a smoothstep: the way the
+bundled sets were made before the designer, kept here so the benchmark's input stays the same kind.
 ``flight80.csv`` repeats it four times (the duration-scaling benchmark).
-``smooth20.csv`` is the same poses as a smooth, taut set (issue 15): holding angles with
-3 N of pretension (every cord stays taut, no stop touched), blended with a C2
-smootherstep and sampled at 100 Hz, declared ``cubic`` (read as the C2 spline through the
-samples). ``python benchmarks/make_sets.py [NAME ...]`` rebuilds the named sets (default
+``smooth20_linear_k.csv`` is the same poses as a smooth, taut set (issue 15), for the
+Hooke's-law arm (``tests/data/muscles_linear_k.toml``, which the MJCF holds exactly: the
+MuJoCo comparison): holding angles with 3 N of pretension (every cord stays taut, no stop
+touched), blended with a C2 smootherstep and sampled at 100 Hz, declared ``cubic`` (read as
+the C2 spline through the samples). ``python benchmarks/make_sets.py [NAME ...]`` rebuilds the named sets (default
 all) after changing the bundled arm.
 """
 
@@ -19,10 +21,8 @@ from pathlib import Path
 
 import numpy as np
 
-from pantomime import InstructionSet, load_arm
+from pantomime import InstructionSet, bundled_model_dir, holding_angles, load_arm
 from pantomime.model.poses import euler_from_anatomical
-from pantomime.physics.statics import holding_angles
-from pantomime.sets.build import build_set
 
 HERE = Path(__file__).resolve().parent / "sets"
 REST = (0.0, 0.0, 0.0, 0.3)  # (elevation, plane, twist, theta2) [rad]
@@ -45,6 +45,26 @@ FLIGHT = [
     (19.0, *REST),
     (20.0, *REST),
 ]
+
+
+PRETENSION = 2.0  # [N] tension floor of the holding angles
+SAMPLE_INTERVAL = 0.05  # [s] 20 Hz command samples
+
+
+def build_set(arm, poses) -> InstructionSet:
+    """The key poses' holding angles (1 g) blended by a smoothstep, sampled every SAMPLE_INTERVAL."""
+    times = np.array([p[0] for p in poses])
+    lams = np.array(
+        [
+            holding_angles(arm, arm.q_from_euler(euler_from_anatomical(arm.rest_euler, *p[1:])), 9.81, PRETENSION).lam
+            for p in poses
+        ]
+    )
+    t = np.arange(0.0, times[-1] + 1e-9, SAMPLE_INTERVAL)
+    k = np.clip(np.searchsorted(times, t, side="right") - 1, 0, len(times) - 2)
+    s = np.clip((t - times[k]) / (times[k + 1] - times[k]), 0.0, 1.0)
+    s = s * s * (3.0 - 2.0 * s)
+    return InstructionSet(t, arm.muscle_names, lams[k] + s[:, None] * (lams[k + 1] - lams[k]))
 
 
 def repeated(poses, times: int, period: float):
@@ -83,11 +103,15 @@ def main(argv=None) -> int:
     HERE.mkdir(exist_ok=True)
     arm = load_arm()
     if "smooth20" in names:
-        comment = (
-            "PANTOMIME benchmark set 'smooth20' (benchmarks/make_sets.py): key poses held in 1 g with 3 N "
-            "pretension, C2 smootherstep blends, 100 Hz samples, read as a cubic spline"
+        hooke = load_arm(
+            bundled_model_dir() / "pantomime_arm.urdf", HERE.parents[1] / "tests/data/muscles_linear_k.toml"
         )
-        print(f"wrote {smooth_set(arm, FLIGHT).to_csv(HERE / 'smooth20.csv', comment)}")
+        comment = (
+            "PANTOMIME benchmark set 'smooth20' (benchmarks/make_sets.py) for the Hooke's-law arm "
+            "(tests/data/muscles_linear_k.toml): key poses held in 1 g with 3 N pretension, C2 smootherstep "
+            "blends, 100 Hz samples, read as a cubic spline"
+        )
+        print(f"wrote {smooth_set(hooke, FLIGHT).to_csv(HERE / 'smooth20_linear_k.csv', comment)}")
     for name, poses in (("flight20", FLIGHT), ("flight80", repeated(FLIGHT, 4, 20.0))):
         if name not in names:
             continue

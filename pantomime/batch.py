@@ -27,10 +27,14 @@ import os
 from collections.abc import Callable, Iterable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from .simulation import DEFAULT_SAMPLE_RATE, DEFAULT_TOLERANCE
+
+if TYPE_CHECKING:
+    from .trajectory import Trajectory
 
 #: what a prediction sends back by default: times [s], hand path [m], seed angles [rad]
 FIELDS = ("t", "hand", "euler")
@@ -101,6 +105,7 @@ def _predict(arm, context, item) -> Outcome:
     job, fields = item
     if job.arm_change is not None:
         arm = job.arm_change(arm)
+    trajectory: Trajectory | None
     try:
         trajectory = simulate(
             arm,
@@ -169,12 +174,12 @@ class Batch:
         items = list(items)
         total = len(items)
         if self._pool is None:
-            results = []
+            here = []
             for item in items:
-                results.append(function(self.arm, self.context, item))
+                here.append(function(self.arm, self.context, item))
                 if progress is not None:
-                    progress(len(results), total)
-            return results
+                    progress(len(here), total)
+            return here
         size = max(1, math.ceil(total / (self.workers * CHUNKS_PER_WORKER)))
         starts = range(0, total, size)
         futures = {self._pool.submit(_run_chunk, function, items[s : s + size]): s for s in starts}

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import SimulationError
+from .errors import InstructionSetError, OptionError, SimulationError
 from .instructions import InstructionSet
 from .numerics.compiled_cache import compile_seconds
 from .numerics.integrator import StepFailure, integrate
@@ -17,6 +17,8 @@ from .physics.dynamics import ArmDynamics
 from .trajectory import Trajectory
 
 DEFAULT_TOLERANCE = 1e-7  # relative local error per step; see docs/prediction.md
+#: tolerances accepted: below 1e-12 the steps shrink to rounding error, above 1e-2 the motion is not worth plotting
+TOLERANCE_RANGE = (1e-12, 1e-2)
 DEFAULT_SAMPLE_RATE = 100.0  # [Hz] output samples (a 100 fps camera)
 #: [m/s^2] a set starting at rest whose first commands accelerate the hand more than this is
 #: not at equilibrium on the arm: from rest the hand would drift 1 mm in the first second
@@ -40,12 +42,35 @@ def warn_if_not_at_equilibrium(arm, dynamics: ArmDynamics, t0: float, q: np.ndar
     accel = start_acceleration(arm, dynamics, t0, q, y0)
     if accel > START_ACCELERATION_LIMIT:
         log.warning(
-            "%s does not start at equilibrium on this arm (%s): with the servos at its first angles the hand "
-            "accelerates at %.3g m/s^2 from rest (%.0f mm in the first 0.5 s); design a set for this arm: "
-            "pantomime design ... --urdf %s --muscles %s",
-            dynamics.instructions.source or "the instruction set", arm.muscles_path, accel,
-            1e3 * 0.5 * accel * 0.25, arm.urdf_path, arm.muscles_path,
+            "%s does not start at equilibrium on this arm (%s) under gravity %s: with the servos at its first "
+            "angles the hand accelerates at %.3g m/s^2 from rest (%.0f mm in the first 0.5 s); design a set for "
+            "this arm and gravity: pantomime design ... --gravity ... --urdf %s --muscles %s",
+            dynamics.instructions.source or "the instruction set", arm.muscles_path, dynamics.gravity.label,
+            accel, 1e3 * 0.5 * accel * 0.25, arm.urdf_path, arm.muscles_path,
         )  # fmt: skip
+
+
+def check_settings(instructions: InstructionSet, duration: float | None, tol: float, sample_rate: float) -> None:
+    """Refuse settings that cannot give a prediction (each would divide by zero, hang or say nothing).
+
+    Raises:
+        InstructionSetError: a set that spans no time (one row) and no ``duration``.
+        OptionError: a duration, tolerance or sample rate out of range.
+    """
+    if duration is None and not instructions.duration > instructions.t[0]:
+        raise InstructionSetError(
+            f"the set spans {instructions.duration - instructions.t[0]:g} s ({len(instructions.t)} row(s)): "
+            "nothing to predict",
+            instructions.source,
+            fix="add a row at the time the motion should end (e.g. the same angles 1 s later)",
+        )
+    if duration is not None and not (np.isfinite(duration) and duration > 0):
+        raise OptionError(f"duration {duration} s must be a finite number > 0")
+    low, high = TOLERANCE_RANGE
+    if not low <= tol <= high:
+        raise OptionError(f"tolerance {tol:g} must be in [{low:g}, {high:g}] (relative local error per step)")
+    if not (np.isfinite(sample_rate) and sample_rate > 0):
+        raise OptionError(f"sample rate {sample_rate} Hz must be a finite number > 0")
 
 
 def simulate(
@@ -62,6 +87,7 @@ def simulate(
     progress: Callable[[float, float], None] | None = None,
     partial_csv: str | Path | None = None,
     partial_interval: float = 2.0,
+    check_start: bool = True,
 ) -> Trajectory:
     """Predict the arm's motion under ``instructions``.
 
@@ -77,32 +103,62 @@ def simulate(
         progress: ``progress(t_simulated, t_end)`` called as the integration advances.
         partial_csv: if given, the trajectory so far is written there every
             ``partial_interval`` seconds of wall time (a long run keeps what it has).
+        check_start: warn (``logging``) when a set that starts at rest does not hold the
+            start pose on this arm under this gravity (:func:`warn_if_not_at_equilibrium`).
 
     Returns:
         The trajectory. Raises :class:`~pantomime.errors.SimulationError` (with
         ``.trajectory`` holding the motion up to the failure) on a non-physical state.
     """
+    check_settings(instructions, duration, tol, sample_rate)
     compiled_before = compile_seconds()  # the first prediction after install compiles (reported apart)
     dynamics = ArmDynamics(arm, instructions, gravity, servo)
     t0 = float(dynamics.instructions.t[0])
     t1 = t0 + (dynamics.instructions.duration - t0 if duration is None else float(duration))
-    if not t1 > t0:
-        raise ValueError(f"duration must be > 0 s (got {t1 - t0} s)")
-    n = int(np.floor((t1 - t0) * sample_rate + 1e-9)) + 1
-    t_eval = t0 + np.arange(n) / sample_rate
-    if t_eval[-1] < t1 - 1e-12:
-        t_eval = np.append(t_eval, t1)
     q = arm.rest_q() if q0 is None else np.asarray(q0, dtype=float)
     v = np.zeros(arm.nv) if v0 is None else np.asarray(v0, dtype=float)
     y0 = dynamics.initial_y(v, dynamics.instructions(t0))
-    if not np.any(v):
+    if check_start and not np.any(v):
         warn_if_not_at_equilibrium(arm, dynamics, t0, q, y0)
     breakpoints = np.concatenate([dynamics.instructions.breakpoints, dynamics.gravity.breakpoints])
+    metadata = _metadata(arm, instructions, dynamics, servo, tol)
+    recorder = _Recorder(dynamics, metadata, sample_times(t0, t1, sample_rate), progress, partial_csv, partial_interval)
+    started, compiled_started = wallclock.perf_counter(), compile_seconds()
+    try:
+        stats = integrate(
+            arm.model,
+            dynamics.compiled_forces() or dynamics.derivative,
+            q,
+            y0,
+            recorder.t_eval,
+            breakpoints,
+            tol,
+            weights=dynamics.error_weights(),
+            check=dynamics.check,
+            samples=(recorder.q, recorder.y),
+            on_samples=recorder,
+        )
+    except StepFailure as failure:
+        metadata["status"] = f"failed: {failure}"
+        trajectory = recorder.so_far(metadata)
+        if partial_csv is not None:
+            trajectory.to_csv(partial_csv)
+        raise SimulationError(f"prediction stopped: {failure}", trajectory, failure.time) from None
+    metadata["status"] = "completed"
+    metadata["evaluations"] = str(stats.evaluations)
+    metadata["steps"] = f"{stats.accepted} accepted, {stats.rejected} rejected"
+    # the prediction's own time: numba compiling the hot path (once per installation) is not part of it
+    metadata["wall_time_s"] = f"{wallclock.perf_counter() - started - (compile_seconds() - compiled_started):.3f}"
+    recorder.done = recorder.t_eval.size
+    trajectory = recorder.so_far(metadata)
+    if compile_seconds() > compiled_before:
+        trajectory.metadata["compile_time_s"] = f"{compile_seconds() - compiled_before:.3f}"
+    return trajectory
 
-    out_q, out_y = np.zeros((t_eval.size, arm.nq)), np.zeros((t_eval.size, dynamics.y_size))  # the method writes rows
-    done = [0]  # rows final so far
-    last_write = [wallclock.monotonic()]
-    metadata = {
+
+def _metadata(arm, instructions: InstructionSet, dynamics: ArmDynamics, servo: str, tol: float) -> dict[str, str]:
+    """The trajectory file's header fields known before the integration starts."""
+    return {
         "urdf": str(arm.urdf_path),
         "muscles": str(arm.muscles_path),
         "shoulder": arm.shoulder,
@@ -112,51 +168,44 @@ def simulate(
         "tolerance": f"{tol:g}",
     }
 
-    def so_far(meta) -> Trajectory:
-        n = done[0]
-        return trajectory_from_arrays(dynamics, t_eval[:n], out_q[:n], out_y[:n], meta)
 
-    def on_samples(n: int) -> None:
-        done[0] = n
+def sample_times(t0: float, t1: float, sample_rate: float) -> np.ndarray:
+    """Output times [s]: every 1 / ``sample_rate`` from ``t0``, and ``t1`` itself."""
+    n = int(np.floor((t1 - t0) * sample_rate + 1e-9)) + 1
+    t_eval = t0 + np.arange(n) / sample_rate
+    return np.append(t_eval, t1) if t_eval[-1] < t1 - 1e-12 else t_eval
+
+
+class _Recorder:
+    """The output arrays the method writes row by row; reports progress and writes the partial CSV.
+
+    ``on_samples(n)`` of :func:`~pantomime.numerics.integrator.integrate`: rows up to n are
+    final. No call per sample (a Python call and two copies per sample cost ~3 ms per 1000).
+    """
+
+    def __init__(self, dynamics, metadata, t_eval, progress, partial_csv, interval):
+        self.dynamics, self.metadata, self.t_eval = dynamics, metadata, t_eval
+        self.progress, self.partial_csv, self.interval = progress, partial_csv, interval
+        self.q = np.zeros((t_eval.size, dynamics.arm.nq))
+        self.y = np.zeros((t_eval.size, dynamics.y_size))
+        self.done = 0  # rows final so far
+        self.last_write = wallclock.monotonic()
+
+    def so_far(self, metadata) -> Trajectory:
+        """The trajectory of the rows final so far."""
+        n = self.done
+        return trajectory_from_arrays(self.dynamics, self.t_eval[:n], self.q[:n], self.y[:n], metadata)
+
+    def __call__(self, n: int) -> None:
+        self.done = n
         if n == 0:
             return
-        if progress is not None:
-            progress(float(t_eval[n - 1]), t1)
-        if partial_csv is not None and wallclock.monotonic() - last_write[0] > partial_interval:
-            so_far({**metadata, "status": f"running, reached {t_eval[n - 1]:.3f} s"}).to_csv(partial_csv)
-            last_write[0] = wallclock.monotonic()
-
-    started, compiled_started = wallclock.perf_counter(), compile_seconds()
-    try:
-        stats = integrate(
-            arm.model,
-            dynamics.compiled_forces() or dynamics.derivative,
-            q,
-            y0,
-            t_eval,
-            breakpoints,
-            tol,
-            weights=dynamics.error_weights(),
-            check=dynamics.check,
-            samples=(out_q, out_y),
-            on_samples=on_samples,
-        )
-    except StepFailure as failure:
-        metadata["status"] = f"failed: {failure}"
-        trajectory = so_far(metadata)
-        if partial_csv is not None:
-            trajectory.to_csv(partial_csv)
-        raise SimulationError(f"prediction stopped: {failure}", trajectory, failure.time) from None
-    metadata["status"] = "completed"
-    metadata["evaluations"] = str(stats.evaluations)
-    metadata["steps"] = f"{stats.accepted} accepted, {stats.rejected} rejected"
-    # the prediction's own time: numba compiling the hot path (once per installation) is not part of it
-    metadata["wall_time_s"] = f"{wallclock.perf_counter() - started - (compile_seconds() - compiled_started):.3f}"
-    done[0] = t_eval.size
-    trajectory = so_far(metadata)
-    if compile_seconds() > compiled_before:
-        trajectory.metadata["compile_time_s"] = f"{compile_seconds() - compiled_before:.3f}"
-    return trajectory
+        t = float(self.t_eval[n - 1])
+        if self.progress is not None:
+            self.progress(t, float(self.t_eval[-1]))
+        if self.partial_csv is not None and wallclock.monotonic() - self.last_write > self.interval:
+            self.so_far({**self.metadata, "status": f"running, reached {t:.3f} s"}).to_csv(self.partial_csv)
+            self.last_write = wallclock.monotonic()
 
 
 def build_trajectory(dynamics: ArmDynamics, samples, metadata) -> Trajectory:

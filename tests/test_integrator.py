@@ -20,6 +20,7 @@ from pantomime.numerics.manifold_chart import chart_layout
 from pantomime.physics.dynamics import ArmDynamics
 from pantomime.sets import set_path
 from pantomime.simulation import simulate
+from tests.conftest import data_file
 
 OMEGA = np.array([1.0, 2.0, 3.0, 5.0])  # [rad/s] oscillator frequencies, one per coordinate
 ROUNDING = 1e-12  # what an exact method leaves: 20 s of rounding on O(1) numbers
@@ -73,18 +74,32 @@ def test_time_dependent_rate_is_integrated_to_the_tolerance(euler_arm):
         assert np.abs(y[:, 0] - np.sin(3.0 * t) / 3.0).max() < 20 * tol
 
 
+# Work of the established step sequence may drift by this share when only rounding changes
+# (a reordered sum flips a few borderline accept/reject decisions: a handful of 1252 steps);
+# a change of the method or its controller moves it by more: the safety factor 0.9 -> 0.85
+# alone gives +2.7 % evaluations and +5.2 % accepted steps (measured).
+STEP_COUNT_SHARE = 0.01
+
+
 def test_step_sequence_is_the_established_one():
     """The controller's step sequence on wave in 1 g, as the Python integrator it replaced took it (55f9e16).
 
-    On the arm of that commit: Hooke's-law tubing (tests/data/muscles_linear_k.toml).
+    On the arm of that commit: Hooke's-law tubing (tests/data/muscles_linear_k.toml):
+    7672 evaluations, 1069 accepted and 183 rejected steps, within :data:`STEP_COUNT_SHARE`.
     """
     from pantomime import load_arm
     from pantomime.model.arm import bundled_model_dir
-    from tests.conftest import data_file
 
     arm = load_arm(bundled_model_dir() / "pantomime_arm.urdf", data_file("muscles_linear_k.toml"))
-    traj = simulate(arm, InstructionSet.from_csv(set_path("wave")), 9.81)
-    assert (traj.metadata["evaluations"], traj.metadata["steps"]) == ("7672", "1069 accepted, 183 rejected")
+    instructions = InstructionSet.from_csv(data_file("wave_keypose_blend.csv"))
+    traj = simulate(arm, instructions, 9.81)
+    evaluations = int(traj.metadata["evaluations"])
+    accepted, rejected = (int(word) for word in traj.metadata["steps"].split()[::2])
+    assert evaluations == pytest.approx(7672, rel=STEP_COUNT_SHARE)
+    assert accepted == pytest.approx(1069, rel=STEP_COUNT_SHARE)
+    # exactly: six new stages per step (first same as last) and one fresh stage per interval
+    intervals = len(instructions.breakpoints) - 1
+    assert evaluations == 6 * (accepted + rejected) + intervals
 
 
 def test_first_same_as_last_costs_six_evaluations_per_step(euler_arm):
@@ -127,7 +142,7 @@ def test_spin_at_constant_angular_velocity_is_exact_in_the_chart(arm):
 
 @pytest.mark.parametrize("gravity", [0.0, "parabola"])  # constant (set once), and changing at every evaluation
 def test_compiled_forces_and_python_derivative_take_the_same_steps(arm, gravity):
-    instructions = InstructionSet.from_csv(set_path("wave"))
+    instructions = InstructionSet.from_csv(data_file("wave_keypose_blend.csv"))
     t_eval = np.linspace(0.0, 3.0, 301)
     results = []
     for compiled in (True, False):
@@ -154,7 +169,7 @@ def test_compiled_forces_and_python_derivative_take_the_same_steps(arm, gravity)
 
 
 def test_compiled_forces_refuse_a_check_they_would_not_run(arm):
-    dynamics = ArmDynamics(arm, InstructionSet.from_csv(set_path("wave")), 9.81)
+    dynamics = ArmDynamics(arm, InstructionSet.from_csv(data_file("wave_keypose_blend.csv")), 9.81)
     with pytest.raises(ValueError, match="state check is compiled"):
         integrate(
             arm.model,

@@ -12,7 +12,8 @@ A result file holds what was fitted (``estimates``), which model-file fields it 
 
 Update targets: ``file = "urdf"`` with ``link`` and ``field`` one of mass, com_x, ixx,
 iyy, izz; ``file = "muscles"`` with ``muscle`` (a name) or ``colour`` (every muscle of
-that tubing colour) and ``field`` one of ``tubing.k``, ``tubing.k_measured_at``,
+that tubing colour) and ``field`` one of ``tubing_curve`` (a colour's force law: ``value`` =
+{law, k, toe_force, toe_strain}, ``covariance`` 3x3), ``tubing.k``, ``tubing.k_measured_at``,
 ``servo.horn_radius``, ``path[i].xyz``.
 """
 
@@ -27,6 +28,18 @@ from .errors import CalibrationError
 from .estimate import Estimate
 
 FORMAT = "pantomime-calibration-result/1"
+
+
+def urdf_update(link: str, field: str, estimate: Estimate) -> dict:
+    """An update of the URDF: ``field`` of ``link`` set to ``estimate`` (see the module docstring)."""
+    return {
+        "file": "urdf",
+        "link": link,
+        "field": field,
+        "value": estimate.value,
+        "sigma": estimate.sigma,
+        "unit": estimate.unit,
+    }
 
 
 def utc_now() -> str:

@@ -6,7 +6,7 @@ import argparse
 from pathlib import Path
 
 from ..errors import SimulationError
-from .options import model_options
+from .options import gravity_magnitude, gravity_setting, model_options, output_dir
 from .plot_worker import PlotWorker
 from .progress import Progress
 
@@ -14,14 +14,14 @@ from .progress import Progress
 COMMANDS = {
     "simulate": "predict the motion for an instruction set",
     "gravity-compare": "the same set in 1 g and in 0 g, and the difference",
-    "demo": "predict the bundled reach, wave and salute in 1 g and 0 g",
+    "demo": "predict the bundled reach, wave and salute: 1 g sets in 1 g and 0 g, 0 g sets, flight sets",
 }
 
 
-def _predict(args, gravity, label, out_dir: Path, stem: str):
+def _predict(args, gravity, label, out_dir: Path, stem: str, check_start: bool = True):
     from ..instructions import InstructionSet
     from ..model.arm import load_arm
-    from ..simulation import DEFAULT_TOLERANCE, simulate
+    from ..simulation import simulate
 
     arm = load_arm(args.urdf, args.muscles, shoulder=args.shoulder)
     instructions = InstructionSet.from_csv(args.set)
@@ -32,11 +32,12 @@ def _predict(args, gravity, label, out_dir: Path, stem: str):
             arm,
             instructions,
             gravity,
-            tol=args.tol or DEFAULT_TOLERANCE,
+            tol=args.tol,
             servo=args.servo,
             sample_rate=args.rate,
             progress=progress,
             partial_csv=partial,
+            check_start=check_start,
         )
     except SimulationError as e:
         progress.done()
@@ -77,32 +78,39 @@ def _summary(traj, label: str) -> str:
 
 
 def run_simulate(args) -> int:
-    """``pantomime simulate``: one prediction, CSV and PNG plots."""
-    out_dir = Path(args.out)
-    out_dir.mkdir(parents=True, exist_ok=True)
+    """``pantomime simulate``: one prediction, CSV, OpenSim .mot/.sto and PNG plots."""
+    from ..motion_files import write_trajectory
+
+    out_dir = Path(args.out)  # --out was created and checked writable before the command ran (options.output_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)  # demo's per-set directories below it
     stem = Path(args.set).stem
     with PlotWorker() as plots:  # imports matplotlib while the prediction runs
         traj = _predict(args, args.gravity, f"simulate {stem}", out_dir, stem)
         csv_path = traj.to_csv(out_dir / f"{stem}.csv")
+        motion = write_trajectory(traj, csv_path)  # OpenSim's .mot (coordinates) and .sto (muscles)
         _submit_trajectory_plots(plots, traj, out_dir, stem)
         print(_summary(traj, f"{stem} ({traj.metadata['gravity']})"))
         pngs = plots.results()
-    print("wrote " + ", ".join(str(p) for p in [csv_path, *pngs]))
+    print("wrote " + ", ".join(str(p) for p in [csv_path, *motion, *pngs]))
     return 0
 
 
 def run_gravity_compare(args) -> int:
     """``pantomime gravity-compare``: the same set in 1 g and 0 g, and their difference."""
+    from ..motion_files import write_trajectory
+
     out_dir = Path(args.out)
-    out_dir.mkdir(parents=True, exist_ok=True)
+    out_dir.mkdir(parents=True, exist_ok=True)  # demo's per-set directories below a checked --out
     stem = Path(args.set).stem
     with PlotWorker() as plots:  # draws the 1 g plots while the 0 g prediction runs
         one_g = _predict(args, args.g, f"{stem} in 1 g", out_dir, f"{stem}_1g")
         _submit_trajectory_plots(plots, one_g, out_dir, f"{stem}_1g")
-        zero_g = _predict(args, 0.0, f"{stem} in 0 g", out_dir, f"{stem}_0g")
+        # the same commands in 0 g: not an equilibrium there, which is the point (no warning)
+        zero_g = _predict(args, 0.0, f"{stem} in 0 g", out_dir, f"{stem}_0g", check_start=False)
         _submit_trajectory_plots(plots, zero_g, out_dir, f"{stem}_0g")
         plots.submit("plot_comparison", one_g, zero_g, ("1 g", "0 g"), out_dir / f"{stem}_1g_vs_0g.png")
         files = [one_g.to_csv(out_dir / f"{stem}_1g.csv"), zero_g.to_csv(out_dir / f"{stem}_0g.csv")]
+        files += [*write_trajectory(one_g, files[0]), *write_trajectory(zero_g, files[1])]
         print(f"Same servo sequence '{stem}', 1 g ({args.g} m/s^2) versus 0 g:")
         print(_summary(one_g, "  1 g"))
         print(_summary(zero_g, "  0 g"))
@@ -131,37 +139,57 @@ def _separation(one_g, zero_g) -> str:
 
 
 def run_demo(args) -> int:
-    """``pantomime demo``: predict every bundled set in 1 g and 0 g."""
+    """``pantomime demo``: every bundled gesture's 1 g set in 1 g and 0 g, its 0 g set in 0 g, its flight set."""
     from ..sets import SET_NAMES, set_path
 
     out_root = Path(args.out)
     for name in SET_NAMES:
+        print(f"== {name}: the 1 g set in 1 g and in 0 g (the seed's question: same commands, other motion) ==")
         sub = argparse.Namespace(**vars(args))
         sub.set, sub.out, sub.g = set_path(name), out_root / name, 9.81
-        print(f"== {name} ==")
         run_gravity_compare(sub)
+        for version, gravity, what in (("_0g", "0", "designed for 0 g, in 0 g"),
+                                       ("_flight", "parabola", "designed for the parabola, through it")):  # fmt: skip
+            print(f"== {name}{version}: {what} ==")
+            sub.set, sub.gravity, sub.out = set_path(name, version), gravity, out_root / name / "designed"
+            run_simulate(sub)
     print(
-        f"\nDemo done. Open the PNG files in {out_root.resolve()}/<set>/ (e.g. reach/reach_1g_vs_0g.png);"
-        " the CSV files beside them hold every sample (see docs/trajectory-file.md)."
+        f"\nDemo done. Open the PNG files in {out_root.resolve()}/<set>/ (e.g. reach/reach_1g_vs_0g.png: the "
+        "1 g set flies up in 0 g; reach/designed/reach_0g_hand.png: the set designed for 0 g reaches there); "
+        "the CSV files beside them hold every sample (see docs/trajectory-file.md)."
     )
     return 0
 
 
+EPILOG_SIMULATE = """examples:
+  pantomime simulate pantomime/sets/reach.csv --gravity 0 --out out/0g
+  pantomime simulate pantomime/sets/wave.csv --gravity parabola --servo limited --out out/flight
+  pantomime simulate my_set.csv --gravity accelerometer_gravity.csv --urdf my-arm/pantomime_arm.urdf"""
+EPILOG_GRAVITY_COMPARE = """example:
+  pantomime gravity-compare pantomime/sets/salute.csv --out out/salute"""
+EPILOG_DEMO = """example:
+  pantomime demo --out pantomime-demo     # then open pantomime-demo/reach/reach_1g_vs_0g.png"""
+GRAVITY_HELP = (
+    "gravity: magnitude [m/s^2] along -x_i (9.81, 0, 1.8; within +/-50), 'parabola' (the built-in flight "
+    "profile, 0 g from t = 0 for 22 s), or a CSV 't [s],gx,gy,gz [m/s^2]' in the inertial frame "
+    "(default %(default)s)"
+)
+
+
 def add_parser(subparsers) -> None:
     """Register ``simulate``, ``gravity-compare`` and ``demo``."""
+    raw = argparse.RawDescriptionHelpFormatter
     p = subparsers.add_parser(
         "simulate",
         help=COMMANDS["simulate"],
         description="Integrate the equations of motion for SET.csv (servo angles [rad] vs time [s]) "
         "and write the trajectory CSV and PNG plots (inertial frame: x up, y right, z forward).",
+        epilog=EPILOG_SIMULATE,
+        formatter_class=raw,
     )
     p.add_argument("set", type=Path, help="instruction set CSV: 't [s]', then one 'NAME [rad]' column per muscle")
-    p.add_argument(
-        "--gravity",
-        default="9.81",
-        help="gravity: magnitude [m/s^2] along -x_i (9.81, 0, 1.8), 'parabola', or a CSV 't [s],gx,gy,gz [m/s^2]'",
-    )
-    p.add_argument("--out", default="pantomime-out", help="output directory (default pantomime-out)")
+    p.add_argument("--gravity", type=gravity_setting, default="9.81", help=GRAVITY_HELP)
+    output_dir(p, "--out", default="pantomime-out", help="output directory (default %(default)s)")
     model_options(p)
     p.set_defaults(func=run_simulate)
 
@@ -170,14 +198,28 @@ def add_parser(subparsers) -> None:
         help=COMMANDS["gravity-compare"],
         description="Run SET.csv in 1 g and in 0 g and plot how differently the arm moves "
         "for the exact same servo sequence (the seed's question).",
+        epilog=EPILOG_GRAVITY_COMPARE,
+        formatter_class=raw,
     )
     p.add_argument("set", type=Path, help="instruction set CSV")
-    p.add_argument("--g", type=float, default=9.81, help="the '1 g' gravity magnitude [m/s^2] (default 9.81)")
-    p.add_argument("--out", default="pantomime-out", help="output directory")
+    p.add_argument(
+        "--g",
+        type=gravity_magnitude,
+        default=9.81,
+        help="the '1 g' gravity magnitude [m/s^2] along -x_i, within +/-50 (default %(default)s)",
+    )
+    output_dir(p, "--out", default="pantomime-out", help="output directory (default %(default)s)")
     model_options(p)
     p.set_defaults(func=run_gravity_compare)
 
-    p = subparsers.add_parser("demo", help=COMMANDS["demo"])
-    p.add_argument("--out", default="pantomime-demo", help="output directory (default pantomime-demo)")
+    p = subparsers.add_parser(
+        "demo",
+        help=COMMANDS["demo"],
+        description="Predict the bundled sets (reach, wave, salute) in 1 g and in 0 g, as gravity-compare "
+        "does for each, and write OUT/<set>/: trajectory CSVs, PNG plots and <set>_1g_vs_0g.png comparing the two.",
+        epilog=EPILOG_DEMO,
+        formatter_class=raw,
+    )
+    output_dir(p, "--out", default="pantomime-demo", help="output directory (default %(default)s)")
     model_options(p)
     p.set_defaults(func=run_demo)

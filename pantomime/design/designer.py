@@ -20,17 +20,19 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
+from typing import cast
 
 import numpy as np
 
 from ..errors import DesignError
 from ..instructions import InstructionSet
 from ..model import frames
+from ..model.arm import Arm
 from ..physics.gravity import GravityProfile, as_gravity
 from ..physics.statics import DEFAULT_PRETENSION, moment_arms
 from .inverse_dynamics import muscle_torques
 from .inverse_kinematics import DEFAULT_STOP_MARGIN, solve_hand_path
-from .joint_path import JointPath
+from .joint_path import JointPath, quintic_spline
 from .servo_commands import ServoPlan, servo_plan
 from .stiffness import stiffness_terms
 from .targets import HandTarget, JointTarget, joint_key_poses
@@ -95,7 +97,7 @@ class Design:
         refinement: what refinement did (None if it did not run).
     """
 
-    arm: object
+    arm: Arm
     target: HandTarget | JointTarget
     gravity: GravityProfile
     options: DesignOptions
@@ -145,15 +147,14 @@ def _starts_at_rest_pose(arm, R_i_u: np.ndarray, theta2: float) -> bool:
     import pinocchio as pin
 
     rest_R, rest_theta2 = _rest_pose(arm)
-    return np.linalg.norm(pin.log3(rest_R.T @ R_i_u)) < REST_TOLERANCE and abs(theta2 - rest_theta2) < REST_TOLERANCE
+    turn = float(np.linalg.norm(pin.log3(rest_R.T @ R_i_u)))
+    return turn < REST_TOLERANCE and abs(theta2 - rest_theta2) < REST_TOLERANCE
 
 
 def _joint_samples(arm, target, gravity, options, t) -> tuple[np.ndarray, np.ndarray, tuple[bool, bool]]:
     """R_i_u (N, 3, 3) and theta2 (N,) of the target at the sample times ``t``."""
     if isinstance(target, HandTarget):
-        from .joint_path import _spline
-
-        hand = _spline(target.t, target.hand, target.at_rest)(t)
+        hand = quintic_spline(target.t, target.hand, target.at_rest)(t)
         rest_R, _ = _rest_pose(arm)
         start_hand = arm.hand_position(arm.rest_q())
         start_pose = rest_R if np.linalg.norm(hand[0] - start_hand) < 1e-9 else None
@@ -298,8 +299,9 @@ def design(
         return result
     say("forward prediction of the designed set")
     result = verify(result)
-    say(result.tracking.summary())
-    if options.refine and result.tracking.rms > options.tolerance:
+    tracking = cast(Tracking, result.tracking)  # verify() always scores
+    say(tracking.summary())
+    if options.refine and tracking.rms > options.tolerance:
         from .refinement import refine
 
         result = refine(result, say)

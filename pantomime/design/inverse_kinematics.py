@@ -12,8 +12,8 @@ joint the solution is closed-form up to one angle:
 The swivel is chosen by a stated criterion (:data:`SWIVEL_CRITERIA`), inside the bone
 stops with a margin, continuous in time: a dynamic programme over a grid of swivel angles
 (at most :data:`MAX_SWIVEL_RATE` between samples), refined between grid points, then a
-cubic smoothing spline (scipy's ``make_smoothing_spline``, smoothing by generalised
-cross-validation) so the joint path is C2. Swivel angles are measured from a reference
+cubic smoothing spline (scipy's ``make_smoothing_spline``, cut-off :data:`SWIVEL_CUTOFF`)
+so the joint path is C2. Swivel angles are measured from a reference
 direction perpendicular to n carried along the path by parallel transport; "elbow-down"
 is the swivel that puts the elbow lowest (x_i), the posture a person holding the same
 hand point usually takes, and a numeric criterion is a fixed angle from it [rad].
@@ -21,6 +21,7 @@ hand point usually takes, and a numeric criterion is a fixed angle from it [rad]
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -36,6 +37,7 @@ SWIVEL_CRITERIA = ("elbow-down", "min-gravity-torque", "max-stop-clearance")
 DEFAULT_STOP_MARGIN = np.radians(5.0)  # [rad] clearance kept from every bone stop
 SWIVEL_GRID = 720  # grid points over a full turn (0.5 deg)
 MAX_SWIVEL_RATE = 4.0  # [rad/s] fastest swivel the dynamic programme allows between samples
+SWIVEL_CUTOFF = 3.0  # [Hz] the swivel's smoothing keeps slower changes (gestures change over ~1 s)
 TIE_BREAK = 1e-3  # weight of elbow-down in the other criteria (breaks ties, e.g. in 0 g)
 REACH_TOLERANCE = 1e-9  # [m] slack on the reach limits for rounding
 
@@ -58,7 +60,7 @@ class ArmGeometry:
     axis_t: np.ndarray
     reach: tuple[float, float, float]
     elbow_limits: tuple[float, float]
-    hand: object
+    hand: Callable[[np.ndarray], np.ndarray]
 
     @classmethod
     def of(cls, arm) -> ArmGeometry:
@@ -213,18 +215,22 @@ def _normalised(x: np.ndarray) -> np.ndarray:
 
 def _dynamic_programme(costs: np.ndarray, window: int, start: int | None) -> np.ndarray:
     """Grid indices minimising the summed cost with |step| <= ``window`` (circular grid)."""
+    from numpy.lib.stride_tricks import sliding_window_view
+
     n, g = costs.shape
     total = costs[0].copy()
     if start is not None:
         total = np.where(np.arange(g) == start, total, np.inf)
     back = np.zeros((n, g), dtype=np.int64)
     shifts = np.arange(-window, window + 1)
+    penalty = 1e-9 * shifts.astype(float) ** 2  # prefer staying put
+    columns = np.arange(g)
     for k in range(1, n):
-        candidates = np.stack([np.roll(total, s) for s in shifts])  # candidates[i, j] = total[j - s_i]
-        candidates = candidates + 1e-9 * shifts[:, None] ** 2  # prefer staying put
-        best = np.argmin(candidates, axis=0)
-        back[k] = (np.arange(g) - shifts[best]) % g
-        total = candidates[best, np.arange(g)] + costs[k]
+        padded = np.concatenate([total[-window:], total, total[:window]])
+        candidates = sliding_window_view(padded, 2 * window + 1) + penalty  # [j, i]: from grid j + shifts[i]
+        best = np.argmin(candidates, axis=1)
+        back[k] = (columns + shifts[best]) % g
+        total = candidates[columns, best] + costs[k]
     path = np.empty(n, dtype=np.int64)
     path[-1] = int(np.argmin(total))
     if not np.isfinite(total[path[-1]]):
@@ -303,7 +309,7 @@ def solve_hand_path(
             "from the shoulder, or lower the margin",
             ("stops",),
         )
-    blocked = ~np.isfinite(costs).any(axis=1)
+    blocked = np.asarray(~np.isfinite(costs).any(axis=1))
     if blocked.any():
         raise DesignError(
             f"no elbow swivel keeps the humerus {np.degrees(margin):.1f} deg inside the shoulder's bone stops "
@@ -340,7 +346,12 @@ def solve_hand_path(
 
 
 def _smooth_swivel(t, costs, path, pinned_start: bool) -> np.ndarray:
-    """Swivel angles [rad] from the grid path: refined between grid points, unwrapped, smoothed C2."""
+    """Swivel angles [rad] from the grid path: refined between grid points, unwrapped, smoothed C2.
+
+    A cubic smoothing spline removes the grid's quantisation (where the best swivel lies on a
+    constraint, the parabola cannot refine it): its ``lam`` puts the cut-off at
+    :data:`SWIVEL_CUTOFF` (for a sampling rate r, lam = r / (2 pi f_c)^4).
+    """
     from scipy.interpolate import make_smoothing_spline
 
     step = 2 * np.pi / SWIVEL_GRID
@@ -350,7 +361,8 @@ def _smooth_swivel(t, costs, path, pinned_start: bool) -> np.ndarray:
     weights = np.ones(t.size)
     if pinned_start:
         weights[0] = 1e6  # the start pose is imposed
-    smooth = make_smoothing_spline(t, raw, w=weights)(t)
+    rate = (t.size - 1) / (t[-1] - t[0])
+    smooth = make_smoothing_spline(t, raw, w=weights, lam=rate / (2 * np.pi * SWIVEL_CUTOFF) ** 4)(t)
     # the smoothing must not move the swivel by more than a grid step: else keep the raw angles
     return smooth if np.max(np.abs(smooth - raw)) <= 2 * step else raw
 

@@ -136,120 +136,139 @@ def integrate(
         samples: ``(q_out, y_out)`` arrays (len(t_eval), nq) and (len(t_eval), y size),
             float64 C-contiguous, that the method writes row by row: the cheap way to
             collect the output (no call per sample).
-        on_samples: ``on_samples(n)`` whenever rows up to n (exclusive) of ``samples``
-            are final (the rows of steps that passed the check), for progress reports.
+        on_samples: ``on_samples(n)`` whenever rows up to n (exclusive) of the output are
+            final (the rows of steps that passed the check), for progress reports.
     """
-    t_eval = np.ascontiguousarray(t_eval, dtype=float)
-    t0, t1 = float(t_eval[0]), float(t_eval[-1])
-    cuts = _merge_close(np.unique(np.concatenate([[t0, t1], breakpoints[(breakpoints > t0) & (breakpoints < t1)]])))
-    nv, nq = model.nv, model.nq
-    y0 = np.asarray(y0, dtype=float)
-    n = nv + y0.size
-    w_err = np.ones(n)
-    if weights is not None:
-        w_err[nv:] = weights
-    n_err = max(1, int(np.count_nonzero(w_err)))
-    w_err = w_err / (tol * math.sqrt(n_err))  # err = |w_err * e / (1 + |z|)|_2, an RMS
-    clock = np.zeros(6)
-    clock[dopri5.PROPOSAL] = first_step or 1e-3 * tol**0.2  # [s]
-    counters = np.zeros(9, dtype=np.int64)
-    z0 = np.zeros(n)
-    z0[nv:] = y0
-    z_req, q_req, v_in, ydot_in = np.zeros(n), np.zeros(nq), np.zeros(nv), np.zeros(n - nv)
-    if samples is None:
-        out_q, out_y = np.zeros((t_eval.size, nq)), np.zeros((t_eval.size, n - nv))
-    else:
-        out_q, out_y = samples
-        if out_q.shape != (t_eval.size, nq) or out_y.shape != (t_eval.size, n - nv):
-            raise ValueError(f"samples must be arrays of shapes {(t_eval.size, nq)} and {(t_eval.size, n - nv)}")
-    q = np.array(q0, dtype=float)
-    state = dopri5.new_state(
-        chart_layout(model),
-        nv,
-        cuts,
-        t_eval,
-        w_err,
-        np.zeros((7, n)),
-        z0,
-        z_req,
-        np.zeros(n),
-        q,
-        q_req,
-        v_in,
-        ydot_in,
-        out_q,
-        out_y,
-        clock,
-        counters,
-    )
-    emitted = 0
-
-    def emit() -> None:
-        """Hand on the output samples the method has written since the last call."""
-        nonlocal emitted
-        if on_sample is not None:
-            for row in range(emitted, int(counters[dopri5.NEXT_SAMPLE])):
-                on_sample(float(t_eval[row]), out_q[row].copy(), out_y[row].copy())
-        emitted = int(counters[dopri5.NEXT_SAMPLE])
-        if on_samples is not None:
-            on_samples(emitted)
-
-    def accepted() -> None:
-        """Run the check on the state just accepted, then hand on its samples."""
-        if check is not None:
-            message = check(float(clock[dopri5.T]), q, z0[nv:])
-            if message:
-                raise StepFailure(message, float(clock[dopri5.T]))
-        emit()
-
+    run = _Run(model, q0, y0, t_eval, breakpoints, tol, weights, first_step, on_sample, samples, on_samples)
     if isinstance(rhs, CompiledForces):
         if check is not None and check != rhs.check:
             raise ValueError(
                 "with CompiledForces the state check is compiled (kernels.state_check): "
                 "pass check=None or the right-hand side's own check"
             )
-        check = rhs.check
-        kernel, data, tau, gravity = rhs.kernel, rhs.data, rhs.tau, rhs.gravity
-        acceleration = np.zeros(nv)
-        step = _entry(dopri5.step_arm, state, kernel, acceleration, dopri5.START)
-        v_req = z_req[nv : 2 * nv]
-        status = step(state, kernel, acceleration, dopri5.START)
-        emit()
-        constant_gravity, gravity_set = rhs.constant_gravity, False
-        while True:
-            if status == NEED:
-                if not gravity_set:  # the kernel filled it at this request
-                    model.gravity.linear = gravity
-                    gravity_set = constant_gravity
-                status = step(state, kernel, pin.aba(model, data, q_req, v_req, tau), ADVANCE)
-            elif status == SAMPLES:  # checked in the compiled loop
-                emit()
-                status = step(state, kernel, acceleration, RESUME)
-            elif status == ACCEPTED:  # a limit broken: the check names it
-                accepted()
-                status = step(state, kernel, acceleration, RESUME)
-            else:
-                break
+        status = _drive_compiled(model, rhs, run)
     else:
-        step = _entry(dopri5.step, state, dopri5.START)
-        y_req = z_req[nv:]
-        status = step(state, dopri5.START)
-        emit()
-        while True:
-            if status == NEED:
-                v, ydot = rhs(float(clock[dopri5.T_REQ]), q_req, y_req, float(clock[dopri5.SEG_MID]))
-                v_in[:] = v
-                ydot_in[:] = ydot
-                status = step(state, ADVANCE)
-            elif status == ACCEPTED:
-                accepted()
-                status = step(state, RESUME)
-            else:
-                break
-    emit()
+        status = _drive_python(rhs, run, check)
+    run.emit()
     if status != DONE:  # UNDERFLOW
-        t, h = float(clock[dopri5.T]), float(clock[dopri5.H])
+        t, h = float(run.clock[dopri5.T]), float(run.clock[dopri5.H])
         raise StepFailure(
             f"t = {t:.6f} s: step size underflow (h = {h:.3g} s); the equations are too stiff or singular here", t
         )
+    counters = run.counters
     return Stats(int(counters[dopri5.EVALUATIONS]), int(counters[dopri5.N_ACCEPTED]), int(counters[dopri5.N_REJECTED]))
+
+
+class _Run:
+    """The compiled method's state and the numpy arrays the driver shares with it (no copies)."""
+
+    def __init__(self, model, q0, y0, t_eval, breakpoints, tol, weights, first_step, on_sample, samples, on_samples):
+        t_eval = np.ascontiguousarray(t_eval, dtype=float)
+        t0, t1 = float(t_eval[0]), float(t_eval[-1])
+        inside = breakpoints[(breakpoints > t0) & (breakpoints < t1)]
+        cuts = _merge_close(np.unique(np.concatenate([[t0, t1], inside])))
+        nv, nq = model.nv, model.nq
+        y0 = np.asarray(y0, dtype=float)
+        n = nv + y0.size
+        w_err = np.ones(n)
+        if weights is not None:
+            w_err[nv:] = weights
+        n_err = max(1, int(np.count_nonzero(w_err)))
+        w_err = w_err / (tol * math.sqrt(n_err))  # err = |w_err * e / (1 + |z|)|_2, an RMS
+        self.clock = np.zeros(6)
+        self.clock[dopri5.PROPOSAL] = first_step or 1e-3 * tol**0.2  # [s]
+        self.counters = np.zeros(9, dtype=np.int64)
+        self.nv, self.t_eval, self.on_sample, self.on_samples, self.emitted = nv, t_eval, on_sample, on_samples, 0
+        self.z0 = np.zeros(n)
+        self.z0[nv:] = y0
+        self.z_req, self.q_req = np.zeros(n), np.zeros(nq)
+        self.v_in, self.ydot_in = np.zeros(nv), np.zeros(n - nv)
+        if samples is None:
+            self.out_q, self.out_y = np.zeros((t_eval.size, nq)), np.zeros((t_eval.size, n - nv))
+        else:
+            self.out_q, self.out_y = samples
+            if self.out_q.shape != (t_eval.size, nq) or self.out_y.shape != (t_eval.size, n - nv):
+                raise ValueError(f"samples must be arrays of shapes {(t_eval.size, nq)} and {(t_eval.size, n - nv)}")
+        self.q = np.array(q0, dtype=float)
+        self.state = dopri5.new_state(
+            chart_layout(model),
+            nv,
+            cuts,
+            t_eval,
+            w_err,
+            np.zeros((7, n)),
+            self.z0,
+            self.z_req,
+            np.zeros(n),
+            self.q,
+            self.q_req,
+            self.v_in,
+            self.ydot_in,
+            self.out_q,
+            self.out_y,
+            self.clock,
+            self.counters,
+        )
+
+    def emit(self) -> None:
+        """Hand on the output samples the method has written since the last call."""
+        written = int(self.counters[dopri5.NEXT_SAMPLE])
+        if self.on_sample is not None:
+            for row in range(self.emitted, written):
+                self.on_sample(float(self.t_eval[row]), self.out_q[row].copy(), self.out_y[row].copy())
+        self.emitted = written
+        if self.on_samples is not None:
+            self.on_samples(written)
+
+    def accepted(self, check: Callable | None) -> None:
+        """Run the check on the state just accepted, then hand on its samples."""
+        if check is not None:
+            message = check(float(self.clock[dopri5.T]), self.q, self.z0[self.nv :])
+            if message:
+                raise StepFailure(message, float(self.clock[dopri5.T]))
+        self.emit()
+
+
+def _drive_compiled(model: pin.Model, rhs: CompiledForces, run: _Run) -> int:
+    """The arm's fast path: the method and the forces compiled, ``pin.aba`` here; returns the final status."""
+    state, kernel, data, tau, gravity = run.state, rhs.kernel, rhs.data, rhs.tau, rhs.gravity
+    acceleration = np.zeros(run.nv)  # (ignored but for ADVANCE)
+    step = _entry(dopri5.step_arm, state, kernel, acceleration, dopri5.START)
+    q_req, v_req = run.q_req, run.z_req[run.nv : 2 * run.nv]
+    status = step(state, kernel, acceleration, dopri5.START)
+    run.emit()
+    constant_gravity, gravity_set = rhs.constant_gravity, False
+    while True:
+        if status == NEED:
+            if not gravity_set:  # the kernel filled it at this request
+                model.gravity.linear = gravity
+                gravity_set = constant_gravity
+            status = step(state, kernel, pin.aba(model, data, q_req, v_req, tau), ADVANCE)
+        elif status == SAMPLES:  # checked in the compiled loop
+            run.emit()
+            status = step(state, kernel, acceleration, RESUME)
+        elif status == ACCEPTED:  # a limit broken: the check names it
+            run.accepted(rhs.check)
+            status = step(state, kernel, acceleration, RESUME)
+        else:
+            return status
+
+
+def _drive_python(rhs: Callable, run: _Run, check: Callable | None) -> int:
+    """Any model: the method compiled, the right-hand side a Python callable; returns the final status."""
+    state, clock, v_in, ydot_in = run.state, run.clock, run.v_in, run.ydot_in
+    step = _entry(dopri5.step, state, dopri5.START)
+    q_req, y_req = run.q_req, run.z_req[run.nv :]
+    status = step(state, dopri5.START)
+    run.emit()
+    while True:
+        if status == NEED:
+            v, ydot = rhs(float(clock[dopri5.T_REQ]), q_req, y_req, float(clock[dopri5.SEG_MID]))
+            v_in[:] = v
+            ydot_in[:] = ydot
+            status = step(state, ADVANCE)
+        elif status == ACCEPTED:
+            run.accepted(check)
+            status = step(state, RESUME)
+        else:
+            return status

@@ -17,8 +17,13 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from ..instructions import InstructionSet
+    from .uncertainty import ParameterUncertainty
 
 BAND_SIGMAS = 2.0  # [-] half-width of the band in ensemble standard deviations
 
@@ -30,13 +35,13 @@ class MemberTask:
     urdf: str
     muscles: str
     shoulder: str
-    instructions: object
-    gravity: object
+    instructions: InstructionSet
+    gravity: object  # any gravity setting (pantomime.physics.gravity.as_gravity)
     tol: float
     servo: str
     sample_rate: float
     duration: float | None
-    uncertainty: object
+    uncertainty: ParameterUncertainty
     seed: np.random.SeedSequence
 
 
@@ -145,9 +150,8 @@ def run_ensemble(
     ]
     with Batch(arm, workers, warm_up=instructions) as batch:
         outcomes = batch.predict(jobs, ("t", "hand", "euler"), progress)
-    results = [(o.values["t"], o.values["hand"], o.values["euler"]) if o.ok else o.error for o in outcomes]
-    good = [r for r in results if not isinstance(r, str)]
-    failed = tuple(r for r in results if isinstance(r, str))
+    good = [(o.values["t"], o.values["hand"], o.values["euler"]) for o in outcomes if o.ok]
+    failed = tuple(str(o.error) for o in outcomes if not o.ok)
     if not good:
         return Ensemble(np.zeros(0), np.zeros((0, 0, 3)), np.zeros((0, 0, 4)), failed, seed)
     t = good[0][0]

@@ -23,8 +23,15 @@ REGISTRATION_BOUND = 0.0025  # [m]
 
 @pytest.fixture(scope="module")
 def truth(arm, reach):
-    """The 'real' arm: DELT1's tubing 20 % stiffer than the model says."""
-    return simulate(with_stiffness(arm, "DELT1", 1.2), reach, 9.81, duration=DURATION, sample_rate=RATE)
+    """The 'real' arm: DELT1's tubing pulling twice as hard as the model says.
+
+    (x2: the designed reach set holds its poses with a stiffness margin and the tubing's stiff
+    toe (issue 12) adds to it, so a 50 % error moved the hand only 8 mm RMS vertically, too
+    close to the 2 mm noise for the test's 5-sigma premise.)
+    """
+    return simulate(
+        with_stiffness(arm, "DELT1", 2.0), reach, 9.81, duration=DURATION, sample_rate=RATE, check_start=False
+    )
 
 
 def test_perfect_observation_scores_zero_within_noise(nominal, rng):
@@ -82,3 +89,27 @@ def test_elbow_angle_and_sonic_range_are_scored(nominal, truth, rng):
     assert c.errors.rms[0] == pytest.approx(
         np.sqrt(np.mean(expected**2) + sigma_d**2), abs=SIGMAS * sigma_d / np.sqrt(2 * t.size)
     )
+
+
+def test_figures_draw_the_observation_the_prediction_and_their_difference(nominal, rng, tmp_path):
+    from pantomime.observe.figures import components_figure, paths_3d_figure
+    from tests.plot_checks import assert_legends_clear_of_data, assert_no_overlapping_text, legend_labels
+
+    t = np.arange(0.0, DURATION, 1 / FPS)
+    hand = interpolate(nominal.t, nominal.hand, t) + NOISE * rng.standard_normal((t.size, 3))
+    c = compare(HandObservation(t, hand, "inertial", "perfect"), nominal, offset=0.0)
+    fig = components_figure(c)
+    assert "gravity 9.81 m/s^2 down" in fig._suptitle.get_text()
+    for j, axis in enumerate("xyz"):
+        top, bottom = fig.axes[j], fig.axes[3 + j]
+        predicted, observed = (line for line in top.get_lines() if len(line.get_xdata()) > 1)
+        np.testing.assert_array_equal(predicted.get_ydata(), nominal.hand[:, j])
+        np.testing.assert_array_equal(observed.get_ydata(), c.observed[:, j])
+        assert top.get_ylabel() == f"{axis}_i [m]" and f"RMS {c.errors.rms[j] * 1e3:.2f} mm" in top.get_title()
+        residual = [line for line in bottom.get_lines() if len(line.get_xdata()) > 2][0]
+        np.testing.assert_allclose(residual.get_ydata(), c.errors.error[:, j] * 1e3)  # [mm]
+    assert legend_labels(fig.legends[0]) == ["predicted", "observed"]
+    assert_no_overlapping_text(fig)
+    assert_legends_clear_of_data(fig)
+    fig = paths_3d_figure(c)
+    assert legend_labels(fig.legends[0]) == ["predicted", "observed (registered)", "shoulder (origin of i)"]

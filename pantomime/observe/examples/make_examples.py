@@ -2,7 +2,7 @@
 
 Run from the repository root: ``python -m pantomime.observe.examples.make_examples``.
 Truth: the bundled 'reach' set in 1 g on the bundled arm with the anterior deltoid's
-tubing 20 % stiffer (DELT1 k x 1.2), i.e. a miscalibrated model. Seen by:
+tubing pulling 20 % harder (DELT1's force curve x 1.2), i.e. a miscalibrated model. Seen by:
 
 - ``reach_video.csv``: a two-view video track digitised at 30 fps, camera frame, [cm],
   2 mm noise per axis, recording started 1.30 s before the stream (no sync line:
@@ -53,7 +53,8 @@ def main() -> None:
     rng = np.random.default_rng(SEED)
     arm = load_arm()
     instructions = InstructionSet.from_csv(Path(__file__).resolve().parents[2] / "sets" / "reach.csv")
-    truth = simulate(with_stiffness(arm, MUSCLE, FACTOR), instructions, 9.81, sample_rate=200.0)
+    # the truth is a miscalibrated arm: the set is not an equilibrium for it, by design (no warning)
+    truth = simulate(with_stiffness(arm, MUSCLE, FACTOR), instructions, 9.81, sample_rate=200.0, check_start=False)
     camera_to_i = RigidTransform(random_rotation(rng), np.array([0.45, -0.30, 1.60]), "synthetic camera")
     _video(truth, camera_to_i, rng)
     _landmarks(arm, camera_to_i, rng)
