@@ -33,7 +33,6 @@ printed so a loaded run can be recognised.
 from __future__ import annotations
 
 import argparse
-import functools
 import math
 import os
 import re
@@ -41,7 +40,6 @@ import subprocess
 import sys
 import tempfile
 import time
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -349,30 +347,6 @@ def widened(instructions: InstructionSet, arm) -> InstructionSet:
     return InstructionSet(instructions.t, names, instructions.values[:, index])
 
 
-@functools.cache
-def _ensemble_inputs():
-    """The arm and the set, loaded once per worker process (an ensemble shares them)."""
-    return load_arm(), InstructionSet.from_csv(SET20)
-
-
-def _ensemble_member(seed: int):
-    arm, instructions = _ensemble_inputs()
-    rng = np.random.default_rng(seed)
-    q0 = arm.q_from_euler(arm.rest_euler + rng.normal(0.0, 0.02, 4))  # a perturbed start
-    start = time.perf_counter()
-    traj = simulate(arm, instructions, 9.81, q0=q0)
-    return time.perf_counter() - start, traj.hand[-1]
-
-
-def ensemble(n: int, workers: int):
-    with ProcessPoolExecutor(max_workers=workers) as pool:
-        list(pool.map(_ensemble_member, range(workers)))  # warm the workers (numba cache, imports)
-        start = time.perf_counter()
-        results = list(pool.map(_ensemble_member, range(n)))
-        wall = time.perf_counter() - start
-    return wall, float(np.mean([r[0] for r in results]))
-
-
 # ---------------------------------------------------------------------- table
 class Table:
     def __init__(self):
@@ -411,6 +385,12 @@ def main(argv=None) -> int:
         f"default tolerance {DEFAULT_TOLERANCE:g}",
         flush=True,
     )
+
+    if not args.quick:
+        from bench_first_run import rows as first_run_rows
+
+        first_run_rows(table)  # first: fresh processes, before this one loads the machine
+        print("section 0 (first run) done", flush=True)
 
     # 1. one evaluation
     m = micro(arm, set20, repeat, base)
@@ -571,13 +551,10 @@ def main(argv=None) -> int:
                 f"x{per_eval / first:.2f} per evaluation",
             )
     if not (args.quick or args.no_ensemble):
-        workers = os.cpu_count() or 1
-        wall, mean_single = ensemble(64, workers)
-        table.add(
-            f"ensemble of 64 x 20 s on {workers} processes",
-            f"{wall:.2f} s ({wall / 64:.3f} s each)",
-            f"parallel efficiency {64 * mean_single / (workers * wall):.0%}",
-        )
+        from bench_batch import rows as batch_rows
+
+        batch_rows(table, max(1, repeat // 3))
+        print("section 5 (batch, refinement) done", flush=True)
     print(f"load average {os.getloadavg()[0]:.2f} at the end\n", flush=True)
     table.print()
     return 0

@@ -59,6 +59,7 @@ class Job:
     q0: np.ndarray | None = None
     v0: np.ndarray | None = None
     arm_change: Callable | None = None
+    check_start: bool = True
 
 
 @dataclass(frozen=True)
@@ -117,6 +118,7 @@ def _predict(arm, context, item) -> Outcome:
             sample_rate=job.sample_rate,
             q0=job.q0,
             v0=job.v0,
+            check_start=job.check_start,
         )
         error = None
     except PantomimeError as e:

@@ -1,0 +1,98 @@
+"""What a user waits for the first time (issue 15): ``python benchmarks/bench_first_run.py``.
+
+- the first prediction after install: a fresh process with an empty compile cache
+  (``NUMBA_CACHE_DIR`` a new temporary directory, so numba compiles the whole hot path)
+  runs ``simulate`` of the bundled 6 s ``reach`` set; the process's wall time from its
+  start, its CPU time, and the compile time ``simulate`` reported apart
+  (``compile_time_s``) and the prediction's own (``wall_time_s``);
+- the same in a fresh process once the cache is there (what every later run costs);
+- ``pantomime --help`` (best of 5 processes).
+
+Each figure is one process as a user starts it, so the machine's load shows in full:
+``os.getloadavg`` is printed beside them.
+"""
+
+from __future__ import annotations
+
+import os
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+FIRST_RUN_GOAL_S = 8.0  # [s] issue 15: first prediction after install, compile included, 2 cores
+HELP_GOAL_S = 0.3  # [s] issue 14
+PROBE = (
+    "from pantomime import InstructionSet, load_arm, simulate\n"
+    "from pantomime.sets import set_path\n"
+    "trajectory = simulate(load_arm(), InstructionSet.from_csv(set_path('reach')), 9.81)\n"
+    "print(trajectory.metadata.get('compile_time_s', '0'), trajectory.metadata['wall_time_s'])\n"
+)
+
+
+def timed(args: list[str], env: dict[str, str]) -> tuple[float, float, str]:
+    """(wall [s], CPU [s], stdout) of one process."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    start = time.perf_counter()
+    done = subprocess.run(args, cwd=REPO, env=env, capture_output=True, text=True, check=True)
+    wall = time.perf_counter() - start
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime), done.stdout
+
+
+def first_run() -> dict[str, float]:
+    """Cold (empty cache) and warm first predictions in fresh processes, and ``--help``."""
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    out: dict[str, float] = {}
+    with tempfile.TemporaryDirectory(prefix="pantomime_numba_") as cache:
+        env["NUMBA_CACHE_DIR"] = cache
+        for label in ("cold", "warm"):  # the first compiles into the empty cache, the second loads it
+            wall, cpu, stdout = timed([sys.executable, "-c", PROBE], env)
+            compiled, predicted = (float(x) for x in stdout.split()[-2:])
+            out.update({f"{label}_wall": wall, f"{label}_cpu": cpu, f"{label}_compile": compiled})
+            out[f"{label}_prediction"] = predicted
+    out["help"] = min(timed([sys.executable, "-m", "pantomime", "--help"], env)[0] for _ in range(5))
+    return out
+
+
+def rows(table) -> None:
+    """Add this benchmark's rows to a ``run.Table``."""
+    load = os.getloadavg()[0]
+    r = first_run()
+    table.section(f"0. first run (fresh processes; load average {load:.2f} at the start, {os.cpu_count()} cores)")
+    table.add(
+        "first prediction after install: fresh process, empty compile cache (reach, 6 s)",
+        f"{r['cold_wall']:.1f} s wall, {r['cold_cpu']:.1f} s CPU",
+        f"<= {FIRST_RUN_GOAL_S:g} s",
+        r["cold_wall"] <= FIRST_RUN_GOAL_S,
+    )
+    table.add(
+        "  of which compiling (compile_time_s) / the prediction (wall_time_s)",
+        f"{r['cold_compile']:.1f} s / {r['cold_prediction']:.3f} s",
+    )
+    table.add(
+        "every later first prediction: fresh process, compiled cache",
+        f"{r['warm_wall']:.2f} s wall, {r['warm_cpu']:.2f} s CPU (prediction {r['warm_prediction']:.3f} s)",
+    )
+    table.add(
+        "pantomime --help (best of 5 processes)", f"{r['help']:.2f} s", f"< {HELP_GOAL_S:g} s", r["help"] < HELP_GOAL_S
+    )
+
+
+def main() -> int:
+    """Print the rows."""
+    sys.path.insert(0, str(REPO / "benchmarks"))
+    from run import Table
+
+    table = Table()
+    rows(table)
+    print(f"load average {os.getloadavg()[0]:.2f} at the end")
+    table.print()
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
