@@ -76,8 +76,8 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument(
         "--interpolation",
         choices=INTERPOLATIONS,
-        default="linear",
-        help="how the set varies between samples (default linear)",
+        default=None,
+        help="how the set varies between samples (default: the file's '# interpolation:' line, else linear)",
     )
     p.add_argument(
         "--at-end",
