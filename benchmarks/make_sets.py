@@ -6,16 +6,22 @@ turn the humerus (a slow wave), back through the ready pose to rest. Every key p
 held still in 1 g (:func:`pantomime.holding_angles`), blended by a smoothstep: the way the
 bundled sets were made before the designer, kept here so the benchmark's input stays the same kind.
 ``flight80.csv`` repeats it four times (the duration-scaling benchmark).
-Rebuild both after changing the bundled arm.
+``smooth20_linear_k.csv`` is the same poses as a smooth, taut set (issue 15), for the
+Hooke's-law arm (``tests/data/muscles_linear_k.toml``, which the MJCF holds exactly: the
+MuJoCo comparison): holding angles with 3 N of pretension (every cord stays taut, no stop
+touched), blended with a C2 smootherstep and sampled at 100 Hz, declared ``cubic`` (read as
+the C2 spline through the samples). ``python benchmarks/make_sets.py [NAME ...]`` rebuilds the named sets (default
+all) after changing the bundled arm.
 """
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 import numpy as np
 
-from pantomime import InstructionSet, holding_angles, load_arm
+from pantomime import InstructionSet, bundled_model_dir, holding_angles, load_arm
 from pantomime.model.poses import euler_from_anatomical
 
 HERE = Path(__file__).resolve().parent / "sets"
@@ -69,11 +75,46 @@ def repeated(poses, times: int, period: float):
     return out
 
 
-def main() -> int:
-    """Write flight20.csv and flight80.csv beside this script."""
+SMOOTH_PRETENSION = 3.0  # [N] at the key poses: with 2 N a cord goes slack between two of them
+SMOOTH_RATE = 100.0  # [Hz]
+
+
+def smooth_set(arm, poses) -> InstructionSet:
+    """Holding angles at the key poses, blended by the C2 smootherstep, 100 Hz, interpolation 'cubic'."""
+    times = np.array([p[0] for p in poses])
+    lams = np.array(
+        [
+            holding_angles(
+                arm, arm.q_from_euler(euler_from_anatomical(arm.rest_euler, *p[1:])), 9.81, SMOOTH_PRETENSION
+            ).lam
+            for p in poses
+        ]
+    )
+    t = np.arange(0.0, times[-1] + 1e-9, 1.0 / SMOOTH_RATE)
+    k = np.clip(np.searchsorted(times, t, side="right") - 1, 0, len(times) - 2)
+    s = np.clip((t - times[k]) / (times[k + 1] - times[k]), 0.0, 1.0)
+    s = s**3 * (10.0 - 15.0 * s + 6.0 * s * s)  # smootherstep: zero rate and acceleration at the poses
+    return InstructionSet(t, arm.muscle_names, lams[k] + s[:, None] * (lams[k + 1] - lams[k]), "cubic")
+
+
+def main(argv=None) -> int:
+    """Write the named sets (default flight20, flight80, smooth20) beside this script."""
+    names = (sys.argv[1:] if argv is None else argv) or ["flight20", "flight80", "smooth20"]
     HERE.mkdir(exist_ok=True)
     arm = load_arm()
+    if "smooth20" in names:
+        hooke = load_arm(
+            bundled_model_dir() / "pantomime_arm.urdf", HERE.parents[1] / "tests/data/muscles_linear_k.toml"
+        )
+        comment = (
+            "PANTOMIME benchmark set 'smooth20' (benchmarks/make_sets.py) for the Hooke's-law arm "
+            "(tests/data/muscles_linear_k.toml): key poses held in 1 g with 3 N pretension, C2 smootherstep "
+            "blends, 100 Hz samples, read as a cubic spline"
+        )
+        print(f"wrote {smooth_set(hooke, FLIGHT).to_csv(HERE / 'smooth20_linear_k.csv', comment)}")
     for name, poses in (("flight20", FLIGHT), ("flight80", repeated(FLIGHT, 4, 20.0))):
+        if name not in names:
+            continue
         comment = (
             f"PANTOMIME benchmark set '{name}' (benchmarks/make_sets.py): key poses held still "
             "in 1 g, smoothstep blends, 20 Hz samples"

@@ -11,6 +11,7 @@ import numpy as np
 
 from .errors import InstructionSetError, OptionError, SimulationError
 from .instructions import InstructionSet
+from .numerics.compiled_cache import compile_seconds
 from .numerics.integrator import StepFailure, integrate
 from .physics.dynamics import ArmDynamics
 from .trajectory import Trajectory
@@ -110,6 +111,7 @@ def simulate(
         ``.trajectory`` holding the motion up to the failure) on a non-physical state.
     """
     check_settings(instructions, duration, tol, sample_rate)
+    compiled_before = compile_seconds()  # the first prediction after install compiles (reported apart)
     dynamics = ArmDynamics(arm, instructions, gravity, servo)
     t0 = float(dynamics.instructions.t[0])
     t1 = t0 + (dynamics.instructions.duration - t0 if duration is None else float(duration))
@@ -120,32 +122,38 @@ def simulate(
         warn_if_not_at_equilibrium(arm, dynamics, t0, q, y0)
     breakpoints = np.concatenate([dynamics.instructions.breakpoints, dynamics.gravity.breakpoints])
     metadata = _metadata(arm, instructions, dynamics, servo, tol)
-    recorder = _Recorder(dynamics, metadata, t1, progress, partial_csv, partial_interval)
-    started = wallclock.perf_counter()
+    recorder = _Recorder(dynamics, metadata, sample_times(t0, t1, sample_rate), progress, partial_csv, partial_interval)
+    started, compiled_started = wallclock.perf_counter(), compile_seconds()
     try:
         stats = integrate(
             arm.model,
             dynamics.compiled_forces() or dynamics.derivative,
             q,
             y0,
-            sample_times(t0, t1, sample_rate),
+            recorder.t_eval,
             breakpoints,
             tol,
             weights=dynamics.error_weights(),
             check=dynamics.check,
-            on_sample=recorder,
+            samples=(recorder.q, recorder.y),
+            on_samples=recorder,
         )
     except StepFailure as failure:
         metadata["status"] = f"failed: {failure}"
-        trajectory = build_trajectory(dynamics, recorder.samples, metadata)
+        trajectory = recorder.so_far(metadata)
         if partial_csv is not None:
             trajectory.to_csv(partial_csv)
         raise SimulationError(f"prediction stopped: {failure}", trajectory, failure.time) from None
     metadata["status"] = "completed"
     metadata["evaluations"] = str(stats.evaluations)
     metadata["steps"] = f"{stats.accepted} accepted, {stats.rejected} rejected"
-    metadata["wall_time_s"] = f"{wallclock.perf_counter() - started:.3f}"
-    return build_trajectory(dynamics, recorder.samples, metadata)
+    # the prediction's own time: numba compiling the hot path (once per installation) is not part of it
+    metadata["wall_time_s"] = f"{wallclock.perf_counter() - started - (compile_seconds() - compiled_started):.3f}"
+    recorder.done = recorder.t_eval.size
+    trajectory = recorder.so_far(metadata)
+    if compile_seconds() > compiled_before:
+        trajectory.metadata["compile_time_s"] = f"{compile_seconds() - compiled_before:.3f}"
+    return trajectory
 
 
 def _metadata(arm, instructions: InstructionSet, dynamics: ArmDynamics, servo: str, tol: float) -> dict[str, str]:
@@ -169,32 +177,51 @@ def sample_times(t0: float, t1: float, sample_rate: float) -> np.ndarray:
 
 
 class _Recorder:
-    """Keeps each output sample, reports progress and writes the partial CSV every ``interval`` s of wall time."""
+    """The output arrays the method writes row by row; reports progress and writes the partial CSV.
 
-    def __init__(self, dynamics, metadata, t_end, progress, partial_csv, interval):
-        self.dynamics, self.metadata, self.t_end = dynamics, metadata, t_end
+    ``on_samples(n)`` of :func:`~pantomime.numerics.integrator.integrate`: rows up to n are
+    final. No call per sample (a Python call and two copies per sample cost ~3 ms per 1000).
+    """
+
+    def __init__(self, dynamics, metadata, t_eval, progress, partial_csv, interval):
+        self.dynamics, self.metadata, self.t_eval = dynamics, metadata, t_eval
         self.progress, self.partial_csv, self.interval = progress, partial_csv, interval
-        self.samples: list[tuple[float, np.ndarray, np.ndarray]] = []
+        self.q = np.zeros((t_eval.size, dynamics.arm.nq))
+        self.y = np.zeros((t_eval.size, dynamics.y_size))
+        self.done = 0  # rows final so far
         self.last_write = wallclock.monotonic()
 
-    def __call__(self, t: float, q: np.ndarray, y: np.ndarray) -> None:
-        self.samples.append((t, q, y))
+    def so_far(self, metadata) -> Trajectory:
+        """The trajectory of the rows final so far."""
+        n = self.done
+        return trajectory_from_arrays(self.dynamics, self.t_eval[:n], self.q[:n], self.y[:n], metadata)
+
+    def __call__(self, n: int) -> None:
+        self.done = n
+        if n == 0:
+            return
+        t = float(self.t_eval[n - 1])
         if self.progress is not None:
-            self.progress(t, self.t_end)
+            self.progress(t, float(self.t_eval[-1]))
         if self.partial_csv is not None and wallclock.monotonic() - self.last_write > self.interval:
-            running = {**self.metadata, "status": f"running, reached {t:.3f} s"}
-            build_trajectory(self.dynamics, self.samples, running).to_csv(self.partial_csv)
+            self.so_far({**self.metadata, "status": f"running, reached {t:.3f} s"}).to_csv(self.partial_csv)
             self.last_write = wallclock.monotonic()
 
 
 def build_trajectory(dynamics: ArmDynamics, samples, metadata) -> Trajectory:
     """Evaluate the observables at every sample (one vectorised pass) and assemble a :class:`Trajectory`."""
-    arm = dynamics.arm
-    m, nv = dynamics.m, dynamics.nv
     n = len(samples)
     t = np.array([s[0] for s in samples], dtype=float)
-    q = np.array([s[1] for s in samples], dtype=float).reshape(n, arm.nq)
+    q = np.array([s[1] for s in samples], dtype=float).reshape(n, dynamics.arm.nq)
     y = np.array([s[2] for s in samples], dtype=float).reshape(n, dynamics.y_size)
+    return trajectory_from_arrays(dynamics, t, q, y, metadata)
+
+
+def trajectory_from_arrays(dynamics: ArmDynamics, t: np.ndarray, q: np.ndarray, y: np.ndarray, metadata) -> Trajectory:
+    """:func:`build_trajectory` from the sample arrays t (N,) [s], q (N, nq), y (N, y size)."""
+    arm = dynamics.arm
+    m, nv = dynamics.m, dynamics.nv
+    n = t.shape[0]
     obs = dynamics.observe_many(t, q, y)
     euler = _euler_many(arm, q)
     if n:

@@ -28,7 +28,7 @@ import numpy as np
 import pinocchio as pin
 
 from . import dopri5
-from .dopri5 import ACCEPTED, DONE, NEED, SAMPLES
+from .dopri5 import ACCEPTED, ADVANCE, DONE, NEED, RESUME, SAMPLES
 from .manifold_chart import chart_layout
 
 
@@ -114,6 +114,8 @@ def integrate(
     check: Callable | None = None,
     on_sample: Callable | None = None,
     first_step: float | None = None,
+    samples: tuple[np.ndarray, np.ndarray] | None = None,
+    on_samples: Callable | None = None,
 ) -> Stats:
     """Integrate ``(q_dot, y_dot) = rhs(t, q, y, segment_time)`` and report samples.
 
@@ -131,8 +133,13 @@ def integrate(
             With :class:`CompiledForces` the check is compiled: pass None or ``rhs.check``.
         on_sample: ``on_sample(t, q, y)`` at each output time, in order (own copies).
         first_step: initial step [s]; default from the tolerance.
+        samples: ``(q_out, y_out)`` arrays (len(t_eval), nq) and (len(t_eval), y size),
+            float64 C-contiguous, that the method writes row by row: the cheap way to
+            collect the output (no call per sample).
+        on_samples: ``on_samples(n)`` whenever rows up to n (exclusive) of the output are
+            final (the rows of steps that passed the check), for progress reports.
     """
-    run = _Run(model, q0, y0, t_eval, breakpoints, tol, weights, first_step, on_sample)
+    run = _Run(model, q0, y0, t_eval, breakpoints, tol, weights, first_step, on_sample, samples, on_samples)
     if isinstance(rhs, CompiledForces):
         if check is not None and check != rhs.check:
             raise ValueError(
@@ -155,7 +162,7 @@ def integrate(
 class _Run:
     """The compiled method's state and the numpy arrays the driver shares with it (no copies)."""
 
-    def __init__(self, model, q0, y0, t_eval, breakpoints, tol, weights, first_step, on_sample):
+    def __init__(self, model, q0, y0, t_eval, breakpoints, tol, weights, first_step, on_sample, samples, on_samples):
         t_eval = np.ascontiguousarray(t_eval, dtype=float)
         t0, t1 = float(t_eval[0]), float(t_eval[-1])
         inside = breakpoints[(breakpoints > t0) & (breakpoints < t1)]
@@ -171,12 +178,17 @@ class _Run:
         self.clock = np.zeros(6)
         self.clock[dopri5.PROPOSAL] = first_step or 1e-3 * tol**0.2  # [s]
         self.counters = np.zeros(9, dtype=np.int64)
-        self.nv, self.t_eval, self.on_sample, self.emitted = nv, t_eval, on_sample, 0
+        self.nv, self.t_eval, self.on_sample, self.on_samples, self.emitted = nv, t_eval, on_sample, on_samples, 0
         self.z0 = np.zeros(n)
         self.z0[nv:] = y0
         self.z_req, self.q_req = np.zeros(n), np.zeros(nq)
         self.v_in, self.ydot_in = np.zeros(nv), np.zeros(n - nv)
-        self.out_q, self.out_y = np.zeros((t_eval.size, nq)), np.zeros((t_eval.size, n - nv))
+        if samples is None:
+            self.out_q, self.out_y = np.zeros((t_eval.size, nq)), np.zeros((t_eval.size, n - nv))
+        else:
+            self.out_q, self.out_y = samples
+            if self.out_q.shape != (t_eval.size, nq) or self.out_y.shape != (t_eval.size, n - nv):
+                raise ValueError(f"samples must be arrays of shapes {(t_eval.size, nq)} and {(t_eval.size, n - nv)}")
         self.q = np.array(q0, dtype=float)
         self.state = dopri5.new_state(
             chart_layout(model),
@@ -205,6 +217,8 @@ class _Run:
             for row in range(self.emitted, written):
                 self.on_sample(float(self.t_eval[row]), self.out_q[row].copy(), self.out_y[row].copy())
         self.emitted = written
+        if self.on_samples is not None:
+            self.on_samples(written)
 
     def accepted(self, check: Callable | None) -> None:
         """Run the check on the state just accepted, then hand on its samples."""
@@ -218,10 +232,10 @@ class _Run:
 def _drive_compiled(model: pin.Model, rhs: CompiledForces, run: _Run) -> int:
     """The arm's fast path: the method and the forces compiled, ``pin.aba`` here; returns the final status."""
     state, kernel, data, tau, gravity = run.state, rhs.kernel, rhs.data, rhs.tau, rhs.gravity
-    start, resume = (_entry(f, state, kernel) for f in (dopri5.start_arm, dopri5.resume_arm))
-    advance = _entry(dopri5.advance_arm, state, kernel, np.zeros(run.nv))
+    acceleration = np.zeros(run.nv)  # (ignored but for ADVANCE)
+    step = _entry(dopri5.step_arm, state, kernel, acceleration, dopri5.START)
     q_req, v_req = run.q_req, run.z_req[run.nv : 2 * run.nv]
-    status = start(state, kernel)
+    status = step(state, kernel, acceleration, dopri5.START)
     run.emit()
     constant_gravity, gravity_set = rhs.constant_gravity, False
     while True:
@@ -229,13 +243,13 @@ def _drive_compiled(model: pin.Model, rhs: CompiledForces, run: _Run) -> int:
             if not gravity_set:  # the kernel filled it at this request
                 model.gravity.linear = gravity
                 gravity_set = constant_gravity
-            status = advance(state, kernel, pin.aba(model, data, q_req, v_req, tau))
+            status = step(state, kernel, pin.aba(model, data, q_req, v_req, tau), ADVANCE)
         elif status == SAMPLES:  # checked in the compiled loop
             run.emit()
-            status = resume(state, kernel)
+            status = step(state, kernel, acceleration, RESUME)
         elif status == ACCEPTED:  # a limit broken: the check names it
             run.accepted(rhs.check)
-            status = resume(state, kernel)
+            status = step(state, kernel, acceleration, RESUME)
         else:
             return status
 
@@ -243,18 +257,18 @@ def _drive_compiled(model: pin.Model, rhs: CompiledForces, run: _Run) -> int:
 def _drive_python(rhs: Callable, run: _Run, check: Callable | None) -> int:
     """Any model: the method compiled, the right-hand side a Python callable; returns the final status."""
     state, clock, v_in, ydot_in = run.state, run.clock, run.v_in, run.ydot_in
-    start, advance, resume = (_entry(f, state) for f in (dopri5.start, dopri5.advance, dopri5.resume))
+    step = _entry(dopri5.step, state, dopri5.START)
     q_req, y_req = run.q_req, run.z_req[run.nv :]
-    status = start(state)
+    status = step(state, dopri5.START)
     run.emit()
     while True:
         if status == NEED:
             v, ydot = rhs(float(clock[dopri5.T_REQ]), q_req, y_req, float(clock[dopri5.SEG_MID]))
             v_in[:] = v
             ydot_in[:] = ydot
-            status = advance(state)
+            status = step(state, ADVANCE)
         elif status == ACCEPTED:
             run.accepted(check)
-            status = resume(state)
+            status = step(state, RESUME)
         else:
             return status
