@@ -185,10 +185,9 @@ def _tension_options(p, default_margin: float, objective: str, floor: bool = Tru
     )
 
 
-def add_parser(subparsers) -> None:
-    """Register ``design`` and ``contraction-compare``."""
+def _add_design_parser(subparsers) -> None:
     from ..design import GESTURES
-    from ..design.designer import DEFAULT_RATE, DEFAULT_STIFFNESS_MARGIN, DesignOptions
+    from ..design.designer import DEFAULT_STIFFNESS_MARGIN, DesignOptions
 
     defaults = DesignOptions()
     p = subparsers.add_parser(
@@ -221,6 +220,15 @@ def add_parser(subparsers) -> None:
     _model_options(p)
     _tension_options(p, DEFAULT_STIFFNESS_MARGIN, defaults.objective)
     servo_option(p, "servo model designed for")
+    _path_options(p, defaults)
+    _verification_options(p, defaults)
+    p.set_defaults(func=run_design)
+
+
+def _path_options(p, defaults) -> None:
+    """How the joint path and the commands are sampled and kept clear of the stops."""
+    from ..design.designer import DEFAULT_RATE
+
     p.add_argument(
         "--swivel",
         type=_swivel,
@@ -241,6 +249,10 @@ def add_parser(subparsers) -> None:
         default=DEFAULT_RATE,
         help="command samples per second [Hz] (default %(default)s)",
     )
+
+
+def _verification_options(p, defaults) -> None:
+    """Refinement by shooting and the ensemble's sensitivity figure."""
     p.add_argument("--no-refine", action="store_true", help="skip the refinement by shooting")
     p.add_argument(
         "--tolerance",
@@ -262,8 +274,10 @@ def add_parser(subparsers) -> None:
         "figure; 0 = none (default %(default)s)",
     )
     p.add_argument("--seed", type=seed, default=0, help="seed of the ensemble draws, >= 0 (default %(default)s)")
-    p.set_defaults(func=run_design)
 
+
+def _add_contraction_parser(subparsers) -> None:
+    from ..design import GESTURES
     from ..design.contraction import DEFAULT_FLOORS, DEFAULT_SPEEDS
 
     p = subparsers.add_parser(
@@ -300,6 +314,12 @@ def add_parser(subparsers) -> None:
     _model_options(p)
     _tension_options(p, 0.0, "min-tension", floor=False)
     p.set_defaults(func=run_contraction_compare)
+
+
+def add_parser(subparsers) -> None:
+    """Register ``design`` and ``contraction-compare``."""
+    _add_design_parser(subparsers)
+    _add_contraction_parser(subparsers)
 
 
 __all__ = ["add_parser"]

@@ -249,6 +249,74 @@ def _refine(costs_row: np.ndarray, j: int) -> float:
     return j + float(np.clip(0.5 * (c0 - c2) / (c0 + c2 - 2 * c1), -0.5, 0.5))
 
 
+def _elbow_angles(geometry: ArmGeometry, t: np.ndarray, offset: np.ndarray, margin: float) -> np.ndarray:
+    """theta2 [rad] per sample from the shoulder-hand distance; refuses unreachable or too straight/bent ones."""
+    distance = np.linalg.norm(offset, axis=1)
+    theta2 = geometry.elbow_angle(distance)
+    unreachable = np.isnan(theta2)
+    if unreachable.any():
+        lo, hi = geometry.reach_range()
+        raise DesignError(
+            f"the hand target is out of this arm's reach ({lo:.3f}-{hi:.3f} m from the shoulder) at "
+            f"t = {time_ranges(t, unreachable)} s (distance {distance[unreachable].min():.3f}-"
+            f"{distance[unreachable].max():.3f} m)",
+            ("unreachable",),
+        )
+    lower, upper = geometry.elbow_limits
+    bent = np.minimum(theta2 - lower, upper - theta2) < margin
+    if bent.any():
+        raise DesignError(
+            f"the hand target needs the elbow within {np.degrees(margin):.1f} deg of its limits "
+            f"({lower:.2f}-{upper:.2f} rad) at t = {time_ranges(t, bent)} s "
+            f"(theta2 {theta2[bent].min():.3f}-{theta2[bent].max():.3f} rad): bring the hand closer to or farther "
+            "from the shoulder, or lower the margin",
+            ("stops",),
+        )
+    return theta2
+
+
+def _cost_table(arm, geometry, t, n, refs, theta2, swivel, gravity, margin) -> np.ndarray:
+    """Swivel costs per sample and grid point (N, SWIVEL_GRID); refuses samples with no swivel inside the stops."""
+    stops = Stops(arm)
+    data = arm.model.createData()
+    costs = np.empty((t.size, SWIVEL_GRID))
+    best_clearance = np.empty(t.size)
+    for k in range(t.size):
+        costs[k], clearance = _swivel_costs(
+            arm, data, geometry, stops, n[k], refs[k], theta2[k], swivel, gravity(t[k]), margin
+        )
+        best_clearance[k] = clearance.min(axis=1).max()
+    blocked = np.asarray(~np.isfinite(costs).any(axis=1))
+    if blocked.any():
+        raise DesignError(
+            f"no elbow swivel keeps the humerus {np.degrees(margin):.1f} deg inside the shoulder's bone stops "
+            f"({STOP_NAMES[1]}, {STOP_NAMES[2]}) at t = {time_ranges(t, blocked)} s "
+            f"(best clearance {np.degrees(best_clearance[blocked].min()):.1f} deg); "
+            "move the target or lower the margin",
+            ("stops",),
+        )
+    return costs
+
+
+def _swivel_path(geometry, t, n, refs, theta2, costs, start_pose) -> np.ndarray:
+    """Swivel [rad] per sample: the dynamic programme's path (from the start pose's swivel if given), smoothed."""
+    start = None
+    if start_pose is not None:
+        grid = np.linspace(-np.pi, np.pi, SWIVEL_GRID, endpoint=False)
+        R = shoulder_rotations(geometry, n[0], refs[0], theta2[0], grid) @ frames.LAMBDA_TU
+        start = int(np.argmin(np.linalg.norm(R - start_pose, axis=(1, 2))))
+    dt = np.min(np.diff(t)) if t.size > 1 else 1.0
+    window = max(1, int(np.ceil(MAX_SWIVEL_RATE * dt / (2 * np.pi / SWIVEL_GRID))))
+    path = _dynamic_programme(costs, window, start)
+    if path[0] < 0:
+        raise DesignError(
+            f"no continuous elbow swivel (at most {MAX_SWIVEL_RATE} rad/s) stays inside the bone stops "
+            "over the whole target; slow the target down or lower the margin",
+            ("stops",),
+        )
+    return _smooth_swivel(t, costs, path, start is not None)
+
+
 def solve_hand_path(
     arm,
     t: np.ndarray,
@@ -275,64 +343,13 @@ def solve_hand_path(
     if not (isinstance(swivel, float) or swivel in SWIVEL_CRITERIA):
         raise ValueError(f"swivel criterion {swivel!r} unknown: choose from {SWIVEL_CRITERIA} or an angle [rad]")
     geometry = ArmGeometry.of(arm)
-    stops = Stops(arm)
     t, hand = np.asarray(t, dtype=float), np.asarray(hand, dtype=float)
     offset = hand - geometry.shoulder
-    distance = np.linalg.norm(offset, axis=1)
-    theta2 = geometry.elbow_angle(distance)
-    lo, hi = geometry.reach_range()
-    unreachable = np.isnan(theta2)
-    if unreachable.any():
-        raise DesignError(
-            f"the hand target is out of this arm's reach ({lo:.3f}-{hi:.3f} m from the shoulder) at "
-            f"t = {time_ranges(t, unreachable)} s (distance {distance[unreachable].min():.3f}-"
-            f"{distance[unreachable].max():.3f} m)",
-            ("unreachable",),
-        )
-    elbow_clear = np.minimum(theta2 - geometry.elbow_limits[0], geometry.elbow_limits[1] - theta2)
+    theta2 = _elbow_angles(geometry, t, offset, margin)
     n = _unit(offset)
     refs = _transported_references(n)
-    costs = np.empty((t.size, SWIVEL_GRID))
-    data = arm.model.createData()
-    best_clearance = np.empty(t.size)
-    for k in range(t.size):
-        costs[k], clearance = _swivel_costs(
-            arm, data, geometry, stops, n[k], refs[k], theta2[k], swivel, gravity(t[k]), margin
-        )
-        best_clearance[k] = clearance.min(axis=1).max()
-    bent = elbow_clear < margin
-    if bent.any():
-        raise DesignError(
-            f"the hand target needs the elbow within {np.degrees(margin):.1f} deg of its limits "
-            f"({geometry.elbow_limits[0]:.2f}-{geometry.elbow_limits[1]:.2f} rad) at t = {time_ranges(t, bent)} s "
-            f"(theta2 {theta2[bent].min():.3f}-{theta2[bent].max():.3f} rad): bring the hand closer to or farther "
-            "from the shoulder, or lower the margin",
-            ("stops",),
-        )
-    blocked = np.asarray(~np.isfinite(costs).any(axis=1))
-    if blocked.any():
-        raise DesignError(
-            f"no elbow swivel keeps the humerus {np.degrees(margin):.1f} deg inside the shoulder's bone stops "
-            f"({STOP_NAMES[1]}, {STOP_NAMES[2]}) at t = {time_ranges(t, blocked)} s "
-            f"(best clearance {np.degrees(best_clearance[blocked].min()):.1f} deg); "
-            "move the target or lower the margin",
-            ("stops",),
-        )
-    start = None
-    if start_pose is not None:
-        grid = np.linspace(-np.pi, np.pi, SWIVEL_GRID, endpoint=False)
-        R = shoulder_rotations(geometry, n[0], refs[0], theta2[0], grid) @ frames.LAMBDA_TU
-        start = int(np.argmin(np.linalg.norm(R - start_pose, axis=(1, 2))))
-    dt = np.min(np.diff(t)) if t.size > 1 else 1.0
-    window = max(1, int(np.ceil(MAX_SWIVEL_RATE * dt / (2 * np.pi / SWIVEL_GRID))))
-    path = _dynamic_programme(costs, window, start)
-    if path[0] < 0:
-        raise DesignError(
-            f"no continuous elbow swivel (at most {MAX_SWIVEL_RATE} rad/s) stays inside the bone stops "
-            "over the whole target; slow the target down or lower the margin",
-            ("stops",),
-        )
-    swivels = _smooth_swivel(t, costs, path, start is not None)
+    costs = _cost_table(arm, geometry, t, n, refs, theta2, swivel, gravity, margin)
+    swivels = _swivel_path(geometry, t, n, refs, theta2, costs, start_pose)
     R_i_u = np.array(
         [
             shoulder_rotations(geometry, n[k], refs[k], theta2[k], swivels[k])[0] @ frames.LAMBDA_TU
