@@ -64,7 +64,7 @@ def number(
             raise argparse.ArgumentTypeError(
                 f"{text!r} is not {'a whole' if integer else 'a'} number{unit_text}; give one in {bounds}"
             ) from None
-        if not math.isfinite(value):
+        if not integer and not math.isfinite(value):  # (a whole number of any size is finite)
             raise argparse.ArgumentTypeError(f"{text} is not a finite number{unit_text}; give one in {bounds}")
         too_low = low is not None and (value < low if low_inclusive else value <= low)
         if too_low or (high is not None and value > high):

@@ -50,6 +50,10 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         "to the first frame, then stream every frame on a monotonic clock. On Ctrl-C or a link "
         "or device fault: stop, command the rig's safe pose (or release), close the port, finish "
         "the log and exit non-zero. See docs/driver.md.",
+        epilog="examples:\n"
+        "  pantomime drive pantomime/sets/reach.csv --rig default_maestro --dry-run --log rehearsal.csv\n"
+        "  pantomime drive flight.csv --rig my_rig.toml --port /dev/ttyACM0 --log flight1.csv --trigger key",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument("set", metavar="SET.csv", help="instruction set: t [s] and one column per muscle [rad]")
     p.add_argument(

@@ -92,8 +92,9 @@ def _parse_xml(urdf: Path):
         return etree.parse(str(urdf), etree.XMLParser(resolve_entities=False, no_network=True))
     except etree.XMLSyntaxError as e:
         line, column = e.position
+        reason = " ".join(str(e.msg).split())  # lxml quotes the text around the fault, newlines included
         raise ModelFileError(
-            f"{urdf}, line {line}, column {column}: not well-formed XML ({e.msg}); fix the tags there"
+            f"{urdf}, line {line}, column {column}: not well-formed XML ({reason}); fix the tags there"
         ) from None
     except OSError as e:
         raise ModelFileError(f"{urdf}: cannot read the URDF ({e})") from None
@@ -122,7 +123,7 @@ def _captured_stderr():
 
 def _urdfdom_errors(text: str) -> list[str]:
     """Urdfdom's ``Error:`` messages, without its own source locations (``at line N in model.cpp``)."""
-    return [m.strip() for m in re.findall(r"Error:\s*(.+)", text) if m.strip()]
+    return [" ".join(m.split()) for m in re.findall(r"Error:\s*(.+)", text) if m.strip()]
 
 
 def _urdf_problem(urdf: Path, tree, problems: list[str]) -> str:
