@@ -64,7 +64,7 @@ def outcome(call: Callable[[], object]) -> str:
     except PantomimeError as e:
         message = str(e)
         assert message.strip(), f"an empty error message from {type(e).__name__}"
-        assert "\n" not in message, f"a {type(e).__name__} of several lines: {message!r}"
+        assert len(message.splitlines()) == 1, f"a {type(e).__name__} of several lines: {message!r}"
         return "refused"
     return "read"
 

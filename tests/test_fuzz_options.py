@@ -131,9 +131,7 @@ def test_any_value_on_the_command_line_is_one_line_and_exit_1(scratch, choice, v
     lines = [x for x in err.getvalue().splitlines() if x.strip()]
     assert "Traceback" not in err.getvalue(), err.getvalue()
     assert code == 1, (argv, err.getvalue())  # every input is missing: refused, whatever the option's value
-    assert (
-        len(lines) == 1
-        and lines[0].startswith("pantomime")
-        and "error" in lines[0]
-        or (base[0] == "drive" and lines[-1].startswith("pantomime drive: refused, nothing was sent"))
-    ), err.getvalue()
+    if lines and lines[0].startswith("pantomime drive: refused, nothing was sent"):
+        assert all(x.startswith("  ") for x in lines[1:]), err.getvalue()  # the pre-flight list (docs/driver.md)
+    else:
+        assert len(lines) == 1 and lines[0].startswith("pantomime") and "error" in lines[0], err.getvalue()

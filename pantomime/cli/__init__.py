@@ -42,6 +42,20 @@ COMMAND_MODULES = (
 )
 
 
+#: characters that break a line (str.splitlines) besides "\n": shown escaped, so a message stays one line
+LINE_BREAKS = {c: repr(c)[1:-1] for c in "\r\x0b\x0c\x1c\x1d\x1e\x85\u2028\u2029"}
+
+
+def _shown(message: str, newlines: bool = True) -> str:
+    """``message`` with the line-breaking characters a user's text may carry escaped.
+
+    Line feeds are kept with ``newlines`` (a refusal that lists several problems keeps
+    its lines) and escaped without it.
+    """
+    table = {**LINE_BREAKS, **({} if newlines else {"\n": "\\n"})}
+    return "".join(table.get(c, c) for c in message)
+
+
 class UsageError(PantomimeError):
     """A bad command line: argparse's message, shown as one line (exit 1).
 
@@ -132,10 +146,10 @@ def main(argv: list[str] | None = None) -> int:
         prepare_outputs(args)
         return int(args.func(args) or 0)
     except UsageError as e:
-        print(f"{e.prog}: error: {e}", file=sys.stderr)
+        print(f"{e.prog}: error: {_shown(str(e), newlines=False)}", file=sys.stderr)
         return 1
     except PantomimeError as e:
-        print(f"pantomime {command}: error: {e}", file=sys.stderr)
+        print(f"pantomime {command}: error: {_shown(str(e))}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:
         print(f"pantomime {command}: interrupted", file=sys.stderr)

@@ -42,7 +42,7 @@ def _swivel(text: str):
         angle = math.nan
     if not -180.0 <= angle <= 180.0:
         raise argparse.ArgumentTypeError(
-            f"'{text}' is neither a criterion ({', '.join(SWIVEL_CRITERIA)}) nor an angle in [-180, 180] deg"
+            f"{text!r} is neither a criterion ({', '.join(SWIVEL_CRITERIA)}) nor an angle in [-180, 180] deg"
         )
     return math.radians(angle)
 
@@ -75,7 +75,7 @@ def _target(arm, text: str):
     if not path.exists():
         from ..errors import DesignError
 
-        raise DesignError(f"target '{text}' is neither a gesture ({', '.join(GESTURES)}) nor an existing CSV file")
+        raise DesignError(f"target {text!r} is neither a gesture ({', '.join(GESTURES)}) nor an existing CSV file")
     return read_target(path), path.stem
 
 

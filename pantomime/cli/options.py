@@ -65,10 +65,10 @@ def number(
                 f"{text!r} is not {'a whole' if integer else 'a'} number{unit_text}; give one in {bounds}"
             ) from None
         if not integer and not math.isfinite(value):  # (a whole number of any size is finite)
-            raise argparse.ArgumentTypeError(f"{text} is not a finite number{unit_text}; give one in {bounds}")
+            raise argparse.ArgumentTypeError(f"{text.strip()} is not a finite number{unit_text}; give one in {bounds}")
         too_low = low is not None and (value < low if low_inclusive else value <= low)
         if too_low or (high is not None and value > high):
-            raise argparse.ArgumentTypeError(f"{text}{unit_text} is not in the allowed range {bounds}")
+            raise argparse.ArgumentTypeError(f"{text.strip()}{unit_text} is not in the allowed range {bounds}")
         return value
 
     check.__name__ = "integer" if integer else "number"

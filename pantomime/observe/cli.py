@@ -40,7 +40,7 @@ def _rotation(text: str):
     except ValueError:
         values = []
     if len(values) != 9 or not all(math.isfinite(v) for v in values):
-        raise argparse.ArgumentTypeError(f"'{text}': give 9 finite numbers, R_i_s row by row, e.g. '1 0 0 0 1 0 0 0 1'")
+        raise argparse.ArgumentTypeError(f"{text!r}: give 9 finite numbers, R_i_s row by row, e.g. '1 0 0 0 1 0 0 0 1'")
     return np.array(values).reshape(3, 3)
 
 

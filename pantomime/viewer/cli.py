@@ -21,7 +21,7 @@ def _pose_deg(text: str) -> tuple[float, ...]:
     except ValueError:
         values = []
     if len(values) != 4 or not all(math.isfinite(v) for v in values):
-        raise argparse.ArgumentTypeError(f"'{text}': give phi,theta1,psi,theta2 in degrees, e.g. -90,90,180,17")
+        raise argparse.ArgumentTypeError(f"{text!r}: give phi,theta1,psi,theta2 in degrees, e.g. -90,90,180,17")
     return tuple(math.radians(v) for v in values)
 
 
