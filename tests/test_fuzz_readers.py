@@ -10,6 +10,7 @@ nothing.
 from __future__ import annotations
 
 import json
+import re
 import tempfile
 from pathlib import Path
 
@@ -83,7 +84,14 @@ def seeds(arm, rest_lambdas, work) -> dict[str, str]:
     t = np.arange(8) / 30.0
     track = {"hand": np.column_stack([t, -0.5 + t, 0.2 * t]), "elbow": np.tile([0.0, -0.29, 0.0], (8, 1))}
     seeds["trc"] = write_trc(work / "seed.trc", t, track).read_text()
-    return seeds
+    return {name: _stable(text, work) for name, text in seeds.items()}
+
+
+def _stable(text: str, work: Path) -> str:
+    """The seed without what changes from run to run (clock times, wall times, paths): the same examples each run."""
+    text = text.replace(str(work), "/fuzz").replace(str(REPO), "/repo")
+    text = re.sub(r"\d{4}-\d\d-\d\dT\d\d:\d\d:\d\d(Z|[+-]\d\d:\d\d)?", "2026-01-01T00:00:00Z", text)
+    return re.sub(r"(wall_time_s: )[0-9.]+", r"\g<1>0.010", text)
 
 
 def _readers(arm):
