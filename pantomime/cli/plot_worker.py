@@ -70,7 +70,9 @@ class PlotWorker:
         if count < 1 or "fork" not in multiprocessing.get_all_start_methods() or threading.active_count() > 1:
             return
         context = multiprocessing.get_context("fork")
-        self._jobs, self._results = context.SimpleQueue(), context.SimpleQueue()
+        # jobs through a Queue: its feeder thread writes them, so submit() does not wait while the
+        # helper is still importing matplotlib (a SimpleQueue's write blocked ~0.5 s on a full pipe)
+        self._jobs, self._results = context.Queue(), context.SimpleQueue()
         for k in range(count):
             process = context.Process(target=_serve, args=(self._jobs, self._results), daemon=True, name=f"plots-{k}")
             process.start()
