@@ -238,8 +238,8 @@ class InstructionSet:
             raise InstructionSetError(f"{where}: no column for muscle(s) {missing}; add a column per muscle")
         index = [self.names.index(n) for n in names]
         out = InstructionSet(self.t, tuple(names), self.values[:, index], self.interpolation, self.source)
-        if "slopes" in self.__dict__:  # computed already: the same columns, reordered
-            out.__dict__["slopes"] = self.slopes[:, index]
+        if self.interpolation in SMOOTH:  # the spline once per set (cached on it), its columns reordered
+            out.__dict__["slopes"] = np.ascontiguousarray(self.slopes[:, index])
         return out
 
     def check_range(self, ranges: Sequence[tuple[float, float]]) -> None:
