@@ -60,6 +60,7 @@ def _options(args):
         swivel=args.swivel,
         stop_margin=math.radians(args.stop_margin),
         rate=args.rate,
+        interpolation=args.interpolation,
         refine=not args.no_refine,
         tolerance=args.tolerance * 1e-3,
         max_iterations=args.max_iterations,
@@ -248,6 +249,13 @@ def _path_options(p, defaults) -> None:
         type=number(0.0, 1000.0, unit="Hz"),
         default=DEFAULT_RATE,
         help="command samples per second [Hz] (default %(default)s)",
+    )
+    p.add_argument(
+        "--interpolation",
+        choices=("cubic", "linear"),
+        default=defaults.interpolation,
+        help="how the set is read between its samples, written in its file: cubic (C2 spline: smooth horns, "
+        "fewer integration steps) or linear (default %(default)s)",
     )
 
 

@@ -60,6 +60,8 @@ class DesignOptions:
             angle from elbow-down [rad].
         stop_margin: clearance from every bone stop [rad].
         rate: command samples per second [Hz].
+        interpolation: how the set is read between its samples, "cubic" (a C2 spline: smooth
+            horn motion, integrated straight over the samples) or "linear"; the file says which.
         refine: refine by shooting after the first prediction.
         tolerance: hand RMS error [m] at which refinement stops.
         max_iterations: refinement budget (Gauss-Newton iterations).
@@ -75,6 +77,7 @@ class DesignOptions:
     swivel: object = "elbow-down"
     stop_margin: float = DEFAULT_STOP_MARGIN
     rate: float = DEFAULT_RATE
+    interpolation: str = "cubic"
     refine: bool = True
     tolerance: float = 0.5e-3
     max_iterations: int = 6
@@ -244,12 +247,14 @@ def design_open_loop(arm, target, gravity=9.81, options: DesignOptions | None = 
     q, v, a = path.state(t)
     torque = muscle_torques(arm, t, q, v, a, gravity)
     tensions = plan_tensions(arm, t, q, torque, gravity, options)
-    servo = servo_plan(arm, t, q, v, tensions.tension, options.servo)
+    servo = servo_plan(arm, t, q, v, tensions.tension, options.servo, interpolation=options.interpolation)
     if servo.violations:
         raise DesignError(
             "the servos cannot make this motion:\n  " + "\n  ".join(servo.violations), tuple(servo.violations)
         )
-    instructions = InstructionSet(t, arm.muscle_names, servo.command, source=f"design of {target.label}")
+    instructions = InstructionSet(
+        t, arm.muscle_names, servo.command, options.interpolation, source=f"design of {target.label}"
+    )
     target_hand = np.array([arm.hand_position(qk) for qk in q])
     return Design(arm, target, gravity, options, path, t, q, v, a, torque, tensions, servo, instructions, target_hand)
 

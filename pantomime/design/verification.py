@@ -38,9 +38,14 @@ class Tracking:
         stops = ", ".join(self.stops_touched) or "none"
         slack = ", ".join(self.slack) or "none"
         return (
-            f"hand tracking RMS {1e3 * self.rms:.2f} mm, max {1e3 * self.max:.2f} mm at {self.max_time:.2f} s; "
+            f"hand tracking RMS {length_text(self.rms)}, max {length_text(self.max)} at {self.max_time:.2f} s; "
             f"bone stops touched: {stops}; smallest tension {self.min_tension:.2f} N (slack: {slack})"
         )
+
+
+def length_text(metres: float) -> str:
+    """A small length for people: '0.12 mm', or '0.35 um' below 0.01 mm."""
+    return f"{1e3 * metres:.2f} mm" if metres >= 1e-5 else f"{1e6 * metres:.2f} um"
 
 
 def score(trajectory, target_hand: np.ndarray) -> Tracking:
@@ -80,4 +85,4 @@ def predict(arm, instructions, gravity, servo: str, q0: np.ndarray, tol: float |
     )
 
 
-__all__ = ["VERIFY_RATE", "Tracking", "predict", "score"]
+__all__ = ["VERIFY_RATE", "Tracking", "length_text", "predict", "score"]

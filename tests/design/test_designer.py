@@ -156,7 +156,8 @@ def test_a_flight_design_holds_through_the_pull_up_and_moves_in_the_weightless_w
 
 @pytest.mark.slow
 def test_refinement_reduces_the_tracking_error(arm):
-    result = design(arm, gesture(arm, "salute"), 9.81, tolerance=1e-7, max_iterations=2)
+    # a linear set: its open-loop error (~0.03 mm) leaves refinement something to correct (a cubic one ~0.1 um)
+    result = design(arm, gesture(arm, "salute"), 9.81, interpolation="linear", tolerance=1e-7, max_iterations=2)
     r = result.refinement
     print(f"\nrefinement: {1e3 * r.rms_before:.4f} -> {1e3 * r.rms_after:.4f} mm in {r.predictions} predictions")
     assert r.rms_after < r.rms_before

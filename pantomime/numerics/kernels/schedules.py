@@ -43,8 +43,8 @@ def commands(time, segment_time, t, values, slopes, mode, out, row):
             hold = 0 if segment_time <= t[0] else n - 1
         else:
             i = interval(t, segment_time)
-    elif n == 1 or time <= t[0]:
-        hold = 0
+    elif n == 1 or time < t[0] or (time == t[0] and mode != HERMITE):
+        hold = 0  # HERMITE starts at t[0] with the cubic's own rate, as value_and_rate does
     elif time >= t[n - 1]:
         hold = n - 1
     else:
