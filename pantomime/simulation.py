@@ -120,9 +120,24 @@ def simulate(
     y0 = dynamics.initial_y(v, dynamics.instructions(t0))
     if check_start and not np.any(v):
         warn_if_not_at_equilibrium(arm, dynamics, t0, q, y0)
-    breakpoints = np.concatenate([dynamics.instructions.breakpoints, dynamics.gravity.breakpoints])
     metadata = _metadata(arm, instructions, dynamics, servo, tol)
     recorder = _Recorder(dynamics, metadata, sample_times(t0, t1, sample_rate), progress, partial_csv, partial_interval)
+    metadata.update(_integrate(arm, dynamics, q, y0, recorder, tol, partial_csv))
+    recorder.done = recorder.t_eval.size
+    trajectory = recorder.so_far(metadata)
+    if compile_seconds() > compiled_before:
+        trajectory.metadata["compile_time_s"] = f"{compile_seconds() - compiled_before:.3f}"
+    return trajectory
+
+
+def _integrate(arm, dynamics: ArmDynamics, q, y0, recorder: _Recorder, tol: float, partial_csv) -> dict[str, str]:
+    """Run the integrator into ``recorder``; the header fields it measured.
+
+    Raises:
+        SimulationError: a step failed; its ``.trajectory`` is the motion so far (also
+            written to ``partial_csv`` when given).
+    """
+    breakpoints = np.concatenate([dynamics.instructions.breakpoints, dynamics.gravity.breakpoints])
     started, compiled_started = wallclock.perf_counter(), compile_seconds()
     try:
         stats = integrate(
@@ -139,21 +154,19 @@ def simulate(
             on_samples=recorder,
         )
     except StepFailure as failure:
-        metadata["status"] = f"failed: {failure}"
-        trajectory = recorder.so_far(metadata)
+        recorder.metadata["status"] = f"failed: {failure}"
+        trajectory = recorder.so_far(recorder.metadata)
         if partial_csv is not None:
             trajectory.to_csv(partial_csv)
         raise SimulationError(f"prediction stopped: {failure}", trajectory, failure.time) from None
-    metadata["status"] = "completed"
-    metadata["evaluations"] = str(stats.evaluations)
-    metadata["steps"] = f"{stats.accepted} accepted, {stats.rejected} rejected"
     # the prediction's own time: numba compiling the hot path (once per installation) is not part of it
-    metadata["wall_time_s"] = f"{wallclock.perf_counter() - started - (compile_seconds() - compiled_started):.3f}"
-    recorder.done = recorder.t_eval.size
-    trajectory = recorder.so_far(metadata)
-    if compile_seconds() > compiled_before:
-        trajectory.metadata["compile_time_s"] = f"{compile_seconds() - compiled_before:.3f}"
-    return trajectory
+    wall = wallclock.perf_counter() - started - (compile_seconds() - compiled_started)
+    return {
+        "status": "completed",
+        "evaluations": str(stats.evaluations),
+        "steps": f"{stats.accepted} accepted, {stats.rejected} rejected",
+        "wall_time_s": f"{wall:.3f}",
+    }
 
 
 def _metadata(arm, instructions: InstructionSet, dynamics: ArmDynamics, servo: str, tol: float) -> dict[str, str]:

@@ -133,110 +133,104 @@ def _residuals_in_worker(arm, shooting: _Shooting, p: np.ndarray) -> np.ndarray:
     return shooting.residuals(arm, p)
 
 
+def _knots(t: np.ndarray) -> np.ndarray:
+    """Knot times [s]: every :data:`KNOT_SPACING` from the start, and the end."""
+    knots = np.arange(t[0], t[-1] + 1e-9, KNOT_SPACING)
+    return knots if knots[-1] >= t[-1] - 1e-9 else np.append(knots, t[-1])
+
+
+def _shooting(design, knots: np.ndarray) -> _Shooting:
+    """The design's data a residual needs; the first knot stays at zero (the set starts at equilibrium)."""
+    return _Shooting(
+        design.t, design.q, design.v, design.tensions.tension, _basis(design.t, knots)[:, 1:], _sharing(design),
+        (design.servo.length, design.servo.length_rate), design.options.pretension, design.options.servo,
+        design.instructions.interpolation, design.gravity, design.hand_at(design.prediction.t),
+        design.instructions.source, design.torque.shape[1],
+    )  # fmt: skip
+
+
+class _Solver:
+    """Gauss-Newton by ``least_squares`` over the knot corrections, keeping the best point seen.
+
+    The Jacobian's columns run side by side on ``batch``; ``tolerance`` [m] of hand RMS
+    stops it early (through :class:`_Converged`).
+    """
+
+    def __init__(self, design, shooting: _Shooting, batch, say):
+        self.arm, self.shooting, self.batch, self.say = design.arm, shooting, batch, say
+        self.tolerance = design.options.tolerance
+        self.n_params = shooting.basis.shape[1] * shooting.nv
+        self.predictions = self.iterations = 0
+        self.best_rms, self.best_p = design.tracking.rms, None
+
+    def rms_of(self, r: np.ndarray) -> float:
+        """Hand RMS error [m] of a residual vector (its Tikhonov tail left out)."""
+        return float(np.sqrt(3 * np.mean(r[: 3 * len(self.shooting.target_hand)] ** 2)))
+
+    def residuals(self, p: np.ndarray) -> np.ndarray:
+        """One prediction's residuals; remembers the best point and stops at the tolerance."""
+        self.predictions += 1
+        r = self.shooting.residuals(self.arm, p)
+        if self.rms_of(r) < self.best_rms:
+            self.best_rms, self.best_p = self.rms_of(r), p.copy()
+        if self.best_rms <= self.tolerance:
+            raise _Converged
+        return r
+
+    def jacobian(self, p: np.ndarray) -> np.ndarray:
+        """Forward differences, every column a prediction, all of them as one batch."""
+        self.iterations += 1
+        steps = [p] + [p + DIFF_STEP * np.eye(self.n_params)[i] for i in range(self.n_params)]
+        base, *shifted = self.batch.map(_residuals_in_worker, steps)
+        self.predictions += len(steps)
+        self.say(
+            f"refinement iteration {self.iterations}: hand RMS {1e3 * self.rms_of(base):.3f} mm "
+            f"({self.predictions} predictions)"
+        )
+        return np.column_stack([(r - base) / DIFF_STEP for r in shifted])
+
+    def solve(self, max_iterations: int) -> str:
+        """Run to the tolerance or the budget; the optimiser's stopping reason."""
+        from scipy.optimize import least_squares
+
+        try:
+            result = least_squares(
+                self.residuals, np.zeros(self.n_params), jac=self.jacobian, method="trf", x_scale=DIFF_STEP * 10,
+                max_nfev=max_iterations, ftol=1e-10, xtol=1e-10, gtol=1e-10,
+            )  # fmt: skip
+        except _Converged:
+            return f"hand RMS within the tolerance {1e3 * self.tolerance:.3f} mm"
+        return str(result.message)
+
+
 def refine(design, say=lambda text: None, workers: int | None = None):
     """A refined copy of ``design`` (``.refinement`` says what was done).
 
     ``workers``: processes for the Jacobian's predictions (default every core; 1 = here).
     """
-    from scipy.optimize import least_squares
-
     from ..batch import Batch
 
-    options = design.options
-    nv = design.torque.shape[1]
-    knots = np.arange(design.t[0], design.t[-1] + 1e-9, KNOT_SPACING)
-    if knots[-1] < design.t[-1] - 1e-9:
-        knots = np.append(knots, design.t[-1])
-    basis = _basis(design.t, knots)[:, 1:]  # the first knot stays at zero: the set starts at equilibrium
-    sharing = _sharing(design)
-    lengths = (design.servo.length, design.servo.length_rate)
-    target_hand = design.hand_at(design.prediction.t)
-    count = {"predictions": 0}
-    best = {"rms": design.tracking.rms, "p": None}
-    shooting = _Shooting(
-        design.t, design.q, design.v, design.tensions.tension, basis, sharing, lengths, options.pretension,
-        options.servo, design.instructions.interpolation, design.gravity, target_hand, design.instructions.source, nv,
-    )  # fmt: skip
-
-    def commands(p: np.ndarray) -> InstructionSet:
-        return shooting.commands(design.arm, p)
-
-    def residuals(p: np.ndarray) -> np.ndarray:
-        count["predictions"] += 1
-        return shooting.residuals(design.arm, p)
-
-    n_params = basis.shape[1] * nv
-    iterations = {"n": 0}
-
-    def rms_of(r: np.ndarray) -> float:
-        return float(np.sqrt(3 * np.mean(r[: 3 * len(target_hand)] ** 2)))
-
-    def checked(p: np.ndarray) -> np.ndarray:
-        r = residuals(p)
-        if rms_of(r) < best["rms"]:
-            best["rms"], best["p"] = rms_of(r), p.copy()
-        if best["rms"] <= options.tolerance:
-            raise _Converged
-        return r
-
+    knots = _knots(design.t)
+    shooting = _shooting(design, knots)
+    nv, rms_before = shooting.nv, design.tracking.rms
     batch = Batch(design.arm, workers or os.cpu_count(), shooting, warm_up=design.instructions)
-
-    def jacobian(p: np.ndarray) -> np.ndarray:
-        iterations["n"] += 1
-        steps = [p] + [p + DIFF_STEP * np.eye(n_params)[i] for i in range(n_params)]
-        base, *shifted = batch.map(_residuals_in_worker, steps)  # the columns side by side
-        count["predictions"] += len(steps)
-        J = np.column_stack([(r - base) / DIFF_STEP for r in shifted])
-        say(
-            f"refinement iteration {iterations['n']}: hand RMS {1e3 * rms_of(base):.3f} mm "
-            f"({count['predictions']} predictions)"
-        )
-        return J
-
-    rms_before = design.tracking.rms
-    message = "budget of iterations spent"
+    solver = _Solver(design, shooting, batch, say)
     try:
-        result = least_squares(
-            checked,
-            np.zeros(n_params),
-            jac=jacobian,
-            method="trf",
-            x_scale=DIFF_STEP * 10,
-            max_nfev=options.max_iterations,
-            ftol=1e-10,
-            xtol=1e-10,
-            gtol=1e-10,
-        )
-        message = str(result.message)
-    except _Converged:
-        message = f"hand RMS within the tolerance {1e3 * options.tolerance:.3f} mm"
+        message = solver.solve(design.options.max_iterations)
     finally:
         batch.close()
-    if best["p"] is None:
-        return replace(
-            design,
-            refinement=Refinement(
-                iterations["n"],
-                count["predictions"],
-                rms_before,
-                rms_before,
-                knots,
-                np.zeros((knots.size, nv)),
-                message,
-            ),
+    if solver.best_p is None:  # nothing better than the design itself
+        refinement = Refinement(
+            solver.iterations, solver.predictions, rms_before, rms_before, knots, np.zeros((knots.size, nv)), message
         )
-    p = best["p"]
-    instructions = commands(p)
-    prediction = predict(design.arm, instructions, design.gravity, options.servo, design.q[0])
-    tracking = score(prediction, target_hand)
+        return replace(design, refinement=refinement)
+    p = solver.best_p
+    instructions = shooting.commands(design.arm, p)
+    prediction = predict(design.arm, instructions, design.gravity, design.options.servo, design.q[0])
+    tracking = score(prediction, shooting.target_hand)
+    correction = np.vstack([np.zeros(nv), p.reshape(-1, nv)])
     refinement = Refinement(
-        iterations["n"],
-        count["predictions"] + 1,
-        rms_before,
-        tracking.rms,
-        knots,
-        np.vstack([np.zeros(nv), p.reshape(-1, nv)]),
-        message,
+        solver.iterations, solver.predictions + 1, rms_before, tracking.rms, knots, correction, message
     )
     say(f"refined ({message}): {tracking.summary()}")
     return replace(design, instructions=instructions, prediction=prediction, tracking=tracking, refinement=refinement)
