@@ -17,32 +17,10 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import numpy as np
 
-if TYPE_CHECKING:
-    from ..instructions import InstructionSet
-    from .uncertainty import ParameterUncertainty
-
 BAND_SIGMAS = 2.0  # [-] half-width of the band in ensemble standard deviations
-
-
-@dataclass(frozen=True)
-class MemberTask:
-    """Everything a worker process needs for one member (picklable)."""
-
-    urdf: str
-    muscles: str
-    shoulder: str
-    instructions: InstructionSet
-    gravity: object  # any gravity setting (pantomime.physics.gravity.as_gravity)
-    tol: float
-    servo: str
-    sample_rate: float
-    duration: float | None
-    uncertainty: ParameterUncertainty
-    seed: np.random.SeedSequence
 
 
 @dataclass(frozen=True)
@@ -57,30 +35,6 @@ class Perturbation:
         from .uncertainty import perturbed_arm
 
         return perturbed_arm(arm, self.uncertainty, np.random.default_rng(self.seed))
-
-
-def run_member(task: MemberTask):
-    """One member: (t [s], hand [m] inertial (N, 3), euler [rad] (N, 4)) or an error string."""
-    from ..errors import PantomimeError
-    from ..model.arm import load_arm
-    from ..simulation import simulate
-    from .uncertainty import perturbed_arm
-
-    rng = np.random.default_rng(task.seed)
-    arm = perturbed_arm(load_arm(task.urdf, task.muscles, task.shoulder), task.uncertainty, rng)
-    try:
-        traj = simulate(
-            arm,
-            task.instructions,
-            task.gravity,
-            duration=task.duration,
-            tol=task.tol,
-            servo=task.servo,
-            sample_rate=task.sample_rate,
-        )
-    except PantomimeError as e:
-        return f"{type(e).__name__}: {e}"
-    return traj.t, traj.hand, traj.euler
 
 
 @dataclass(frozen=True)

@@ -5,10 +5,11 @@ import json
 import numpy as np
 import pytest
 
+from pantomime import simulate
 from pantomime.cli import main
 from pantomime.observe import HandObservation
 from pantomime.observe.compare import band_check
-from pantomime.observe.ensemble import Ensemble, MemberTask, run_ensemble, run_member
+from pantomime.observe.ensemble import Ensemble, Perturbation, run_ensemble
 from pantomime.observe.observable import observable
 from pantomime.observe.scoring import compare_series
 from pantomime.observe.uncertainty import DEFAULT_K_REL, from_records
@@ -40,22 +41,8 @@ def test_ensemble_runs_in_parallel_and_is_seeded(arm, reach):
     assert np.all(ens.hand_sigma()[-1] > 0)  # members differ by the end
     # Member 2 re-run alone from its own seed gives the same motion (independent of scheduling).
     seed = np.random.SeedSequence(3).spawn(MEMBERS)[2]
-    again = run_member(
-        MemberTask(
-            str(arm.urdf_path),
-            str(arm.muscles_path),
-            arm.shoulder,
-            reach,
-            9.81,
-            1e-7,
-            "ideal",
-            50.0,
-            SHORT,
-            uncertainty,
-            seed,
-        )
-    )
-    np.testing.assert_allclose(again[1], ens.hand[2], atol=1e-12)
+    again = simulate(Perturbation(uncertainty, seed)(arm), reach, 9.81, duration=SHORT, sample_rate=50.0)
+    np.testing.assert_allclose(again.hand, ens.hand[2], atol=1e-12)
 
 
 def test_uncertainties_come_from_records_with_documented_defaults(arm, tmp_path):
