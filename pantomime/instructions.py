@@ -20,13 +20,13 @@ from __future__ import annotations
 
 import functools
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
 from .errors import InstructionSetError
+from .splines import hermite, not_a_knot_slopes, pchip_slopes
 from .table import CsvTable, header_cell, write_csv
 
 INTERPOLATIONS = ("linear", "previous", "pchip", "cubic")
@@ -50,7 +50,6 @@ class InstructionSet:
     values: np.ndarray
     interpolation: str = "linear"
     source: str | None = None
-    _pchip: Any = field(default=None, init=False, repr=False, compare=False)  # SciPy's interpolant (pchip only)
 
     def __post_init__(self):
         t = np.array(self.t, dtype=float)
@@ -143,25 +142,23 @@ class InstructionSet:
         """Times [s] where the command's slope may jump (integration restarts there)."""
         return self.t if self.interpolation not in SMOOTH else self.t[[0, -1]]
 
-    @functools.cached_property
-    def _smooth(self):
-        """The pchip or cubic interpolant (SciPy), built on first use (a few ms for 2000 samples)."""
-        from scipy.interpolate import CubicSpline, PchipInterpolator
-
-        if self.interpolation == "pchip":
-            return PchipInterpolator(self.t, self.values, axis=0)
-        return CubicSpline(self.t, self.values, axis=0, bc_type="not-a-knot")
+    def _smooth(self, x, derivative: int = 0):
+        """The pchip or cubic command (``derivative`` 0) or its rate (1) at times ``x`` [s] (Hermite form)."""
+        value, rate = hermite(self.t, self.values, self.slopes, np.atleast_1d(x))
+        out = rate if derivative else value
+        return out if np.ndim(x) else out[0]
 
     @functools.cached_property
     def slopes(self) -> np.ndarray:
         """The command's rate [rad/s] at each sample for the smooth interpolations (N, m); zeros otherwise.
 
         With the values, these define the cubic on every interval (cubic Hermite form, the
-        compiled kernel's ``HERMITE`` mode).
+        compiled kernel's ``HERMITE`` mode; :mod:`pantomime.splines`).
         """
-        if self.interpolation in SMOOTH and self.t.size > 1:
-            return np.ascontiguousarray(self._smooth(self.t, 1), dtype=float)
-        return np.zeros_like(self.values)
+        if self.interpolation not in SMOOTH or self.t.size < 2:
+            return np.zeros_like(self.values)
+        rule = pchip_slopes if self.interpolation == "pchip" else not_a_knot_slopes
+        return np.ascontiguousarray(rule(self.t, self.values), dtype=float)
 
     def __call__(self, time: float) -> np.ndarray:
         """Commanded horn angles [rad] at ``time`` [s] (held constant outside the samples)."""
