@@ -84,9 +84,9 @@ def run_simulate(args) -> int:
     stem = Path(args.set).stem
     with PlotWorker() as plots:  # imports matplotlib while the prediction runs
         traj = _predict(args, args.gravity, f"simulate {stem}", out_dir, stem)
+        _submit_trajectory_plots(plots, traj, out_dir, stem)  # drawn while the files below are written
         csv_path = traj.to_csv(out_dir / f"{stem}.csv")
         motion = write_trajectory(traj, csv_path)  # OpenSim's .mot (coordinates) and .sto (muscles)
-        _submit_trajectory_plots(plots, traj, out_dir, stem)
         print(_summary(traj, f"{stem} ({traj.metadata['gravity']})"))
         pngs = plots.results()
     print("wrote " + ", ".join(str(p) for p in [csv_path, *motion, *pngs]))
