@@ -4,8 +4,9 @@ Prints, for the bundled arm and the 6 s ``reach`` gesture in 1 g, the goal besid
 
 - the design without refinement (inverse kinematics, dynamics, the tension SDP, servo
   angles and the verifying prediction): goal 2 s on 2 cores;
-- with refinement forced to run (tolerance 0, a budget of 3 Gauss-Newton iterations):
-  goal 30 s;
+- with refinement forced to run (tolerance 0, a budget of 3 Gauss-Newton iterations) on
+  the same gesture read ``linear``, whose open-loop error (~0.03 mm) leaves it something
+  to correct (a cubic set's ~0.1 um does not): goal 30 s;
 - the stages of the first, from one profiled run.
 
 Each figure is the median of ``--repeats`` runs in this process after a warm-up run (numba
@@ -73,7 +74,7 @@ def main(argv=None) -> int:
         return design(arm, target, 9.81, refine=False)
 
     def refined():
-        return design(arm, target, 9.81, tolerance=0.0, max_iterations=3)
+        return design(arm, target, 9.81, interpolation="linear", tolerance=0.0, max_iterations=3)
 
     open_loop()  # warm-up: numba's cache, the solvers' imports
     load = os.getloadavg()

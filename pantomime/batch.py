@@ -89,8 +89,8 @@ _worker: dict = {}  # the arm and context of this process (set once per worker)
 
 def _init_worker(arm, context, warm_up) -> None:
     _worker["arm"], _worker["context"] = arm, context
-    if warm_up is not None:  # load numba's cache now, not in the first job
-        _predict(arm, context, (Job(warm_up, duration=WARM_UP), ()))
+    if warm_up is not None:  # load numba's cache now, not in the first job (its motion is not looked at)
+        _predict(arm, context, (Job(warm_up, duration=WARM_UP, check_start=False), ()))
 
 
 def _run_chunk(function: Callable, items: list) -> list:

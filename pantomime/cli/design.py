@@ -12,6 +12,7 @@ COMMANDS = {
     "contraction-compare": "the seed's question: muscle contractions a gesture needs in 1 g versus 0 g, by speed",
 }
 BUNDLED = "bundled"
+GRAVITY_DEFAULT = "9.81"  # [m/s^2] along -x_i
 
 
 def _numbers(low: float, high: float, unit: str = "", low_inclusive: bool = False):
@@ -122,6 +123,13 @@ def run_design(args) -> int:
     out_dir = Path(args.out)
     if args.target == BUNDLED:
         from ..design import gesture
+        from ..errors import OptionError
+
+        if args.name is not None or args.gravity != GRAVITY_DEFAULT:
+            raise OptionError(
+                "design bundled makes every bundled set for its own gravity (NAME.csv 1 g, NAME_0g.csv, "
+                "NAME_flight.csv): leave out --gravity and --name, or design one gesture: pantomime design reach ..."
+            )
         from ..sets import SET_NAMES, VERSIONS
 
         for name in SET_NAMES:
@@ -129,8 +137,28 @@ def run_design(args) -> int:
                 _design_one(arm, gesture(arm, name), f"{name}{suffix}", gravity, args, out_dir)
         return 0
     target, stem = _target(arm, args.target)
-    _design_one(arm, target, args.name or stem, args.gravity, args, out_dir)
+    name = args.name or stem
+    _refuse_overwriting_the_target(Path(args.target), out_dir, name)
+    _design_one(arm, target, name, args.gravity, args, out_dir)
     return 0
+
+
+#: the files ``pantomime design`` writes beside the set, by suffix of NAME (report.write_design, _motion_files)
+OUTPUT_SUFFIXES = (".csv", "_target.csv", "_predicted.csv", ".mot", ".sto", "_predicted.mot", "_predicted.sto")
+
+
+def _refuse_overwriting_the_target(target: Path, out_dir: Path, name: str) -> None:
+    """A target CSV in --out named like an output would be replaced by it (NAME.csv is the set)."""
+    from ..errors import OptionError
+
+    if not target.is_file():
+        return
+    for suffix in OUTPUT_SUFFIXES:
+        if (out_dir / f"{name}{suffix}").resolve() == target.resolve():
+            raise OptionError(
+                f"--out {out_dir}: the design would overwrite the target file {target} with {name}{suffix}; "
+                f"choose another --out directory or --name"
+            )
 
 
 def run_contraction_compare(args) -> int:
@@ -212,7 +240,7 @@ def _add_design_parser(subparsers) -> None:
     p.add_argument(
         "--gravity",
         type=gravity_setting,
-        default="9.81",
+        default=GRAVITY_DEFAULT,
         help="gravity: magnitude [m/s^2] along -x_i, 'parabola' (the gesture goes in the 0 g window, "
         "held through the 1.8 g phases), or a CSV 't [s],gx,gy,gz [m/s^2]' (default %(default)s)",
     )

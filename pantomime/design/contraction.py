@@ -93,13 +93,21 @@ def compare_contractions(
             options = DesignOptions(objective=objective, pretension=floor, stiffness_margin=stiffness_margin)
             progress(f"{name} at {speed:g}x speed, floor {floor:g} N: 1 g and 0 g")
             try:
+                label = "1 g"
                 rms_1g = _rms_contraction(arm, name, speed, ONE_G, options)
+                label = "0 g"
                 rms_0g = _rms_contraction(arm, name, speed, 0.0, options)
                 rows.append(ContractionRow(speed, floor, rms_1g, rms_0g))
             except DesignError as e:
                 nan = np.full(m, np.nan)
-                rows.append(ContractionRow(speed, floor, nan, nan, str(e).splitlines()[0]))
+                rows.append(ContractionRow(speed, floor, nan, nan, f"{label}: {_first_reason(e)}"))
     return ContractionComparison(name, tuple(arm.muscle_names), tuple(rows), objective, stiffness_margin)
+
+
+def _first_reason(error: Exception) -> str:
+    """The refusal and its first particular (a multi-line error gives its heading and first item)."""
+    lines = [line.strip() for line in str(error).splitlines() if line.strip()]
+    return " ".join(lines[:2])
 
 
 __all__ = ["ContractionComparison", "ContractionRow", "compare_contractions"]

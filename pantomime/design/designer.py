@@ -20,6 +20,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
+from pathlib import Path
 from typing import cast
 
 import numpy as np
@@ -55,7 +56,8 @@ class DesignOptions:
         pretension: tension floor [N] (cords stay taut).
         stiffness_margin: smallest stiffness eigenvalue [N m/rad] asked at every sample;
             None = no stability requirement.
-        servo: servo model the set is designed for, "ideal" or "servo".
+        servo: servo model the set is designed for, "ideal" or "servo" (the command line's "limited":
+            speed- and torque-limited, :mod:`pantomime.physics.servo`).
         swivel: redundancy criterion (:data:`.inverse_kinematics.SWIVEL_CRITERIA`) or an
             angle from elbow-down [rad].
         stop_margin: clearance from every bone stop [rad].
@@ -67,7 +69,8 @@ class DesignOptions:
         max_iterations: refinement budget (Gauss-Newton iterations).
         verify: run the forward prediction at all.
         flight: place the target in the gravity profile's 0 g window with holds before and
-            after (:mod:`.flight`); None = when the gravity setting is ``"parabola"``.
+            after (:mod:`.flight`); None = when the gravity varies and has a weightless phase
+            (``"parabola"``, a measured flight's CSV).
     """
 
     objective: str = "min-tension-rate"
@@ -118,6 +121,12 @@ class Design:
     tracking: Tracking | None = None
     refinement: object = None
     notes: list[str] = field(default_factory=list)
+
+    def to_csv(self, path) -> Path:
+        """Write the designed set, its header saying what it was designed for (target, arm, gravity, check)."""
+        from .report import set_comment
+
+        return self.instructions.to_csv(path, set_comment(self))
 
     def hand_at(self, t: np.ndarray) -> np.ndarray:
         """The planned hand [m], inertial frame, at times ``t`` [s] (from the joint path)."""
@@ -193,15 +202,17 @@ def _with_lead_in(arm, t, R_i_u, theta2, at_rest):
 def _check_path_stops(arm, t, R_i_u, theta2, margin) -> None:
     from ..physics.bone_stops import STOP_NAMES, Stops
 
-    clearance = Stops(arm).clearance(R_i_u, theta2)
-    close = clearance.min(axis=1) < 0.5 * margin
+    clearance = Stops(arm).clearance(R_i_u, theta2)  # [rad] to each stop, negative past it
+    close = clearance.min(axis=1) < margin
     if close.any():
         k = int(np.argmin(clearance.min(axis=1)))
         stop = STOP_NAMES[int(np.argmin(clearance[k]))]
+        worst = np.degrees(clearance[k].min())
+        where = f"{-worst:.1f} deg past" if worst < 0 else f"within {worst:.1f} deg of"
         raise DesignError(
-            f"the joint path passes within {np.degrees(clearance[k].min()):.1f} deg of the {stop} bone stop "
-            f"(margin {np.degrees(margin):.1f} deg) at t = {time_ranges(t, close)} s; move the target inside "
-            "the stops ([stops] in the muscle file), lower the stop margin, or slow the target",
+            f"the joint path passes {where} the {stop} bone stop (--stop-margin {np.degrees(margin):.1f} deg) "
+            f"at t = {time_ranges(t, close)} s; move the target inside the stops ([stops] in the muscle file) "
+            "or lower --stop-margin",
             ("stops",),
         )
 
@@ -293,9 +304,9 @@ def design(
     """
     options = replace(options or DesignOptions(), **overrides)
     say = progress or (lambda text: None)
-    if options.flight or (options.flight is None and isinstance(gravity, str) and gravity == "parabola"):
-        from .flight import flight_target
+    from .flight import flight_target, is_flight_profile
 
+    if options.flight or (options.flight is None and is_flight_profile(as_gravity(gravity))):
         gravity = as_gravity(gravity)
         target = flight_target(target, gravity)
     say(f"designing {target.label}: inverse kinematics, dynamics, tensions, servo angles")

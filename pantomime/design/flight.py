@@ -24,6 +24,14 @@ WINDOW_MARGIN = 1.0  # [s] between the window's edges and the gesture
 HOLD_RATE = 10.0  # [Hz] samples of the holds (the built-in profile is sampled every 0.1 s)
 
 
+def is_flight_profile(profile) -> bool:
+    """True for a varying profile with both a weightless phase (|g| < LOW_G) and a weighty one (a flight)."""
+    if profile.is_constant or profile.t.size < 2:
+        return False
+    low = np.linalg.norm(profile.g, axis=1) < LOW_G
+    return bool(low.any() and not low.all())
+
+
 def weightless_window(profile) -> tuple[float, float]:
     """Start and end [s] of the longest stretch of the profile with |g| < LOW_G."""
     low = np.linalg.norm(profile.g, axis=1) < LOW_G
@@ -73,4 +81,4 @@ def flight_target(target: HandTarget | JointTarget, profile) -> HandTarget | Joi
     return replace(target, t=times, R_i_u=R, theta2=theta2, label=label, active=active)
 
 
-__all__ = ["HOLD_RATE", "LOW_G", "WINDOW_MARGIN", "flight_target", "weightless_window"]
+__all__ = ["is_flight_profile", "HOLD_RATE", "LOW_G", "WINDOW_MARGIN", "flight_target", "weightless_window"]

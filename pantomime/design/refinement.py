@@ -43,6 +43,14 @@ class _Converged(Exception):
     """Raised inside the optimiser's residuals once the tolerance is met (least_squares has no callback)."""
 
 
+class _BudgetSpent(Exception):
+    """Raised when the optimiser asks for one Jacobian more than the budget of iterations allows."""
+
+
+#: residual evaluations (step trials, rejected ones included) allowed per iteration: a guard only
+TRIALS_PER_ITERATION = 20
+
+
 @dataclass(frozen=True)
 class Refinement:
     """What the refinement did.
@@ -158,7 +166,7 @@ class _Solver:
 
     def __init__(self, design, shooting: _Shooting, batch, say):
         self.arm, self.shooting, self.batch, self.say = design.arm, shooting, batch, say
-        self.tolerance = design.options.tolerance
+        self.tolerance, self.max_iterations = design.options.tolerance, design.options.max_iterations
         self.n_params = shooting.basis.shape[1] * shooting.nv
         self.predictions = self.iterations = 0
         self.best_rms, self.best_p = design.tracking.rms, None
@@ -178,7 +186,13 @@ class _Solver:
         return r
 
     def jacobian(self, p: np.ndarray) -> np.ndarray:
-        """Forward differences, every column a prediction, all of them as one batch."""
+        """Forward differences, every column a prediction, all of them as one batch.
+
+        An iteration is one Jacobian and the steps tried with it: the budget stops the
+        optimiser when it asks for the next Jacobian, so the last one is always used.
+        """
+        if self.iterations >= self.max_iterations:
+            raise _BudgetSpent
         self.iterations += 1
         steps = [p] + [p + DIFF_STEP * np.eye(self.n_params)[i] for i in range(self.n_params)]
         base, *shifted = self.batch.map(_residuals_in_worker, steps)
@@ -189,17 +203,19 @@ class _Solver:
         )
         return np.column_stack([(r - base) / DIFF_STEP for r in shifted])
 
-    def solve(self, max_iterations: int) -> str:
+    def solve(self) -> str:
         """Run to the tolerance or the budget; the optimiser's stopping reason."""
         from scipy.optimize import least_squares
 
         try:
             result = least_squares(
                 self.residuals, np.zeros(self.n_params), jac=self.jacobian, method="trf", x_scale=DIFF_STEP * 10,
-                max_nfev=max_iterations, ftol=1e-10, xtol=1e-10, gtol=1e-10,
+                max_nfev=1 + TRIALS_PER_ITERATION * self.max_iterations, ftol=1e-10, xtol=1e-10, gtol=1e-10,
             )  # fmt: skip
         except _Converged:
             return f"hand RMS within the tolerance {1e3 * self.tolerance:.3f} mm"
+        except _BudgetSpent:
+            return f"budget of {self.max_iterations} iteration(s) spent"
         return str(result.message)
 
 
@@ -216,7 +232,7 @@ def refine(design, say=lambda text: None, workers: int | None = None):
     batch = Batch(design.arm, workers or os.cpu_count(), shooting, warm_up=design.instructions)
     solver = _Solver(design, shooting, batch, say)
     try:
-        message = solver.solve(design.options.max_iterations)
+        message = solver.solve()
     finally:
         batch.close()
     if solver.best_p is None:  # nothing better than the design itself

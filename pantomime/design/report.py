@@ -84,6 +84,11 @@ def arm_label(arm) -> str:
     return f"{shown[0]} + {shown[1]}"
 
 
+def _servo_name(model: str) -> str:
+    """The command line's name of a servo model (the library calls the limited one "servo")."""
+    return "limited" if model == "servo" else model
+
+
 def set_comment(design) -> str:
     """The instruction set's header: what, for which arm and gravity, how, and how well."""
     from .. import __version__
@@ -94,7 +99,7 @@ def set_comment(design) -> str:
         f"target: {design.target.label}",
         f"arm: {arm_label(design.arm)}",
         f"gravity: {design.gravity.label}",
-        f"servo model: {o.servo}; objective: {o.objective}; pretension {o.pretension:g} N; "
+        f"servo model: {_servo_name(o.servo)}; objective: {o.objective}; pretension {o.pretension:g} N; "
         f"stiffness margin {'none' if o.stiffness_margin is None else f'{o.stiffness_margin:g} N m/rad'}; "
         f"swivel: {o.swivel}; stop margin {np.degrees(o.stop_margin):.1f} deg; {o.rate:g} Hz",
         "starts from the arm's rest pose at rest; horn angles lambda [rad] versus time [s]",
@@ -117,7 +122,7 @@ def report_markdown(design, files: list[Path], spread: Sensitivity | None = None
         "## What it is for",
         "",
         f"- arm: {arm_label(design.arm)}",
-        f"- gravity: {design.gravity.label}; servo model: {o.servo}",
+        f"- gravity: {design.gravity.label}; servo model: {_servo_name(o.servo)}",
         f"- {design.t[0]:.2f}-{design.t[-1]:.2f} s, {design.t.size} command samples ({o.rate:g} Hz where it moves)",
         f"- objective: {o.objective}; tension floor {o.pretension:g} N; swivel criterion: {o.swivel}",
         "",
@@ -158,7 +163,7 @@ def write_design(design, out_dir: str | Path, name: str, spread: Sensitivity | N
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    files = [design.instructions.to_csv(out / f"{name}.csv", set_comment(design))]
+    files = [design.to_csv(out / f"{name}.csv")]
     files.append(
         write_hand_target(
             HandTarget(design.t, design.target_hand, label=design.target.label), out / f"{name}_target.csv"

@@ -7,7 +7,7 @@ stretch s plus the sheath damping c) with ``s = L - (cord + tubing rest - r lamb
 1. the stretch that carries the planned tension solves ``c s_dot = f(t) - F(s)``, the
    damping not dropped but taken into account the way the prediction will see it, for
    the set's interpolation (:func:`stretch_carrying`; with c = 0 it is ``s = F^-1(f)``):
-   ``linear`` horn angles (the default) keep the law on average over every sample
+   ``linear`` horn angles (this function's default; the designer's is cubic) keep the law on average over every sample
    interval; a ``cubic`` set (the C2 spline through the samples) keeps it at every
    sample, with the spline's own rates;
 2. ``lambda = (s - L + cord + tubing rest) / r``;
@@ -218,27 +218,32 @@ def servo_plan(arm, t, q, v, tension, servo: str = "ideal", lengths=None, interp
 
 
 def _violations(arm, t, lam, lam_rate, command, load) -> list[str]:
+    """One line per muscle and limit broken: what, when [s], the worst value with its unit."""
     lines = []
     for j, mu in enumerate(arm.muscle_file.muscles):
         lo, hi = mu.servo.range
         speed = mu.servo.speed
-        checks = (
-            ((lam[:, j] < lo) | (lam[:, j] > hi), f"horn angle outside its range [{lo:.3f}, {hi:.3f}] rad", lam[:, j]),
-            (
-                (command[:, j] < lo) | (command[:, j] > hi),
-                f"command outside the range [{lo:.3f}, {hi:.3f}] rad",
-                command[:, j],
-            ),
-            (
-                np.abs(lam_rate[:, j]) > speed * load[:, j] + 1e-12,
-                f"horn faster than the servo can slew ({speed:.2f} rad/s, less under load)",
-                lam_rate[:, j],
-            ),
-        )
-        for bad, what, values in checks:
+        span = f"[{lo:.3f}, {hi:.3f}] rad"
+        checks = [((lam[:, j] < lo) | (lam[:, j] > hi), f"horn angle outside its range {span}", lam[:, j], "rad")]
+        if not np.array_equal(command[:, j], lam[:, j]):  # the servo model leads the horn: its own check
+            checks.append(
+                ((command[:, j] < lo) | (command[:, j] > hi), f"command outside the range {span}",
+                 command[:, j], "rad")
+            )  # fmt: skip
+        checks.append(
+            (np.abs(lam_rate[:, j]) > speed * load[:, j] + 1e-12,
+             f"horn faster than the servo can slew ({speed:.2f} rad/s, less under load)", lam_rate[:, j], "rad/s")
+        )  # fmt: skip
+        for bad, what, values, unit in checks:
             if bad.any():
                 worst = values[bad][np.argmax(np.abs(values[bad]))]
-                lines.append(f"{mu.name}: {what} at t = {time_ranges(t, bad)} s (worst {worst:.3f})")
+                lines.append(f"{mu.name}: {what} at t = {time_ranges(t, bad)} s (worst {worst:.3f} {unit})")
+    if lines:
+        lines.append(
+            "fix: a slower or smaller motion (a target with longer times), a lower --pretension or "
+            "--stiffness-margin (less tension to hold), or cord lengths in the muscle file that centre the horn angles "
+            "in their range (a cord longer by d needs the horn d / horn_radius further round)"
+        )
     return lines
 
 

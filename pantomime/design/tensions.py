@@ -47,7 +47,10 @@ BALANCE_TOLERANCE = 1e-9  # [N m] torque balance an accepted solution must meet 
 BOUND_SLACK = 1e-9  # [N] a tension this close to a bound counts as on it
 MAX_LAW_ITERATIONS = 6  # fixed-point passes for a nonlinear tubing law
 LAW_TOLERANCE = 1e-6  # [N] tensions that move less than this between passes have settled
-MARGIN_BACKOFF = 1e-3  # [N m/rad, relative] a reachable margin is asked this far inside (numerical room)
+#: [N m/rad, relative] an unreachable margin is asked this far inside what the sample can reach
+#: (numerical room; the best margin is a single point of the feasible set): tried in turn until
+#: the whole path's programme solves
+MARGIN_BACKOFFS = (1e-3, 1e-2, 1e-1)
 SQRT2 = np.sqrt(2.0)
 
 
@@ -173,13 +176,17 @@ def _solve_qp(P, A_blocks, tau, lower, upper) -> np.ndarray | None:
 
 
 def _conic(P, q, blocks, cones):
-    """Clarabel on ``min 1/2 x'Px + q'x`` s.t. ``A x + s = b, s in cones``, blocks = [(A_i, b_i)]; None: unsolved."""
+    """Clarabel on ``min 1/2 x'Px + q'x`` s.t. ``A x + s = b, s in cones``, blocks = [(A_i, b_i)].
+
+    Returns (x, or None when unsolved; Clarabel's status).
+    """
     import clarabel
 
     A = sparse.vstack([blk for blk, _ in blocks], format="csc")
     b = np.concatenate([rhs for _, rhs in blocks])
     solution = clarabel.DefaultSolver(sparse.csc_matrix(P), q, A, b, cones, _clarabel_settings()).solve()
-    return np.array(solution.x) if "Solved" in str(solution.status) else None
+    status = str(solution.status)  # Solved, AlmostSolved (to a looser tolerance; polished after), ...
+    return (np.array(solution.x) if "Solved" in status else None), status
 
 
 def _stiffness_rows(K0: np.ndarray, Kj: np.ndarray, margin: float):
@@ -205,14 +212,14 @@ def best_margin(A, tau, lower, upper, K0, Kj) -> float:
     ]
     cones = [clarabel.ZeroConeT(nv), clarabel.NonnegativeConeT(2 * m), clarabel.PSDTriangleConeT(nv)]
     P = sparse.block_diag([1e-9 * sparse.identity(m), sparse.csc_matrix((1, 1))], format="csc")
-    x = _conic(P, np.concatenate([np.zeros(m), [-1.0]]), blocks, cones)
+    x, status = _conic(P, np.concatenate([np.zeros(m), [-1.0]]), blocks, cones)
     if x is None:
-        raise DesignError("the stiffness programme failed at a sample the torque balance allows (solver failure)")
+        raise DesignError(f"the stiffness programme failed at a sample the torque balance allows (Clarabel: {status})")
     return float(x[-1])
 
 
-def _solve_stable(P, A_blocks, tau, lower, upper, K0s, Kjs, margins) -> np.ndarray | None:
-    """The tension programme with ``K_k(f_k) >= margins[k] I`` at every sample (Clarabel): F (N, m)."""
+def _solve_stable(P, A_blocks, tau, lower, upper, K0s, Kjs, margins):
+    """The tension programme with ``K_k(f_k) >= margins[k] I`` at every sample (Clarabel): (F (N, m) | None, status)."""
     import clarabel
 
     n, (nv, m) = len(A_blocks), A_blocks[0].shape
@@ -228,8 +235,8 @@ def _solve_stable(P, A_blocks, tau, lower, upper, K0s, Kjs, margins) -> np.ndarr
         ),
     ]
     cones = [clarabel.ZeroConeT(n * nv), clarabel.NonnegativeConeT(2 * m * n)] + [clarabel.PSDTriangleConeT(nv)] * n
-    x = _conic(P, np.zeros(n * m), blocks, cones)
-    return None if x is None else x.reshape(n, m)
+    x, status = _conic(P, np.zeros(n * m), blocks, cones)
+    return (None if x is None else x.reshape(n, m)), status
 
 
 def distribute_tensions(
@@ -299,13 +306,22 @@ def _stabilise(P, A, tau, lower, upper, f, stiffness, margin, elastic_stiffness)
         K0s = [s.gravity + s.elastic(k).sum(axis=0) for s, k in zip(stiffness, k_el)]
         Kjs = [s.geometric for s in stiffness]
         meets = np.array([np.linalg.eigvalsh(s.matrix(fk, k)).min() >= margin for s, fk, k in zip(stiffness, f, k_el)])
-        for k in np.flatnonzero(~meets):  # where the least tensions fall short: what can be reached there?
-            reachable = best_margin(A[k], tau[k], lower, upper, K0s[k], Kjs[k])
-            unstable[k] = reachable < margin
-            margins[k] = min(margin, reachable - MARGIN_BACKOFF * max(1.0, abs(reachable)))
-        new = _solve_stable(P, blocks, tau, lower, upper, K0s, Kjs, margins)
+        # where the least tensions fall short: what can be reached there?
+        reachable = {k: best_margin(A[k], tau[k], lower, upper, K0s[k], Kjs[k]) for k in np.flatnonzero(~meets)}
+        for k, best in reachable.items():
+            unstable[k] = best < margin
+        for backoff in MARGIN_BACKOFFS:
+            for k, best in reachable.items():
+                margins[k] = min(margin, best - backoff * max(1.0, abs(best)))
+            new, status = _solve_stable(P, blocks, tau, lower, upper, K0s, Kjs, margins)
+            if new is not None:
+                break
         if new is None:
-            raise DesignError("the stiffness programme failed although every sample's margin is reachable (solver)")
+            raise DesignError(
+                f"the stiffness programme failed although every sample's margin is reachable (Clarabel: {status}, "
+                f"margins backed off by up to {MARGIN_BACKOFFS[-1]:g} of the reachable): ask a smaller "
+                "--stiffness-margin"
+            )
         settled = np.max(np.abs(new - f)) < LAW_TOLERANCE
         f = new
         k_new = np.array([elastic_stiffness(fk) for fk in f])

@@ -99,7 +99,17 @@ def run_ensemble(
 
     seeds = np.random.SeedSequence(seed).spawn(members)
     jobs = [
-        Job(instructions, gravity, tol, servo, sample_rate, duration, arm_change=Perturbation(uncertainty, s))
+        # a drawn arm is not at the set's equilibrium: that is what the ensemble measures (no warning)
+        Job(
+            instructions,
+            gravity,
+            tol,
+            servo,
+            sample_rate,
+            duration,
+            arm_change=Perturbation(uncertainty, s),
+            check_start=False,
+        )  # fmt: skip
         for s in seeds
     ]
     with Batch(arm, workers, warm_up=instructions) as batch:

@@ -53,6 +53,17 @@ def test_a_bad_target_is_one_line_of_error(tmp_path, capsys):
     assert f"{bad}, line 1: missing column 'y'" in capsys.readouterr().err
 
 
+def test_design_refuses_to_overwrite_its_target_file_and_bundled_its_own_gravity(tmp_path, capsys):
+    target = tmp_path / "my_path.csv"
+    target.write_text("t [s],x [m],y [m],z [m]\n0,-0.7,0,0.13\n1,-0.7,0,0.13\n")
+    before = target.read_text()
+    assert main(["design", str(target), "--out", str(tmp_path), "--ensemble", "0"]) == 1
+    assert "would overwrite the target file" in capsys.readouterr().err
+    assert target.read_text() == before  # refused before anything was designed or written
+    assert main(["design", "bundled", "--gravity", "0", "--out", str(tmp_path / "b")]) == 1
+    assert "leave out --gravity and --name" in capsys.readouterr().err
+
+
 @pytest.mark.slow
 def test_contraction_compare_reports_the_ratio_and_how_the_floor_changes_it(tmp_path, capsys):
     out = tmp_path / "contraction"
@@ -76,3 +87,18 @@ def test_simulate_warns_when_a_set_does_not_start_at_equilibrium(arm, caplog):
     with caplog.at_level(logging.WARNING, logger="pantomime.simulation"):
         simulate(arm, InstructionSet.constant(arm.muscle_names, lam + 0.2, 0.1), 9.81)
     assert "does not start at equilibrium on this arm" in caplog.text and "pantomime design" in caplog.text
+
+
+@pytest.mark.parametrize("version", ["", "_0g", "_flight"])
+@pytest.mark.parametrize("name", ["reach", "wave", "salute"])
+def test_the_committed_sets_start_at_equilibrium_on_the_bundled_arm(arm, name, version):
+    """The bundled sets were made for the bundled arm: rebuild them (python -m pantomime.sets.build) when it changes."""
+    from pantomime.physics.dynamics import ArmDynamics
+    from pantomime.sets import VERSIONS, set_path
+    from pantomime.simulation import START_ACCELERATION_LIMIT, start_acceleration
+
+    instructions = InstructionSet.from_csv(set_path(name, version))
+    dynamics = ArmDynamics(arm, instructions, VERSIONS[version], "ideal")
+    t0, q = float(instructions.t[0]), arm.rest_q()
+    accel = start_acceleration(arm, dynamics, t0, q, dynamics.initial_y(np.zeros(arm.nv), instructions(t0)))
+    assert accel < START_ACCELERATION_LIMIT  # [m/s^2] simulate's own warning threshold (1 mm drift in 1 s)

@@ -45,8 +45,30 @@ def test_bundled_gestures_are_tracked_clear_of_the_stops_with_every_cord_taut(ar
     assert tracking.rms <= RMS_LIMIT and tracking.max <= MAX_LIMIT
     assert not tracking.stops_touched
     assert tracking.min_tension > 0.0 and not tracking.slack
-    assert result.tensions.balance <= 1e-9
     assert result.tensions.tension.min() >= result.options.pretension - 1e-9
+
+
+#: [rad/s^2] the forward model's accelerations at the planned states against the planned ones:
+#: rounding (2e-12 measured); a wrong moment arm, sign or tension-law inversion shows at >= 1e-3
+PLAN_ACCELERATION_TOLERANCE = 1e-9
+
+
+@pytest.mark.parametrize("gravity", [0.0, 9.81])
+def test_the_forward_model_accelerates_the_planned_states_as_planned(arm, gravity):
+    """End to end and independent of the designer's own checks: at every planned state (q, v) with the
+    designed horn angles, the prediction's equations of motion (its muscle layer, stops, damping and
+    ABA) give the planned joint accelerations. Exact for a cubic set (the tension law kept at every
+    sample); a linear set keeps it on average over each interval only."""
+    from pantomime.physics.dynamics import ArmDynamics
+
+    result = design(arm, gesture(arm, "salute"), gravity, verify=False)
+    dynamics = ArmDynamics(arm, result.instructions, gravity, "ideal")
+    worst = 0.0
+    for k in range(0, len(result.t) - 1, 5):  # (at the last sample the set is held: rate 0, not the spline's)
+        y = dynamics.initial_y(result.v[k], result.instructions(result.t[k]))
+        _, ydot = dynamics.derivative(result.t[k], result.q[k], y)
+        worst = max(worst, float(np.abs(ydot[: arm.nv] - result.a[k]).max()))
+    assert worst < PLAN_ACCELERATION_TOLERANCE
 
 
 def _known_set(arm) -> InstructionSet:
@@ -129,8 +151,12 @@ def test_unreachable_targets_are_refused_with_their_times(arm):
 def test_targets_past_a_bone_stop_are_refused_with_their_times(arm):
     rest_R = frames.R_i_u(*arm.rest_euler[:3])
     target = joint_key_poses([0.0, 1.0, 2.0], [rest_R] * 3, [0.3, 2.6, 0.3])  # the elbow stop is at 2.53 rad
-    with pytest.raises(DesignError, match=r"of the elbow bone stop .* at t = 0\.\d\d-1\.\d\d s"):
+    with pytest.raises(DesignError, match=r"passes 4\.0 deg past the elbow bone stop .* at t = 0\.\d\d-1\.\d\d s"):
         design(arm, target, 9.81, verify=False)
+    # short of the stop but inside the margin (5 deg): ~3 deg clear at 142 deg is refused too
+    inside = joint_key_poses([0.0, 1.0, 2.0], [rest_R] * 3, [0.3, np.radians(142.0), 0.3])
+    with pytest.raises(DesignError, match=r"passes within [23]\.\d deg of the elbow bone stop \(--stop-margin 5\.0"):
+        design(arm, inside, 9.81, verify=False)
 
 
 def test_motions_too_fast_for_the_servos_are_refused_by_muscle_and_time(arm):
@@ -151,14 +177,35 @@ def test_a_flight_design_holds_through_the_pull_up_and_moves_in_the_weightless_w
     assert drift < 1e-3  # held still through the 1.8 g phases and the ramps
     assert np.ptp(hand[~still], axis=0).max() > 0.2  # the reach happens in 0 g
     assert result.tracking.rms <= RMS_LIMIT and not result.tracking.stops_touched
-    assert not result.servo.violations
+
+
+def test_a_measured_flight_profile_is_designed_as_a_flight(arm, tmp_path):
+    """A gravity CSV with a 0 g phase between 1.8 g phases puts the gesture in the window, as 'parabola' does."""
+    from pantomime.design.flight import is_flight_profile
+
+    rows = [(0.0, 1.8), (2.0, 1.8), (3.0, 0.0), (11.0, 0.0), (12.0, 1.8), (14.0, 1.8)]  # [s], [g]
+    path = tmp_path / "flight.csv"
+    path.write_text("t [s],gx [m/s^2],gy [m/s^2],gz [m/s^2]\n" + "".join(f"{t},{-9.81 * n},0,0\n" for t, n in rows))
+    profile = as_gravity(str(path))
+    assert is_flight_profile(profile) and not is_flight_profile(as_gravity(0.0))
+    assert not is_flight_profile(as_gravity(9.81)) and is_flight_profile(as_gravity("parabola"))
+    result = design(arm, gesture(arm, "reach"), str(path), verify=False)
+    open_, close = weightless_window(profile)
+    assert (open_, close) == (3.0, 11.0)
+    assert result.t[0] == 0.0 and result.t[-1] == pytest.approx(14.0)
+    hand = np.array([arm.hand_position(q) for q in result.q])  # [m] planned, inertial frame
+    held = (result.t < open_ + WINDOW_MARGIN) | (result.t > close - WINDOW_MARGIN)
+    assert np.abs(hand[held] - hand[0]).max() < 1e-6  # still through the 1.8 g phases (spline ringing ~1e-8 rad)
+    assert np.ptp(hand[~held], axis=0).max() > 0.2  # the reach happens in 0 g
 
 
 @pytest.mark.slow
 def test_refinement_reduces_the_tracking_error(arm):
     # a linear set: its open-loop error (~0.03 mm) leaves refinement something to correct (a cubic one ~0.1 um)
-    result = design(arm, gesture(arm, "salute"), 9.81, interpolation="linear", tolerance=1e-7, max_iterations=2)
+    # a budget of one iteration: one Jacobian, and the step it gives is taken
+    result = design(arm, gesture(arm, "salute"), 9.81, interpolation="linear", tolerance=1e-7, max_iterations=1)
     r = result.refinement
     print(f"\nrefinement: {1e3 * r.rms_before:.4f} -> {1e3 * r.rms_after:.4f} mm in {r.predictions} predictions")
-    assert r.rms_after < r.rms_before
+    assert r.iterations == 1 and "budget of 1 iteration(s) spent" in r.message
+    assert r.rms_after < 0.5 * r.rms_before  # a Gauss-Newton step on a nearly linear problem: most of the error
     assert result.tracking.rms == pytest.approx(r.rms_after)

@@ -1,6 +1,8 @@
 """Prediction band (parallel, seeded ensemble), uncertainties from records, and 'pantomime compare'."""
 
 import json
+import logging
+import sys
 
 import numpy as np
 import pytest
@@ -43,6 +45,28 @@ def test_ensemble_runs_in_parallel_and_is_seeded(arm, reach):
     seed = np.random.SeedSequence(3).spawn(MEMBERS)[2]
     again = simulate(Perturbation(uncertainty, seed)(arm), reach, 9.81, duration=SHORT, sample_rate=50.0)
     np.testing.assert_allclose(again.hand, ens.hand[2], atol=1e-12)
+
+
+def test_ensemble_members_and_warm_up_do_not_warn_about_equilibrium(arm, capfd):
+    """A drawn arm is never at the set's equilibrium, and a worker's warm-up is not looked at: no warning.
+
+    (Before, every ``pantomime design`` printed about ten false "does not start at
+    equilibrium" lines from its sensitivity ensemble; the 0 g set here is off equilibrium
+    in the warm-up's 9.81 m/s^2.)
+    """
+    from pantomime.instructions import InstructionSet
+    from pantomime.sets import set_path
+
+    zero_g = InstructionSet.from_csv(set_path("reach", "_0g"))
+    logger = logging.getLogger("pantomime")
+    to_stderr = logging.StreamHandler(sys.stderr)  # as the command line shows them; the workers inherit it
+    logger.addHandler(to_stderr)
+    try:
+        ens = run_ensemble(arm, zero_g, 0.0, from_records(arm, None), 2, seed=1, duration=0.1, workers=2)
+    finally:
+        logger.removeHandler(to_stderr)
+    assert ens.size == 2
+    assert "equilibrium" not in capfd.readouterr().err
 
 
 def test_uncertainties_come_from_records_with_documented_defaults(arm, tmp_path):
