@@ -108,7 +108,7 @@ def _design_one(arm, target, name: str, gravity, args, out_dir: Path) -> list[Pa
     spread = None
     if args.ensemble >= 2 and result.prediction is not None:
         say(f"sensitivity: {args.ensemble} predictions on arms drawn from the parameters' uncertainties")
-        spread = sensitivity(result, args.ensemble, args.seed)
+        spread = sensitivity(result, args.ensemble, args.seed, args.records)
         say(spread.summary())
     files = write_design(result, out_dir, name, spread) + _motion_files(result, out_dir, name)
     print("  wrote " + ", ".join(str(f) for f in files), flush=True)
@@ -310,6 +310,12 @@ def _verification_options(p, defaults) -> None:
         "figure; 0 = none (default %(default)s)",
     )
     p.add_argument("--seed", type=seed, default=0, help="seed of the ensemble draws, >= 0 (default %(default)s)")
+    p.add_argument(
+        "--records",
+        default="calibration/records",
+        help="calibration records directory, for the parameters' sigmas of the ensemble; without records the "
+        "documented defaults (docs/compare.md) (default %(default)s)",
+    )
 
 
 def _add_contraction_parser(subparsers) -> None:

@@ -20,10 +20,15 @@ def _title(design) -> str:
     return label if gravity in label else f"{label}, gravity {gravity}"
 
 
-def plot_hand(design, path: Path) -> Path:
-    """Target and predicted hand coordinates [mm] versus time, and their distance."""
+def plot_hand(design, path: Path, spread=None) -> Path:
+    """Target and predicted hand coordinates [mm] versus time, their distance, and the ensemble's spread.
+
+    ``spread``: a :class:`~.report.Sensitivity` with its curves, drawn as the band predicted
+    +/- one standard deviation per axis and as the 3-D spread in the bottom panel; None draws neither.
+    """
     fig = new_figure(8, 9)
     axes = fig.subplots(4, 1, sharex=True)
+    band = spread is not None and len(spread.t) > 0
     t = design.t
     target = design.target_hand * 1e3
     prediction = design.prediction
@@ -32,11 +37,22 @@ def plot_hand(design, path: Path) -> Path:
         ax.plot(t, target[:, k], color="0.2", lw=2.5, alpha=0.5, label="target")
         if prediction is not None:
             ax.plot(prediction.t, prediction.hand[:, k] * 1e3, color="C3", lw=1.0, label="predicted")
+            if band:
+                centre = np.interp(spread.t, prediction.t, prediction.hand[:, k]) * 1e3
+                sigma = spread.sigma[:, k] * 1e3
+                ax.fill_between(spread.t, centre - sigma, centre + sigma, color="C3",
+                                alpha=0.15, lw=0, label=f"+/- 1 sigma over {spread.members} drawn arms")  # fmt: skip
         ax.set_ylabel(f"{axis}_i [mm]")
     axes[0].legend(loc="best", fontsize="small")
     if prediction is not None:
         distance = np.linalg.norm(prediction.hand - design.hand_at(prediction.t), axis=1) * 1e3
-        axes[3].plot(prediction.t, distance, color="C3")
+        axes[3].plot(prediction.t, distance, color="C3", label="predicted - target")
+    if band:
+        axes[3].plot(
+            spread.t, np.linalg.norm(spread.sigma, axis=1) * 1e3, color="C0", label="ensemble spread (1 sigma, 3-D)"
+        )
+        axes[3].set_yscale("log")  # tracking errors of micrometres beside spreads of centimetres
+        axes[3].legend(loc="best", fontsize="small")
     axes[3].set_ylabel("distance [mm]")
     axes[3].set_xlabel("t [s]")
     fig.suptitle(f"Hand, target vs predicted\n{_title(design)}", fontsize="medium")

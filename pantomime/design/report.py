@@ -6,7 +6,7 @@ the planned hand path, a short Markdown report and its plots.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -22,6 +22,7 @@ class Sensitivity:
         members: completed members. failed: members whose prediction failed.
         rms, max: RMS over time and largest of the hand's standard deviation [m] (3-D norm).
         max_time: when the largest spread occurs [s]. sources: where the uncertainties came from.
+        t, sigma: times [s] and the hand's standard deviation [m] per inertial axis, (N, 3), for the figure.
     """
 
     members: int
@@ -30,6 +31,8 @@ class Sensitivity:
     max: float
     max_time: float
     sources: tuple[str, ...]
+    t: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    sigma: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
 
     def summary(self) -> str:
         """One line for a report."""
@@ -59,7 +62,8 @@ def sensitivity(design, members: int, seed: int = 0, records="calibration/record
         return Sensitivity(
             ensemble.size, len(ensemble.failed), float("nan"), float("nan"), float("nan"), uncertainty.sources
         )
-    spread = np.linalg.norm(ensemble.hand_sigma(), axis=1)
+    sigma = ensemble.hand_sigma()
+    spread = np.linalg.norm(sigma, axis=1)
     k = int(np.argmax(spread))
     return Sensitivity(
         ensemble.size,
@@ -68,6 +72,8 @@ def sensitivity(design, members: int, seed: int = 0, records="calibration/record
         float(spread[k]),
         float(ensemble.t[k]),
         uncertainty.sources,
+        ensemble.t,
+        sigma,
     )
 
 
@@ -171,7 +177,7 @@ def write_design(design, out_dir: str | Path, name: str, spread: Sensitivity | N
     )
     if design.prediction is not None:
         files.append(design.prediction.to_csv(out / f"{name}_predicted.csv"))
-        files.append(figures.plot_hand(design, out / f"{name}_hand.png"))
+        files.append(figures.plot_hand(design, out / f"{name}_hand.png", spread))
     files.append(figures.plot_tensions(design, out / f"{name}_tensions.png"))
     files.append(figures.plot_servos(design, out / f"{name}_servos.png"))
     report = out / f"{name}_report.md"
