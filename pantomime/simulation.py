@@ -43,10 +43,10 @@ def warn_if_not_at_equilibrium(arm, dynamics: ArmDynamics, t0: float, q: np.ndar
     if accel > START_ACCELERATION_LIMIT:
         log.warning(
             "%s does not start at equilibrium on this arm (%s) under gravity %s: with the servos at its first "
-            "angles the hand accelerates at %.3g m/s^2 from rest (%.0f mm in the first 0.5 s); design a set for "
+            "angles the hand accelerates at %.3g m/s^2 from rest (%.0f mm in the first 0.1 s); design a set for "
             "this arm and gravity: pantomime design ... --gravity ... --urdf %s --muscles %s",
             dynamics.instructions.source or "the instruction set", arm.muscles_path, dynamics.gravity.label,
-            accel, 1e3 * 0.5 * accel * 0.25, arm.urdf_path, arm.muscles_path,
+            accel, 1e3 * 0.5 * accel * 0.1**2, arm.urdf_path, arm.muscles_path,
         )  # fmt: skip
 
 

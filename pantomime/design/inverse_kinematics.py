@@ -259,7 +259,8 @@ def _elbow_angles(geometry: ArmGeometry, t: np.ndarray, offset: np.ndarray, marg
         raise DesignError(
             f"the hand target is out of this arm's reach ({lo:.3f}-{hi:.3f} m from the shoulder) at "
             f"t = {time_ranges(t, unreachable)} s (distance {distance[unreachable].min():.3f}-"
-            f"{distance[unreachable].max():.3f} m)",
+            f"{distance[unreachable].max():.3f} m); move those target points to within {lo:.3f}-{hi:.3f} m of "
+            "the shoulder (inertial frame, origin at the shoulder centre)",
             ("unreachable",),
         )
     lower, upper = geometry.elbow_limits
@@ -311,7 +312,7 @@ def _swivel_path(geometry, t, n, refs, theta2, costs, start_pose) -> np.ndarray:
     if path[0] < 0:
         raise DesignError(
             f"no continuous elbow swivel (at most {MAX_SWIVEL_RATE} rad/s) stays inside the bone stops "
-            "over the whole target; slow the target down or lower the margin",
+            "over the whole target; slow the target down (longer times) or lower --stop-margin",
             ("stops",),
         )
     return _smooth_swivel(t, costs, path, start is not None)

@@ -95,15 +95,17 @@ def _infeasible(t, A, tau, lower, upper, names, bad: np.ndarray) -> DesignError:
         fit = lsq_linear(A[k], tau[k], bounds=(lower, upper))
         short = tau[k] - A[k] @ fit.x
         joint = int(np.argmax(np.abs(short)))
+        axis = f"shoulder, about the t frame's {'xyz'[joint]} axis" if joint < 3 else "elbow"
         saturated = [names[j] for j in range(len(names)) if fit.x[j] >= upper[j] - 1e-6]
         at_floor = [names[j] for j in range(len(names)) if fit.x[j] <= lower[j] + 1e-6]
         lines.append(
-            f"t = {t[k]:.2f} s: generalised torque {joint} short by {short[joint]:+.3f} N m; "
+            f"t = {t[k]:.2f} s: torque {joint} ({axis}) short by {short[joint]:+.3f} N m; "
             f"at their limit: {', '.join(saturated) or 'none'}; at the floor: {', '.join(at_floor) or 'none'}"
         )
     return DesignError(
         f"no tensions within [pretension, servo limit] produce the torques this motion needs at "
-        f"t = {time_ranges(t, bad)} s (torques 0-2: shoulder, t frame; 3: elbow):\n  " + "\n  ".join(lines),
+        f"t = {time_ranges(t, bad)} s (fix: a slower motion, a lower --pretension, or stronger servos):\n  "
+        + "\n  ".join(lines),
         tuple(lines),
     )
 

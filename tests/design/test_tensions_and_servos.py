@@ -82,7 +82,7 @@ def test_an_unreachable_margin_gives_the_most_stable_tensions_and_says_so(arm):
 def test_torques_beyond_the_servos_are_refused_with_time_joint_and_muscles(arm):
     q, A, tau, lower, upper, _ = _hold_problem(arm, arm.rest_euler)
     huge = tau + np.array([0.0, 0.0, 0.0, 30.0])  # 30 N m at the elbow
-    with pytest.raises(DesignError, match=r"t = 0.50 s: generalised torque 3 short by .* at their limit: .*BRA"):
+    with pytest.raises(DesignError, match=r"t = 0.50 s: torque 3 \(elbow\) short by .* at their limit: .*BRA"):
         distribute_tensions(np.array([0.0, 0.5]), np.array([A, A]), np.array([tau, huge]), lower, upper,
                             arm.muscle_names)  # fmt: skip
 
