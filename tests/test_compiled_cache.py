@@ -45,7 +45,9 @@ def test_every_module_with_cached_compiled_code_is_guarded():
     compiled = {
         path.resolve()
         for path in package.rglob("*.py")
-        if re.search(r"@(numba\.)?njit|@(numba\.)?jit\(|structref\.register", path.read_text(encoding="utf-8"))
+        if re.search(
+            r"@(numba\.)?njit|@(numba\.)?jit\(|@internal\b|structref\.register", path.read_text(encoding="utf-8")
+        )
     }
     assert len(compiled) >= 6  # dopri5, manifold_chart and the kernels: the search finds them
     guarded = {path.resolve() for path in compiled_cache.compiled_files()}

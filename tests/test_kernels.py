@@ -15,7 +15,7 @@ import pinocchio as pin
 import pytest
 
 from pantomime import InstructionSet
-from pantomime.numerics.kernels import body_observables, forward_kinematics, kinematic_tree
+from pantomime.numerics.kernels import body_observables, joint_kinematics, kinematic_tree
 from pantomime.numerics.manifold_chart import chart_layout, chart_point, chart_rate
 from pantomime.physics.dynamics import ArmDynamics
 from pantomime.sets import set_path
@@ -154,9 +154,7 @@ def test_forward_kinematics_and_energies_equal_pinocchio(some_arm):
     for _ in range(N_STATES):
         q = arm.q_from_euler(rng.uniform(-3.0, 3.0, 4))
         v = rng.normal(0.0, 3.0, arm.nv)
-        R, p, w, vl = np.zeros((nj, 3, 3)), np.zeros((nj, 3)), np.zeros((nj, 3)), np.zeros((nj, 3))
-        R[0] = np.eye(3)
-        forward_kinematics(q, v, *tree, R, p, w, vl)
+        R, p, w, vl = joint_kinematics(q, v, *tree)  # forward_kinematics into fresh buffers
         out = np.empty(5)
         body_observables(
             q, v, *tree, mass, com, inertia, gravity, int(frame.parentJoint), np.array(frame.placement.translation), out

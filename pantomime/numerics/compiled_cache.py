@@ -38,6 +38,13 @@ STAMP = "compiled-sources.sha256"
 #: (benchmarks/run.py, "first prediction"); the message quotes it
 COMPILE_ESTIMATE_S = 10
 
+#: the first compiles of the fast path: when one starts, so does the stepper's helper process
+#: (:mod:`pantomime.numerics.compile_helper`)
+HELPER_TRIGGERS = {
+    ("pantomime.numerics.kernels.arm_pass", "new_kernel_data"),
+    ("pantomime.numerics.kernels.arm_pass", "arm_forces"),
+}
+
 log = logging.getLogger(__name__)
 
 
@@ -62,6 +69,16 @@ class CompileClock(event.Listener):
             self._announced = True
         if announce:
             log.info("compiling the force kernels, once per installation: ~%d s", COMPILE_ESTIMATE_S)
+        function = ev.data["dispatcher"].py_func
+        if (function.__module__, function.__name__) in HELPER_TRIGGERS:
+            from . import compile_helper
+
+            compile_helper.start()  # the stepper in a second process (once per process)
+
+    def add(self, seconds: float) -> None:
+        """Count ``seconds`` [s] spent waiting for compiles elsewhere (:func:`.compile_helper.wait`)."""
+        with self._lock:
+            self.seconds += seconds
 
     def on_end(self, ev):
         """A compile ends."""

@@ -36,6 +36,7 @@ from numba import njit, types
 from numba.experimental import structref
 
 from . import kernels
+from .kernels.jit_options import ENTRY, WITHOUT_WRAPPERS
 from .manifold_chart import chart_point, chart_rate
 
 # Dormand & Prince's 5(4) tableau and Shampine's dense output, as SciPy's RK45 writes them
@@ -121,7 +122,7 @@ class StepperState(structref.StructRefProxy):
 structref.define_proxy(StepperState, StepperStateType, list(FIELDS))
 
 
-@njit(cache=True)
+@njit(**ENTRY)
 def new_state(
     layout, nv, cuts, t_eval, w_err, K, z0, z_req, z_dense, q, q_req, v_in, ydot_in, out_q, out_y, clock, counters
 ):
@@ -142,7 +143,7 @@ def new_state(
 START, RESUME, ADVANCE = 0, 1, 2  # what step() and step_arm() are asked to do
 
 
-@njit(cache=True, inline="always")
+@njit(**WITHOUT_WRAPPERS)
 def _request(S, s):
     """Set up stage s of the current step: z_req, q_req and the request time."""
     h = S.clock[H]
@@ -160,7 +161,7 @@ def _request(S, s):
     S.counters[STAGE] = s
 
 
-@njit(cache=True, inline="always")
+@njit(**ENTRY, inline="always")
 def _request_first_stage(S):
     """Stage 0 at the step's start (the interval's first point, or after FSAL is unusable)."""
     for i in range(S.z0.shape[0]):
@@ -171,7 +172,7 @@ def _request_first_stage(S):
     S.counters[STAGE] = 0
 
 
-@njit(cache=True, inline="always")
+@njit(**ENTRY, inline="always")
 def _write_samples(S, t_new):
     """Dense output at every output time up to t_new, from the step just accepted."""
     t, h, nv = S.clock[T], S.clock[H], S.nv
@@ -191,7 +192,7 @@ def _write_samples(S, t_new):
         S.counters[NEXT_SAMPLE] += 1
 
 
-@njit(cache=True, inline="always")
+@njit(**ENTRY, inline="always")
 def _error_norm(S):
     """RMS of the weighted local error estimate h * E.K relative to 1 + |z| (Hairer's norm)."""
     total = 0.0
@@ -205,7 +206,7 @@ def _error_norm(S):
     return math.sqrt(total)
 
 
-@njit(cache=True)
+@njit(**WITHOUT_WRAPPERS)
 def start(S):
     """Write the output rows at the start time, then request the first stage."""
     t0 = S.cuts[0]
@@ -223,7 +224,7 @@ def start(S):
     return resume(S)
 
 
-@njit(cache=True)
+@njit(**WITHOUT_WRAPPERS)
 def resume(S):
     """Begin the next step: move to the next interval if this one is done, size the step, request."""
     t = S.clock[T]
@@ -250,7 +251,7 @@ def resume(S):
     return NEED
 
 
-@njit(cache=True)
+@njit(**WITHOUT_WRAPPERS)
 def advance(S):
     """Take the derivative in (v_in, ydot_in) at the requested stage and go on to the next request."""
     nv, s = S.nv, S.counters[STAGE]
@@ -295,7 +296,7 @@ def advance(S):
     return ACCEPTED
 
 
-@njit(cache=True)
+@njit(**ENTRY)
 def step(S, action):
     """Driver's entry for a Python right-hand side: ``action`` START, RESUME or ADVANCE.
 
@@ -310,7 +311,7 @@ def step(S, action):
 
 
 # ---------------------------------------------------------------------- the arm's fast path
-@njit(cache=True, inline="always")
+@njit(**ENTRY, inline="always")
 def _arm_forces(S, kernel):
     """Everything of the requested derivative but ABA, by the compiled arm kernel.
 
@@ -318,12 +319,12 @@ def _arm_forces(S, kernel):
     ``out_tau`` and ``out_g`` for the driver's ``pin.aba``.
     """
     y = S.z_req[S.nv :]
-    kernels.arm_forces_packed(S.clock[T_REQ], S.clock[SEG_MID], S.q_req, y, S.ydot_in, kernel)
+    kernels.arm_forces(S.clock[T_REQ], S.clock[SEG_MID], S.q_req, y, S.ydot_in, kernel)
     for i in range(S.nv):
         S.v_in[i] = y[i]
 
 
-@njit(cache=True)
+@njit(**ENTRY)
 def step_arm(S, kernel, acceleration, action):
     """Driver's entry on the arm's fast path: START, RESUME, or ADVANCE with the accelerations [rad/s^2] from ABA.
 

@@ -27,7 +27,7 @@ import numba
 import numpy as np
 import pinocchio as pin
 
-from . import dopri5
+from . import compile_helper, dopri5
 from .dopri5 import ACCEPTED, ADVANCE, DONE, NEED, RESUME, SAMPLES
 from .manifold_chart import chart_layout
 
@@ -139,6 +139,7 @@ def integrate(
         on_samples: ``on_samples(n)`` whenever rows up to n (exclusive) of the output are
             final (the rows of steps that passed the check), for progress reports.
     """
+    compile_helper.wait()  # a stepper compiling in a helper process (the first run after install)
     run = _Run(model, q0, y0, t_eval, breakpoints, tol, weights, first_step, on_sample, samples, on_samples)
     if isinstance(rhs, CompiledForces):
         if check is not None and check != rhs.check:
@@ -163,7 +164,7 @@ class _Run:
     """The compiled method's state and the numpy arrays the driver shares with it (no copies)."""
 
     def __init__(self, model, q0, y0, t_eval, breakpoints, tol, weights, first_step, on_sample, samples, on_samples):
-        t_eval = np.ascontiguousarray(t_eval, dtype=float)
+        t_eval = np.array(t_eval, dtype=float)  # writable and C-ordered: one compiled state type for every caller
         t0, t1 = float(t_eval[0]), float(t_eval[-1])
         inside = breakpoints[(breakpoints > t0) & (breakpoints < t1)]
         cuts = _merge_close(np.unique(np.concatenate([[t0, t1], inside])))

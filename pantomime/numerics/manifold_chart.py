@@ -47,7 +47,7 @@ def chart_layout(model: pin.Model) -> np.ndarray:
     return np.array(rows, dtype=np.int64).reshape(-1, 4)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def chart_point(q_base, delta, layout, out):
     """Out = integrate(q_base, delta): vector q + delta, quaternion q * exp(delta) (x, y, z, w)."""
     for j in range(layout.shape[0]):
@@ -67,7 +67,7 @@ def chart_point(q_base, delta, layout, out):
         out[iq + 3] = w * ew - x * ex - y * ey - z * ez
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def chart_rate(delta, v, layout, out):
     """Out = d(delta)/dt = Jr(delta)^-1 v per quaternion joint, v for vector joints."""
     for i in range(v.shape[0]):  # (no ``out[:] = v``: see dopri5's note on compile time)

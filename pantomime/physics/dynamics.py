@@ -31,6 +31,16 @@ from .servo import SERVO_MODELS, servo_rate
 MAX_SPEED = 200.0  # [rad/s] a joint turning faster than this has blown up (~32 rev/s)
 
 
+def _kernel_array(a) -> np.ndarray:
+    """A writable C-ordered copy of ``a``, its dtype kept: the kernels' input types, whatever the source.
+
+    Why: numba compiles the whole kernel again for every new combination of array layouts
+    and read-only flags (seconds each): an instruction set read from a CSV holds Fortran-ordered
+    read-only values, a cubic set's slopes are C-ordered, a linear set's Fortran-ordered.
+    """
+    return np.array(a, order="C")
+
+
 def joint_damping(arm) -> tuple[float, float]:
     """Bursa friction (shoulder, elbow) [N m s/rad]: an isotropic -d omega on the upper arm, -d theta2_dot.
 
@@ -135,25 +145,26 @@ class ArmDynamics:
         self._stop_out = np.zeros(9)
         self._g = np.zeros(3)
         self._last_muscle = self._muscle
+        c = _kernel_array
         self._kernel_args = (  # everything but (t, segment_time, q, y, ydot): see arm_forces
-            *self._tree,
-            layer.point_local,
-            layer.point_joint,
-            layer.seg_a,
-            layer.seg_b,
-            layer.seg_muscle,
+            *(c(a) for a in self._tree),
+            c(layer.point_local),
+            c(layer.point_joint),
+            c(layer.seg_a),
+            c(layer.seg_b),
+            c(layer.seg_muscle),
             self._muscle_params,
-            self.instructions.t,
-            self.instructions.values,
-            self.instructions.slopes,
+            c(self.instructions.t),
+            c(self.instructions.values),
+            c(self.instructions.slopes),
             self._command_mode,
             self.servo == "servo",
-            self.gravity.t,
-            self.gravity.g,
-            st.R_rest,
-            st.cone_axis,
+            c(self.gravity.t),
+            c(self.gravity.g),
+            c(st.R_rest),
+            c(st.cone_axis),
             self._stop_params,
-            np.ascontiguousarray(self.upper_arm_rotation),
+            c(self.upper_arm_rotation),
             self.shoulder,
             self._damping,
             self._tau,
@@ -209,7 +220,7 @@ class ArmDynamics:
     # ------------------------------------------------------------------ physics
     def _kernel(self, t, q, y, segment_time, ydot):
         """Fast path: fill ``self._tau``, ``self._muscle``, ``self._stop_out``, ``self._g`` and ydot[nv:]."""
-        kernels.arm_forces_packed(t, np.nan if segment_time is None else segment_time, q, y, ydot, self._packed)
+        kernels.arm_forces(t, np.nan if segment_time is None else segment_time, q, y, ydot, self._packed)
 
     def _forces(self, t, q, v, y, segment_time):
         """Reference path: muscle state, horn angles and rates, joint torque; fills ``self.fext``."""

@@ -1,83 +1,74 @@
-"""Compiled bone stops: same formulas as :meth:`pantomime.physics.bone_stops.Stops.evaluate` (SI units)."""
+"""Compiled bone stops: same formulas as :meth:`pantomime.physics.bone_stops.Stops.evaluate` (SI units).
+
+``out`` (9,) of every function here: shoulder torque (world, 3) [N m], elbow torque [N m],
+penetrations of the elbow, cone and twist stops [rad], stored energy [J], dissipated power [W].
+"""
 
 from __future__ import annotations
 
 import math
 
-from numba import njit
+from .jit_options import internal
 
 
-@njit(cache=True, inline="always")
-def _one_sided(k, c, penetration, rate):
+@internal
+def one_sided(k, c, penetration, rate, out):
+    """Magnitude [N m] of one touching stop; its energy and dissipation are added to ``out[7:9]``."""
     magnitude = k * penetration + c * rate
     if magnitude < 0.0:
         magnitude = 0.0
-    return magnitude, 0.5 * k * penetration * penetration, (magnitude - k * penetration) * rate
+    out[7] += 0.5 * k * penetration * penetration
+    out[8] += (magnitude - k * penetration) * rate
+    return magnitude
 
 
-@njit(cache=True, _nrt=False, inline="always")
-def stops_pass(R_i_u, omega_world, theta2, theta2_dot, R_rest, cone_axis, params, out):
-    """Bone-stop torques; same formulas as :meth:`pantomime.physics.bone_stops.Stops.evaluate`.
-
-    params = (k, c, cone_half_angle, twist_lo, twist_hi, elbow_lo, elbow_hi).
-    out (9,): shoulder torque (world, 3), elbow torque, penetrations (3), energy, dissipation.
-    """
-    k, c, half_angle, twist_lo, twist_hi, elbow_lo, elbow_hi = (
-        params[0],
-        params[1],
-        params[2],
-        params[3],
-        params[4],
-        params[5],
-        params[6],
-    )
-    for i in range(9):
-        out[i] = 0.0
-    # elbow
-    pen = theta2 - elbow_hi
+@internal
+def elbow_stop(theta2, theta2_dot, k, c, lo, hi, out):
+    """The elbow's two stops at ``lo`` and ``hi`` [rad]: torque on theta2 into ``out[3]``."""
+    pen = theta2 - hi
     if pen > 0.0:
-        mag, e, d = _one_sided(k, c, pen, theta2_dot)
-        out[3] -= mag
+        out[3] -= one_sided(k, c, pen, theta2_dot, out)
         out[4] = pen
-        out[7] += e
-        out[8] += d
-    pen = elbow_lo - theta2
+    pen = lo - theta2
     if pen > 0.0:
-        mag, e, d = _one_sided(k, c, pen, -theta2_dot)
-        out[3] += mag
+        out[3] += one_sided(k, c, pen, -theta2_dot, out)
         out[4] = pen
-        out[7] += e
-        out[8] += d
-    # cone
-    x0, x1, x2 = R_i_u[0, 0], R_i_u[1, 0], R_i_u[2, 0]
-    a0, a1, a2 = cone_axis[0], cone_axis[1], cone_axis[2]
-    cos_alpha = a0 * x0 + a1 * x1 + a2 * x2
+
+
+@internal
+def cone_stop(R_i_u, omega_world, cone_axis, k, c, half_angle, out):
+    """The humerus (x_u) kept within ``half_angle`` [rad] of ``cone_axis`` (world): torque into ``out[0:3]``."""
+    cos_alpha = 0.0
+    for r in range(3):
+        cos_alpha += cone_axis[r] * R_i_u[r, 0]
     cos_alpha = 1.0 if cos_alpha > 1.0 else (-1.0 if cos_alpha < -1.0 else cos_alpha)
     pen = math.acos(cos_alpha) - half_angle
-    if pen > 0.0:
-        n0, n1, n2 = a1 * x2 - a2 * x1, a2 * x0 - a0 * x2, a0 * x1 - a1 * x0
-        norm = math.sqrt(n0 * n0 + n1 * n1 + n2 * n2)
-        n0, n1, n2 = n0 / norm, n1 / norm, n2 / norm
-        mag, e, d = _one_sided(k, c, pen, omega_world[0] * n0 + omega_world[1] * n1 + omega_world[2] * n2)
-        out[0] -= mag * n0
-        out[1] -= mag * n1
-        out[2] -= mag * n2
-        out[5] = pen
-        out[7] += e
-        out[8] += d
-    # twist: quaternion of Rr = R_rest^T R_i_u (Shepperd's method); Rr in scalars (an array costs an allocation)
-    a0, a1, a2 = R_rest[0, 0], R_rest[1, 0], R_rest[2, 0]
-    r00 = a0 * R_i_u[0, 0] + a1 * R_i_u[1, 0] + a2 * R_i_u[2, 0]
-    r01 = a0 * R_i_u[0, 1] + a1 * R_i_u[1, 1] + a2 * R_i_u[2, 1]
-    r02 = a0 * R_i_u[0, 2] + a1 * R_i_u[1, 2] + a2 * R_i_u[2, 2]
-    a0, a1, a2 = R_rest[0, 1], R_rest[1, 1], R_rest[2, 1]
-    r10 = a0 * R_i_u[0, 0] + a1 * R_i_u[1, 0] + a2 * R_i_u[2, 0]
-    r11 = a0 * R_i_u[0, 1] + a1 * R_i_u[1, 1] + a2 * R_i_u[2, 1]
-    r12 = a0 * R_i_u[0, 2] + a1 * R_i_u[1, 2] + a2 * R_i_u[2, 2]
-    a0, a1, a2 = R_rest[0, 2], R_rest[1, 2], R_rest[2, 2]
-    r20 = a0 * R_i_u[0, 0] + a1 * R_i_u[1, 0] + a2 * R_i_u[2, 0]
-    r21 = a0 * R_i_u[0, 1] + a1 * R_i_u[1, 1] + a2 * R_i_u[2, 1]
-    r22 = a0 * R_i_u[0, 2] + a1 * R_i_u[1, 2] + a2 * R_i_u[2, 2]
+    if pen <= 0.0:
+        return
+    a0, a1, a2 = cone_axis[0], cone_axis[1], cone_axis[2]
+    x0, x1, x2 = R_i_u[0, 0], R_i_u[1, 0], R_i_u[2, 0]
+    n0, n1, n2 = a1 * x2 - a2 * x1, a2 * x0 - a0 * x2, a0 * x1 - a1 * x0  # cone axis x humerus
+    norm = math.sqrt(n0 * n0 + n1 * n1 + n2 * n2)
+    n0, n1, n2 = n0 / norm, n1 / norm, n2 / norm
+    magnitude = one_sided(k, c, pen, omega_world[0] * n0 + omega_world[1] * n1 + omega_world[2] * n2, out)
+    out[0] -= magnitude * n0
+    out[1] -= magnitude * n1
+    out[2] -= magnitude * n2
+    out[5] = pen
+
+
+@internal
+def rest_quaternion(R_rest, R_i_u):
+    """Unit quaternion (w, x, y, z), w >= 0, of ``R_rest^T R_i_u`` (Shepperd's method)."""
+    r00 = R_rest[0, 0] * R_i_u[0, 0] + R_rest[1, 0] * R_i_u[1, 0] + R_rest[2, 0] * R_i_u[2, 0]
+    r11 = R_rest[0, 1] * R_i_u[0, 1] + R_rest[1, 1] * R_i_u[1, 1] + R_rest[2, 1] * R_i_u[2, 1]
+    r22 = R_rest[0, 2] * R_i_u[0, 2] + R_rest[1, 2] * R_i_u[1, 2] + R_rest[2, 2] * R_i_u[2, 2]
+    r01 = R_rest[0, 0] * R_i_u[0, 1] + R_rest[1, 0] * R_i_u[1, 1] + R_rest[2, 0] * R_i_u[2, 1]
+    r02 = R_rest[0, 0] * R_i_u[0, 2] + R_rest[1, 0] * R_i_u[1, 2] + R_rest[2, 0] * R_i_u[2, 2]
+    r10 = R_rest[0, 1] * R_i_u[0, 0] + R_rest[1, 1] * R_i_u[1, 0] + R_rest[2, 1] * R_i_u[2, 0]
+    r12 = R_rest[0, 1] * R_i_u[0, 2] + R_rest[1, 1] * R_i_u[1, 2] + R_rest[2, 1] * R_i_u[2, 2]
+    r20 = R_rest[0, 2] * R_i_u[0, 0] + R_rest[1, 2] * R_i_u[1, 0] + R_rest[2, 2] * R_i_u[2, 0]
+    r21 = R_rest[0, 2] * R_i_u[0, 1] + R_rest[1, 2] * R_i_u[1, 1] + R_rest[2, 2] * R_i_u[2, 1]
     tr = r00 + r11 + r22
     if tr > 0.0:
         s = math.sqrt(tr + 1.0) * 2.0
@@ -92,22 +83,47 @@ def stops_pass(R_i_u, omega_world, theta2, theta2_dot, R_rest, cone_axis, params
         s = math.sqrt(1.0 + r22 - r00 - r11) * 2.0
         w, x, y, z = (r10 - r01) / s, (r02 + r20) / s, (r12 + r21) / s, 0.25 * s
     if w < 0.0:
-        w, x, y, z = -w, -x, -y, -z
+        return -w, -x, -y, -z
+    return w, x, y, z
+
+
+@internal
+def twist_stop(R_i_u, omega_world, R_rest, k, c, lo, hi, out):
+    """Twist about the humerus from the rest pose (swing-twist) kept in [lo, hi] [rad]: torque into ``out[0:3]``."""
+    w, x, y, z = rest_quaternion(R_rest, R_i_u)
     nrm = w * w + x * x
     if nrm < 1e-12:
-        return
+        return  # a half turn of swing: the twist is undefined there
     twist = 2.0 * math.atan2(x, w)
-    g0, g1, g2 = 1.0, (x * y - w * z) / nrm, (w * y + x * z) / nrm
-    ou0 = R_i_u[0, 0] * omega_world[0] + R_i_u[1, 0] * omega_world[1] + R_i_u[2, 0] * omega_world[2]
-    ou1 = R_i_u[0, 1] * omega_world[0] + R_i_u[1, 1] * omega_world[1] + R_i_u[2, 1] * omega_world[2]
-    ou2 = R_i_u[0, 2] * omega_world[0] + R_i_u[1, 2] * omega_world[1] + R_i_u[2, 2] * omega_world[2]
-    rate = g0 * ou0 + g1 * ou1 + g2 * ou2
-    for pen, pen_rate, sign in ((twist - twist_hi, rate, -1.0), (twist_lo - twist, -rate, 1.0)):
-        if pen > 0.0:
-            mag, e, d = _one_sided(k, c, pen, pen_rate)
-            b0, b1, b2 = sign * mag * g0, sign * mag * g1, sign * mag * g2
-            for r in range(3):
-                out[r] += R_i_u[r, 0] * b0 + R_i_u[r, 1] * b1 + R_i_u[r, 2] * b2
-            out[6] = pen
-            out[7] += e
-            out[8] += d
+    g1, g2 = (x * y - w * z) / nrm, (w * y + x * z) / nrm  # d(twist)/d(omega, upper-arm frame); g0 = 1
+    rate = 0.0
+    for r in range(3):  # g . (R_i_u^T omega_world)
+        rate += (R_i_u[r, 0] + g1 * R_i_u[r, 1] + g2 * R_i_u[r, 2]) * omega_world[r]
+    magnitude = 0.0  # about the humerus, signed
+    pen = twist - hi
+    if pen > 0.0:
+        magnitude -= one_sided(k, c, pen, rate, out)
+        out[6] = pen
+    pen = lo - twist
+    if pen > 0.0:
+        magnitude += one_sided(k, c, pen, -rate, out)
+        out[6] = pen
+    if magnitude != 0.0:
+        for r in range(3):
+            out[r] += R_i_u[r, 0] * magnitude + R_i_u[r, 1] * (magnitude * g1) + R_i_u[r, 2] * (magnitude * g2)
+
+
+@internal
+def stops_pass(R_i_u, omega_world, theta2, theta2_dot, R_rest, cone_axis, params, out):
+    """Bone-stop torques; same formulas as :meth:`pantomime.physics.bone_stops.Stops.evaluate`.
+
+    R_i_u: upper-arm body frame in the world; omega_world [rad/s]; theta2 [rad] and its
+    rate [rad/s]; params = (k, c, cone_half_angle, twist_lo, twist_hi, elbow_lo, elbow_hi).
+    out (9,): as the module docstring.
+    """
+    k, c = params[0], params[1]
+    for i in range(9):
+        out[i] = 0.0
+    elbow_stop(theta2, theta2_dot, k, c, params[5], params[6], out)
+    cone_stop(R_i_u, omega_world, cone_axis, k, c, params[2], out)
+    twist_stop(R_i_u, omega_world, R_rest, k, c, params[3], params[4], out)

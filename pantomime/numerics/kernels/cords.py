@@ -13,8 +13,10 @@ import math
 import numpy as np
 from numba import njit
 
+from .jit_options import ENTRY, internal
 
-@njit(cache=True)
+
+@njit(**ENTRY)
 def muscle_forces(
     R,
     p,
@@ -90,7 +92,7 @@ def muscle_forces(
 
 # The two halves of muscle_forces, in the caller's scratch (allocating it costs ~0.03 us an
 # array): the servo model needs the tension twice for one geometry.
-@njit(cache=True, _nrt=False, inline="always")
+@internal
 def muscle_paths(R, p, w, vl, point_local, point_joint, seg_a, seg_b, seg_muscle, out_muscle, x, xd, unit):
     """Rows 0-1 of :func:`muscle_forces`'s ``out_muscle`` (length [m], its rate [m/s]) and ``unit``.
 
@@ -127,7 +129,7 @@ def muscle_paths(R, p, w, vl, point_local, point_joint, seg_a, seg_b, seg_muscle
         out_muscle[1, seg_muscle[s]] += rate
 
 
-@njit(cache=True, _nrt=False, inline="always")
+@internal
 def muscle_tension(
     R,
     point_local,
@@ -184,7 +186,7 @@ def muscle_tension(
         out_wrench[j, 5] += pl0 * f1 - pl1 * f0
 
 
-@njit(cache=True, inline="always")
+@njit(**ENTRY, inline="always")
 def elastic_force(stretch, k, toe_force, inv_toe_stretch):
     """Elastic force [N] of the tubing law (:func:`pantomime.physics.tubing.laws_force`); 0 while slack."""
     if stretch <= 0.0:
@@ -195,7 +197,7 @@ def elastic_force(stretch, k, toe_force, inv_toe_stretch):
     return f
 
 
-@njit(cache=True, inline="always")
+@njit(**ENTRY, inline="always")
 def tension_of(stretch, stretch_rate, k, c, toe_force, inv_toe_stretch):
     """Cord tension [N]: elastic force plus damping, tension only, and nothing while slack."""
     if stretch <= 0.0:
@@ -204,7 +206,7 @@ def tension_of(stretch, stretch_rate, k, c, toe_force, inv_toe_stretch):
     return tension if tension > 0.0 else 0.0  # (no builtin max: each use compiles an overload)
 
 
-@njit(cache=True, _nrt=False, inline="always")
+@internal
 def servo_rates(command, lam, tension, horn, gain, speed, stall_torque, out):
     """Horn rates [rad/s] of the 'servo' model (same formula as :func:`pantomime.physics.servo.servo_rate`)."""
     for j in range(lam.shape[0]):

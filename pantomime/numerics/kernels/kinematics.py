@@ -10,10 +10,12 @@ import math
 import numpy as np
 from numba import njit
 
+from .jit_options import ENTRY, internal
+
 REVOLUTE, SPHERICAL = 0, 1
 
 
-@njit(cache=True, inline="always")
+@internal
 def forward_kinematics(q, v, tree, axes, lp_R, lp_p, R, p, w, vl):
     """Fill R, p (world placement) and w, vl (LOCAL velocity) of every joint from q, v."""
     # the joint's rotation Rj and its placement in the parent's frame lp_R Rj are scalars:
@@ -63,7 +65,7 @@ def forward_kinematics(q, v, tree, axes, lp_R, lp_p, R, p, w, vl):
             w[j, 0], w[j, 1], w[j, 2] = w0 + v[iv], w1 + v[iv + 1], w2 + v[iv + 2]
 
 
-@njit(cache=True)
+@njit(**ENTRY)
 def joint_kinematics(q, v, tree, axes, lp_R, lp_p):
     """Fresh buffers filled by :func:`forward_kinematics`: (R, p, w, vl) of every joint, universe included."""
     nj = tree.shape[0]
@@ -77,7 +79,7 @@ def joint_kinematics(q, v, tree, axes, lp_R, lp_p):
     return R, p, w, vl
 
 
-@njit(cache=True, inline="always")
+@internal
 def add_generalized_force(j, f_local, m_local, tree, axes, R, p, tau):
     """Tau += J_j^T (f, m): a wrench on joint j's link (LOCAL frame, about its origin)."""
     f0 = R[j, 0, 0] * f_local[0] + R[j, 0, 1] * f_local[1] + R[j, 0, 2] * f_local[2]
@@ -104,7 +106,7 @@ def add_generalized_force(j, f_local, m_local, tree, axes, R, p, tau):
         a = tree[a, 1]
 
 
-@njit(cache=True)
+@njit(**ENTRY)
 def body_observables(q, v, tree, axes, lp_R, lp_p, mass, com, inertia, gravity, hand_joint, hand_local, out):
     """Hand position [m] (world), kinetic energy [J] and gravitational energy [J] into out (5,).
 
@@ -115,7 +117,7 @@ def body_observables(q, v, tree, axes, lp_R, lp_p, mass, com, inertia, gravity, 
     body_energies(R, p, w, vl, mass, com, inertia, gravity, hand_joint, hand_local, out)
 
 
-@njit(cache=True, inline="always")
+@internal
 def body_energies(R, p, w, vl, mass, com, inertia, gravity, hand_joint, hand_local, out):
     """:func:`body_observables` from the joint kinematics (R, p, w, vl) of :func:`forward_kinematics`."""
     for r in range(3):

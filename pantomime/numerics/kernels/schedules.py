@@ -6,12 +6,14 @@ import math
 
 from numba import njit
 
+from .jit_options import ENTRY, internal
+
 #: command interpolation: LINEAR and PREVIOUS between samples; HERMITE, a cubic through the
 #: samples with given slopes at them (the ``pchip`` and ``cubic`` sets: C1 and C2 smooth)
 LINEAR, PREVIOUS, HERMITE = 0, 1, 2
 
 
-@njit(cache=True, inline="always")
+@njit(**ENTRY, inline="always")
 def interval(t, time):
     """The i with ``t[i] <= time < t[i + 1]``, clipped to [0, len(t) - 2] (bisection; len(t) >= 2).
 
@@ -27,7 +29,7 @@ def interval(t, time):
     return lo
 
 
-@njit(cache=True, inline="always")
+@internal
 def commands(time, segment_time, t, values, slopes, mode, out, row):
     """Commanded horn angles [rad] into ``out[row]``, their rates [rad/s] into ``out[row + 1]``.
 
@@ -72,7 +74,7 @@ def commands(time, segment_time, t, values, slopes, mode, out, row):
             out[row, j] = values[i, j] + rate * (time - t[i])
 
 
-@njit(cache=True, inline="always")
+@internal
 def gravity_at(time, t, g, out):
     """Gravity [m/s^2] at ``time``; same rule as GravityProfile.__call__ (piecewise linear)."""
     n = t.shape[0]
