@@ -65,7 +65,7 @@ def rows(table) -> None:
     table.section(f"0. first run (fresh processes; load average {load:.2f} at the start, {os.cpu_count()} cores)")
     table.add(
         "first prediction after install: fresh process, empty compile cache (reach, 6 s)",
-        f"{r['cold_wall']:.1f} s wall, {r['cold_cpu']:.1f} s CPU",
+        f"{r['cold_wall']:.1f} s wall, {r['cold_cpu']:.1f} s CPU (with the compile helper process)",
         f"<= {FIRST_RUN_GOAL_S:g} s",
         r["cold_wall"] <= FIRST_RUN_GOAL_S,
     )
