@@ -1,4 +1,4 @@
-"""The helper process that compiles the stepper while the first prediction compiles the kernel."""
+"""The helper process that compiles part of the hot path while the first prediction compiles the rest."""
 
 from __future__ import annotations
 
@@ -6,18 +6,22 @@ import os
 import subprocess
 import sys
 
+import numba
 import pytest
 
 from pantomime import InstructionSet, simulate
-from pantomime.numerics import compile_helper, dopri5
+from pantomime.numerics import compile_helper, dopri5, kernels
 from pantomime.sets import set_path
 
 
-def test_the_helper_compiles_the_state_type_a_prediction_uses(arm):
+def test_the_helper_compiles_the_signatures_a_prediction_uses(arm):
     # if the types drifted apart, the helper would fill the cache with code nobody loads
-    simulate(arm, InstructionSet.from_csv(set_path("reach")), 9.81, duration=0.05, check_start=False)
-    used = {signature[0] for signature in dopri5.step_arm.signatures}
-    assert used == {compile_helper.stepper_state_type()}
+    simulate(arm, InstructionSet.from_csv(set_path("reach")), 9.81, duration=0.05)
+    assert {signature[0] for signature in dopri5.step_arm.signatures} == {compile_helper.stepper_state_type()}
+    # arm_forces typed afresh (not loaded from the cache), so its pieces learn the signatures it calls them with
+    numba.njit(error_model="numpy")(kernels.arm_forces.py_func).compile(kernels.arm_forces.signatures[0])
+    for dispatcher, signature in compile_helper.kernel_pieces(compile_helper.bundled_dynamics()):
+        assert tuple(signature) in dispatcher.signatures, (dispatcher.py_func.__name__, dispatcher.signatures)
 
 
 def test_switched_off_it_starts_nothing(monkeypatch):
@@ -25,13 +29,18 @@ def test_switched_off_it_starts_nothing(monkeypatch):
     monkeypatch.setattr(compile_helper, "_helper", None)
     assert not compile_helper.start()
     assert compile_helper._helper is None
-    compile_helper.wait()  # nothing to wait for: returns at once
+    compile_helper.kernel_cached()  # nothing to tell, nothing to wait for: both return at once
+    compile_helper.wait_for("stepper")
 
 
 @pytest.mark.slow
-def test_the_helper_fills_an_empty_cache_and_exits(tmp_path):
+def test_the_helper_fills_an_empty_cache_and_reports_each_stage(tmp_path):
     env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path), compile_helper.SWITCH: "0"}
-    done = subprocess.run([sys.executable, "-m", compile_helper.__name__], env=env, timeout=300, capture_output=True)
+    done = subprocess.run(
+        [sys.executable, "-m", compile_helper.__name__], input=b"kernel\n", env=env, timeout=600, capture_output=True
+    )
     assert done.returncode == 0, done.stderr.decode()
+    assert done.stdout.split() == [b"stepper", b"observe"]
     indexed = {p.name.split("-")[0] for p in tmp_path.rglob("*.nbi")}
-    assert {"dopri5.advance", "dopri5.resume", "dopri5.start", "dopri5.new_state"} <= indexed, indexed
+    wanted = {"dopri5.advance", "dopri5.resume", "dopri5.start", "dopri5.new_state", "arm_pass.observe_batch"}
+    assert wanted | {"arm_pass.generalized_forces", "arm_pass.energy_rates"} <= indexed, indexed

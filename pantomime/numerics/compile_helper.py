@@ -1,33 +1,47 @@
-"""Compile the Runge-Kutta stepper in a second process while this one compiles the force kernel.
+"""Compile part of the hot path in a second process while this one compiles the rest.
 
-With an empty compile cache the first prediction compiles two independent halves: the
-force kernel (:func:`pantomime.numerics.kernels.arm_forces` and what it calls, needed
-first, by the start check) and the stepper (:func:`.dopri5.advance`, ``resume``,
-``start``: needed only when the integration starts). numba compiles in one thread per
-process, so on two cores :func:`start` runs ``python -m pantomime.numerics.compile_helper``
-when the kernel's compile begins; the helper compiles the stepper into numba's on-disk
-cache, and this process, reaching the stepper a few seconds later, loads it from there
-(numba checks the cache before every compile) instead of compiling it.
+With an empty compile cache the first prediction compiles, in this order: the force
+kernel (:func:`pantomime.numerics.kernels.arm_forces`, needed first, by the start check),
+the stepper's entry ``dopri5.step_arm`` over the stepper (``advance``, ``resume``,
+``start``), and the observation pass ``kernels.observe_batch``. numba compiles in one
+thread per process; on two cores :func:`start` runs ``python -m
+pantomime.numerics.compile_helper`` when the kernel's compile begins. The helper compiles,
+into numba's on-disk cache:
 
-This process waits for the helper (a minute at most) before it needs the stepper:
-:func:`wait`. If the helper failed, or was not started, this process compiles the
-stepper itself, as without it. numba writes each cache file whole and renames it into
-place, so two processes compiling the same function leave one valid entry. The helper
-exits when done, or as soon as the process that started it has gone; that process stops
-it at exit if it still runs. ``PANTOMIME_COMPILE_HELPER=0`` switches it off.
+1. the kernel's last pieces (``generalized_forces``, ``energy_rates``), before this
+   process reaches them (it loads them from the cache: numba checks it before every
+   compile), then the stepper; it reports ``stepper`` on its standard output;
+2. once told the kernel is cached (:func:`kernel_cached`), the observation pass, while
+   this process compiles ``step_arm``; it reports ``observe``.
+
+This process waits for each report before it needs that code (:func:`wait_for`, at most
+a minute, the wait counted as compile time, not prediction time). If the helper fails,
+is late or was not started, this process compiles what is missing, as without it. numba
+writes each cache file whole and renames it into place, so two processes compiling the
+same function leave one valid entry. The helper exits when done, when its standard input
+closes, or when the process that started it has gone; that process stops it at exit if
+it still runs. ``PANTOMIME_COMPILE_HELPER=0`` switches it off.
 """
 
 from __future__ import annotations
 
 import atexit
 import os
+import select
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 #: environment switch: "0" = compile everything in this process
 SWITCH = "PANTOMIME_COMPILE_HELPER"
+#: [s] the longest this process waits for one report of the helper
+WAIT_S = 60.0
+STAGES = ("stepper", "observe")
+
 _helper: subprocess.Popen | None = None
+_reported: set[str] = set()
+_told = False  # the helper was told the kernel is cached
 
 
 def start() -> bool:
@@ -35,14 +49,17 @@ def start() -> bool:
     global _helper
     if _helper is not None or os.environ.get(SWITCH, "1") == "0":
         return False
-    env = {**os.environ, SWITCH: "0", "PANTOMIME_HELPER_PARENT": str(os.getpid())}
+    package_root = str(Path(__file__).resolve().parents[2])  # importable there, however this process found it
+    path = os.pathsep.join(p for p in (package_root, os.environ.get("PYTHONPATH", "")) if p)
+    env = {**os.environ, SWITCH: "0", "PYTHONPATH": path}
     try:
         _helper = subprocess.Popen(
-            [sys.executable, "-m", __name__],
+            [sys.executable, "-m", __name__, str(os.getpid())],
             env=env,
-            stdin=subprocess.DEVNULL,
-            stdout=subprocess.DEVNULL,
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
             stderr=subprocess.DEVNULL,
+            bufsize=0,  # unbuffered: select() below sees every report
         )
     except OSError:
         return False  # no second process: compile here
@@ -50,59 +67,154 @@ def start() -> bool:
     return True
 
 
-def wait(timeout: float = 60.0) -> None:
-    """Wait (at most ``timeout`` [s]) for a helper this process started to finish its compiles.
+def kernel_cached() -> None:
+    """Tell the helper the kernel is in the cache (it then compiles the observation pass)."""
+    global _told
+    from . import kernels
 
-    Called before the stepper is first needed: a helper that is part-way through costs
-    less to wait for than compiling the stepper here from the start.
-    """
-    if _helper is not None and _helper.poll() is None:
-        from .compiled_cache import CLOCK
+    if _helper is None or _told or not kernels.arm_forces.signatures:
+        return  # no helper, told already, or the kernel not compiled yet (the helper would compile it again)
+    try:
+        _helper.stdin.write(b"kernel\n")
+        _told = True
+    except (OSError, ValueError):
+        pass  # the helper has gone: this process compiles the rest
 
-        started = time.perf_counter()
+
+def wait_for(stage: str, timeout: float = WAIT_S) -> None:
+    """Wait (at most ``timeout`` [s]) for the helper to report ``stage`` (one of :data:`STAGES`)."""
+    if _helper is None or stage in _reported or (stage == "observe" and not _told):
+        return
+    from .compiled_cache import CLOCK
+
+    started = time.perf_counter()
+    deadline = started + timeout
+    fd = _helper.stdout.fileno()
+    while stage not in _reported:
+        left = deadline - time.perf_counter()
         try:
-            _helper.wait(timeout=timeout)
-        except subprocess.TimeoutExpired:
-            pass  # compile here whatever it has not cached
-        CLOCK.add(time.perf_counter() - started)  # compile time, not prediction time
+            if left <= 0 or not select.select([fd], [], [], left)[0]:
+                break  # late: compile here whatever it has not cached
+            chunk = os.read(fd, 256)
+        except (OSError, ValueError):
+            break  # no select() on pipes here (Windows): compile here
+        if not chunk:
+            break  # the helper has ended
+        _reported.update(chunk.decode("ascii", "replace").split())
+    CLOCK.add(time.perf_counter() - started)  # compile time, not prediction time
+    if stage == "observe" or stage not in _reported:
+        stop()
 
 
 def stop() -> None:
-    """Stop the helper if it still runs (at exit: its cache files are complete or absent)."""
-    if _helper is not None and _helper.poll() is None:
+    """Stop the helper if it still runs (its cache files are complete or absent)."""
+    if _helper is None or _helper.poll() is not None:
+        return
+    try:
+        _helper.stdin.close()  # the helper's signal to finish
+    except OSError:
+        pass
+    try:
+        _helper.wait(timeout=1.0)
+    except subprocess.TimeoutExpired:
         _helper.terminate()
         try:
-            _helper.wait(timeout=5)
+            _helper.wait(timeout=5.0)
         except subprocess.TimeoutExpired:
             _helper.kill()
 
 
-def stepper_state_type():
+# ---------------------------------------------------------------------- the helper's side
+def bundled_dynamics():
+    """An :class:`~pantomime.physics.dynamics.ArmDynamics` of the bundled arm and ``reach`` set (fast path)."""
+    from ..instructions import InstructionSet
+    from ..model.arm import load_arm
+    from ..physics.dynamics import ArmDynamics
+    from ..sets import set_path
+
+    return ArmDynamics(load_arm(), InstructionSet.from_csv(set_path("reach")), 9.81)
+
+
+def kernel_pieces(dynamics):
+    """(dispatcher, argument types) of the kernel's pieces the helper compiles, as ``arm_forces`` calls them."""
+    import numba
+    from numba import types
+
+    from .kernels import arm_pass
+
+    args = dynamics._kernel_args  # the ArmKernelData fields, in ARM_FIELDS order
+    field = dict(zip(arm_pass.ARM_FIELDS, (numba.typeof(a) for a in args), strict=False))
+    R, rows, wrench = (numba.typeof(a) for a in args[-1])
+    vector = numba.typeof(dynamics._tau)  # float64, 1 dimension, C order: q, y, ydot, rows of the scratch
+    return [
+        (
+            arm_pass.generalized_forces,
+            (field["tree"], field["axes"], R, rows, wrench, types.float64, field["out_tau"]),
+        ),
+        (
+            arm_pass.energy_rates,
+            (
+                vector,
+                types.int64,
+                field["servo_model"],
+                field["out_muscle"],
+                field["muscle_params"],
+                vector,
+                field["damping"],
+                field["out_stops"],
+                vector,
+            ),
+        ),  # fmt: skip
+    ]
+
+
+def stepper_state_type(model=None):
     """Numba type of the stepper's state as :func:`pantomime.numerics.integrator.integrate` builds it."""
     import numba
     import numpy as np
     import pinocchio as pin
 
-    from ..model.arm import load_arm
     from .integrator import _Run
 
-    model = load_arm().model
+    if model is None:
+        from ..model.arm import load_arm
+
+        model = load_arm().model
     t_eval = np.linspace(0.0, 1.0, 3)  # [s] (the type depends on no size)
     run = _Run(model, pin.neutral(model), np.zeros(model.nv + 2), t_eval, t_eval, 1e-6, None, None, None, None, None)
     return numba.typeof(run.state)
 
 
-def compile_stepper(parent: int | None = None) -> None:
-    """Compile the stepper's functions for the arm's state type (into numba's cache)."""
+def _report(stage: str) -> None:
+    print(stage, flush=True)
+
+
+def run_helper(parent: int | None) -> None:
+    """The helper's work (see the module docstring); returns early when its parent has gone."""
+    import numpy as np
+
     from . import dopri5
 
-    state = (stepper_state_type(),)
-    for function in (dopri5.advance, dopri5.start):  # advance compiles resume and _request with it
-        if parent is not None and os.getppid() != parent:
-            return  # the process that wanted them has gone
-        function.compile(state)
+    def orphaned():
+        return parent is not None and os.getppid() != parent
+
+    dynamics = bundled_dynamics()
+    for dispatcher, signature in kernel_pieces(dynamics):
+        if orphaned():
+            return
+        dispatcher.compile(signature)
+    state = (stepper_state_type(dynamics.model),)
+    for dispatcher in (dopri5.advance, dopri5.start):  # advance compiles resume and _request with it
+        if orphaned():
+            return
+        dispatcher.compile(state)
+    _report("stepper")
+    if sys.stdin.readline().strip() != "kernel" or orphaned():
+        return  # told to finish
+    q = np.array(dynamics.arm.q_from_euler(dynamics.arm.rest_euler))[None, :]
+    dynamics.observe_many(np.zeros(1), q, np.zeros((1, dynamics.y_size)))  # compiles observe_batch
+    _report("observe")
 
 
 if __name__ == "__main__":
-    parent = os.environ.get("PANTOMIME_HELPER_PARENT")
-    compile_stepper(int(parent) if parent else None)
+    run_helper(int(sys.argv[1]) if len(sys.argv) > 1 else None)

@@ -139,7 +139,8 @@ def integrate(
         on_samples: ``on_samples(n)`` whenever rows up to n (exclusive) of the output are
             final (the rows of steps that passed the check), for progress reports.
     """
-    compile_helper.wait()  # a stepper compiling in a helper process (the first run after install)
+    compile_helper.kernel_cached()  # first run after install: a helper process compiles parts of the hot path
+    compile_helper.wait_for("stepper")
     run = _Run(model, q0, y0, t_eval, breakpoints, tol, weights, first_step, on_sample, samples, on_samples)
     if isinstance(rhs, CompiledForces):
         if check is not None and check != rhs.check:

@@ -22,7 +22,7 @@ import pinocchio as pin
 
 from ..instructions import InstructionSet
 from ..model.muscle_file import MAX_ELONGATION
-from ..numerics import kernels
+from ..numerics import compile_helper, kernels
 from ..numerics.integrator import CompiledForces
 from .bone_stops import Stops
 from .gravity import GravityProfile, as_gravity
@@ -362,6 +362,7 @@ class ArmDynamics:
         body = np.empty((n, 5))  # hand (3), kinetic, gravitational
         hand_joint, hand_local = self._hand
         t, q, y = (np.ascontiguousarray(a, dtype=float) for a in (t, q, y))
+        compile_helper.wait_for("observe")  # compiled by a helper process, on the first run after install
         kernels.observe_batch(  # one compiled pass over all samples
             t, q, y, self._packed, self._mass, self._com, self._inertia, hand_joint, hand_local, np.empty(self.y_size),
             muscle, stops, body,
