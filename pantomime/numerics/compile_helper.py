@@ -40,14 +40,20 @@ WAIT_S = 60.0
 STAGES = ("stepper", "observe")
 
 _helper: subprocess.Popen | None = None
+_owner = 0  # pid of the process that started it (a forked child must leave it alone)
 _reported: set[str] = set()
 _told = False  # the helper was told the kernel is cached
 
 
+def _mine() -> subprocess.Popen | None:
+    """The helper this process started (None: none, or started by the process this one was forked from)."""
+    return _helper if _owner == os.getpid() else None
+
+
 def start() -> bool:
     """Start the helper (once per process, unless switched off); True if it was started now."""
-    global _helper
-    if _helper is not None or os.environ.get(SWITCH, "1") == "0":
+    global _helper, _owner, _told
+    if _mine() is not None or os.environ.get(SWITCH, "1") == "0":
         return False
     package_root = str(Path(__file__).resolve().parents[2])  # importable there, however this process found it
     path = os.pathsep.join(p for p in (package_root, os.environ.get("PYTHONPATH", "")) if p)
@@ -63,6 +69,8 @@ def start() -> bool:
         )
     except OSError:
         return False  # no second process: compile here
+    _owner, _told = os.getpid(), False
+    _reported.clear()
     atexit.register(stop)
     return True
 
@@ -72,10 +80,11 @@ def kernel_cached() -> None:
     global _told
     from . import kernels
 
-    if _helper is None or _told or not kernels.arm_forces.signatures:
+    helper = _mine()
+    if helper is None or helper.stdin is None or _told or not kernels.arm_forces.signatures:
         return  # no helper, told already, or the kernel not compiled yet (the helper would compile it again)
     try:
-        _helper.stdin.write(b"kernel\n")
+        helper.stdin.write(b"kernel\n")
         _told = True
     except (OSError, ValueError):
         pass  # the helper has gone: this process compiles the rest
@@ -83,13 +92,14 @@ def kernel_cached() -> None:
 
 def wait_for(stage: str, timeout: float = WAIT_S) -> None:
     """Wait (at most ``timeout`` [s]) for the helper to report ``stage`` (one of :data:`STAGES`)."""
-    if _helper is None or stage in _reported or (stage == "observe" and not _told):
+    helper = _mine()
+    if helper is None or helper.stdout is None or stage in _reported or (stage == "observe" and not _told):
         return
     from .compiled_cache import CLOCK
 
     started = time.perf_counter()
     deadline = started + timeout
-    fd = _helper.stdout.fileno()
+    fd = helper.stdout.fileno()
     while stage not in _reported:
         left = deadline - time.perf_counter()
         try:
@@ -108,20 +118,22 @@ def wait_for(stage: str, timeout: float = WAIT_S) -> None:
 
 def stop() -> None:
     """Stop the helper if it still runs (its cache files are complete or absent)."""
-    if _helper is None or _helper.poll() is not None:
+    helper = _mine()
+    if helper is None or helper.poll() is not None:
         return
     try:
-        _helper.stdin.close()  # the helper's signal to finish
+        if helper.stdin is not None:
+            helper.stdin.close()  # the helper's signal to finish
     except OSError:
         pass
     try:
-        _helper.wait(timeout=1.0)
+        helper.wait(timeout=1.0)
     except subprocess.TimeoutExpired:
-        _helper.terminate()
+        helper.terminate()
         try:
-            _helper.wait(timeout=5.0)
+            helper.wait(timeout=5.0)
         except subprocess.TimeoutExpired:
-            _helper.kill()
+            helper.kill()
 
 
 # ---------------------------------------------------------------------- the helper's side
