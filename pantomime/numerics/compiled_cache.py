@@ -36,7 +36,7 @@ STAMP = "compiled-sources.sha256"
 
 #: [s] what compiling the hot path takes on the 2-core development machine, idle
 #: (benchmarks/run.py, "first prediction"); the message quotes it
-COMPILE_ESTIMATE_S = 10
+COMPILE_ESTIMATE_S = 5
 
 #: the first compiles of the fast path: when one starts, so does the stepper's helper process
 #: (:mod:`pantomime.numerics.compile_helper`)
