@@ -41,6 +41,8 @@ def test_design_of_a_hand_path_file(tmp_path):
     assert main(["design", str(path), "--out", str(tmp_path / "out"), "--ensemble", "0", "--no-refine"]) == 0
     predicted = CsvTable.read(tmp_path / "out" / "nod_predicted.csv")
     x = predicted.floats(predicted.column("hand_x"))
+    # [m] the file's 30 mm lift; tracking is ~um, and 0.5 mm allows the 100 Hz output samples
+    # to miss the peak of the spline through the 10 Hz key points
     assert x.max() - x[0] == pytest.approx(0.03, abs=5e-4)
 
 

@@ -138,7 +138,7 @@ def test_a_stabilised_hold_settles_under_stiffness_errors_where_the_least_tensio
         else:
             assert eig >= 0.25 - 1e-6
             assert moved[label] <= 2.5 * expected  # an underdamped settle overshoots at most twice the offset
-    assert moved["least"] > 5 * moved["stable"]
+    assert moved["least"] > 5 * moved["stable"]  # falls away (1.65 rad) where the stable hold stays (0.18)
 
 
 def test_unreachable_targets_are_refused_with_their_times(arm):

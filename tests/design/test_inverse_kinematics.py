@@ -57,7 +57,8 @@ def test_elbow_down_puts_the_elbow_lower_than_any_other_swivel(arm):
         q, _, _ = path.state(t[-1:])
         heights[swivel] = (frames.rotation_from_quaternion(q[0, :4]) @ elbow)[0]
     assert heights["elbow-down"] < heights[0.3] and heights["elbow-down"] < heights[-0.3]
-    # a fixed swivel of +0.3 rad from elbow-down
+    # a fixed swivel of +0.3 rad from elbow-down, and its mirror: the elbow rises about equally (5 %:
+    # elbow-down is the lowest point of a smooth circle, so +/-0.3 rad differ at third order only)
     assert heights[0.3] == pytest.approx(heights[-0.3], rel=0.05)
 
 

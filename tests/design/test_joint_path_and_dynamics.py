@@ -35,6 +35,8 @@ def test_path_rates_are_the_derivatives_of_its_poses(arm):
         v_fd = pin.difference(arm.model, qm[k], qp[k]) / (2 * DERIVATIVE_STEP)
         # difference() is in the tangent at qm; at second order it is the tangent at q
         np.testing.assert_allclose(v[k], v_fd, atol=DERIVATIVE_TOLERANCE)
+        # [rad/s^2]: rounding ~1e-16 / 1e-5 s = 1e-11 and truncation h^2 / 6 x the jerk's rate ~1e-9;
+        # 1e-5 leaves room while a missing term would be >= 1e-2
         np.testing.assert_allclose(a[k], (vp[k] - vm[k]) / (2 * DERIVATIVE_STEP), atol=1e-5)
 
 
