@@ -122,3 +122,24 @@ def test_quiet_hides_the_progress_line(monkeypatch, capsys):
     assert "simulate x:    6.00 / 6.00 s simulated" in capsys.readouterr().err
     assert main(["-q", "simulate", "x.csv"]) == 0
     assert capsys.readouterr().err == ""
+
+
+def test_the_program_exits_quickly_with_its_output_flushed_and_its_code(tmp_path, arm, rest_lambdas):
+    """``python -m pantomime`` (pantomime.cli.run) leaves without the interpreter's teardown: everything
+    printed reaches the pipe, every file is complete, the exit code is main's."""
+    path = short_set(tmp_path, arm, rest_lambdas)
+    out = tmp_path / "out"
+    done = subprocess.run(
+        [sys.executable, "-m", "pantomime", "simulate", str(path), "--out", str(out)],
+        cwd=REPO, capture_output=True, text=True, timeout=120,
+    )  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.rstrip().splitlines()[-1].startswith("wrote ")  # the last line, flushed before the exit
+    assert Trajectory.from_csv(out / "lift.csv").t[-1] == pytest.approx(0.6)
+    for name in ("hand", "muscles", "angles"):
+        assert (out / f"lift_{name}.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    failed = subprocess.run(
+        [sys.executable, "-m", "pantomime", "simulate", str(tmp_path / "missing.csv"), "--out", str(out)],
+        cwd=REPO, capture_output=True, text=True, timeout=120,
+    )  # fmt: skip
+    assert failed.returncode == 1 and "missing.csv" in failed.stderr

@@ -21,6 +21,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import logging
+import os
 import sys
 from collections.abc import Sequence
 
@@ -129,6 +130,27 @@ def _show_log(args: argparse.Namespace) -> logging.Handler:
 def parse(argv: Sequence[str]) -> argparse.Namespace:
     """Parse ``argv`` into the command's arguments, every number checked; raises :class:`UsageError`."""
     return build_parser(_command_in(argv)).parse_args(list(argv))
+
+
+def run() -> None:
+    """The ``pantomime`` program: :func:`main`, then an exit without the interpreter's teardown.
+
+    Tearing down numba's and LLVM's objects costs ~0.2 s after every command that predicted
+    (measured: ``main`` returns at 1.4 s, the process ends at 1.75 s). The exit handlers
+    run as at a normal exit (logging, multiprocessing's children, the compile helper), the
+    output streams are flushed, then the process leaves. Every file was already written
+    and closed by the command.
+    """
+    import atexit
+
+    code = main()
+    atexit._run_exitfuncs()
+    try:
+        sys.stdout.flush()
+        sys.stderr.flush()
+    except BrokenPipeError:  # the reader went away (``pantomime ... | head``): nothing more to say
+        code = code or 1
+    os._exit(code)
 
 
 def main(argv: list[str] | None = None) -> int:
