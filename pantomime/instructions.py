@@ -142,11 +142,10 @@ class InstructionSet:
         """Times [s] where the command's slope may jump (integration restarts there)."""
         return self.t if self.interpolation not in SMOOTH else self.t[[0, -1]]
 
-    def _smooth(self, x, derivative: int = 0):
-        """The pchip or cubic command (``derivative`` 0) or its rate (1) at times ``x`` [s] (Hermite form)."""
+    def _smooth(self, x) -> tuple[np.ndarray, np.ndarray]:
+        """The pchip or cubic command [rad] and its rate [rad/s] at time(s) ``x`` [s] (Hermite form)."""
         value, rate = hermite(self.t, self.values, self.slopes, np.atleast_1d(x))
-        out = rate if derivative else value
-        return out if np.ndim(x) else out[0]
+        return (value, rate) if np.ndim(x) else (value[0], rate[0])
 
     @functools.cached_property
     def slopes(self) -> np.ndarray:
@@ -183,12 +182,12 @@ class InstructionSet:
             return v[i] + rate * (time - t[i]), rate
         if t.size == 1 or time <= t[0]:
             if self.interpolation in SMOOTH and t.size > 1 and time == t[0]:
-                return self._smooth(time), self._smooth(time, 1)
+                return self._smooth(time)
             return v[0].copy(), np.zeros(v.shape[1])
         if time >= t[-1]:
             return v[-1].copy(), np.zeros(v.shape[1])
         if self.interpolation in SMOOTH:
-            return self._smooth(time), self._smooth(time, 1)
+            return self._smooth(time)
         i = int(np.searchsorted(t, time, side="right")) - 1
         if self.interpolation == "previous":
             return v[i].copy(), np.zeros(v.shape[1])
@@ -212,7 +211,7 @@ class InstructionSet:
         if self.interpolation in SMOOTH:  # from the first sample on (its rate is the cubic's)
             inside |= times == t[0]
             x = times[inside]
-            value[inside], rate[inside] = self._smooth(x), self._smooth(x, 1)
+            value[inside], rate[inside] = self._smooth(x)
             return value, rate
         i = np.clip(np.searchsorted(t, x, side="right") - 1, 0, t.size - 2)
         if self.interpolation == "previous":
