@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from .options import gravity_setting, number, output_dir, seed, servo_option
+from .options import gravity_setting, number, output_dir, records_option, seed, servo_option
 
 COMMANDS = {
     "design": "design an instruction set that makes the arm follow a target motion",
@@ -310,12 +310,7 @@ def _verification_options(p, defaults) -> None:
         "figure; 0 = none (default %(default)s)",
     )
     p.add_argument("--seed", type=seed, default=0, help="seed of the ensemble draws, >= 0 (default %(default)s)")
-    p.add_argument(
-        "--records",
-        default="calibration/records",
-        help="calibration records directory, for the parameters' sigmas of the ensemble; without records the "
-        "documented defaults (docs/compare.md) (default %(default)s)",
-    )
+    records_option(p, " of the ensemble; without records the documented defaults (docs/compare.md)")
 
 
 def _add_contraction_parser(subparsers) -> None:

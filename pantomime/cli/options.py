@@ -132,6 +132,15 @@ def servo_option(parser: argparse.ArgumentParser, what: str = "servo model") -> 
     )
 
 
+def records_option(parser, more: str = "") -> None:
+    """``--records DIR``: the calibration records whose sigmas set the parameters' uncertainties."""
+    parser.add_argument(
+        "--records",
+        default="calibration/records",
+        help=f"calibration records directory, for the parameters' sigmas{more} (default %(default)s)",
+    )
+
+
 # ---------------------------------------------------------------------- output paths
 class _OutputPath(argparse.Action):
     """Stores a Path and registers it, so :func:`prepare_outputs` checks it before the command runs."""

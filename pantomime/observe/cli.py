@@ -13,6 +13,7 @@ from ..cli.options import (
     output_dir,
     output_file,
     prediction_settings,
+    records_option,
     seed,
 )
 
@@ -319,11 +320,7 @@ def _band_options(p) -> None:
         type=number(1, MAX_WORKERS, low_inclusive=True, integer=True),
         help=f"ensemble processes, 1 to {MAX_WORKERS} (default: every core)",
     )
-    g.add_argument(
-        "--records",
-        default="calibration/records",
-        help="calibration records directory, for the parameters' sigmas (default %(default)s)",
-    )
+    records_option(g)
 
 
 def _add_accelerometer_gravity(subparsers) -> None:
