@@ -28,13 +28,18 @@ def is_flight_profile(profile) -> bool:
     """True for a varying profile with both a weightless phase (|g| < LOW_G) and a weighty one (a flight)."""
     if profile.is_constant or profile.t.size < 2:
         return False
-    low = np.linalg.norm(profile.g, axis=1) < LOW_G
+    low = _weightless(profile)
     return bool(low.any() and not low.all())
+
+
+def _weightless(profile) -> np.ndarray:
+    """Per sample of the profile, whether |g| < LOW_G."""
+    return np.linalg.norm(profile.g, axis=1) < LOW_G
 
 
 def weightless_window(profile) -> tuple[float, float]:
     """Start and end [s] of the longest stretch of the profile with |g| < LOW_G."""
-    low = np.linalg.norm(profile.g, axis=1) < LOW_G
+    low = _weightless(profile)
     if profile.t.size < 2 or not low.any():
         raise DesignError(f"gravity '{profile.label}' has no weightless phase (|g| < {LOW_G:.2f} m/s^2)")
     edges = np.flatnonzero(np.diff(np.concatenate([[0], low.astype(int), [0]])))
