@@ -87,7 +87,10 @@ class Outcome:
 _worker: dict = {}  # the arm and context of this process (set once per worker)
 
 
-def _init_worker(arm, context, warm_up) -> None:
+def _init_worker(arm, context, warm_up, parent: int) -> None:
+    from .process_lifetime import end_with_parent
+
+    end_with_parent(parent)  # a killed parent leaves no worker waiting for jobs
     _worker["arm"], _worker["context"] = arm, context
     if warm_up is not None:  # load numba's cache now, not in the first job (its motion is not looked at)
         _predict(arm, context, (Job(warm_up, duration=WARM_UP, check_start=False), ()))
@@ -145,7 +148,9 @@ class Batch:
         self.workers = max(1, workers or os.cpu_count() or 1)
         self._pool = None
         if self.workers > 1:
-            self._pool = ProcessPoolExecutor(self.workers, initializer=_init_worker, initargs=(arm, context, warm_up))
+            self._pool = ProcessPoolExecutor(
+                self.workers, initializer=_init_worker, initargs=(arm, context, warm_up, os.getpid())
+            )
 
     def __enter__(self) -> Batch:
         return self

@@ -1,5 +1,7 @@
 """The command line's plot helpers draw exactly what drawing in-process would, and report failures."""
 
+import os
+
 import numpy as np
 import pytest
 
@@ -14,19 +16,21 @@ def traj(arm, rest_lambdas):
 
 
 def test_helpers_draw_the_same_files_as_drawing_here_in_the_order_submitted(traj, tmp_path):
-    names = ("hand", "muscles", "angles")
-    results = {}
-    for helpers in (2, 0):  # 0: no helper process, everything drawn here
-        out = tmp_path / str(helpers)
+    names = ("hand", "muscles", "angles", "hand", "angles", "muscles")
+    results, drawers = {}, {}
+    for renderers in (2, 0):  # 0: no helper process, everything drawn here
+        out = tmp_path / str(renderers)
         out.mkdir()
-        with PlotWorker(helpers) as plots:
-            assert len(plots._processes) == helpers
-            for name in names:
-                plots.submit(f"plot_{name}", traj, out / f"{name}.png")
-            results[helpers] = plots.results()
-        assert results[helpers] == [out / f"{name}.png" for name in names]
-    for name in names:
-        assert (tmp_path / "2" / f"{name}.png").read_bytes() == (tmp_path / "0" / f"{name}.png").read_bytes()
+        with PlotWorker(renderers) as plots:
+            for k, name in enumerate(names):
+                plots.submit(f"plot_{name}", traj, out / f"{k}_{name}.png")
+            results[renderers] = plots.results()
+            drawers[renderers] = set(plots.drawn_by)
+        assert results[renderers] == [out / f"{k}_{name}.png" for k, name in enumerate(names)]
+    assert drawers[0] == {os.getpid()}
+    assert len(drawers[2]) == 2 and os.getpid() not in drawers[2]  # two renderers shared the six figures
+    for k, name in enumerate(names):
+        assert (tmp_path / "2" / f"{k}_{name}.png").read_bytes() == (tmp_path / "0" / f"{k}_{name}.png").read_bytes()
 
 
 def test_a_failed_plot_is_raised_in_the_command(traj, tmp_path):

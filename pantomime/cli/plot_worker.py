@@ -3,11 +3,16 @@
 ``pantomime simulate`` spends about as long importing matplotlib and drawing as it does
 predicting (numba's start, Pinocchio, the integration). A helper process, forked before
 either starts, imports matplotlib and draws a first small figure (fonts, caches) while
-the command predicts, then draws the figures as they are submitted. One helper: a second
-would draw the three figures sooner but takes CPU from the prediction while it warms
-up, and on a loaded machine costs more than it saves. Where forking is not safe (no
-``fork`` on the platform, or threads already running in this process) or there is one
-core, the figures are drawn here, in order, with the same results.
+the command predicts. Once warm it forks a copy of itself, so that two renderers draw
+the submitted figures side by side on two cores when the prediction is done (the copy
+costs a fork, not a second matplotlib start, which would take CPU from the prediction).
+Where forking is not safe (no ``fork`` on the platform, or threads already running in
+this process) or there is one core, the figures are drawn here, in order, with the same
+results.
+
+A renderer whose parent has gone (the command killed, or the first helper killed by
+:meth:`PlotWorker.close`) exits by itself (:func:`pantomime.process_lifetime.end_with_parent`):
+nothing is left running after the command.
 """
 
 from __future__ import annotations
@@ -17,15 +22,42 @@ import os
 import threading
 from typing import Any
 
+from ..process_lifetime import end_with_parent
 
-def _serve(jobs, results) -> None:
-    """A helper: import the plots, then run ``(index, function name, args)`` jobs until ``None``."""
+
+def _serve(jobs, results, renderers: int, command: int) -> None:
+    """The first helper: import the plots, fork ``renderers - 1`` warm copies, then run jobs until ``None``.
+
+    ``command`` is the process id of the command that forked it.
+    """
     import signal
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the command's to handle; it stops us
     from .. import plots
 
     plots.warm_up()  # matplotlib's import and first draw, while the command still predicts
+    helper, copies = os.getpid(), []
+    for _ in range(renderers - 1):
+        try:
+            pid = os.fork()
+        except OSError:
+            break  # fewer renderers: the jobs are the same, drawn later
+        if pid == 0:  # the copy: same jobs queue, its parent is this helper
+            try:
+                end_with_parent(helper, [])
+                _run_jobs(jobs, results)
+            finally:
+                os._exit(0)  # not the helper's exit path (multiprocessing's clean-up is the helper's)
+        copies.append(pid)
+    end_with_parent(command, copies)
+    _run_jobs(jobs, results)
+    for pid in copies:
+        os.waitpid(pid, 0)  # the command's join() of this helper covers its copies
+
+
+def _run_jobs(jobs, results) -> None:
+    """Run ``(index, function name, args)`` jobs of :mod:`pantomime.plots` until ``None``."""
+    from .. import plots
 
     while True:
         try:
@@ -36,9 +68,10 @@ def _serve(jobs, results) -> None:
             return
         index, name, args = job
         try:
-            results.put((index, "ok", getattr(plots, name)(*args)))
+            outcome = (index, "ok", getattr(plots, name)(*args), os.getpid())
         except Exception as e:  # sent back: the command raises it
-            results.put((index, "error", e if _picklable(e) else RuntimeError(f"{type(e).__name__}: {e}")))
+            outcome = (index, "error", e if _picklable(e) else RuntimeError(f"{type(e).__name__}: {e}"), os.getpid())
+        results.put(outcome)
 
 
 def _picklable(value: object) -> bool:
@@ -59,31 +92,39 @@ class PlotWorker:
     first error.
 
     Args:
-        helpers: processes to fork (default: 1 on a machine with two cores or more, else 0:
-            everything drawn here).
+        renderers: processes that draw (default: 2 on a machine with two cores or more,
+            else 0: everything drawn here). The first is forked from this process; the
+            others are forked from it once it is warm.
+
+    Attributes:
+        drawn_by: after :meth:`results`, the process id that drew each job, in order.
     """
 
-    def __init__(self, helpers: int | None = None) -> None:
-        count = (1 if (os.cpu_count() or 1) > 1 else 0) if helpers is None else helpers
+    def __init__(self, renderers: int | None = None) -> None:
+        count = (2 if (os.cpu_count() or 1) > 1 else 0) if renderers is None else renderers
         self._processes: list[Any] = []
+        self._renderers = 0
         self._submitted: list[Any] = []  # per job: its result when drawn here, else None
+        self.drawn_by: list[int] = []
         if count < 1 or "fork" not in multiprocessing.get_all_start_methods() or threading.active_count() > 1:
             return
         context = multiprocessing.get_context("fork")
         # jobs through a Queue: its feeder thread writes them, so submit() does not wait while the
         # helper is still importing matplotlib (a SimpleQueue's write blocked ~0.5 s on a full pipe)
         self._jobs, self._results = context.Queue(), context.SimpleQueue()
-        for k in range(count):
-            process = context.Process(target=_serve, args=(self._jobs, self._results), daemon=True, name=f"plots-{k}")
-            process.start()
-            self._processes.append(process)
+        process = context.Process(
+            target=_serve, args=(self._jobs, self._results, count, os.getpid()), daemon=True, name="plots"
+        )
+        process.start()
+        self._processes.append(process)
+        self._renderers = count
 
     def submit(self, name: str, *args) -> None:
         """Queue ``pantomime.plots.<name>(*args)``."""
         if not self._processes:
             from .. import plots
 
-            self._submitted.append(("ok", getattr(plots, name)(*args)))
+            self._submitted.append(("ok", getattr(plots, name)(*args), os.getpid()))
             return
         self._jobs.put((len(self._submitted), name, args))
         self._submitted.append(None)
@@ -92,24 +133,26 @@ class PlotWorker:
         """Every submitted job's result, in order (waits for them)."""
         outcomes = list(self._submitted)
         for _ in range(outcomes.count(None)):
-            index, status, value = self._results.get()
-            outcomes[index] = (status, value)
+            index, status, value, pid = self._results.get()
+            outcomes[index] = (status, value, pid)
         self._submitted = []
-        for status, value in outcomes:
+        self.drawn_by = [pid for _, _, pid in outcomes]
+        for status, value, _ in outcomes:
             if status == "error":
                 raise value
-        return [value for _, value in outcomes]
+        return [value for _, value, _ in outcomes]
 
     def close(self, now: bool = False) -> None:
-        """Stop the helpers: after their queued jobs, or ``now``."""
+        """Stop the renderers: after their queued jobs, or ``now``."""
+        if not now:
+            for _ in range(self._renderers):
+                self._jobs.put(None)  # one each (a renderer that could not be forked leaves one unread)
         for process in self._processes:
             if now:
-                process.kill()
-            else:
-                self._jobs.put(None)
-        for process in self._processes:
+                process.kill()  # its copies see their parent gone and exit (end_with_parent)
             process.join(timeout=10)
         self._processes = []
+        self._renderers = 0
 
     def __enter__(self) -> PlotWorker:
         return self

@@ -1,0 +1,42 @@
+"""Helper processes end with the process that started them, however it ends.
+
+A command's helpers (the plot renderers, the compile helper, the workers of a
+:class:`~pantomime.batch.Batch`) wait on pipes for their work. A command that is killed
+(SIGKILL, the out-of-memory killer, a closed terminal) runs no clean-up, and a helper
+waiting on a pipe whose other end another process still holds would wait for ever, with
+its hundred megabytes. :func:`end_with_parent` starts a thread that ends its process as
+soon as the parent has gone, wherever the process is waiting.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import threading
+import time
+from collections.abc import Sequence
+
+#: [s] how often the thread checks that the parent still runs
+PARENT_POLL_S = 0.2
+
+
+def end_with_parent(parent: int, children: Sequence[int] = ()) -> None:
+    """End this process, after killing ``children`` (process ids), once ``parent`` is no longer its parent.
+
+    Call it in the helper, with the id of the process that started it (read there before
+    the start, so that a parent already gone is noticed). The process then exits with
+    status 1, without clean-up: whatever it was writing is abandoned (files are written
+    whole, then renamed, so none is left half-written).
+    """
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(PARENT_POLL_S)
+        for pid in children:
+            try:
+                os.kill(pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+        os._exit(1)
+
+    threading.Thread(target=watch, name="end-with-parent", daemon=True).start()
