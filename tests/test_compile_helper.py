@@ -43,4 +43,5 @@ def test_the_helper_fills_an_empty_cache_and_reports_each_stage(tmp_path):
     assert done.stdout.split() == [b"stepper", b"observe"]
     indexed = {p.name.split("-")[0] for p in tmp_path.rglob("*.nbi")}
     wanted = {"dopri5.advance", "dopri5.resume", "dopri5.start", "dopri5.new_state", "arm_pass.observe_batch"}
-    assert wanted | {"arm_pass.generalized_forces", "arm_pass.energy_rates"} <= indexed, indexed
+    pieces = {"arm_pass.generalized_forces", "arm_pass.energy_rates", "arm_pass.upper_arm_torques"}
+    assert wanted | pieces <= indexed, indexed

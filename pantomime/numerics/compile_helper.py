@@ -8,9 +8,10 @@ thread per process; on two cores :func:`start` runs ``python -m
 pantomime.numerics.compile_helper`` when the kernel's compile begins. The helper compiles,
 into numba's on-disk cache:
 
-1. the kernel's last pieces (``generalized_forces``, ``energy_rates``), before this
-   process reaches them (it loads them from the cache: numba checks it before every
-   compile), then the stepper; it reports ``stepper`` on its standard output;
+1. the kernel's last pieces (``energy_rates``, ``generalized_forces``, ``upper_arm_torques``,
+   about 40 % of the kernel's compile), before this process reaches them (it loads them
+   from the cache: numba checks it before every compile), then the stepper; it reports
+   ``stepper`` on its standard output;
 2. once told the kernel is cached (:func:`kernel_cached`), the observation pass, while
    this process compiles ``step_arm``; it reports ``observe``.
 
@@ -158,11 +159,10 @@ def kernel_pieces(dynamics):
     field = dict(zip(arm_pass.ARM_FIELDS, (numba.typeof(a) for a in args), strict=False))
     R, rows, wrench = (numba.typeof(a) for a in args[-1])
     vector = numba.typeof(dynamics._tau)  # float64, 1 dimension, C order: q, y, ydot, rows of the scratch
-    return [
-        (
-            arm_pass.generalized_forces,
-            (field["tree"], field["axes"], R, rows, wrench, types.float64, field["out_tau"]),
-        ),
+    upper_arm = types.Tuple(
+        [field[f] for f in ("stop_R_rest", "stop_cone_axis", "stop_params", "upper_arm_R", "shoulder", "damping")]
+    )
+    return [  # the last three calls of arm_forces, from the last: this process reaches them last
         (
             arm_pass.energy_rates,
             (
@@ -177,6 +177,11 @@ def kernel_pieces(dynamics):
                 vector,
             ),
         ),  # fmt: skip
+        (
+            arm_pass.generalized_forces,
+            (field["tree"], field["axes"], R, rows, wrench, types.float64, field["out_tau"]),
+        ),
+        (arm_pass.upper_arm_torques, (vector, vector, R, rows, upper_arm, field["out_stops"], wrench)),
     ]
 
 
@@ -202,26 +207,22 @@ def _report(stage: str) -> None:
 
 
 def run_helper(parent: int | None) -> None:
-    """The helper's work (see the module docstring); returns early when its parent has gone."""
+    """The helper's work (see the module docstring); it ends with its parent (``parent``: its process id)."""
     import numpy as np
 
+    from ..process_lifetime import end_with_parent
     from . import dopri5
 
-    def orphaned():
-        return parent is not None and os.getppid() != parent
-
+    if parent is not None:
+        end_with_parent(parent)  # numba writes each cache file whole: stopping mid-compile leaves none half-written
     dynamics = bundled_dynamics()
     for dispatcher, signature in kernel_pieces(dynamics):
-        if orphaned():
-            return
         dispatcher.compile(signature)
     state = (stepper_state_type(dynamics.model),)
     for dispatcher in (dopri5.advance, dopri5.start):  # advance compiles resume and _request with it
-        if orphaned():
-            return
         dispatcher.compile(state)
     _report("stepper")
-    if sys.stdin.readline().strip() != "kernel" or orphaned():
+    if sys.stdin.readline().strip() != "kernel":
         return  # told to finish
     q = np.array(dynamics.arm.q_from_euler(dynamics.arm.rest_euler))[None, :]
     dynamics.observe_many(np.zeros(1), q, np.zeros((1, dynamics.y_size)))  # compiles observe_batch
