@@ -55,6 +55,19 @@ def test_bad_file_gives_one_clear_line_and_exit_1(tmp_path, capsys):
     assert "pantomime simulate: error:" in err and "bad.csv, line 3" in err
 
 
+def test_a_refused_command_leaves_no_output_directory_it_made(tmp_path, capsys):
+    bad = tmp_path / "bad.csv"
+    bad.write_text("t [s],DELT1\n0,abc\n")
+    made = tmp_path / "new" / "out"
+    assert main(["simulate", str(bad), "--out", str(made)]) == 1
+    assert not (tmp_path / "new").exists()  # both levels it created, removed again
+    kept = tmp_path / "kept"
+    kept.mkdir()
+    assert main(["simulate", str(bad), "--out", str(kept)]) == 1
+    assert kept.is_dir()  # the user's own directory stays
+    assert "bad.csv" in capsys.readouterr().err
+
+
 def test_help_lists_units(capsys):
     with pytest.raises(SystemExit) as done:
         main(["simulate", "--help"])

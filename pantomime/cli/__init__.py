@@ -26,7 +26,7 @@ import sys
 from collections.abc import Sequence
 
 from ..errors import PantomimeError
-from .options import prepare_outputs
+from .options import prepare_outputs, remove_if_empty
 
 #: exit code of an internal error (sysexits' EX_SOFTWARE): a bug, reported with its traceback
 EXIT_BUG = 70
@@ -157,7 +157,8 @@ def main(argv: list[str] | None = None) -> int:
     """Entry point; returns the process exit code."""
     argv = sys.argv[1:] if argv is None else argv
     command = _command_in(argv) or "pantomime"
-    handler = None
+    handler, created = None, []
+    code = EXIT_BUG
     try:
         parser = build_parser(_command_in(argv))
         args = parser.parse_args(argv)
@@ -165,8 +166,9 @@ def main(argv: list[str] | None = None) -> int:
             parser.print_help()
             return 2
         handler = _show_log(args)
-        prepare_outputs(args)
-        return int(args.func(args) or 0)
+        created = prepare_outputs(args)
+        code = int(args.func(args) or 0)
+        return code
     except UsageError as e:
         print(f"{e.prog}: error: {_shown(str(e), newlines=False)}", file=sys.stderr)
         return 1
@@ -191,6 +193,8 @@ def main(argv: list[str] | None = None) -> int:
         )
         return EXIT_BUG
     finally:
+        if code != 0:
+            remove_if_empty(created)  # the output directories this run made, if it wrote nothing there
         if handler is not None:
             logging.getLogger("pantomime").removeHandler(handler)
 

@@ -199,12 +199,31 @@ def check_writable(path: Path, option: str, kind: str) -> Path:
     return path
 
 
-def prepare_outputs(args: argparse.Namespace) -> None:
-    """Check every registered output path of the parsed command (see :func:`output_dir`)."""
+def prepare_outputs(args: argparse.Namespace) -> list[Path]:
+    """Check every registered output path of the parsed command (see :func:`output_dir`).
+
+    Returns the directories this created, deepest first, for :func:`remove_if_empty`
+    when the command then fails.
+    """
+    created: list[Path] = []
     for option, dest, kind in getattr(args, "_outputs", ()):
         value = getattr(args, dest, None)
         if value is not None:
-            check_writable(Path(value), option, kind)
+            path = Path(value)
+            directory = path if kind == "dir" else path.parent
+            missing = [d for d in (directory, *directory.parents) if not d.exists()]
+            check_writable(path, option, kind)
+            created.extend(missing)
+    return created
+
+
+def remove_if_empty(directories: list[Path]) -> None:
+    """Remove each of ``directories`` (deepest first) that is still empty: a refused command leaves none behind."""
+    for directory in directories:
+        try:
+            directory.rmdir()
+        except OSError:
+            pass  # not empty (the command wrote something), or gone already
 
 
 # ---------------------------------------------------------------------- shared groups
