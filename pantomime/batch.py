@@ -87,10 +87,13 @@ class Outcome:
 _worker: dict = {}  # the arm and context of this process (set once per worker)
 
 
-def _init_worker(arm, context, warm_up, parent: int) -> None:
+def _init_worker(arm, context, warm_up) -> None:
     from .process_lifetime import end_with_parent
 
-    end_with_parent(parent)  # a killed parent leaves no worker waiting for jobs
+    # a killed parent leaves no worker waiting for jobs. The parent is whoever started this
+    # worker: the Batch's process under 'fork' and 'spawn', under 'forkserver' (Python 3.14's
+    # default on Linux) the server, which itself ends with the Batch's process
+    end_with_parent(os.getppid())
     _worker["arm"], _worker["context"] = arm, context
     if warm_up is not None:  # load numba's cache now, not in the first job (its motion is not looked at)
         _predict(arm, context, (Job(warm_up, duration=WARM_UP, check_start=False), ()))
@@ -148,9 +151,7 @@ class Batch:
         self.workers = max(1, workers or os.cpu_count() or 1)
         self._pool = None
         if self.workers > 1:
-            self._pool = ProcessPoolExecutor(
-                self.workers, initializer=_init_worker, initargs=(arm, context, warm_up, os.getpid())
-            )
+            self._pool = ProcessPoolExecutor(self.workers, initializer=_init_worker, initargs=(arm, context, warm_up))
 
     def __enter__(self) -> Batch:
         return self
