@@ -55,19 +55,33 @@ def new_figure(width: float, height: float, margins: dict[str, float] | None = N
     return fig
 
 
+def temporary_path(path: str | Path) -> Path:
+    """Where :func:`save_png` writes ``path`` before renaming it into place."""
+    path = Path(path)
+    return path.with_name(path.name + ".tmp")
+
+
 def save_png(fig, path: str | Path) -> Path:
-    """Draw ``fig`` once and write it as a PNG (written whole, then renamed); returns the path.
+    """Draw ``fig`` once and write it as a PNG (encoded in memory, written whole, then renamed); returns the path.
 
     ``savefig`` would draw twice; here one draw is encoded by Pillow straight from the canvas.
     """
+    import io
+
     from PIL import Image
 
     path = Path(path)
     fig.canvas.draw()
     image = Image.frombuffer("RGBA", fig.canvas.get_width_height(), fig.canvas.buffer_rgba(), "raw", "RGBA", 0, 1)
-    tmp = path.with_name(path.name + ".tmp")
-    image.convert("RGB").save(tmp, format="png", compress_level=PNG_COMPRESSION)
-    tmp.replace(path)
+    encoded = io.BytesIO()
+    image.convert("RGB").save(encoded, format="png", compress_level=PNG_COMPRESSION)
+    tmp = temporary_path(path)
+    try:
+        tmp.write_bytes(encoded.getbuffer())
+        tmp.replace(path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
     return path
 
 

@@ -1,4 +1,4 @@
-"""Helper processes end with the process that started them, however it ends.
+"""Helper processes end with the process that started them, however it ends (POSIX).
 
 A command's helpers (the plot renderers, the compile helper, the workers of a
 :class:`~pantomime.batch.Batch`) wait on pipes for their work. A command that is killed
@@ -6,6 +6,10 @@ A command's helpers (the plot renderers, the compile helper, the workers of a
 waiting on a pipe whose other end another process still holds would wait for ever, with
 its hundred megabytes. :func:`end_with_parent` starts a thread that ends its process as
 soon as the parent has gone, wherever the process is waiting.
+
+It relies on a POSIX orphan being adopted by another process (its parent id changes). On
+Windows a process's parent id does not change when the parent dies, so there the watch
+never fires and a helper ends only as it did without it (its pipes closing).
 """
 
 from __future__ import annotations
@@ -25,8 +29,10 @@ def end_with_parent(parent: int, children: Sequence[int] = ()) -> None:
 
     Call it in the helper, with the id of the process that started it (read there before
     the start, so that a parent already gone is noticed). The process then exits with
-    status 1, without clean-up: whatever it was writing is abandoned (files are written
-    whole, then renamed, so none is left half-written).
+    status 1, without clean-up: whatever it was doing is abandoned. The package writes
+    every file to a temporary name, then renames it, so an output is whole or absent; a
+    temporary file caught mid-write may remain (the plot helper's, see
+    :meth:`pantomime.cli.plot_worker.PlotWorker.close`).
     """
 
     def watch() -> None:

@@ -211,9 +211,13 @@ def prepare_outputs(args: argparse.Namespace) -> list[Path]:
         if value is not None:
             path = Path(value)
             directory = path if kind == "dir" else path.parent
-            missing = [d for d in (directory, *directory.parents) if not d.exists()]
-            check_writable(path, option, kind)
-            created.extend(missing)
+            # os.path.exists, not Path.exists: it never raises (an unsearchable parent is check_writable's to report)
+            created.extend(d for d in (directory, *directory.parents) if not os.path.exists(d))
+            try:
+                check_writable(path, option, kind)
+            except OutputPathError:
+                remove_if_empty(created)  # mkdir may have made some levels before it failed
+                raise
     return created
 
 

@@ -18,11 +18,16 @@ nothing is left running after the command.
 from __future__ import annotations
 
 import multiprocessing
+import multiprocessing.connection
 import os
 import threading
+from pathlib import Path
 from typing import Any
 
 from ..process_lifetime import end_with_parent
+
+#: [s] how often :meth:`PlotWorker.results` checks that the helper still runs while it waits
+RESULT_POLL_S = 0.005
 
 
 def _serve(jobs, results, renderers: int, command: int) -> None:
@@ -50,9 +55,18 @@ def _serve(jobs, results, renderers: int, command: int) -> None:
                 os._exit(0)  # not the helper's exit path (multiprocessing's clean-up is the helper's)
         copies.append(pid)
     end_with_parent(command, copies)
+    watch = threading.Thread(target=_wait_for_copies, args=(copies,), name="copies", daemon=True)
+    watch.start()
     _run_jobs(jobs, results)
+    watch.join()  # the command's join() of this helper covers its copies
+
+
+def _wait_for_copies(copies: list[int]) -> None:
+    """Reap this helper's copies; one ending abnormally (a crash, a kill) ends the helper: the command notices."""
     for pid in copies:
-        os.waitpid(pid, 0)  # the command's join() of this helper covers its copies
+        _, status = os.waitpid(pid, 0)
+        if status != 0:
+            os._exit(1)  # the command's results() then reports that the figures were not all drawn
 
 
 def _run_jobs(jobs, results) -> None:
@@ -105,6 +119,7 @@ class PlotWorker:
         self._processes: list[Any] = []
         self._renderers = 0
         self._submitted: list[Any] = []  # per job: its result when drawn here, else None
+        self._files: list[list[Path]] = []  # per job: the paths among its arguments
         self.drawn_by: list[int] = []
         if count < 1 or "fork" not in multiprocessing.get_all_start_methods() or threading.active_count() > 1:
             return
@@ -128,22 +143,37 @@ class PlotWorker:
             return
         self._jobs.put((len(self._submitted), name, args))
         self._submitted.append(None)
+        self._files.append([a for a in args if isinstance(a, Path)])
 
     def results(self) -> list:
         """Every submitted job's result, in order (waits for them)."""
         outcomes = list(self._submitted)
         for _ in range(outcomes.count(None)):
-            index, status, value, pid = self._results.get()
+            index, status, value, pid = self._next_result()
             outcomes[index] = (status, value, pid)
-        self._submitted = []
+        self._submitted, self._files = [], []
         self.drawn_by = [pid for _, _, pid in outcomes]
         for status, value, _ in outcomes:
             if status == "error":
                 raise value
         return [value for _, value, _ in outcomes]
 
+    def _next_result(self):
+        """The next ``(index, status, value, pid)`` a renderer sent; ChildProcessError if the helper ended first."""
+        helper = self._processes[0]
+        while self._results.empty():
+            if not helper.is_alive() and self._results.empty():  # (a result may have come just before it ended)
+                raise ChildProcessError(
+                    f"the plot helper process ended unexpectedly (exit code {helper.exitcode}; out of memory?) "
+                    "before drawing every figure; the CSV files are complete: run the command again for the plots"
+                )
+            multiprocessing.connection.wait([helper.sentinel], timeout=RESULT_POLL_S)
+        return self._results.get()
+
     def close(self, now: bool = False) -> None:
-        """Stop the renderers: after their queued jobs, or ``now``."""
+        """Stop the renderers: after their queued jobs, or ``now`` (removing unfinished figures' temporary files)."""
+        if not self._processes:
+            return
         if not now:
             for _ in range(self._renderers):
                 self._jobs.put(None)  # one each (a renderer that could not be forked leaves one unread)
@@ -151,8 +181,22 @@ class PlotWorker:
             if now:
                 process.kill()  # its copies see their parent gone and exit (end_with_parent)
             process.join(timeout=10)
-        self._processes = []
-        self._renderers = 0
+        self._jobs.close()
+        if now:
+            # the jobs never read stay in the pipe: do not wait at exit for the thread that writes them
+            self._jobs.cancel_join_thread()
+            self._remove_temporary_files()
+        else:
+            self._jobs.join_thread()  # its writer thread gone, the next PlotWorker may fork
+        self._processes, self._renderers = [], 0
+
+    def _remove_temporary_files(self) -> None:
+        from ..plots import temporary_path
+
+        for job, files in zip(self._submitted, self._files, strict=True):
+            if job is None:  # submitted, not reported drawn
+                for path in files:
+                    temporary_path(path).unlink(missing_ok=True)
 
     def __enter__(self) -> PlotWorker:
         return self
