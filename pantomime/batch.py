@@ -23,6 +23,7 @@ efficiency and the overhead per run (section 5).
 from __future__ import annotations
 
 import math
+import multiprocessing
 import os
 from collections.abc import Callable, Iterable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -87,13 +88,13 @@ class Outcome:
 _worker: dict = {}  # the arm and context of this process (set once per worker)
 
 
-def _init_worker(arm, context, warm_up) -> None:
+def _init_worker(arm, context, warm_up, parent: int | None) -> None:
     from .process_lifetime import end_with_parent
 
-    # a killed parent leaves no worker waiting for jobs. The parent is whoever started this
-    # worker: the Batch's process under 'fork' and 'spawn', under 'forkserver' (Python 3.14's
-    # default on Linux) the server, which itself ends with the Batch's process
-    end_with_parent(os.getppid())
+    # a killed parent leaves no worker waiting for jobs. ``parent``: the Batch's process, this
+    # worker's parent under 'fork' and 'spawn'; None under 'forkserver' (Python 3.14's default on
+    # Linux), where the parent is the server, which itself ends with the Batch's process
+    end_with_parent(os.getppid() if parent is None else parent)
     _worker["arm"], _worker["context"] = arm, context
     if warm_up is not None:  # load numba's cache now, not in the first job (its motion is not looked at)
         _predict(arm, context, (Job(warm_up, duration=WARM_UP, check_start=False), ()))
@@ -151,7 +152,11 @@ class Batch:
         self.workers = max(1, workers or os.cpu_count() or 1)
         self._pool = None
         if self.workers > 1:
-            self._pool = ProcessPoolExecutor(self.workers, initializer=_init_worker, initargs=(arm, context, warm_up))
+            start = multiprocessing.get_context()
+            parent = os.getpid() if start.get_start_method() in ("fork", "spawn") else None
+            self._pool = ProcessPoolExecutor(
+                self.workers, start, initializer=_init_worker, initargs=(arm, context, warm_up, parent)
+            )
 
     def __enter__(self) -> Batch:
         return self
