@@ -1,7 +1,8 @@
 """Helper processes end with the process that started them, however it ends (POSIX).
 
 A command's helpers (the plot renderers, the compile helper, the workers of a
-:class:`~pantomime.batch.Batch`) wait on pipes for their work. A command that is killed
+:class:`~pantomime.batch.Batch`, the viewer's meshcat server) wait on pipes or sockets
+for their work. A command that is killed
 (SIGKILL, the out-of-memory killer, a closed terminal) runs no clean-up, and a helper
 waiting on a pipe whose other end another process still holds would wait for ever, with
 its hundred megabytes. :func:`end_with_parent` starts a thread that ends its process as

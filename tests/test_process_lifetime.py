@@ -1,4 +1,4 @@
-"""A killed command leaves nothing running: its plot renderers, compile helper and batch workers end with it.
+"""A killed command leaves nothing running: its renderers, compile helper, batch workers and viewer server end too.
 
 SIGKILL runs no clean-up in the command, so each helper must notice by itself
 (:func:`pantomime.process_lifetime.end_with_parent`). Each test starts the command in a
@@ -98,3 +98,40 @@ def test_the_compile_helper_ends_with_a_killed_parent(tmp_path):
     )
     compiling = lambda: any(tmp_path.rglob("*.nbi"))  # noqa: E731
     assert kill_when_running([sys.executable, "-c", script], 2, {"NUMBA_CACHE_DIR": str(tmp_path)}, compiling) == []
+
+
+def test_the_meshcat_server_ends_with_a_killed_parent():
+    # the server runs in a session of its own (a Ctrl-C is the command's): it is found by its pid
+    script = (
+        "import time\n"
+        "from pantomime.viewer.server import start_server\n"
+        "process, zmq_url, web_url = start_server()\n"
+        "print(process.pid, flush=True)\n"
+        "time.sleep(600)\n"
+    )
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    parent = subprocess.Popen(
+        [sys.executable, "-c", script], env=env, stdout=subprocess.PIPE, text=True, start_new_session=True
+    )
+    server = None
+    try:
+        server = int(parent.stdout.readline())  # printed once the server is serving
+        os.kill(parent.pid, signal.SIGKILL)
+        parent.wait()
+        deadline = time.monotonic() + ENDED_S
+        while _alive(server) and time.monotonic() < deadline:
+            time.sleep(0.02)
+        assert not _alive(server)
+    finally:
+        parent.kill()
+        parent.wait()
+        if server is not None and _alive(server):
+            os.kill(server, signal.SIGKILL)  # so that a failing test leaves no server listening
+
+
+def _alive(pid: int) -> bool:
+    """``pid`` runs (exists and is not a zombie)."""
+    try:
+        return (Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]) != "Z"
+    except OSError:
+        return False

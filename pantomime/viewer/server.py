@@ -38,8 +38,22 @@ def _local_bridge_class():
     return LocalBridge
 
 
-def main() -> int:
-    """Serve the meshcat viewer on 127.0.0.1 and print ``zmq_url=`` and ``web_url=``."""
+def main(argv: list[str] | None = None) -> int:
+    """Serve the meshcat viewer on 127.0.0.1 and print ``zmq_url=`` and ``web_url=``.
+
+    ``--parent PID`` (given by :func:`start_server`): end when that process has gone, even
+    if it was killed with no chance to stop this one (the server runs in its own session,
+    so a Ctrl-C in the terminal goes to the command, which stops it).
+    """
+    import argparse
+
+    parser = argparse.ArgumentParser(prog="python -m pantomime.viewer.server", description=main.__doc__)
+    parser.add_argument("--parent", type=int, help="process id to end with")
+    parent = parser.parse_args(argv).parent
+    if parent is not None:
+        from ..process_lifetime import end_with_parent
+
+        end_with_parent(parent)
     bridge = _local_bridge_class()(host=LOCALHOST)
     print(f"zmq_url={bridge.zmq_url}", flush=True)
     print(f"web_url={bridge.web_url}", flush=True)
@@ -54,7 +68,8 @@ def start_server() -> tuple[subprocess.Popen, str, str]:
     """Start the localhost-only server as a child process.
 
     Returns:
-        ``(process, zmq_url, web_url)``; the process is killed when Python exits.
+        ``(process, zmq_url, web_url)``; the process is killed when Python exits, and ends by
+        itself if this process is killed (``--parent``).
     """
     from meshcat.servers.zmqserver import match_web_url, match_zmq_url
 
@@ -65,7 +80,7 @@ def start_server() -> tuple[subprocess.Popen, str, str]:
     package_parent = str(Path(__file__).resolve().parents[2])
     env["PYTHONPATH"] = os.pathsep.join(p for p in (package_parent, env.get("PYTHONPATH", "")) if p)
     proc = subprocess.Popen(
-        [sys.executable, "-u", "-m", "pantomime.viewer.server"],
+        [sys.executable, "-u", "-m", "pantomime.viewer.server", "--parent", str(os.getpid())],
         stdout=subprocess.PIPE,
         stderr=subprocess.DEVNULL,
         env=env,
