@@ -222,8 +222,8 @@ def prepare_outputs(args: argparse.Namespace) -> list[Path]:
 
 
 def remove_if_empty(directories: list[Path]) -> None:
-    """Remove each of ``directories`` (deepest first) that is still empty: a refused command leaves none behind."""
-    for directory in directories:
+    """Remove each of ``directories`` that is still empty, deepest first: a refused command leaves none behind."""
+    for directory in sorted(set(directories), key=lambda d: len(Path(d).absolute().parts), reverse=True):
         try:
             directory.rmdir()
         except OSError:

@@ -181,6 +181,10 @@ class PlotWorker:
             if now:
                 process.kill()  # its copies see their parent gone and exit (end_with_parent)
             process.join(timeout=10)
+            if process.is_alive():  # stuck: stopped as if now
+                process.kill()
+                process.join()
+            now = now or process.exitcode != 0  # ended abnormally: what it had not read stays in the pipe
         self._jobs.close()
         if now:
             # the jobs never read stay in the pipe: do not wait at exit for the thread that writes them
