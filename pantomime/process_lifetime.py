@@ -1,4 +1,7 @@
-"""Helper processes end with the process that started them, however it ends (POSIX).
+"""Helper processes: they import this very pantomime, and end with the process that started them (POSIX).
+
+:func:`helper_environment` is the environment of a helper started as ``python -m
+pantomime...`` (the compile helper, the viewer's meshcat server).
 
 A command's helpers (the plot renderers, the compile helper, the workers of a
 :class:`~pantomime.batch.Batch`, the viewer's meshcat server) wait on pipes or sockets
@@ -20,9 +23,23 @@ import signal
 import threading
 import time
 from collections.abc import Sequence
+from pathlib import Path
 
 #: [s] how often the thread checks that the parent still runs
 PARENT_POLL_S = 0.2
+
+#: the directory holding the ``pantomime`` package this process imported
+PACKAGE_PARENT = str(Path(__file__).resolve().parents[1])
+
+
+def helper_environment(**extra: str) -> dict[str, str]:
+    """The environment for a helper: this process's, ``extra`` set, :data:`PACKAGE_PARENT` first on ``PYTHONPATH``.
+
+    Why: a helper ``python -m pantomime...`` must import the same pantomime as this
+    process, however this one found it (a source tree need not be installed).
+    """
+    path = os.pathsep.join(p for p in (PACKAGE_PARENT, os.environ.get("PYTHONPATH", "")) if p)
+    return {**os.environ, **extra, "PYTHONPATH": path}
 
 
 def end_with_parent(parent: int, children: Sequence[int] = ()) -> None:

@@ -32,7 +32,6 @@ import select
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 #: environment switch: "0" = compile everything in this process
 SWITCH = "PANTOMIME_COMPILE_HELPER"
@@ -56,13 +55,12 @@ def start() -> bool:
     global _helper, _owner, _told
     if _mine() is not None or os.environ.get(SWITCH, "1") == "0":
         return False
-    package_root = str(Path(__file__).resolve().parents[2])  # importable there, however this process found it
-    path = os.pathsep.join(p for p in (package_root, os.environ.get("PYTHONPATH", "")) if p)
-    env = {**os.environ, SWITCH: "0", "PYTHONPATH": path}
+    from ..process_lifetime import helper_environment
+
     try:
         _helper = subprocess.Popen(
             [sys.executable, "-m", __name__, str(os.getpid())],
-            env=env,
+            env=helper_environment(**{SWITCH: "0"}),
             stdin=subprocess.PIPE,
             stdout=subprocess.PIPE,
             stderr=subprocess.DEVNULL,

@@ -13,7 +13,6 @@ import atexit
 import os
 import subprocess
 import sys
-from pathlib import Path
 
 LOCALHOST = "127.0.0.1"
 
@@ -74,16 +73,13 @@ def start_server() -> tuple[subprocess.Popen, str, str]:
     from meshcat.servers.zmqserver import match_web_url, match_zmq_url
 
     from ..errors import PantomimeError
+    from ..process_lifetime import helper_environment
 
-    # the child must import this very pantomime (a source tree may not be installed)
-    env = dict(os.environ)
-    package_parent = str(Path(__file__).resolve().parents[2])
-    env["PYTHONPATH"] = os.pathsep.join(p for p in (package_parent, env.get("PYTHONPATH", "")) if p)
     proc = subprocess.Popen(
         [sys.executable, "-u", "-m", "pantomime.viewer.server", "--parent", str(os.getpid())],
         stdout=subprocess.PIPE,
         stderr=subprocess.DEVNULL,
-        env=env,
+        env=helper_environment(),
         start_new_session=True,
     )
     atexit.register(stop_server, proc)
