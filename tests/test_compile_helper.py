@@ -5,6 +5,7 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
+from collections import Counter
 
 import numba
 import pytest
@@ -45,3 +46,17 @@ def test_the_helper_fills_an_empty_cache_and_reports_each_stage(tmp_path):
     wanted = {"dopri5.advance", "dopri5.resume", "dopri5.start", "dopri5.new_state", "arm_pass.observe_batch"}
     pieces = {"arm_pass.generalized_forces", "arm_pass.energy_rates", "arm_pass.upper_arm_torques"}
     assert wanted | pieces <= indexed, indexed
+    # one signature each: a second is a second compile (a literal argument once made one)
+    signatures = Counter(p.name.split("-")[0] for p in tmp_path.rglob("*.nbc"))
+    assert {name for name, n in signatures.items() if n > 1} == set(), signatures
+
+
+def test_numba_colours_no_typing_errors_once_the_kernels_are_imported():
+    # colouring the ~28,000 typing errors of failed overload templates cost ~4 % of a first
+    # run's compile; the switch must be set before numba's first import (a fresh process)
+    env = {k: v for k, v in os.environ.items() if k != "NUMBA_DISABLE_ERROR_MESSAGE_HIGHLIGHTING"}
+    probe = "import pantomime.numerics.kernels, numba.core.errors as e; print(type(e.termcolor()).__name__)"
+    done = subprocess.run(
+        [sys.executable, "-c", probe], env=env, timeout=120, capture_output=True, text=True, check=True
+    )
+    assert done.stdout.strip() == "NOPColorScheme"

@@ -6,3 +6,11 @@
 - :mod:`.kernels`: the compiled force pass (kinematics, cords, bone stops, schedules).
 - :mod:`.compiled_cache`: keeps numba's on-disk cache consistent across those files.
 """
+
+import os
+
+# numba colours its typing errors through colorama, which wraps the terminal's streams each
+# time one is formatted; typing tries ~28,000 overload templates that fail, and their
+# messages took ~4 % of a first run's compile (docs/performance.md). numba's own switch,
+# read when numba is first imported; a user's setting stands.
+os.environ.setdefault("NUMBA_DISABLE_ERROR_MESSAGE_HIGHLIGHTING", "1")

@@ -247,7 +247,7 @@ def resume(S):
     S.counters[LAST_STEP] = n_left == 1
     if h < 1e-12 * (1.0 if abs(t) < 1.0 else abs(t)):
         return UNDERFLOW
-    _request(S, 1)
+    _request(S, np.int64(1))  # not a literal 1: numba would compile _request again for Literal[int](1)
     return NEED
 
 
