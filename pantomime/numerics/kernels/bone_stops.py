@@ -60,15 +60,22 @@ def cone_stop(R_i_u, omega_world, cone_axis, k, c, half_angle, out):
 @internal
 def rest_quaternion(R_rest, R_i_u):
     """Unit quaternion (w, x, y, z), w >= 0, of ``R_rest^T R_i_u`` (Shepperd's method)."""
-    r00 = R_rest[0, 0] * R_i_u[0, 0] + R_rest[1, 0] * R_i_u[1, 0] + R_rest[2, 0] * R_i_u[2, 0]
-    r11 = R_rest[0, 1] * R_i_u[0, 1] + R_rest[1, 1] * R_i_u[1, 1] + R_rest[2, 1] * R_i_u[2, 1]
-    r22 = R_rest[0, 2] * R_i_u[0, 2] + R_rest[1, 2] * R_i_u[1, 2] + R_rest[2, 2] * R_i_u[2, 2]
-    r01 = R_rest[0, 0] * R_i_u[0, 1] + R_rest[1, 0] * R_i_u[1, 1] + R_rest[2, 0] * R_i_u[2, 1]
-    r02 = R_rest[0, 0] * R_i_u[0, 2] + R_rest[1, 0] * R_i_u[1, 2] + R_rest[2, 0] * R_i_u[2, 2]
-    r10 = R_rest[0, 1] * R_i_u[0, 0] + R_rest[1, 1] * R_i_u[1, 0] + R_rest[2, 1] * R_i_u[2, 0]
-    r12 = R_rest[0, 1] * R_i_u[0, 2] + R_rest[1, 1] * R_i_u[1, 2] + R_rest[2, 1] * R_i_u[2, 2]
-    r20 = R_rest[0, 2] * R_i_u[0, 0] + R_rest[1, 2] * R_i_u[1, 0] + R_rest[2, 2] * R_i_u[2, 0]
-    r21 = R_rest[0, 2] * R_i_u[0, 1] + R_rest[1, 2] * R_i_u[1, 1] + R_rest[2, 2] * R_i_u[2, 1]
+    # every element read once: numba types and lowers each array read on its own (compile time)
+    a00, a01, a02 = R_rest[0, 0], R_rest[0, 1], R_rest[0, 2]
+    a10, a11, a12 = R_rest[1, 0], R_rest[1, 1], R_rest[1, 2]
+    a20, a21, a22 = R_rest[2, 0], R_rest[2, 1], R_rest[2, 2]
+    b00, b01, b02 = R_i_u[0, 0], R_i_u[0, 1], R_i_u[0, 2]
+    b10, b11, b12 = R_i_u[1, 0], R_i_u[1, 1], R_i_u[1, 2]
+    b20, b21, b22 = R_i_u[2, 0], R_i_u[2, 1], R_i_u[2, 2]
+    r00 = a00 * b00 + a10 * b10 + a20 * b20
+    r11 = a01 * b01 + a11 * b11 + a21 * b21
+    r22 = a02 * b02 + a12 * b12 + a22 * b22
+    r01 = a00 * b01 + a10 * b11 + a20 * b21
+    r02 = a00 * b02 + a10 * b12 + a20 * b22
+    r10 = a01 * b00 + a11 * b10 + a21 * b20
+    r12 = a01 * b02 + a11 * b12 + a21 * b22
+    r20 = a02 * b00 + a12 * b10 + a22 * b20
+    r21 = a02 * b01 + a12 * b11 + a22 * b21
     tr = r00 + r11 + r22
     if tr > 0.0:
         s = math.sqrt(tr + 1.0) * 2.0

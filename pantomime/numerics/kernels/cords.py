@@ -174,9 +174,10 @@ def muscle_tension(
         j = point_joint[i]
         if j == 0:
             continue
-        f0 = R[j, 0, 0] * force[i, 0] + R[j, 1, 0] * force[i, 1] + R[j, 2, 0] * force[i, 2]
-        f1 = R[j, 0, 1] * force[i, 0] + R[j, 1, 1] * force[i, 1] + R[j, 2, 1] * force[i, 2]
-        f2 = R[j, 0, 2] * force[i, 0] + R[j, 1, 2] * force[i, 1] + R[j, 2, 2] * force[i, 2]
+        g0, g1, g2 = force[i, 0], force[i, 1], force[i, 2]  # (each read once: compile time)
+        f0 = R[j, 0, 0] * g0 + R[j, 1, 0] * g1 + R[j, 2, 0] * g2
+        f1 = R[j, 0, 1] * g0 + R[j, 1, 1] * g1 + R[j, 2, 1] * g2
+        f2 = R[j, 0, 2] * g0 + R[j, 1, 2] * g1 + R[j, 2, 2] * g2
         pl0, pl1, pl2 = point_local[i, 0], point_local[i, 1], point_local[i, 2]
         out_wrench[j, 0] += f0
         out_wrench[j, 1] += f1

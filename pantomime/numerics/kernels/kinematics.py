@@ -82,23 +82,27 @@ def joint_kinematics(q, v, tree, axes, lp_R, lp_p):
 @internal
 def add_generalized_force(j, f_local, m_local, tree, axes, R, p, tau):
     """Tau += J_j^T (f, m): a wrench on joint j's link (LOCAL frame, about its origin)."""
-    f0 = R[j, 0, 0] * f_local[0] + R[j, 0, 1] * f_local[1] + R[j, 0, 2] * f_local[2]
-    f1 = R[j, 1, 0] * f_local[0] + R[j, 1, 1] * f_local[1] + R[j, 1, 2] * f_local[2]
-    f2 = R[j, 2, 0] * f_local[0] + R[j, 2, 1] * f_local[1] + R[j, 2, 2] * f_local[2]
-    m0 = R[j, 0, 0] * m_local[0] + R[j, 0, 1] * m_local[1] + R[j, 0, 2] * m_local[2]
-    m1 = R[j, 1, 0] * m_local[0] + R[j, 1, 1] * m_local[1] + R[j, 1, 2] * m_local[2]
-    m2 = R[j, 2, 0] * m_local[0] + R[j, 2, 1] * m_local[1] + R[j, 2, 2] * m_local[2]
+    # every element read once: numba types and lowers each array read on its own (compile time)
+    fl0, fl1, fl2 = f_local[0], f_local[1], f_local[2]
+    ml0, ml1, ml2 = m_local[0], m_local[1], m_local[2]
+    r00, r01, r02 = R[j, 0, 0], R[j, 0, 1], R[j, 0, 2]
+    r10, r11, r12 = R[j, 1, 0], R[j, 1, 1], R[j, 1, 2]
+    r20, r21, r22 = R[j, 2, 0], R[j, 2, 1], R[j, 2, 2]
+    f0, f1, f2 = r00 * fl0 + r01 * fl1 + r02 * fl2, r10 * fl0 + r11 * fl1 + r12 * fl2, r20 * fl0 + r21 * fl1 + r22 * fl2
+    m0, m1, m2 = r00 * ml0 + r01 * ml1 + r02 * ml2, r10 * ml0 + r11 * ml1 + r12 * ml2, r20 * ml0 + r21 * ml1 + r22 * ml2
+    pj0, pj1, pj2 = p[j, 0], p[j, 1], p[j, 2]
     a = j
     while a > 0:  # every joint between the link and the torso feels the wrench
-        d0, d1, d2 = p[j, 0] - p[a, 0], p[j, 1] - p[a, 1], p[j, 2] - p[a, 2]
+        d0, d1, d2 = pj0 - p[a, 0], pj1 - p[a, 1], pj2 - p[a, 2]
         n0 = m0 + d1 * f2 - d2 * f1  # moment about joint a's origin, world frame
         n1 = m1 + d2 * f0 - d0 * f2
         n2 = m2 + d0 * f1 - d1 * f0
         iv = tree[a, 3]
         if tree[a, 0] == REVOLUTE:
-            e0 = R[a, 0, 0] * axes[a, 0] + R[a, 0, 1] * axes[a, 1] + R[a, 0, 2] * axes[a, 2]
-            e1 = R[a, 1, 0] * axes[a, 0] + R[a, 1, 1] * axes[a, 1] + R[a, 1, 2] * axes[a, 2]
-            e2 = R[a, 2, 0] * axes[a, 0] + R[a, 2, 1] * axes[a, 1] + R[a, 2, 2] * axes[a, 2]
+            x0, x1, x2 = axes[a, 0], axes[a, 1], axes[a, 2]
+            e0 = R[a, 0, 0] * x0 + R[a, 0, 1] * x1 + R[a, 0, 2] * x2
+            e1 = R[a, 1, 0] * x0 + R[a, 1, 1] * x1 + R[a, 1, 2] * x2
+            e2 = R[a, 2, 0] * x0 + R[a, 2, 1] * x1 + R[a, 2, 2] * x2
             tau[iv] += e0 * n0 + e1 * n1 + e2 * n2
         else:  # spherical: v is the angular velocity in the joint frame
             for c_ in range(3):
@@ -120,13 +124,9 @@ def body_observables(q, v, tree, axes, lp_R, lp_p, mass, com, inertia, gravity, 
 @internal
 def body_energies(R, p, w, vl, mass, com, inertia, gravity, hand_joint, hand_local, out):
     """:func:`body_observables` from the joint kinematics (R, p, w, vl) of :func:`forward_kinematics`."""
+    h0, h1, h2 = hand_local[0], hand_local[1], hand_local[2]
     for r in range(3):
-        out[r] = (
-            R[hand_joint, r, 0] * hand_local[0]
-            + R[hand_joint, r, 1] * hand_local[1]
-            + R[hand_joint, r, 2] * hand_local[2]
-            + p[hand_joint, r]
-        )
+        out[r] = R[hand_joint, r, 0] * h0 + R[hand_joint, r, 1] * h1 + R[hand_joint, r, 2] * h2 + p[hand_joint, r]
     kinetic = 0.0
     gravitational = 0.0
     for j in range(1, mass.shape[0]):

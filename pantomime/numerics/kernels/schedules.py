@@ -38,19 +38,17 @@ def commands(time, segment_time, t, values, slopes, mode, out, row):
     ``slopes`` (N, m) [rad/s]: the HERMITE cubic's slopes at the samples (unused otherwise).
     """
     n = t.shape[0]
-    hold = -1  # the sample held (rate 0), or -1: interpolate in interval i
-    i = 0
+    hold = -1  # the sample held (rate 0), or -1: interpolate in the interval containing ``at``
+    at = time
     if mode != HERMITE and not math.isnan(segment_time) and n > 1:
         if segment_time < t[0] or segment_time > t[n - 1]:
             hold = 0 if segment_time <= t[0] else n - 1
-        else:
-            i = interval(t, segment_time)
+        at = segment_time
     elif n == 1 or time < t[0] or (time == t[0] and mode != HERMITE):
         hold = 0  # HERMITE starts at t[0] with the cubic's own rate, as value_and_rate does
     elif time >= t[n - 1]:
         hold = n - 1
-    else:
-        i = interval(t, time)
+    i = interval(t, at) if hold < 0 else 0  # (one call: each is a copy of the bisection to compile)
     if hold < 0 and mode == PREVIOUS:
         hold = i
     if hold >= 0:
