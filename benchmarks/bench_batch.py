@@ -6,8 +6,9 @@
   predictions per second, parallel efficiency ``serial / (workers x batch)``, and the
   overhead per run the batch adds, ``(workers x batch - serial) / 64``;
 - the designer's refinement (:func:`pantomime.design.refinement.refine`) of the salute
-  gesture (tolerance 1e-7 m, 2 iterations: about 100 predictions) with the Jacobian's
-  predictions in this process (``workers=1``, as before issue 15) and on every core.
+  gesture read ``linear`` (tolerance 1e-7 m, 2 iterations: about 100 predictions; the
+  cubic default tracks it to ~0.03 um open loop, leaving nothing to refine) with the
+  Jacobian's predictions in this process (``workers=1``, as before issue 15) and on every core.
 
 The pool is started (and its workers warmed) outside the timed region: a user pays that
 once per batch, about a second. The machine is shared: ``os.getloadavg`` is printed.
@@ -70,7 +71,8 @@ def refinement_figures() -> dict[str, float]:
     from pantomime.design.refinement import refine
 
     arm = load_arm()
-    unrefined = design(arm, gesture(arm, "salute"), 9.81, tolerance=1e-7, max_iterations=2, refine=False)
+    salute = gesture(arm, "salute")
+    unrefined = design(arm, salute, 9.81, interpolation="linear", tolerance=1e-7, max_iterations=2, refine=False)
     out = {}
     for label, workers in (("serial", 1), ("batched", os.cpu_count() or 1)):
         start = time.perf_counter()

@@ -33,9 +33,12 @@ printed so a loaded run can be recognised.
 from __future__ import annotations
 
 import argparse
+import atexit
+import logging
 import math
 import os
 import re
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -376,7 +379,12 @@ def main(argv=None) -> int:
     parser.add_argument("--baseline", default="493e91e", help="commit of the baseline ('none' to skip)")
     args = parser.parse_args(argv)
     repeat = 3 if args.quick else 7
-    base = load_baseline(args.baseline, Path(tempfile.mkdtemp(prefix="pantomime_baseline_")))
+    # the timed sets start away from the arm's equilibrium (flight20 in 0 g, the Hooke's-law
+    # arm's sets): the prediction's warning would be printed at every repeat
+    logging.getLogger("pantomime.simulation").setLevel(logging.ERROR)
+    baseline_dir = Path(tempfile.mkdtemp(prefix="pantomime_baseline_"))
+    atexit.register(shutil.rmtree, baseline_dir, ignore_errors=True)  # the baseline's copy, once done with
+    base = load_baseline(args.baseline, baseline_dir)
     arm = load_arm()
     set20 = InstructionSet.from_csv(SET20)
     table = Table()
