@@ -5,6 +5,7 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
+import time
 from collections import Counter
 
 import numba
@@ -60,3 +61,28 @@ def test_numba_colours_no_typing_errors_once_the_kernels_are_imported():
         [sys.executable, "-c", probe], env=env, timeout=120, capture_output=True, text=True, check=True
     )
     assert done.stdout.strip() == "NOPColorScheme"
+
+
+def test_waiting_for_the_helper_to_end_is_compile_time_not_prediction_time(monkeypatch):
+    # after its last report the helper ends; the wait for that is part of the first run's
+    # compiling, so the prediction's wall_time_s leaves it out
+    from pantomime.numerics import compiled_cache
+
+    reporter = subprocess.Popen(
+        [sys.executable, "-c", "print('stepper observe')"], stdin=subprocess.PIPE, stdout=subprocess.PIPE, bufsize=0
+    )
+    monkeypatch.setattr(compile_helper, "_helper", reporter)
+    monkeypatch.setattr(compile_helper, "_owner", os.getpid())
+    monkeypatch.setattr(compile_helper, "_told", True)
+    monkeypatch.setattr(compile_helper, "_reported", set())
+    ended = []
+
+    def slow_stop():  # a helper that takes a while to end
+        reporter.wait()
+        time.sleep(0.05)
+        ended.append(True)
+
+    monkeypatch.setattr(compile_helper, "stop", slow_stop)
+    before = compiled_cache.compile_seconds()
+    compile_helper.wait_for("observe")
+    assert ended and compiled_cache.compile_seconds() - before >= 0.05

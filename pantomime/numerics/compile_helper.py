@@ -19,8 +19,9 @@ This process waits for each report before it needs that code (:func:`wait_for`, 
 a minute, the wait counted as compile time, not prediction time). If the helper fails,
 is late or was not started, this process compiles what is missing, as without it. numba
 writes each cache file whole and renames it into place, so two processes compiling the
-same function leave one valid entry. The helper exits when done, when its standard input
-closes, or when the process that started it has gone; that process stops it at exit if
+same function leave one valid entry. The helper exits when done (skipping the interpreter's
+teardown of numba, 0.2-0.4 s), when its standard input closes, or when the process that
+started it has gone; that process stops it at exit if
 it still runs. ``PANTOMIME_COMPILE_HELPER=0`` switches it off.
 """
 
@@ -110,9 +111,9 @@ def wait_for(stage: str, timeout: float = WAIT_S) -> None:
         if not chunk:
             break  # the helper has ended
         _reported.update(chunk.decode("ascii", "replace").split())
-    CLOCK.add(time.perf_counter() - started)  # compile time, not prediction time
     if stage == "observe" or stage not in _reported:
         stop()
+    CLOCK.add(time.perf_counter() - started)  # compile time (the helper's end too), not prediction time
 
 
 def stop() -> None:
@@ -229,3 +230,7 @@ def run_helper(parent: int | None) -> None:
 
 if __name__ == "__main__":
     run_helper(int(sys.argv[1]) if len(sys.argv) > 1 else None)
+    # without numba's and LLVM's teardown (0.2-0.4 s), which stop() in the process that
+    # started this one would wait for: the cache files are whole, the reports flushed
+    sys.stdout.flush()
+    os._exit(0)
