@@ -21,8 +21,8 @@ is late or was not started, this process compiles what is missing, as without it
 writes each cache file whole and renames it into place, so two processes compiling the
 same function leave one valid entry. The helper exits when done (skipping the interpreter's
 teardown of numba, 0.2-0.4 s), when its standard input closes, or when the process that
-started it has gone; that process stops it at exit if
-it still runs. ``PANTOMIME_COMPILE_HELPER=0`` switches it off.
+started it has gone; that process stops it at exit if it still runs.
+``PANTOMIME_COMPILE_HELPER=0`` switches it off.
 """
 
 from __future__ import annotations
