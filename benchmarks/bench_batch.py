@@ -106,7 +106,8 @@ def rows(table, repeat: int = 2) -> None:
     )
     r = refinement_figures()
     table.add(
-        f"designer's refinement, salute, 2 iterations ({r['serial_predictions']} predictions): serial / batched",
+        f"designer's refinement, salute read linear, 2 iterations ({r['serial_predictions']} predictions): "
+        "serial / batched",
         f"{r['serial']:.1f} s / {r['batched']:.1f} s = x{r['serial'] / r['batched']:.2f}",
         f"(same result: {1e3 * r['serial_rms']:.4f} / {1e3 * r['batched_rms']:.4f} mm)",
     )

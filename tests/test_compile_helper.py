@@ -52,15 +52,26 @@ def test_the_helper_fills_an_empty_cache_and_reports_each_stage(tmp_path):
     assert {name for name, n in signatures.items() if n > 1} == set(), signatures
 
 
-def test_numba_colours_no_typing_errors_once_the_kernels_are_imported():
-    # colouring the ~28,000 typing errors of failed overload templates cost ~4 % of a first
-    # run's compile; the switch must be set before numba's first import (a fresh process)
+SWITCH_AT_NUMBA_IMPORT = """
+import os, sys
+class Watch:  # reports the switch when numba is first imported
+    def find_spec(self, name, path=None, target=None):
+        if name == "numba":
+            print(os.environ.get("NUMBA_DISABLE_ERROR_MESSAGE_HIGHLIGHTING"))
+            sys.meta_path.remove(self)
+sys.meta_path.insert(0, Watch())
+import pantomime.numerics.kernels
+"""
+
+
+def test_numba_error_colouring_is_off_before_numba_is_imported():
+    # where colorama is installed, colouring the typing errors of failed overload templates
+    # cost 3-4 % of a first run's compile; numba reads the switch at its first import
     env = {k: v for k, v in os.environ.items() if k != "NUMBA_DISABLE_ERROR_MESSAGE_HIGHLIGHTING"}
-    probe = "import pantomime.numerics.kernels, numba.core.errors as e; print(type(e.termcolor()).__name__)"
     done = subprocess.run(
-        [sys.executable, "-c", probe], env=env, timeout=120, capture_output=True, text=True, check=True
+        [sys.executable, "-c", SWITCH_AT_NUMBA_IMPORT], env=env, timeout=120, capture_output=True, text=True, check=True
     )
-    assert done.stdout.strip() == "NOPColorScheme"
+    assert done.stdout.split() == ["1"], done.stdout
 
 
 def test_waiting_for_the_helper_to_end_is_compile_time_not_prediction_time(monkeypatch):
@@ -71,6 +82,7 @@ def test_waiting_for_the_helper_to_end_is_compile_time_not_prediction_time(monke
     reporter = subprocess.Popen(
         [sys.executable, "-c", "print('stepper observe')"], stdin=subprocess.PIPE, stdout=subprocess.PIPE, bufsize=0
     )
+    reporter.wait()  # its reports wait in the pipe: wait_for finds them at once
     monkeypatch.setattr(compile_helper, "_helper", reporter)
     monkeypatch.setattr(compile_helper, "_owner", os.getpid())
     monkeypatch.setattr(compile_helper, "_told", True)
@@ -78,11 +90,12 @@ def test_waiting_for_the_helper_to_end_is_compile_time_not_prediction_time(monke
     ended = []
 
     def slow_stop():  # a helper that takes a while to end
-        reporter.wait()
         time.sleep(0.05)
         ended.append(True)
 
     monkeypatch.setattr(compile_helper, "stop", slow_stop)
     before = compiled_cache.compile_seconds()
     compile_helper.wait_for("observe")
+    reporter.stdin.close()
+    reporter.stdout.close()
     assert ended and compiled_cache.compile_seconds() - before >= 0.05

@@ -231,6 +231,5 @@ def run_helper(parent: int | None) -> None:
 if __name__ == "__main__":
     run_helper(int(sys.argv[1]) if len(sys.argv) > 1 else None)
     # without numba's and LLVM's teardown (0.2-0.4 s), which stop() in the process that
-    # started this one would wait for: the cache files are whole, the reports flushed
-    sys.stdout.flush()
+    # started this one would wait for: the cache files are whole, the reports flushed (_report)
     os._exit(0)

@@ -88,8 +88,12 @@ def add_generalized_force(j, f_local, m_local, tree, axes, R, p, tau):
     r00, r01, r02 = R[j, 0, 0], R[j, 0, 1], R[j, 0, 2]
     r10, r11, r12 = R[j, 1, 0], R[j, 1, 1], R[j, 1, 2]
     r20, r21, r22 = R[j, 2, 0], R[j, 2, 1], R[j, 2, 2]
-    f0, f1, f2 = r00 * fl0 + r01 * fl1 + r02 * fl2, r10 * fl0 + r11 * fl1 + r12 * fl2, r20 * fl0 + r21 * fl1 + r22 * fl2
-    m0, m1, m2 = r00 * ml0 + r01 * ml1 + r02 * ml2, r10 * ml0 + r11 * ml1 + r12 * ml2, r20 * ml0 + r21 * ml1 + r22 * ml2
+    f0 = r00 * fl0 + r01 * fl1 + r02 * fl2  # the wrench in the world frame
+    f1 = r10 * fl0 + r11 * fl1 + r12 * fl2
+    f2 = r20 * fl0 + r21 * fl1 + r22 * fl2
+    m0 = r00 * ml0 + r01 * ml1 + r02 * ml2
+    m1 = r10 * ml0 + r11 * ml1 + r12 * ml2
+    m2 = r20 * ml0 + r21 * ml1 + r22 * ml2
     pj0, pj1, pj2 = p[j, 0], p[j, 1], p[j, 2]
     a = j
     while a > 0:  # every joint between the link and the torso feels the wrench
