@@ -51,7 +51,7 @@ def test_a_failed_plot_is_raised_in_the_command(traj, tmp_path):
 def test_after_a_normal_close_no_thread_is_left_so_the_next_worker_forks_again(traj, tmp_path):
     for k in range(2):  # the demo: one PlotWorker after another
         with PlotWorker(2) as plots:
-            assert len(plots._processes) == 1  # forked: no writer thread of the previous one was left
+            assert plots._helper is not None  # forked: no writer thread of the previous one was left
             plots.submit("plot_angles", traj, tmp_path / f"{k}.png")
             plots.results()
         assert threading.active_count() == 1
@@ -83,6 +83,6 @@ def test_a_command_interrupted_while_plotting_exits_at_once(tmp_path):
 def test_a_helper_that_dies_is_reported_not_waited_for(traj, tmp_path):
     with PlotWorker(2) as plots:
         plots.submit("plot_hand", traj, tmp_path / "hand.png")
-        plots._processes[0].kill()  # as the out-of-memory killer would
+        plots._helper.kill()  # as the out-of-memory killer would
         with pytest.raises(ChildProcessError, match="plot helper process ended unexpectedly"):
             plots.results()

@@ -116,7 +116,7 @@ class PlotWorker:
 
     def __init__(self, renderers: int | None = None) -> None:
         count = (2 if (os.cpu_count() or 1) > 1 else 0) if renderers is None else renderers
-        self._processes: list[Any] = []
+        self._helper: Any = None  # the first renderer (it forks the others); None: drawn here
         self._renderers = 0
         self._submitted: list[Any] = []  # per job: its result when drawn here, else None
         self._files: list[list[Path]] = []  # per job: the paths among its arguments
@@ -127,16 +127,15 @@ class PlotWorker:
         # jobs through a Queue: its feeder thread writes them, so submit() does not wait while the
         # helper is still importing matplotlib (a SimpleQueue's write blocked ~0.5 s on a full pipe)
         self._jobs, self._results = context.Queue(), context.SimpleQueue()
-        process = context.Process(
+        self._helper = context.Process(
             target=_serve, args=(self._jobs, self._results, count, os.getpid()), daemon=True, name="plots"
         )
-        process.start()
-        self._processes.append(process)
+        self._helper.start()
         self._renderers = count
 
     def submit(self, name: str, *args) -> None:
         """Queue ``pantomime.plots.<name>(*args)``."""
-        if not self._processes:
+        if self._helper is None:
             from .. import plots
 
             self._submitted.append(("ok", getattr(plots, name)(*args), os.getpid()))
@@ -160,7 +159,7 @@ class PlotWorker:
 
     def _next_result(self):
         """The next ``(index, status, value, pid)`` a renderer sent; ChildProcessError if the helper ended first."""
-        helper = self._processes[0]
+        helper = self._helper
         while self._results.empty():
             if not helper.is_alive() and self._results.empty():  # (a result may have come just before it ended)
                 raise ChildProcessError(
@@ -172,19 +171,19 @@ class PlotWorker:
 
     def close(self, now: bool = False) -> None:
         """Stop the renderers: after their queued jobs, or ``now`` (removing unfinished figures' temporary files)."""
-        if not self._processes:
+        helper = self._helper
+        if helper is None:
             return
         if not now:
             for _ in range(self._renderers):
                 self._jobs.put(None)  # one each (a renderer that could not be forked leaves one unread)
-        for process in self._processes:
-            if now:
-                process.kill()  # its copies see their parent gone and exit (end_with_parent)
-            process.join(timeout=10)
-            if process.is_alive():  # stuck: stopped as if now
-                process.kill()
-                process.join()
-            now = now or process.exitcode != 0  # ended abnormally: what it had not read stays in the pipe
+        if now:
+            helper.kill()  # its copies see their parent gone and exit (end_with_parent)
+        helper.join(timeout=10)
+        if helper.is_alive():  # stuck: stopped as if now
+            helper.kill()
+            helper.join()
+        now = now or helper.exitcode != 0  # ended abnormally: what it had not read stays in the pipe
         self._jobs.close()
         if now:
             # the jobs never read stay in the pipe: do not wait at exit for the thread that writes them
@@ -192,7 +191,7 @@ class PlotWorker:
             self._remove_temporary_files()
         else:
             self._jobs.join_thread()  # its writer thread gone, the next PlotWorker may fork
-        self._processes, self._renderers = [], 0
+        self._helper, self._renderers = None, 0
 
     def _remove_temporary_files(self) -> None:
         from ..plots import temporary_path
