@@ -1,9 +1,10 @@
 """The seed's 1 g / 0 g contraction question on the bundled arm: ``python docs/make_contraction_figure.py``.
 
-Runs ``pantomime contraction-compare reach --speeds 0.25,0.5,1,2 --floors 2,0.5,0.1``
-(the designer's min-tension plans of the bundled reach in 1 g and in 0 g, deterministic)
-and writes docs/contraction.png, docs/contraction.csv and docs/contraction.md, which the
-README and docs/design.md quote. About 20 s on 2 cores.
+Runs ``pantomime contraction-compare reach --speeds 0.25,0.5,1,2 --floors 2,0.5,0.1
+--ensemble 16`` (the designer's min-tension plans of the bundled reach in 1 g and in 0 g,
+on the bundled arm and on 16 arms drawn from the documented uncertainties, seed 0:
+deterministic) and writes docs/contraction.png, docs/contraction.csv and
+docs/contraction.md, which docs/guide.md quotes. About 2 minutes on 2 cores.
 """
 
 import sys
@@ -15,9 +16,9 @@ from pantomime.cli import main  # noqa: E402
 
 if __name__ == "__main__":
     out = DOCS / "_contraction"
-    code = main(
-        ["contraction-compare", "reach", "--speeds", "0.25,0.5,1,2", "--floors", "2,0.5,0.1", "--out", str(out)]
-    )
+    args = ["contraction-compare", "reach", "--speeds", "0.25,0.5,1,2", "--floors", "2,0.5,0.1", "--ensemble", "16",
+            "--records", str(DOCS / "no-records"), "--out", str(out)]  # fmt: skip
+    code = main(args)
     for suffix in ("png", "csv", "md"):
         (out / f"contraction_compare.{suffix}").replace(DOCS / f"contraction.{suffix}")
     (DOCS / "contraction.md").write_text(

@@ -247,15 +247,24 @@ def run_contraction_compare(args) -> int:
     from ..physics.arm import load_arm
 
     arm = load_arm(args.urdf, args.muscles)
+    margin = None if args.stiffness_margin == 0 else args.stiffness_margin
     comparison = compare_contractions(
-        arm,
-        args.gesture,
-        args.speeds,
-        args.floors,
-        args.objective,
-        None if args.stiffness_margin == 0 else args.stiffness_margin,
-        progress=log.info,
+        arm, args.gesture, args.speeds, args.floors, args.objective, margin, progress=log.info
     )
+    if args.ensemble >= 2:
+        from dataclasses import replace
+
+        from ..design.contraction import contraction_band
+        from ..parameters.prior import from_records
+        from .progress import Progress
+
+        belief = from_records(arm, args.records)
+        log.info("the same comparison on %d arms drawn from the %s", args.ensemble, belief.label)
+        shown = Progress("contraction-compare", "{done:.0f} / {total:.0f} drawn arms designed")
+        band = contraction_band(arm, belief, args.ensemble, args.seed, args.gesture, args.speeds, args.floors,
+                                args.objective, margin, progress=shown)  # fmt: skip
+        shown.done()
+        comparison = replace(comparison, band=band)
     files, table = write_comparison(comparison, Path(args.out))
     print(table)
     print("wrote " + ", ".join(str(f) for f in files))
@@ -441,6 +450,16 @@ def _add_contraction_parser(subparsers) -> None:
         default=DEFAULT_FLOORS,
         help=f"tension floors [N] to compare, each in (0, {MAX_FLOOR:g}] (default 2,0.5,0.1)",
     )
+    p.add_argument(
+        "--ensemble",
+        type=number(0, 1000, low_inclusive=True, integer=True),
+        default=0,
+        help="repeat the comparison on this many arms drawn from the parameters' uncertainties (--records: the "
+        "calibration's, or the posterior after pantomime identify), each designed, for the ratio's spread; 0 or "
+        "1 = none (default %(default)s; about 6 s an arm for the default speeds and floors on one core)",
+    )
+    p.add_argument("--seed", type=seed, default=0, help="seed of the drawn arms, >= 0 (default %(default)s)")
+    records_option(p, " of the drawn arms; without records the documented defaults (docs/compare.md)")
     output_dir(p, "--out", default="pantomime-contraction", help="output directory (default %(default)s)")
     _model_options(p)
     _tension_options(p, 0.0, "min-tension", floor=False)

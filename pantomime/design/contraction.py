@@ -13,6 +13,12 @@ and overall, the RMS degree of contraction over the gesture and the 1 g / 0 g ra
 The floor matters: with cords kept taut at f_min, no stretch drops below F^-1(f_min), so
 the 0 g contractions cannot shrink with the motion's demands; the comparison is run at
 several floors to show it.
+
+How sure the ratio is: :func:`contraction_band` repeats the comparison on arms drawn from a
+belief about the arm's parameters (the documented uncertainties, the calibration records,
+or an identification's posterior: :func:`pantomime.parameters.prior.from_records`), each
+arm designed as the designer would design it, so the spread of the ratio is what the lab
+does not yet know about the arm.
 """
 
 from __future__ import annotations
@@ -22,11 +28,12 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..errors import DesignError
+from ..errors import DesignError, PantomimeError
 from .designer import DesignOptions, design_open_loop
 from .gestures import gesture
 
 if TYPE_CHECKING:
+    from ..parameters.gaussian import Gaussian
     from ..physics.arm import Arm
 
 DEFAULT_SPEEDS = (0.5, 1.0, 2.0)  # [-] multiples of the gesture's nominal speed
@@ -64,14 +71,46 @@ class ContractionRow:
 
 
 @dataclass(frozen=True)
+class ContractionBand:
+    """The overall ratio of every (speed, floor) row on arms drawn from a belief.
+
+    Attributes:
+        label: the belief ("prior (documented defaults)", "posterior of identify (...)").
+        seed: base seed of the draws (member k from ``SeedSequence(seed).spawn(n)[k]``).
+        overall: (members, rows) each member's overall 1 g / 0 g ratio [-]; NaN where
+            that member's design was impossible.
+    """
+
+    label: str
+    seed: int
+    overall: np.ndarray
+
+    @property
+    def members(self) -> int:
+        """Arms drawn."""
+        return int(self.overall.shape[0])
+
+    def summary(self) -> np.ndarray:
+        """Per row: (members designed, mean, standard deviation, min, max) of the overall ratio, (rows, 5)."""
+        out = np.full((self.overall.shape[1], 5), np.nan)
+        for j, column in enumerate(self.overall.T):
+            good = column[np.isfinite(column)]
+            out[j, 0] = good.size
+            if good.size:
+                out[j, 1:] = good.mean(), good.std(ddof=1) if good.size > 1 else np.nan, good.min(), good.max()
+        return out
+
+
+@dataclass(frozen=True)
 class ContractionComparison:
-    """The table of :func:`compare_contractions`: one row per speed and floor."""
+    """The table of :func:`compare_contractions`: one row per speed and floor (and, optionally, its band)."""
 
     gesture: str
     muscle_names: tuple[str, ...]
     rows: tuple[ContractionRow, ...]
     objective: str
     stiffness_margin: float | None
+    band: ContractionBand | None = None
 
 
 def _rms_contraction(arm: Arm, name, speed, gravity, options) -> np.ndarray:
@@ -108,10 +147,48 @@ def compare_contractions(
     return ContractionComparison(name, tuple(arm.muscle_names), tuple(rows), objective, stiffness_margin)
 
 
+def _member_overall(arm: Arm, context, theta) -> np.ndarray:
+    """One drawn arm's overall ratio per row (a Batch job; NaN where its design failed)."""
+    space, name, speeds, floors, objective, stiffness_margin = context
+    try:
+        drawn = space.apply(arm, theta)
+        rows = compare_contractions(drawn, name, speeds, floors, objective, stiffness_margin).rows
+    except PantomimeError:  # an unphysical draw: no design at all
+        return np.full(len(speeds) * len(floors), np.nan)
+    return np.array([np.nan if row.note else row.overall for row in rows])
+
+
+def contraction_band(
+    arm: Arm,
+    belief: Gaussian,
+    members: int,
+    seed: int = 0,
+    name: str = "reach",
+    speeds=DEFAULT_SPEEDS,
+    floors=DEFAULT_FLOORS,
+    objective: str = "min-tension",
+    stiffness_margin: float | None = None,
+    *,
+    workers: int | None = None,
+    progress=None,
+) -> ContractionBand:
+    """:func:`compare_contractions` on ``members`` arms drawn from ``belief`` (made of ``arm``), on every core.
+
+    ``progress(done, total)`` as members finish.
+    """
+    from ..batch import Batch
+    from ..parameters.ensemble import draws
+
+    context = (belief.space, name, tuple(speeds), tuple(floors), objective, stiffness_margin)
+    with Batch(arm, workers, context=context) as batch:
+        overall = batch.map(_member_overall, list(draws(belief, members, seed)), progress)
+    return ContractionBand(belief.label, seed, np.array(overall).reshape(members, len(speeds) * len(floors)))
+
+
 def _first_reason(error: Exception) -> str:
     """The refusal and its first particular (a multi-line error gives its heading and first item)."""
     lines = [line.strip() for line in str(error).splitlines() if line.strip()]
     return " ".join(lines[:2])
 
 
-__all__ = ["ContractionComparison", "ContractionRow", "compare_contractions"]
+__all__ = ["ContractionBand", "ContractionComparison", "ContractionRow", "compare_contractions", "contraction_band"]

@@ -23,7 +23,30 @@ def table_text(comparison) -> str:
         lines.append(
             f"{row.speed:6.2f} {row.floor:8.2f} {row.overall:8.2f} " + " ".join(f"{r:8.2f}" for r in row.ratio)
         )
-    return "\n".join(lines)
+    return "\n".join(lines + _band_lines(comparison))
+
+
+BAND_COLUMNS = ("members_designed [-]", "overall_mean [-]", "overall_sd [-]", "overall_min [-]", "overall_max [-]")
+
+
+def _band_lines(comparison) -> list[str]:
+    """The overall ratio's spread over the drawn arms, a line per row (none without a band)."""
+    band = comparison.band
+    if band is None:
+        return []
+    lines = [
+        "",
+        f"Overall ratio on {band.members} arms drawn from the {band.label} (seed {band.seed}), "
+        "each designed as the designer would: mean, sd, min-max",
+    ]
+    for row, (n, mean, sd, lo, hi) in zip(comparison.rows, band.summary(), strict=True):
+        head = f"{row.speed:6.2f} {row.floor:8.2f}"
+        if n == 0:
+            lines.append(f"{head}  no drawn arm could be designed")
+            continue
+        spread = f"sd {sd:6.2f}" if n > 1 else "sd    n/a"
+        lines.append(f"{head} {mean:8.2f} {spread}  range {lo:.2f}-{hi:.2f}  ({int(n)} of {band.members} designed)")
+    return lines
 
 
 def write_comparison(comparison, out_dir: Path) -> tuple[list[Path], str]:
@@ -45,12 +68,21 @@ def write_comparison(comparison, out_dir: Path) -> tuple[list[Path], str]:
         ]
         for r in comparison.rows
     ]
+    if comparison.band is not None:
+        header += list(BAND_COLUMNS)
+        for row, values in zip(rows, comparison.band.summary(), strict=True):
+            row += [f"{v:.6g}" for v in values]
     comments = [
         "PANTOMIME contraction-compare: the seed's degree of contraction (muscle length minus its servo-set "
         "resting length = tubing stretch), RMS over the gesture, designed in 1 g (9.81 m/s^2) and 0 g",
         f"gesture: {comparison.gesture}; objective: {comparison.objective}; "
         f"stiffness margin: {comparison.stiffness_margin or 'none'}; NaN = that design was impossible",
     ]
+    if comparison.band is not None:
+        comments.append(
+            f"band: the overall ratio on {comparison.band.members} arms drawn from the {comparison.band.label} "
+            f"(seed {comparison.band.seed}), each designed: members designed, mean, sd, min, max"
+        )
     csv_path = write_csv(out_dir / "contraction_compare.csv", header, rows, comments)
     png = plot_contractions(comparison, out_dir / "contraction_compare.png")
     table = table_text(comparison)

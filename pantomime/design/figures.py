@@ -103,12 +103,17 @@ def plot_contractions(comparison, path: Path) -> Path:
     fig = new_figure(4.2 * len(floors) + 1.2, 4.5)
     axes = fig.subplots(1, len(floors), sharey=True, squeeze=False)
     for ax, floor in zip(axes[0], floors):
-        rows = [row for row in comparison.rows if row.floor == floor]
+        index = [i for i, row in enumerate(comparison.rows) if row.floor == floor]
+        rows = [comparison.rows[i] for i in index]
         speeds = np.array([row.speed for row in rows])
         ratios = np.array([row.ratio for row in rows])
         for j, name in enumerate(comparison.muscle_names):
             ax.plot(speeds, ratios[:, j], color=muscle_colour(j), lw=0.8, marker=".", label=name)
         ax.plot(speeds, [row.overall for row in rows], color="0.35", ls="--", lw=2.5, marker="o", label="overall")
+        if comparison.band is not None:  # the drawn arms' range of the overall ratio
+            summary = comparison.band.summary()[index]
+            ax.fill_between(speeds, summary[:, 3], summary[:, 4], color="0.35", alpha=0.15, lw=0,
+                            label=f"overall, {comparison.band.members} drawn arms (min-max)")  # fmt: skip
         ax.axhline(10.0, color="0.5", ls=":", lw=1.0)
         ax.set_xscale("log")
         ax.set_yscale("log")

@@ -59,7 +59,7 @@ class Plan:
     """What the planner chose.
 
     Attributes:
-        chosen: the candidates, in order of choice. validation: (name, set, gravity) or None.
+        chosen: the candidates, in order of choice. validation: (name, set) or None.
         spread_prior, spread_planned: the target hand's RMS sigma [m] before and after.
         spread_steps: the planned spread [m] after each choice. lab_time: total [s].
     """
