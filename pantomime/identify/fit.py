@@ -5,7 +5,7 @@
 first, alone: their one-step (equation-error) model, defined far from the truth, with a
 continuation on the data's weight and then rounds with the stiffness held fixed
 (:func:`_one_step_rounds`); then their rest poses with a robust loss, dropping a hold
-that has no rest pose near the one seen (:func:`_statics`). Then everything (the
+that has no rest pose near the one seen or whose cord is about to go slack (:func:`_statics`). Then everything (the
 motions too): plain least squares (Gauss-Newton steps in a trust region), then a robust
 loss on the data rows (``soft_l1`` of scale ``ROBUST_SCALE`` sigma: an outlier frame or a
 hold that slipped counts like an absolute, not a squared, error). The prior's rows keep
@@ -45,6 +45,12 @@ TOLERANCE = 1e-8  # relative change of the cost / of x at which a stage stops
 ONE_STEP_ROUNDS = 6  # re-linearisations of the one-step statics (the stiffness moved to the new theta)
 CONTINUATION = (100.0, 30.0, 10.0, 3.0)  # [-] data-sigma inflations of the one-step stage, in order
 ONE_STEP_GAIN = 0.05  # [-] stop the rounds when one lowers the cost by less than this share
+#: [m] a hold with a cord whose stretch at the statics' optimum is within this of zero (taut or
+#: slack) is dropped: its likelihood has the slack kink within reach. The fit sat on it (LAT2
+#: at 0.00 N against 0.23 N true) and the Laplace posterior put that cord 6 sigma from the
+#: truth. 0.1 mm is about 5 posterior sigmas of a cord (20 um) and 0.25 N at the toe's
+#: 2-2.4 N/mm; a cord slack by more (past the kink) or tauter is described by the Gaussian
+KINK_STRETCH = 1e-4
 
 
 @dataclass(frozen=True)
@@ -60,7 +66,8 @@ class Identification:
         nuisance: ({set-up: (omega [rad], tau [m])}, motions' sync lateness [s]).
         evaluations: model evaluations. wall_time: seconds. message: the solver's.
         r: size of theta's whitened coordinates (x[:r]).
-        dropped: holds left out: no rest pose near the one seen at the statics' optimum.
+        dropped: holds left out, each with why: no rest pose near the one seen at the statics'
+            optimum, or a cord within KINK_STRETCH of slack there (a kink the posterior cannot describe).
     """
 
     prior: Gaussian
@@ -155,12 +162,25 @@ def _statics(arm: Arm, prior: Gaussian, data, x: np.ndarray, workers, progress):
         result = _solve(problem, x, [("robust", _robust_loss(problem.data_size, ROBUST_SCALE))], progress)
         held, _ = problem.predict(result.x)
         found = [h.q_start for h in problem.holds]
-    dropped = tuple(h.label for h, m in zip(data.holds, held) if m is None)
-    rests = [q for q, m in zip(found, held) if m is not None]
+    at = prior.space.apply(arm, problem.theta(result.x))
+    slack = [m is not None and _near_kink(at, h, q) for h, m, q in zip(data.holds, held, found)]
+    lost = [m is None or s for m, s in zip(held, slack)]
+    dropped = tuple(
+        f"{h.label} ({'no rest pose near it' if m is None else f'a cord within {KINK_STRETCH * 1e3:g} mm of slack'})"
+        for h, m, gone in zip(data.holds, held, lost) if gone
+    )  # fmt: skip
+    rests = [q for q, gone in zip(found, lost) if not gone]
     if dropped:
-        kept = tuple(h for h, m in zip(data.holds, held) if m is not None)
+        kept = tuple(h for h, gone in zip(data.holds, lost) if not gone)
         return result.x, dataclasses.replace(data, holds=kept), dropped, None, rests
     return result.x, data, dropped, result, rests
+
+
+def _near_kink(arm: Arm, hold, q) -> bool:
+    """True when a cord of ``hold`` resting at ``q`` on ``arm`` is within KINK_STRETCH of slack."""
+    from ..physics.statics import resting_cords
+
+    return bool(np.any(np.abs(resting_cords(arm, q, hold.lam).stretch) < KINK_STRETCH))
 
 
 def _one_step_rounds(problem: Problem, x: np.ndarray, progress) -> np.ndarray:

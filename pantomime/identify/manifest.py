@@ -9,6 +9,8 @@ the manifest, SI units::
 
     [registration.camera]            # one per camera set-up: landmarks or a given transform
     landmarks = "landmarks.csv"      # or: transform = "camera.json"
+    pose_sigma = 0.003               # [rad] the goniometer's 1-sigma per angle (default 0.003)
+    landmark_sigma = 0.001           # [m] a digitised landmark's 1-sigma per axis (default 0.001)
 
     [[run]]
     name = "holds1"
@@ -41,6 +43,8 @@ from .errors import ManifestError
 FORMAT = "pantomime-lab-runs/1"
 KINDS = ("holds", "motion")
 ROLES = ("fit", "validate")
+#: a registration's optional 1-sigmas: key -> (largest accepted, unit)
+SIGMAS = {"pose_sigma": (0.2, "rad"), "landmark_sigma": (0.05, "m")}
 
 
 @dataclass(frozen=True)
@@ -95,6 +99,13 @@ def _number(value, where: str, path: Path, positive: bool = False) -> float:
         raise ManifestError(f"{where} = {value!r} is not a number", path)
     if positive and not value > 0:
         raise ManifestError(f"{where} = {value} must be > 0", path)
+    return float(value)
+
+
+def _sigma(value, where: str, high: float, unit: str, path: Path) -> float:
+    """A stated 1-sigma: a number in (0, high] [unit], or a ManifestError naming the field."""
+    if isinstance(value, bool) or not isinstance(value, int | float) or not 0 < value <= high:
+        raise ManifestError(f"{where} = {value!r}: give a 1-sigma in (0, {high:g}] {unit}", path)
     return float(value)
 
 
@@ -169,6 +180,9 @@ def read_manifest(path: str | Path) -> Manifest:
     for name, reg in doc.get("registration", {}).items():
         if "landmarks" in reg:
             registrations[name] = {"landmarks": path.parent / reg["landmarks"]}
+            for key, (high, unit) in SIGMAS.items():
+                if key in reg:
+                    registrations[name][key] = _sigma(reg[key], f"[registration.{name}] {key}", high, unit, path)
         elif "transform" in reg:
             registrations[name] = {"transform": path.parent / reg["transform"]}
         else:

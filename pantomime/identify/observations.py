@@ -12,10 +12,11 @@ and put on the set's clock by the sync event. Then:
 - a **motion** run gives a :class:`MotionData`: every frame inside the set's span; the
   frames before the stream (the arm at rest) give the start pose.
 
-The registration's own uncertainty is kept (:class:`RegistrationPrior`: the Kabsch fit's
-covariance of a small rotation omega [rad] and translation tau [m], from the landmarks'
-scatter), and so is the sync's: the first frame at or after the event is late by
-0-1 frame, so the offset's prior is half a frame late +/- one frame / sqrt(12).
+The registration's own uncertainty is kept (:class:`~.registration.RegistrationPrior`: the
+Kabsch fit's covariance of a small rotation omega [rad] and translation tau [m], from the
+goniometer's and the digitising's errors, :mod:`.registration`), and so is the sync's: the
+first frame at or after the event is late by 0-1 frame, so the offset's prior is half a
+frame late +/- one frame / sqrt(12).
 """
 
 from __future__ import annotations
@@ -28,9 +29,9 @@ import numpy as np
 from ..sensitivity.markers import MARKERS, marker_positions
 from .errors import IdentifyError, ManifestError
 from .manifest import Manifest, RunEntry
+from .registration import registration_prior
 
 if TYPE_CHECKING:  # the types only; the module stays light
-    from ..observe.registration import RigidTransform
     from ..physics.arm import Arm
 
 DEFAULT_NOISE = 1e-3  # [m] per axis per frame when neither the manifest nor the frames say [E]
@@ -38,22 +39,6 @@ MIN_FRAMES = 5  # frames a hold's window needs (of each marker)
 #: a window whose frames scatter more than this x the noise was not still (the arm swung): left out
 #: (300 frames estimate a scatter to 4 %: a still arm is far below it)
 STILL_RATIO = 1.5
-
-
-@dataclass(frozen=True)
-class RegistrationPrior:
-    """A camera set-up's registration and its uncertainty.
-
-    Attributes:
-        name: the manifest's name of it. transform: camera -> inertial estimate.
-        covariance: (6, 6) of (omega [rad], tau [m]): observed_i = true_i + omega x true_i + tau.
-        label: how it was obtained.
-    """
-
-    name: str
-    transform: RigidTransform
-    covariance: np.ndarray
-    label: str
 
 
 @dataclass(frozen=True)
@@ -125,35 +110,6 @@ class LabData:
             self.manifest,
             self.notes,
         )
-
-
-def registration_prior(name: str, spec: dict, arm: Arm) -> RegistrationPrior:
-    """The registration of a set-up from its landmarks (Kabsch, with covariance) or a given transform."""
-    from ..observe.landmarks import model_landmarks, read_landmarks
-    from ..observe.registration import read_transform
-
-    if "transform" in spec:
-        transform = read_transform(spec["transform"])
-        return RegistrationPrior(name, transform, np.diag([1e-6] * 3 + [1e-8] * 3), f"given ({spec['transform']})")
-    registration = read_landmarks(spec["landmarks"], arm)
-    n = len(registration.names)
-    sigma2 = float(np.sum(registration.residuals**2)) / max(3 * n - 6, 1)  # per axis [m^2]
-    points = []
-    for label in registration.names:  # "hand@rest": the model position of each landmark
-        name_, pose = label.split("@", 1)
-        from ..observe.landmarks import _pose
-
-        points.append(model_landmarks(arm, _pose(pose, arm, spec["landmarks"], None))[name_])
-    A = np.concatenate([np.hstack([-_skew(p), np.eye(3)]) for p in points])
-    cov = sigma2 * np.linalg.inv(A.T @ A)
-    return RegistrationPrior(
-        name, registration.transform, cov, f"{registration.transform.label}, RMS {registration.rms * 1e3:.2f} mm"
-    )
-
-
-def _skew(p) -> np.ndarray:
-    x, y, z = p
-    return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
 
 
 def _read_markers(entry: RunEntry) -> list[tuple[np.ndarray, np.ndarray]]:

@@ -33,6 +33,9 @@ if TYPE_CHECKING:  # the arm's type only; the module stays light
     from ..physics.arm import Arm
 
 FAILED_RESIDUAL = 1e4  # [sigma] what a hold or motion that cannot be predicted at x contributes per value
+#: [m] a hold's predicted marker this far from the observed one may be another rest pose than the
+#: arm's: the rest pose from the pose seen is tried too (the fit's misfits near the optimum are < 1 mm)
+OTHER_REST = 0.003
 
 
 def _skew(p: np.ndarray) -> np.ndarray:
@@ -137,7 +140,10 @@ class Problem:
             try:
                 q, _ = equilibrium(at, hold)
                 self.holds[i] = Hold(hold.lam, hold.gravity, q, hold.label)  # the next start: here
-                holds.append(marker_positions(at, q[None])[0])
+                markers = marker_positions(at, q[None])[0]
+                if np.nanmax(np.abs(markers - self.data.holds[i].markers)) > OTHER_REST:
+                    markers = self._nearer_rest(at, i, markers)
+                holds.append(markers)
             except PantomimeError:
                 holds.append(self._restart(at, i))
         motions: list = []
@@ -148,6 +154,24 @@ class Problem:
             motions = predict_many(self.batch, self.space, [(j, theta) for j in range(len(self.motions))])
             motions = [None if isinstance(m, str) else m for m in motions]
         return holds, motions
+
+    def _nearer_rest(self, at, i: int, markers: np.ndarray) -> np.ndarray:
+        """Hold ``i``'s rest pose from the pose seen, if its markers are nearer the observed ones than ``markers``.
+
+        The fit starts each hold's Newton from its last rest pose; that can follow a rest pose
+        of another basin (216 mm from the one seen, seen on a seeded arm) while the arm's
+        nearest rest is the one observed.
+        """
+        d = self.data.holds[i]
+        try:
+            q, _ = equilibrium(at, Hold(d.lam, d.gravity, d.q_start, d.label))
+        except PantomimeError:
+            return markers
+        seen = marker_positions(at, q[None])[0]
+        if np.nanmax(np.abs(seen - d.markers)) < np.nanmax(np.abs(markers - d.markers)):
+            self.holds[i] = Hold(d.lam, d.gravity, q, d.label)
+            return seen
+        return markers
 
     def _restart(self, at, i: int):
         """Markers of hold ``i`` from the observed pose, else the planned one (None if neither has a rest pose)."""

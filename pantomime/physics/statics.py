@@ -93,11 +93,19 @@ DEFAULT_PRETENSION = 2.0  # [N] keeps cords taut; pretension adds a destabilisin
 STIFFNESS_STEP = 1e-6  # [rad] central differences for the stiffness matrix
 
 
-def restoring_force(arm: Arm, q: np.ndarray, lam: np.ndarray, gravity=9.81) -> np.ndarray:
-    """Generalised force [N m] of the muscles (at rest, no damping) and gravity at ``q``."""
+def resting_cords(arm: Arm, q: np.ndarray, lam: np.ndarray):
+    """The muscles' state at ``q`` held still by the horn angles ``lam`` [rad] (no damping).
+
+    Its ``tension`` [N] and ``stretch`` [m] (negative: slack by that much) are (m,) arrays.
+    """
     m = len(arm.muscle_names)
     pin.forwardKinematics(arm.model, arm.data, q, np.zeros(arm.nv))
-    tension = arm.muscles.state(arm.data, np.asarray(lam, dtype=float), np.zeros(m))[0].tension
+    return arm.muscles.state(arm.data, np.asarray(lam, dtype=float), np.zeros(m))[0]
+
+
+def restoring_force(arm: Arm, q: np.ndarray, lam: np.ndarray, gravity=9.81) -> np.ndarray:
+    """Generalised force [N m] of the muscles (at rest, no damping) and gravity at ``q``."""
+    tension = resting_cords(arm, q, lam).tension
     return moment_arms(arm, q) @ tension - gravity_torque(arm, q, gravity)
 
 
