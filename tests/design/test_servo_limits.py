@@ -90,3 +90,18 @@ def test_the_range_bounds_are_the_tension_law_with_the_horn_at_its_ends(arm):
     lam = (layer.stretch_for_force(upper[0]) - L + layer.slack_length) / layer.horn_radius
     np.testing.assert_allclose(lam[horn], limits.hi[horn] - RANGE_ROOM, atol=1e-9)  # [rad] rounding of the inverse
     assert np.all(lower == 2.0)  # every horn at its start leaves the tubing slack here: the floor is the pretension
+
+
+@pytest.mark.slow
+def test_a_fine_command_rate_sees_the_slew_a_coarse_one_sees(arm):
+    """Issue 25: ``--rate 1000`` was refused after 59 s for a slew the same target at 50 Hz did not have."""
+    from pantomime.design.designer import DesignOptions
+
+    target = circle(arm, 0.02, duration=2.0)
+    peaks = []
+    for rate in (50.0, 1000.0):
+        result = design(arm, target, 9.81, DesignOptions(rate=rate), refine=False)
+        assert result.tracking.rms <= USUAL_RMS
+        peaks.append(np.abs(result.servo.lam_rate).max(axis=0))
+    # the same horn rates [rad/s] to 2 % (the 50 Hz samples straddle the peaks: 2.75 against 2.75 rad/s seen)
+    np.testing.assert_allclose(peaks[1], peaks[0], rtol=0.02, atol=0.02)
