@@ -40,6 +40,7 @@ EXIT_BUG = 70
 COMMAND_MODULES = (
     "pantomime.cli.predict",
     "pantomime.cli.design",
+    "pantomime.cli.rig_design",
     "pantomime.cli.sensitivity",
     "pantomime.cli.correct",
     "pantomime.cli.export",

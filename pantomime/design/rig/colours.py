@@ -3,8 +3,9 @@
 The manufacturer's F(100 %) and F(200 %) [S] (``../shared/reference/theraband.md``) fix
 the toe law's k and toe_force for the bundled toe strain of 0.15 [E]
 (:meth:`~pantomime.model.tubing.TubingCurve.from_points`, the recipe of the bundled
-``[tubing_curve.COLOUR]`` tables), with the bundled covariance convention [E]: 10 % on the force scale, k and toe_force correlated 0.9, 0.05 on toe_strain. A muscle
-file that has its own table for a colour (a measured one, ``calibrate hooke``) keeps it:
+``[tubing_curve.COLOUR]`` tables), with the bundled covariance convention [E]: 10 % on
+the force scale, k and toe_force correlated 0.9, 0.05 on toe_strain. A muscle file that
+has its own table for a colour (a measured one, ``calibrate hooke``) keeps it:
 :func:`tubing_range` takes the file's curves first.
 
 Damping follows the bundled file's rule [E]: c = 0.005 s x F(100 %) / rest_length.

@@ -12,9 +12,10 @@ every plan, and
 
 So r lies in ``[max(span / (hi - lo), rate / speed), stall / max f]``, each limit with
 :data:`HEADROOM` to spare (the designer's own plan on the new rig differs a little from
-the plans it is judged on here); the radius taken is the geometric mean of the two ends
-(the same ratio to spare at both), on the builder's 0.5 mm grid inside the bounds, and
-the cord puts the middle of u's range at the middle of the horn's. The spread does not
+the plans it is judged on here); the radius taken is the muscle's own spool where it lies
+in that interval (one part fewer to make), else the geometric mean of the two ends (the
+same ratio to spare at both) on the builder's 0.5 mm grid inside the bounds, and the cord
+puts the middle of u's range at the middle of the horn's. The spread does not
 depend on r or the cord (a hold's stretch is set by its tension), only whether the
 plans fit.
 """
@@ -65,7 +66,10 @@ def take_up(plans, j: int, curve, rest_length: float) -> tuple[float, float, flo
 
 
 def fit(plans, j: int, servo, curve, rest_length: float) -> Fit:
-    """The spool and cord of muscle ``j`` (its ``servo``) for a tubing ``curve`` cut to ``rest_length`` [m]."""
+    """The spool and cord of muscle ``j`` for a tubing ``curve`` cut to ``rest_length`` [m].
+
+    ``servo``: the muscle's servo (its horn radius is kept where it fits).
+    """
     u_lo, u_hi, rate, fmax, emax = take_up(plans, j, curve, rest_length)
     travel = servo.range[1] - servo.range[0]
     keep = 1.0 - HEADROOM
@@ -75,7 +79,11 @@ def fit(plans, j: int, servo, curve, rest_length: float) -> Fit:
     r_high = min(servo.stall_torque * keep / max(fmax, 1e-9), RADIUS_BOUNDS[1])
     if emax > MAX_ELONGATION * keep:
         return Fit(False, math.nan, math.nan, (math.nan,) * 4, f"tubing strain {emax:.2f} near its 250 % limit")
-    r = _on_grid(math.sqrt(r_low * r_high), r_low, r_high)
+    r = (
+        servo.horn_radius
+        if r_low <= servo.horn_radius <= r_high
+        else _on_grid(math.sqrt(r_low * r_high), r_low, r_high)
+    )
     if r is None:
         why = "servo torque" if r_high < RADIUS_BOUNDS[1] else f"radius bound {1e3 * RADIUS_BOUNDS[1]:g} mm"
         return Fit(False, math.nan, math.nan, (math.nan,) * 4, f"{low_kind} needs r >= {1e3 * r_low:.1f} mm, "

@@ -185,21 +185,21 @@ def fitted_rig(descent: Descent, choice, start: tuple[MuscleRig, ...]) -> tuple[
 
 
 def search(
-    arm, sets, options, say: Callable[[str], None] = lambda text: None, rounds: int = MAX_ROUNDS
+    arm, sets, options, say: Callable[[str], None] = lambda text: None, rounds: int = MAX_ROUNDS, colours=None
 ) -> SearchResult:
     """Search a rig for ``sets`` ((label, target, gravity) each) on ``arm`` (module docstring).
 
     Each rig is scored over the documented uncertainties of its own muscle file
     (:func:`~pantomime.parameters.prior.default_prior`: its cords, curves and damping are
     the means; the points', cords' and curves' sigmas do not depend on the rig but through
-    the colours' covariances).
+    the colours' covariances). ``colours``: the colours tried (default the whole range).
 
     Raises:
         DesignError: a set the arm's own rig cannot make (nothing to start from).
     """
     from ...parameters.prior import default_prior
 
-    curves = tubing_range(arm.muscle_file.curves)
+    curves = {c: v for c, v in tubing_range(arm.muscle_file.curves).items() if colours is None or c in colours}
     base = rig_of(arm)
     result = SearchResult(tuple(label for label, _, _ in sets))
     rig, current_arm = base, arm
