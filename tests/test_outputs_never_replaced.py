@@ -48,7 +48,7 @@ def test_every_command_that_writes_declares_its_outputs_and_takes_overwrite():
                 "export-osim", "compare", "accelerometer-gravity", "view", "calibrate apply"}  # fmt: skip
     expected |= {f"calibrate {fit}" for fit in ("pendulum", "torsion", "hooke", "geometry", "servo")}
     expected |= {f"video {step}" for step in ("calibrate", "track", "triangulate")}
-    expected |= {"sensitivity", "correct", "identify plan", "identify fit"}
+    expected |= {"sensitivity", "correct", "identify plan", "identify fit", "rig-design"}
     assert set(writers) == expected
 
 
