@@ -22,6 +22,7 @@ RATE = 20.0  # [Hz] the reach sampled coarsely: the holds every 0.1 s are the sa
 #: [-] relative: the split score against static_spread (measured 2e-10: the same central differences but the
 #: curves', analytic here; a wrong k, sign or colour grouping shows at the per cent level)
 SAME_SCORE = 1e-6
+STRIDE = 0.5  # [s] holds for the comparison (the split is exact at any spacing; 5x fewer than the default)
 
 
 def _options():
@@ -32,12 +33,12 @@ def _own_score(design):
     """The split score of ``design`` on its own rig, and static_spread's."""
     arm = design.arm
     belief = default_prior(arm)
-    data = plan_data(design, belief, "reach")
+    data = plan_data(design, belief, "reach", stride=STRIDE)
     file = arm.muscle_file
     tubing = [muscle_tubing(data, j, curve_key(m, file), m.curve, m.tubing_rest_length)
               for j, m in enumerate(file.muscles)]  # fmt: skip
     factors = {curve_key(m, file): curve_factor(m.curve) for m in file.muscles}
-    return spread_of(data, tubing, factors)[0], static_spread(design, belief).spread
+    return spread_of(data, tubing, factors)[0], static_spread(design, belief, STRIDE).spread
 
 
 @pytest.mark.slow

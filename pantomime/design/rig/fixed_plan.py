@@ -74,15 +74,18 @@ def non_curve_factor(belief) -> np.ndarray:
     return scale[:, None] * V[:, keep] * np.sqrt(w[keep])
 
 
-def plan_data(design, belief, label: str, L: np.ndarray | None = None) -> PlanData:
-    """Split ``design``'s quasi-static spread (module docstring); ``L`` the non-curve factor (default: built)."""
+def plan_data(design, belief, label: str, L: np.ndarray | None = None, stride: float | None = None) -> PlanData:
+    """Split ``design``'s quasi-static spread (module docstring); ``L`` the non-curve factor (default: built).
+
+    ``stride`` [s]: the holds' spacing (default static_spread's).
+    """
     from ...sensitivity.holds import STATIC_STEP, force_derivatives, marker_jacobian_at, stiffness
     from ..robust import STEP, STRIDE, _holds_of, _tension_derivatives, _tensions_and_arms
     from ..servo_commands import path_lengths
 
     arm, space = design.arm, belief.space
     L = non_curve_factor(belief) if L is None else L
-    idx, holds = _holds_of(design, STRIDE)
+    idx, holds = _holds_of(design, STRIDE if stride is None else stride)
     q = design.q[idx]
     dQ = force_derivatives(arm, space, belief.mean, holds, q, L, np.full(L.shape[1], STEP / STATIC_STEP))
     df = _tension_derivatives(arm, space, belief.mean, holds, L)
