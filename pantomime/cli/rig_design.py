@@ -53,7 +53,7 @@ def run_rig_design(args) -> int:
     from ..design.rig.colours import tubing_range
     from ..design.rig.search import search
     from ..design.rig.verification import check_sets, ensemble_checks, servo_use
-    from ..design.rig.writer import check_read_back, muscle_text, write_muscle_file
+    from ..design.rig.writer import check_read_back, muscle_text, write_whole
     from ..physics.arm import load_arm
 
     start = time.perf_counter()
@@ -66,27 +66,27 @@ def run_rig_design(args) -> int:
     curves = tubing_range(arm.muscle_file.curves)
     header = (f"# rig-design: tubing, cords and spools chosen for {', '.join(result.labels)} (pantomime rig-design; "
               f"{out / FILES[1]}).\n# Everything else is {arm.muscles_path}'s.\n")  # fmt: skip
-    scratch = out / f".{FILES[0]}.unchecked"
-    write_muscle_file(scratch, muscle_text(arm, result.suggested.rig, curves, header))
+    scratch = out / f".{FILES[0]}.unchecked"  # the final name only once it has been read back and checked
+    write_whole(scratch, muscle_text(arm, result.suggested.rig, curves, header))
     try:
         suggested = load_arm(args.urdf, scratch).with_shoulder("spherical")
         check_read_back(suggested, result.suggested.rig)
         checks = check_sets(suggested, sets, options, log.info)
+        base_checks = check_sets(arm, sets, options, log.info)
+        ens = base_ens = []
+        if args.ensemble >= 2:
+            log.info("rig: forward ensembles of %s, %d members at 0.3 and 1 x the sigmas, each rig", sets[0][0],
+                     args.ensemble)  # fmt: skip
+            base_ens = ensemble_checks(base_checks[0], args.ensemble, args.seed)
+            ens = ensemble_checks(checks[0], args.ensemble, args.seed)
     except BaseException:
         scratch.unlink(missing_ok=True)
         raise
-    base_checks = check_sets(arm, sets, options, log.info)
-    ens = base_ens = []
-    if args.ensemble >= 2:
-        log.info("rig: forward ensembles of %s, %d members at 0.3 and 1 x the sigmas, each rig", sets[0][0],
-                 args.ensemble)  # fmt: skip
-        base_ens = ensemble_checks(base_checks[0], args.ensemble, args.seed)
-        ens = ensemble_checks(checks[0], args.ensemble, args.seed)
-    os.replace(scratch, out / FILES[0])
     timing = f"Run: {time.perf_counter() - start:.0f} s, load average {os.getloadavg()[0]:.1f} at the end."
     text = report.markdown(arm, result, base_checks, checks, servo_use(base_checks), servo_use(checks), ens, base_ens,
                            _command(args, gravities), timing, args.colours or tuple(curves))  # fmt: skip
-    (out / FILES[1]).write_text(text, encoding="utf-8")
+    os.replace(scratch, out / FILES[0])
+    write_whole(out / FILES[1], text)
     print(report.summary(result, base_checks, checks))
     print(report.limiting_term(checks))
     print("wrote " + ", ".join(str(out / f) for f in FILES))

@@ -67,7 +67,7 @@ def muscle_text(arm, rig, curves, header: str) -> str:
     return header + tomlkit.dumps(doc)
 
 
-def write_muscle_file(path: Path, text: str) -> Path:
+def write_whole(path: Path, text: str) -> Path:
     """Write ``text`` to ``path`` whole (a scratch file beside it, then a rename)."""
     path = Path(path)
     scratch = path.with_name(f".{path.name}.rig-design")
@@ -88,4 +88,4 @@ def check_read_back(arm, rig) -> None:
             raise DesignError(f"{arm.muscles_path}: {m} reads back as {got}, not {want}")
 
 
-__all__ = ["check_read_back", "muscle_text", "write_muscle_file"]
+__all__ = ["check_read_back", "muscle_text", "write_whole"]
