@@ -99,8 +99,10 @@ def plan_data(design, belief, label: str, L: np.ndarray | None = None, stride: f
         ds.append(np.divide(df[i], k[:, None], out=np.zeros_like(df[i]), where=k[:, None] > 0))
         f.append(fi)
     length, rate = path_lengths(arm, design.q, design.v)
-    return PlanData(label, *(np.array(x) for x in (A, M, Kg, geo, ds, f)), design.t, length, rate,
-                    design.tensions.tension)  # fmt: skip
+    return PlanData(
+        label, np.array(A), np.array(M), np.array(Kg), np.array(geo), np.array(ds), np.array(f), design.t, length,
+        rate, design.tensions.tension,
+    )  # fmt: skip
 
 
 @dataclass(frozen=True)

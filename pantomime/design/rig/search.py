@@ -134,7 +134,7 @@ class Descent:
         """(objective, (colour, rest length)) of muscle ``j``'s best tubing, the others' kept."""
         lo, hi = REST_LENGTH_BOUNDS
         coarse = np.round(np.arange(lo, hi + 1e-9, COARSE_STEP) / REST_LENGTH_STEP) * REST_LENGTH_STEP
-        by_colour = {}
+        by_colour: dict[str, tuple[float, float]] = {}
         for colour in self.curves:
             for length in coarse:
                 if self.fit(j, colour, length).feasible:

@@ -15,10 +15,15 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ...errors import DesignError
+
+if TYPE_CHECKING:  # the types only
+    from ..designer import Design
+    from ..robust import StaticSpread
 
 
 @dataclass(frozen=True)
@@ -31,8 +36,8 @@ class SetCheck:
     """
 
     label: str
-    design: object
-    spread: object
+    design: Design
+    spread: StaticSpread
 
 
 def check_sets(arm, sets, options, say: Callable[[str], None] = lambda text: None) -> list[SetCheck]:
