@@ -104,7 +104,9 @@ def markdown(arm, search, base_checks, checks, base_use, use, ens=(), base_ens=(
         *_muscle_rows(arm, base, suggested, base_use, use),
         "",
         "Horn angles, slew and torque are the designer's own plans for every set on each rig (the suggested rig "
-        "read back from the written file); the closest limit is the suggested rig's.",
+        "read back from the written file); the closest limit is the suggested rig's, as a share of it (the horn "
+        "range's: 1 - 2 x the nearer end's distance / the travel, 100 % at an end; slew: the peak horn rate / "
+        "the servo's; torque: the peak tension x the spool radius / the stall torque).",
         "",
         "## Spread per set (quasi-static linear, re-scored on each rig's designs)",
         "",
