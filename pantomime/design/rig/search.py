@@ -16,6 +16,11 @@ on the rig. A round
    :data:`SWEEP_GAIN`;
 3. the rig found is the next round's, kept only if its own plans score lower.
 
+The first round descends twice, from the file's rig and from every muscle in the stiffest
+colour tried at :data:`UNIFORM_LENGTH`, and keeps the lower: measured on the bundled plans,
+descents from four starts (the file's rig; gold 60 mm, silver 150 mm, blue 50 mm on every
+muscle) end within 91.3-92.1 mm, the landscape flat near its floor.
+
 Why this shape: the spread is a smooth function of each muscle's stiffness given the plan,
 but the colours are discrete and the feasible lengths per colour an interval only roughly,
 so a grid per muscle with a fine polish is sturdier than a gradient; the plans change little
@@ -42,6 +47,7 @@ POLISH_SPAN = 0.009  # [m] the best colours polished to the millimetre within th
 SWEEP_GAIN = 1e-3  # [-] a sweep that lowers the objective by less than this fraction ends the descent
 MAX_SWEEPS = 4
 MAX_ROUNDS = 3
+UNIFORM_LENGTH = 0.06  # [m] the second start's pieces (the bundled short ones)
 
 
 @dataclass
@@ -184,6 +190,17 @@ def fitted_rig(descent: Descent, choice, start: tuple[MuscleRig, ...]) -> tuple[
     return tuple(out)
 
 
+def _uniform_start(descent: Descent, curves, choice, value: float, say) -> tuple[list, float]:
+    """The better of ``choice`` and the descent from every muscle in the stiffest colour at :data:`UNIFORM_LENGTH`."""
+    stiffest = max(curves, key=lambda c: float(curves[c].force(1.0)))
+    uniform = [(stiffest, UNIFORM_LENGTH)] * len(choice)
+    if not all(descent.fit(j, c, L0).feasible for j, (c, L0) in enumerate(uniform)):
+        return choice, value
+    say(f"rig: a second descent, from {stiffest} tubing {1e3 * UNIFORM_LENGTH:g} mm long on every muscle")
+    other, other_value = descent.run(uniform)
+    return (other, other_value) if other_value < value else (choice, value)
+
+
 def search(
     arm, sets, options, say: Callable[[str], None] = lambda text: None, rounds: int = MAX_ROUNDS, colours=None
 ) -> SearchResult:
@@ -229,6 +246,8 @@ def search(
         if k == rounds:
             break
         choice, predicted = descent.run(list(start))
+        if k == 0:  # a second start: the landscape is flat near its floor, and one colour is simpler to build
+            choice, predicted = _uniform_start(descent, curves, choice, predicted, say)
         new = fitted_rig(descent, choice, rig)
         if new == rig:
             break
