@@ -49,6 +49,7 @@ def run_rig_design(args) -> int:
     import os
 
     from ..design.designer import DesignOptions
+    from ..design.report import arm_label
     from ..design.rig import report
     from ..design.rig.colours import tubing_range
     from ..design.rig.search import search
@@ -65,7 +66,7 @@ def run_rig_design(args) -> int:
     out = Path(args.out)
     curves = tubing_range(arm.muscle_file.curves)
     header = (f"# rig-design: tubing, cords and spools chosen for {', '.join(result.labels)} (pantomime rig-design; "
-              f"{out / FILES[1]}).\n# Everything else is {arm.muscles_path}'s.\n")  # fmt: skip
+              f"{out / FILES[1]}).\n# Everything else is from {arm_label(arm)}.\n")  # fmt: skip
     scratch = out / f".{FILES[0]}.unchecked"  # the final name only once it has been read back and checked
     write_whole(scratch, muscle_text(arm, result.suggested.rig, curves, header))
     try:
