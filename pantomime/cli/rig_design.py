@@ -59,7 +59,7 @@ def run_rig_design(args) -> int:
 
     start = time.perf_counter()
     arm = load_arm(args.urdf, args.muscles).with_shoulder("spherical")
-    gravities = tuple(dict.fromkeys(args.gravity or GRAVITIES))
+    gravities = tuple(dict.fromkeys(GRAVITIES if args.gravity is None else args.gravity))
     sets = [(_label(n, g), t, g) for n, t in _gestures(arm, args.gestures) for g in gravities]
     options = DesignOptions(servo=args.servo, rate=args.rate)
     result = search(arm, sets, options, say=log.info, rounds=args.rounds, colours=args.colours)
