@@ -78,7 +78,7 @@ def _apply_curve(doc, by_name, u, muscles, rpath, provenance) -> list[dict]:
                 note="no muscle uses this tubing colour: nothing changed",
             )
         ]
-    source = f"{provenance['data_file']}, fitted {provenance['fit_date']} (calibrate hooke)"
+    source = f"{provenance['data_file']}, fitted {provenance['fit_date']} (calibrate {provenance['kind']})"
     old = _set_curve(doc, colour, u, source)
     new = {k: doc[CURVE_FIELD][colour][k] for k in CURVE_KEYS}
     changes = [_change(muscles, f"colour {colour}", CURVE_FIELD, old, dict(new), u, provenance)]

@@ -44,6 +44,7 @@ from . import limits
 from .errors import CalibrationDataError, CalibrationFitError
 from .estimate import Estimate
 from .geometry_covariance import held_curve, joined, measured_stretch
+from .geometry_curves import ColourFit, fit_colour
 from .results import CalibrationResult, utc_now
 from .stats import birge
 from .table import Table, read_table
@@ -53,6 +54,7 @@ SLACK_SIGMAS = 3.0  # rows with tension < this many sigma are treated as slack
 BAD_POSE_SIGMAS = 3.0  # |normalized residual| above this: reported as a bad pose
 PRIOR = 0.01  # [m] 1-sigma trust in the nominal (anatomical) point: a weak prior
 CONDITION_LIMIT = 1e8  # J^T J condition number above which parameters are not identified
+CURVES = ("fit", "hold")  # what the fit does with the tubing curves (fit_geometry's ``curves``)
 
 
 def _replace_points(muscle, indices, flat):
@@ -127,6 +129,7 @@ def fit_geometry(
     only=None,
     bound: float = BOUND,
     prior: float = PRIOR,
+    curves: str = "fit",
 ) -> CalibrationResult:
     """Fit path points of every muscle in the CSV (or those named in ``only``).
 
@@ -140,10 +143,15 @@ def fit_geometry(
         only: muscle names to fit (default: all in the file).
         bound: box half-width around the nominal coordinates [m].
         prior: 1-sigma of the nominal coordinates as a weak prior [m].
+        curves: ``"fit"``: each tubing colour's force curve is fitted with the points and
+            cords of its muscles, under the muscle file's covariance as its prior
+            (:mod:`.geometry_curves`); ``"hold"``: every curve is held at the file's
+            values (a muscle's own curve always is), the result saying how the points
+            and cords move with it.
 
     Returns:
-        The result: fitted path-point coordinates [m] with 1-sigma, residual per row,
-        badly fitting poses.
+        The result: fitted path-point coordinates and cord lengths [m] (and curves) with
+        1-sigma, residual per row, badly fitting poses, the full covariance.
     """
     from ..physics.arm import load_arm
 
@@ -152,17 +160,33 @@ def fit_geometry(
     by_name = {m.name: m for m in arm.muscle_file.muscles}
     names = _muscles_to_fit(table, by_name, arm.muscles_path, only)
     kin = PoseKinematics(arm.model, np.column_stack([table.columns[c] for c in ("phi", "theta1", "psi", "theta2")]))
+    if curves not in CURVES:
+        raise ValueError(f"curves must be one of {CURVES}, not {curves!r}")
     estimates, updates, per_row, notes, fits, blocks = {}, [], [], [], {}, []
+    taut = {}
     for name in names:
-        rows, note = _taut_rows(table, name, by_name[name])
+        taut[name], note = _taut_rows(table, name, by_name[name])
         notes += note
-        fit = _fit_muscle(table, kin, by_name[name], rows, bound, prior, curve_key(by_name[name], arm.muscle_file))
-        notes += fit.notes(bound)
-        estimates.update(fit.estimates())
-        updates += fit.updates()
-        per_row += fit.row_residuals(table)
-        fits[name] = fit.summary()
-        blocks.append(fit.covariance_block())
+    for key, group in _by_curve(names, by_name, arm.muscle_file, curves).items():
+        if curves == "fit" and key in arm.muscle_file.curves:
+            colour = fit_colour(table, kin, [by_name[n] for n in group], [taut[n] for n in group], key, bound, prior)
+            muscle_fits = _muscle_fits(colour, [by_name[n] for n in group], [taut[n] for n in group])
+            estimates.update(_curve_estimates(colour))
+            updates.append(colour.update())
+            notes.append(_curve_note(colour))
+            blocks.append(_colour_block(colour))
+        else:
+            muscle_fits = [
+                _fit_muscle(table, kin, by_name[n], taut[n], bound, prior, curve_key(by_name[n], arm.muscle_file))
+                for n in group
+            ]
+            blocks += [fit.covariance_block() for fit in muscle_fits]
+        for fit in muscle_fits:
+            notes += fit.notes(bound)
+            estimates.update(fit.estimates())
+            updates += fit.updates()
+            per_row += fit.row_residuals(table)
+            fits[fit.muscle.name] = fit.summary()
     bad = [e for e in per_row if abs(e["normalized"]) > BAD_POSE_SIGMAS]
     notes += [
         f"line {b['line']}: pose {b['pose']} fits '{b['muscle']}' badly ({b['normalized']:+.1f} sigma)" for b in bad
@@ -183,7 +207,7 @@ def fit_geometry(
         tuple(updates),
         residuals,
         tuple(notes),
-        {"muscle_file": str(arm.muscles_path), "bound_m": bound, "covariance": joined(blocks)},
+        {"muscle_file": str(arm.muscles_path), "bound_m": bound, "curves": curves, "covariance": joined(blocks)},
     )
     if plot:
         _plot(names, per_row, plot)
@@ -404,6 +428,50 @@ def _fit_muscle(
     return _MuscleFit(
         muscle, idx, rows, x0, fit.x, cov, r, sig, chi2, dof, s, float(np.linalg.cond(JTJ)), int(fit.nfev), held
     )
+
+
+# ---------------------------------------------------------------------- a colour's fit, per muscle
+def _by_curve(names: list[str], by_name: dict, muscle_file, curves: str) -> dict[str, list[str]]:
+    """The muscles to fit grouped by their force law's key, in the order they first appear."""
+    groups: dict[str, list[str]] = {}
+    for n in names:
+        key = curve_key(by_name[n], muscle_file)
+        groups.setdefault(key if curves == "fit" else n, []).append(n)
+    return groups
+
+
+def _muscle_fits(colour: ColourFit, muscles, rows) -> list[_MuscleFit]:
+    """Each muscle's share of a colour's fit (its points and cord, their marginal covariance)."""
+    out = []
+    for m, sl, rw, r, sig in zip(muscles, colour.slices, rows, colour.normalized, colour.stretch_sigma, strict=True):
+        x0 = np.concatenate([*(np.array(m.path[i].xyz) for i in free_points(m)), [m.cord_length]])
+        chi2 = float(r @ r)
+        out.append(_MuscleFit(m, free_points(m), rw, x0, colour.x[sl], colour.cov[sl, sl], r, sig, chi2,
+                              len(r) - len(x0), colour.birge, colour.condition, colour.nfev))  # fmt: skip
+    return out
+
+
+def _curve_estimates(colour: ColourFit) -> dict[str, Estimate]:
+    sd = np.sqrt(np.maximum(np.diag(colour.curve_cov), 0.0))
+    values = colour.fitted_curve.params
+    units = ("N", "N", "-")
+    return {n: Estimate(float(v), float(s), u) for n, v, s, u in zip(colour.curve_names, values, sd, units)}
+
+
+def _curve_note(colour: ColourFit) -> str:
+    """The fitted curve's force at 50 % strain against the file's: the force scale the data found."""
+    f0, f1 = float(colour.curve.force(0.5)), float(colour.fitted_curve.force(0.5))
+    g = np.array([float(v) for v in colour.fitted_curve.gradient(0.5)])
+    sigma = float(np.sqrt(max(g @ colour.curve_cov @ g, 0.0)))
+    return (f"{colour.key} curve fitted with its muscles: F(50 %) = {f1:.2f} +/- {sigma:.2f} N "
+            f"({f1 / f0:.3f} x the file's {f0:.2f} N)")  # fmt: skip
+
+
+def _colour_block(colour: ColourFit) -> dict:
+    """A colour's covariance block as the records keep it (nothing held)."""
+    n = len(colour.names)
+    given = {"names": [], "values": [], "sensitivity": np.zeros((n, 0)).tolist(), "information": []}
+    return {"names": colour.names, "covariance": colour.cov.tolist(), "given": given}
 
 
 # ---------------------------------------------------------------------- plot
