@@ -92,10 +92,12 @@ class ColourFit:
 
     @property
     def curve_names(self) -> list[str]:
+        """The curve's names in theta: ``curve.COLOUR.k|toe_force|toe_strain``."""
         return [f"curve.{self.key}.{p}" for p in CURVE_PARAMETERS]
 
     @property
     def curve_cov(self) -> np.ndarray:
+        """The fitted curve's covariance (3, 3) [N^2, N^2, N, -]."""
         return self.cov[-3:, -3:]
 
     def update(self) -> dict:

@@ -101,7 +101,8 @@ def test_holding_the_curves_keeps_the_files(tmp_path, world):
     arm, true, rng = world
     r = fit_geometry(write(tmp_path, "h.csv", S.geometry_csv(arm, true, rng, poses=30, names=["BRA"])), curves="hold")
     assert not [u for u in r.updates if u["field"] == "tubing_curve"]
-    assert r.extra["covariance"]["given"]["names"] == ["curve.green.k", "curve.green.toe_force", "curve.green.toe_strain"]
+    held = r.extra["covariance"]["given"]["names"]
+    assert held == ["curve.green.k", "curve.green.toe_force", "curve.green.toe_strain"]
 
 
 #: the muscles of two colours (gold: two shoulder muscles; green: elbow-only and the two-joint TRIlat)
@@ -134,7 +135,8 @@ def test_a_curve_off_by_ten_percent_is_fitted_with_its_muscles(scaled_world):
         fitted = [u for u in r.updates if u["field"] == "tubing_curve" and u["colour"] == colour][0]
         curve = true[muscle].curve
         g = curve.gradient(0.5)  # the force scale: F(50 %) [N], what a common factor moves
-        value = arm.muscle_file.curves[colour].with_params([fitted["value"][k] for k in ("k", "toe_force", "toe_strain")])
+        params = [fitted["value"][k] for k in ("k", "toe_force", "toe_strain")]
+        value = arm.muscle_file.curves[colour].with_params(params)
         sigma = float(np.sqrt(g @ np.array(fitted["covariance"]) @ g))
         z.append((float(value.force(0.5)) - float(curve.force(0.5))) / sigma)
         assert sigma < 0.02 * float(curve.force(0.5))  # pinned well below the 10 % prior
@@ -149,8 +151,8 @@ def test_the_record_makes_the_prior_with_cords_and_curves_correlated(tmp_path, s
     import shutil
 
     from pantomime.calibrate import apply_results, save_result
-    from pantomime.physics.arm import bundled_model_dir
     from pantomime.parameters import ParameterSpace, from_records
+    from pantomime.physics.arm import bundled_model_dir
 
     _, _, _, r = scaled_world
     for name in ("pantomime_arm.urdf", "muscles.toml"):
