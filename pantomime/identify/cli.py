@@ -68,7 +68,7 @@ def _target_gravity(text: str) -> float:
 def _lab_outputs(args) -> list[Path]:
     """What ``identify lab`` writes beside the manifest (the filled-in manifest gets a fresh name)."""
     folder = Path(args.manifest).parent
-    return [folder / "landmarks.csv", folder / "observed", folder / "truth.json"]
+    return [folder / "landmarks.csv", folder / "geometry.csv", folder / "observed", folder / "truth.json"]
 
 
 #: what ``identify fit`` writes in --out: the result (with the posterior), the report, the residual plot
@@ -87,6 +87,7 @@ def _run_lab(args) -> int:
     if session.unstill:
         print(f"  recorded swinging (no rest pose on the true arm): {', '.join(session.unstill)}")
     print(f"manifest {session.manifest}\ntruth    {session.truth}")
+    print(f"geometry {session.geometry} (force sensors: pantomime calibrate geometry, then calibrate apply)")
     return 0
 
 

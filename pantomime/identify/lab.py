@@ -14,8 +14,12 @@ needs real runs. For each run of a manifest (:mod:`.manifest`):
   set is predicted.
 
 The camera (:mod:`.camera`) sees the markers with noise, dropouts, its own clock and a
-registration from noisy landmarks. Written: ``observed/RUN.trc``, ``landmarks.csv``,
-``truth.json`` (theta, seed, camera) and the filled-in manifest under a new name.
+registration from noisy landmarks. Also recorded, as the lab does before any hold: the
+force-sensor geometry data of the true arm (:func:`.lab_geometry.geometry_tensions`, calibration/PROTOCOL.md
+section 5: in-line sensors at 0.3 N, 40 poses of the working range), for
+``pantomime calibrate geometry``. Written: ``observed/RUN.trc``, ``landmarks.csv``,
+``geometry.csv``, ``truth.json`` (theta, seed, camera) and the filled-in manifest under a
+new name.
 """
 
 from __future__ import annotations
@@ -32,11 +36,15 @@ from ..sensitivity.holds import Hold, equilibrium
 from ..sensitivity.markers import marker_positions
 from ..sensitivity.motion import RECORD_RATE
 from .camera import Camera, camera_pose, frames, write_landmarks, write_trc
+from .lab_geometry import geometry_tensions
 from .manifest import read_manifest
 from .truth import TrueArm
 
 if TYPE_CHECKING:  # the arm's type only; the module stays light
     from ..physics.arm import Arm
+
+
+GEOMETRY_FILE = "geometry.csv"  # beside the landmarks
 
 
 @dataclass(frozen=True)
@@ -46,12 +54,14 @@ class LabSession:
     Attributes:
         manifest: the filled-in manifest. truth: truth.json. observed: the observation files.
         unstill: holds where the true arm had no rest pose (recorded swinging).
+        geometry: the force-sensor data of the true arm (geometry.csv).
     """
 
     manifest: Path
     truth: Path
     observed: tuple[Path, ...]
     unstill: tuple[str, ...]
+    geometry: Path | None = None
 
 
 def _gravity_vector(setting, t: float) -> np.ndarray:
@@ -133,6 +143,8 @@ def run_lab(manifest_path, truth: TrueArm, camera: Camera | None = None, seed: i
     (folder / "observed").mkdir(parents=True, exist_ok=True)
     to_i = camera_pose(rng)
     landmarks = write_landmarks(folder / "landmarks.csv", truth.arm, camera, to_i, rng)
+    geometry = folder / GEOMETRY_FILE
+    geometry.write_text(geometry_tensions(truth, seed), encoding="utf-8")
     doc = tomlkit.parse(manifest.path.read_text(encoding="utf-8"))
     observed, unstill, offsets = [], [], {}
     for entry, table in zip(manifest.runs, doc["run"]):
@@ -160,7 +172,7 @@ def run_lab(manifest_path, truth: TrueArm, camera: Camera | None = None, seed: i
         "theta": truth.theta.tolist(), "camera_to_inertial": {"rotation": to_i.rotation.tolist(),
         "translation": to_i.translation.tolist()}, "offsets_s": offsets, "unstill": unstill,
     }, indent=1) + "\n", encoding="utf-8")  # fmt: skip
-    return LabSession(filled, truth_file, tuple(observed), tuple(unstill))
+    return LabSession(filled, truth_file, tuple(observed), tuple(unstill), geometry)
 
 
 def _relative(path: Path, base: Path) -> str:
