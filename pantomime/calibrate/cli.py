@@ -110,6 +110,7 @@ def _run_geometry(args) -> int:
         plot=_plot_path(args, stem),
         only=args.only,
         bound=args.bound,
+        curves=args.curves,
     )
     return _finish(result, args, stem)
 
@@ -226,6 +227,13 @@ def add_parser(subparsers) -> None:
     g.add_argument("--urdf", help="URDF (default: the bundled arm)")
     g.add_argument("--muscles", help="muscle file (default: muscles.toml beside the URDF)")
     g.add_argument("--only", nargs="+", metavar="MUSCLE", help="fit only these muscles")
+    g.add_argument(
+        "--curves",
+        choices=("fit", "hold"),
+        default="fit",
+        help="fit: each tubing colour's force curve is fitted with its muscles' points and cords, the muscle "
+        "file's covariance its prior (default); hold: the curves stay at the muscle file's values",
+    )
     g.add_argument(
         "--bound",
         type=number(0.0, MAX_BOUND, "m"),

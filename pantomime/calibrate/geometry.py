@@ -1,32 +1,38 @@
-"""Muscle path points from tensions measured at many poses (seed: in-line force sensors).
+"""Muscle path points, cord lengths and tubing curves from tensions measured at many poses.
 
-At each pose (seed angles phi, theta1, psi, theta2 [rad]) and horn angle lambda [rad]
-an in-line sensor reads the tension F [N] of a muscle. The tubing force law turns it into the
-measured stretch s with F(s) = F, F the muscle's tubing force law from the muscle file (fit and
-apply the tubing curve first). The model stretch comes from pantomime's own muscle
-layer (path through the points, minus cord and tubing rest length, plus r lambda), so
-the fit is of exactly the model the simulator uses. The free parameters are the
-coordinates of the path points that move relative to each other (endpoints of a
-segment that crosses a joint) and the muscle's cord length, bounded to +/- ``bound``
-[m] around the nominal ones; points joined only to points on their own link change the
-length by a constant, as the cord does, and are held fixed. The nominal values also
-enter as a weak prior (1 sigma = ``PRIOR``), so a direction the poses cannot determine
-(for a muscle crossing only the elbow, the two points' common offset along the elbow
-axis) keeps its nominal value with an honest uncertainty instead of a singular
-covariance; a constant length goes to the cord rather than to points pushed along
-such directions. Fitted by
-``scipy.optimize.least_squares`` per muscle; uncertainty
-cov = s^2 (J^T J)^-1 with J the Jacobian of the normalized residuals and
-s^2 = max(1, chi2 / dof). Rows with F below ``SLACK_SIGMAS`` sigma are slack (a slack
-cord only says stretch <= 0) and are left out.
+Seed: in-line force sensors. At each pose (seed angles phi, theta1, psi, theta2 [rad])
+and horn angle lambda [rad] an in-line sensor reads the tension F [N] of a muscle. The
+model stretch comes from pantomime's own muscle layer (path through the points, minus
+cord and tubing rest length, plus r lambda), so the fit is of exactly the model the
+simulator uses. The free parameters are the coordinates of the path points that move
+relative to each other (endpoints of a segment that crosses a joint) and the muscle's
+cord length, bounded to +/- ``bound`` [m] around the nominal ones; points joined only to
+points on their own link change the length by a constant, as the cord does, and are
+held fixed. The nominal values also enter as a weak prior (1 sigma = ``PRIOR``), so a
+direction the poses cannot determine (for a muscle crossing only the elbow, the two
+points' common offset along the elbow axis) keeps its nominal value with an honest
+uncertainty instead of a singular covariance. Rows with F below ``SLACK_SIGMAS`` sigma
+are slack (a slack cord only says stretch <= 0) and are left out.
 
-The data pin the muscle's length (cord plus path) far better than any one coordinate,
-and the fit holds the tubing curve at the muscle file's values, so the cord absorbs its
-error. The result keeps both: ``extra["covariance"]`` is the full covariance of
-everything fitted, how it would move with the curve held, and what the data say of the
-curve (:mod:`.geometry_covariance`). ``calibrate apply`` copies it into the record, and
-the ensembles draw the points, cords and curves together from it
-(:func:`pantomime.parameters.prior.from_records`).
+The tubing curves (``curves``):
+
+- ``"fit"`` (default): the muscles of one colour share its force curve, and the piece in
+  the arm differs from the chart or a Hooke sample by about 10 %; so each colour's curve
+  is fitted together with the points and cords of all its muscles, the muscle file's
+  covariance of the curve as its prior (:mod:`.geometry_curves`; residuals in force).
+  A muscle with its own curve is fitted with it held, as below.
+- ``"hold"``: each muscle alone, the curve held at the muscle file's values: the measured
+  stretch is the curve's inverse of F, and the cord absorbs the curve's error. The
+  result says how the points and cords would move with the curve and what the data say
+  of it (:mod:`.geometry_covariance`).
+
+Fitted by ``scipy.optimize.least_squares``; uncertainty cov = s^2 (J^T J)^-1 with J the
+Jacobian of the normalized residuals and s^2 = max(1, chi2 / dof). The data pin each
+muscle's length (cord plus path) over the poses far better than any one coordinate (the
+points slide along the cord): ``extra["covariance"]`` keeps the full covariance of
+everything fitted; ``calibrate apply`` copies it into the record (and a fitted curve into
+the muscle file), and :func:`pantomime.parameters.prior.from_records` makes the
+ensembles' and the identification's prior from it, points, cords and curves correlated.
 """
 
 from __future__ import annotations
