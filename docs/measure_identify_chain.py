@@ -22,8 +22,8 @@ import numpy as np
 
 from pantomime import load_arm, simulate
 from pantomime.design.designer import design
-from pantomime.errors import PantomimeError
 from pantomime.design.gestures import gesture
+from pantomime.errors import PantomimeError
 from pantomime.identify.candidates import candidate_holds
 from pantomime.identify.fit import identify
 from pantomime.identify.lab import _rest, run_lab
@@ -50,6 +50,7 @@ def tracking(arm, truth, gravity: float) -> np.ndarray:
 
 
 def row(label: str, arm, truth) -> str:
+    """One line: the reach designed on ``arm`` and driven on the truth, RMS (max) [mm] in 1 g and 0 g."""
     out = []
     for gravity in (9.81, 0.0):
         try:
@@ -61,11 +62,13 @@ def row(label: str, arm, truth) -> str:
 
 
 def z_scores(belief, truth) -> np.ndarray:
+    """(mean - truth) / sigma of each of ``belief``'s parameters."""
     true = np.array([truth.theta[truth.space.index(n)] for n in belief.space.names])
     return (belief.mean - true) / belief.sigma
 
 
 def main() -> None:
+    """Run the chain on the seed given and print what each step's arm tracks."""
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--seed", type=int, default=3)
     p.add_argument("--poses", type=int, default=12, help="seeded poses of the holds (two pretensions each)")
