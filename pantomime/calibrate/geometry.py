@@ -193,6 +193,8 @@ def fit_geometry(
             updates += fit.updates()
             per_row += fit.row_residuals(table)
             fits[fit.muscle.name] = fit.summary()
+    fits = {n: fits[n] for n in names}  # the file's order (a colour's muscles were fitted together)
+    per_row.sort(key=lambda e: e["line"])
     bad = [e for e in per_row if abs(e["normalized"]) > BAD_POSE_SIGMAS]
     notes += [
         f"line {b['line']}: pose {b['pose']} fits '{b['muscle']}' badly ({b['normalized']:+.1f} sigma)" for b in bad
