@@ -288,13 +288,14 @@ class _MuscleFit:
     x: np.ndarray  # fitted coordinates and cord length [m]
     cov: np.ndarray  # their covariance [m^2]
     normalized: np.ndarray  # (model - measured stretch) / sigma per row
-    sigma: np.ndarray  # stretch sigma per row [m]
+    sigma: np.ndarray  # stretch sigma per row [m] (NaN: the residual was a force's, a curve fitted)
     chi2: float
     dof: int
     birge: float
     condition: float
     nfev: int
     held: dict = dataclasses.field(default_factory=dict)  # the curve held fixed: names, values, G, information
+    stretch_residual: np.ndarray | None = None  # [m] per row when not normalized * sigma (a fitted curve's)
 
     def notes(self, bound: float) -> list[str]:
         """Ill-conditioning and coordinates stopped at the bound."""
@@ -364,10 +365,13 @@ class _MuscleFit:
                 "pose": str(table.columns["pose"][row]),
                 "muscle": self.muscle.name,
                 "normalized": float(rr),
-                "stretch_residual_m": float(rr * sr),
+                "stretch_residual_m": float(ds),
             }
-            for rr, row, sr in zip(self.normalized, self.table_rows, self.sigma, strict=True)
+            for rr, row, ds in zip(self.normalized, self.table_rows, self._stretch_residual(), strict=True)
         ]
+
+    def _stretch_residual(self) -> np.ndarray:
+        return self.normalized * self.sigma if self.stretch_residual is None else self.stretch_residual
 
     def names(self) -> list[str]:
         """The fitted quantities' names, as :mod:`pantomime.parameters` names them."""
@@ -451,11 +455,12 @@ def _by_curve(names: list[str], by_name: dict, muscle_file, curves: str) -> dict
 def _muscle_fits(colour: ColourFit, muscles, rows) -> list[_MuscleFit]:
     """Each muscle's share of a colour's fit (its points and cord, their marginal covariance)."""
     out = []
-    for m, sl, rw, r, sig in zip(muscles, colour.slices, rows, colour.normalized, colour.stretch_sigma, strict=True):
+    pieces = zip(muscles, colour.slices, rows, colour.normalized, colour.stretch_residual, strict=True)
+    for m, sl, rw, r, ds in pieces:
         x0 = np.concatenate([*(np.array(m.path[i].xyz) for i in free_points(m)), [m.cord_length]])
-        chi2 = float(r @ r)
-        out.append(_MuscleFit(m, free_points(m), rw, x0, colour.x[sl], colour.cov[sl, sl], r, sig, chi2,
-                              len(r) - len(x0), colour.birge, colour.condition, colour.nfev))  # fmt: skip
+        out.append(_MuscleFit(m, free_points(m), rw, x0, colour.x[sl], colour.cov[sl, sl], r, np.full(len(r), np.nan),
+                              float(r @ r), len(r) - len(x0), colour.birge, colour.condition, colour.nfev,
+                              stretch_residual=ds))  # fmt: skip
     return out
 
 

@@ -71,7 +71,7 @@ class ColourFit:
         slices: per muscle, its slice of x. fitted_curve: the curve at the optimum.
         chi2, dof, birge, condition, nfev: the group's.
         normalized: per muscle, (F_model - F) / sigma_F of its taut rows.
-        stretch_sigma: per muscle, sigma_F / slope [m] at the optimum (the stretch residual's scale).
+        stretch_residual: per muscle, model stretch minus the fitted curve's inverse of each tension [m].
     """
 
     key: str
@@ -88,7 +88,7 @@ class ColourFit:
     condition: float
     nfev: int
     normalized: list[np.ndarray]
-    stretch_sigma: list[np.ndarray]
+    stretch_residual: list[np.ndarray]
 
     @property
     def curve_names(self) -> list[str]:
@@ -175,14 +175,14 @@ def fit_colour(table, kin, muscles, rows, key: str, bound: float, prior: float) 
             "check the horn angles, the pose angles and the tubing colours in the muscle file"
         )
     fitted = trial_curve(curve, L, fit.x[n_geo:])
-    stretch_sigma = []  # sigma_F / slope at the optimum: a force residual as a stretch [m]
-    for m, sl, rw, sf, la, rest in zip(muscles, slices, rows, sF, lam, rests, strict=True):
+    stretch_residual = []  # model stretch - the fitted curve's inverse of each tension [m]
+    for m, sl, rw, f, la, rest in zip(muscles, slices, rows, F, lam, rests, strict=True):
         stretch = kin.stretch(_with_x(m, fit.x[sl], fitted), rw, la)
-        stretch_sigma.append(sf / np.maximum(TubingLaws.from_curves([fitted], [rest]).slope(stretch), 1e-9))
-    return _solution(fit, key, curve, L, fitted, muscles, rows, slices, n_geo, prior, stretch_sigma)
+        stretch_residual.append(stretch - TubingLaws.from_curves([fitted], [rest]).stretch_for_force(f))
+    return _solution(fit, key, curve, L, fitted, muscles, rows, slices, n_geo, prior, stretch_residual)
 
 
-def _solution(fit, key, curve, L, fitted, muscles, rows, slices, n_geo, prior, stretch_sigma) -> ColourFit:
+def _solution(fit, key, curve, L, fitted, muscles, rows, slices, n_geo, prior, stretch_residual) -> ColourFit:
     """The fit's covariance in (points, cords, curve) and the per-muscle residuals."""
     n_rows = sum(len(rw) for rw in rows)
     data = fit.fun[:n_rows]
@@ -205,4 +205,4 @@ def _solution(fit, key, curve, L, fitted, muscles, rows, slices, n_geo, prior, s
     bounds = np.cumsum([0, *(len(rw) for rw in rows)])
     normalized = [data[a:b] for a, b in zip(bounds[:-1], bounds[1:], strict=True)]
     return ColourFit(key, curve, L, names, fit.x, 0.5 * (cov + cov.T), slices, fitted, chi2, dof, s,
-                     condition, int(fit.nfev), normalized, stretch_sigma)  # fmt: skip
+                     condition, int(fit.nfev), normalized, stretch_residual)  # fmt: skip

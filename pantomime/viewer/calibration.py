@@ -50,12 +50,16 @@ class CalibrationPose:
 def fitted_muscles(arm: Arm, result: dict):
     """The arm's muscles with the path points and cords of a geometry result's ``updates`` applied.
 
-    The geometry fit fits each muscle's cord with its points (issue 24): the measured length
-    ``F^-1(F) + cord + tubing - r lambda`` takes the fitted cord, as the fit's residual does.
+    The geometry fit fits each muscle's cord with its points (issue 24), and each colour's
+    curve with its muscles: the measured length ``F^-1(F) + cord + tubing - r lambda``
+    takes the fitted cord and curve, as the fit's residual does.
     """
     by_name = {m.name: m for m in arm.muscle_file.muscles}
     for u in result.get("updates", []):
         field = str(u.get("field", ""))
+        if u.get("file") == "muscles" and field == "tubing_curve":  # a colour's curve fitted with its muscles
+            by_name.update(_with_curve(by_name, u))
+            continue
         if u.get("file") != "muscles" or not (field.startswith("path[") or field == "cord_length"):
             continue
         name = u["muscle"]
@@ -73,6 +77,14 @@ def fitted_muscles(arm: Arm, result: dict):
     return tuple(by_name[m.name] for m in arm.muscle_file.muscles)
 
 
+def _with_curve(by_name: dict, update: dict) -> dict:
+    """The muscles of ``update``'s colour with its fitted curve (k, toe_force, toe_strain)."""
+    value = update.get("value") or {}
+    params = [float(value.get(k, 0.0)) for k in ("k", "toe_force", "toe_strain")]
+    return {n: dataclasses.replace(m, curve=m.curve.with_params(params, None, "geometry fit"))
+            for n, m in by_name.items() if m.colour == update.get("colour")}  # fmt: skip
+
+
 def load_calibration(path: str | Path, arm: Arm) -> tuple[list[CalibrationPose], object, str]:
     """Read a geometry result JSON (or the geometry CSV itself).
 
@@ -80,6 +92,7 @@ def load_calibration(path: str | Path, arm: Arm) -> tuple[list[CalibrationPose],
         (poses, muscle layer to draw, 'fitted' or 'nominal').
     """
     from ..calibrate.geometry import COLUMNS, SLACK_SIGMAS
+    from ..calibrate.geometry_covariance import measured_stretch
     from ..calibrate.table import read_table
     from ..physics.muscle_layer import MuscleLayer
 
@@ -130,7 +143,7 @@ def load_calibration(path: str | Path, arm: Arm) -> tuple[list[CalibrationPose],
             taut[j] = cols["tension"][r] >= SLACK_SIGMAS * cols["tension_sigma"][r]
             if taut[j]:
                 slack_length = m.cord_length + m.tubing_rest_length
-                stretch = float(arm.muscles.stretch_for_force(np.full(len(names), cols["tension"][r]))[j])
+                stretch = float(measured_stretch(m, np.array([cols["tension"][r]]), np.ones(1))[0][0])
                 measured[j] = stretch + slack_length - m.servo.horn_radius * cols["lambda"][r]
         poses.append(CalibrationPose(str(pose_name), euler, tension, taut, measured, model_length))
     return poses, layer, kind
