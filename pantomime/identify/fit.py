@@ -2,16 +2,19 @@
 
 ``scipy.optimize.least_squares`` (trust-region reflective) minimises
 ``sum rho(r_data^2) + |x|^2`` in the whitened coordinates of :mod:`.problem`. The holds
-first, alone: their one-step (equation-error) model, defined far from the truth, with a
-continuation on the data's weight and then rounds with the stiffness held fixed
-(:func:`_one_step_rounds`); then their rest poses with a robust loss, dropping a hold
-that has no rest pose near the one seen (:func:`_statics`). Then everything (the
+first, alone: their rest poses with a robust loss from the prior's mean (enough when a
+geometry fit's record puts it near the truth); if that stalls, their one-step
+(equation-error) model, defined far from the truth, with a continuation on the data's
+weight and then rounds with the stiffness held fixed (:func:`_one_step_rounds`), and the
+rest poses again from there; a hold that has no rest pose near the one seen is dropped
+(:func:`_statics`). Then everything (the
 motions too): plain least squares (Gauss-Newton steps in a trust region), then a robust
 loss on the data rows (``soft_l1`` of scale ``ROBUST_SCALE`` sigma: an outlier frame or a
 hold that slipped counts like an absolute, not a squared, error). The prior's rows keep
 their squares: the loss is a callable that treats only the data rows robustly. From the
 default prior (path points 3 mm) the statics stall in a local minimum (14-21 sigma on
-seeded true arms); with the points known to 1 mm they converge (docs/identify.md).
+seeded true arms); seeded with the geometry fit's record (or with the points known to
+1 mm) they converge (docs/identify.md).
 
 The posterior is the Laplace approximation at the optimum: covariance
 ``P = (J^T W J)^-1`` in x (W the robust weights of the data rows, the prior's rows
@@ -45,6 +48,9 @@ TOLERANCE = 1e-8  # relative change of the cost / of x at which a stage stops
 ONE_STEP_ROUNDS = 6  # re-linearisations of the one-step statics (the stiffness moved to the new theta)
 CONTINUATION = (100.0, 30.0, 10.0, 3.0)  # [-] data-sigma inflations of the one-step stage, in order
 ONE_STEP_GAIN = 0.05  # [-] stop the rounds when one lowers the cost by less than this share
+#: [sigma] data RMS (the residuals themselves, not their loss) above which the direct fit of the rest poses from the prior's
+#: mean counts as stalled: stalled fits end at 14-21, converged ones at 0.5-0.9 (docs/identify.md)
+DIRECT_RMS = 3.0
 
 
 @dataclass(frozen=True)
@@ -149,18 +155,34 @@ def _statics(arm: Arm, prior: Gaussian, data, x: np.ndarray, workers, progress):
     fits again).
     """
     statics = dataclasses.replace(data, motions=())
-    with Problem(arm, prior, statics, workers, one_step=True) as problem:  # defined far from the truth
-        x = _one_step_rounds(problem, x, progress)
-    with Problem(arm, prior, statics, workers) as problem:  # robust: a slipped hold is an outlier
-        result = _solve(problem, x, [("robust", _robust_loss(problem.data_size, ROBUST_SCALE))], progress)
-        held, _ = problem.predict(result.x)
-        found = [h.q_start for h in problem.holds]
+    result, held, found = _rest_poses(arm, prior, statics, x, workers, progress, direct=True)
+    if result is None:  # stalled from the prior's mean: the one-step continuation first
+        with Problem(arm, prior, statics, workers, one_step=True) as problem:  # defined far from the truth
+            x = _one_step_rounds(problem, x, progress)
+        result, held, found = _rest_poses(arm, prior, statics, x, workers, progress, direct=False)
     dropped = tuple(h.label for h, m in zip(data.holds, held) if m is None)
     rests = [q for q, m in zip(found, held) if m is not None]
     if dropped:
         kept = tuple(h for h, m in zip(data.holds, held) if m is not None)
         return result.x, dataclasses.replace(data, holds=kept), dropped, None, rests
     return result.x, data, dropped, result, rests
+
+
+def _rest_poses(arm: Arm, prior: Gaussian, statics, x: np.ndarray, workers, progress, direct: bool):
+    """The holds' rest poses fitted from ``x`` with the robust loss: (result, markers held, rest poses).
+
+    ``direct``: a first try from the prior's mean (a geometry fit's record puts it near the
+    truth); (None, None, None) when some hold has no rest pose there or the fit ends above
+    ``DIRECT_RMS`` sigma (stalled in a local minimum: the caller takes the one-step path).
+    """
+    with Problem(arm, prior, statics, workers) as problem:  # robust: a slipped hold is an outlier
+        if direct and np.any(problem.residual(x)[: problem.data_size] >= FAILED_RESIDUAL):
+            return None, None, None
+        result = _solve(problem, x, [("robust", _robust_loss(problem.data_size, ROBUST_SCALE))], progress)
+        if direct and np.sqrt(np.mean(result.fun[: problem.data_size] ** 2)) > DIRECT_RMS:
+            return None, None, None
+        held, _ = problem.predict(result.x)
+        return result, held, [h.q_start for h in problem.holds]
 
 
 def _one_step_rounds(problem: Problem, x: np.ndarray, progress) -> np.ndarray:
