@@ -171,7 +171,8 @@ def add_parser(subparsers) -> None:
     lab = sub.add_parser(
         "lab", help="SYNTHETIC: drive a manifest on a seeded true arm, record with a camera model", formatter_class=raw,
         description="SYNTHETIC: drive every run of a manifest on a true arm drawn from the documented "
-        "uncertainties (seeded) and record it with the camera model (noise, rate, registration, dropouts). "
+        "uncertainties (seeded) and record it with the camera model (noise, rate, registration, dropouts); "
+        "also writes geometry.csv, the true arm's force-sensor data for calibrate geometry (0.3 N, 40 poses). "
         "For tests and the demo: a real arm needs real runs.",
         epilog="example:\n  pantomime identify lab lab/plan/runs.toml --seed 3",
     )  # fmt: skip
