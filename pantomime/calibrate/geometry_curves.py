@@ -27,7 +27,7 @@ import dataclasses
 import numpy as np
 from scipy.optimize import least_squares
 
-from ..model.tubing import TubingLaws
+from ..model.tubing import TubingCurve, TubingLaws
 from ..parameters.space import CURVE_PARAMETERS, MIN_FACTOR, free_points
 from .errors import CalibrationFitError
 from .stats import birge
@@ -75,13 +75,13 @@ class ColourFit:
     """
 
     key: str
-    curve: object
+    curve: TubingCurve
     L: np.ndarray
     names: list[str]
     x: np.ndarray
     cov: np.ndarray
     slices: list[slice]
-    fitted_curve: object
+    fitted_curve: TubingCurve
     chi2: float
     dof: int
     birge: float

@@ -48,8 +48,9 @@ TOLERANCE = 1e-8  # relative change of the cost / of x at which a stage stops
 ONE_STEP_ROUNDS = 6  # re-linearisations of the one-step statics (the stiffness moved to the new theta)
 CONTINUATION = (100.0, 30.0, 10.0, 3.0)  # [-] data-sigma inflations of the one-step stage, in order
 ONE_STEP_GAIN = 0.05  # [-] stop the rounds when one lowers the cost by less than this share
-#: [sigma] data RMS (the residuals themselves, not their loss) above which the direct fit of the rest poses from the prior's
-#: mean counts as stalled: stalled fits end at 14-21, converged ones at 0.5-0.9 (docs/identify.md)
+#: [sigma] data RMS (the residuals themselves, not their loss) above which the direct fit of the rest
+#: poses from the prior's mean counts as stalled: stalled fits end at 14-21, converged ones at 0.5-1.6
+#: (docs/identify.md)
 DIRECT_RMS = 3.0
 
 
