@@ -49,7 +49,7 @@ ONE_STEP_ROUNDS = 6  # re-linearisations of the one-step statics (the stiffness 
 CONTINUATION = (100.0, 30.0, 10.0, 3.0)  # [-] data-sigma inflations of the one-step stage, in order
 ONE_STEP_GAIN = 0.05  # [-] stop the rounds when one lowers the cost by less than this share
 #: [sigma] data RMS (the residuals themselves, not their loss) above which the direct fit of the rest
-#: poses from the prior's mean counts as stalled: stalled fits end at 14-21, converged ones at 0.5-1.6
+#: poses from the prior's mean counts as stalled: stalled fits end at 14-21, converged ones at 0.5-1.0
 #: (docs/identify.md)
 DIRECT_RMS = 3.0
 
