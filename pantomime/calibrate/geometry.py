@@ -168,31 +168,8 @@ def fit_geometry(
     kin = PoseKinematics(arm.model, np.column_stack([table.columns[c] for c in ("phi", "theta1", "psi", "theta2")]))
     if curves not in CURVES:
         raise ValueError(f"curves must be one of {CURVES}, not {curves!r}")
-    estimates, updates, per_row, notes, fits, blocks = {}, [], [], [], {}, []
-    taut = {}
-    for name in names:
-        taut[name], note = _taut_rows(table, name, by_name[name])
-        notes += note
-    for key, group in _by_curve(names, by_name, arm.muscle_file, curves).items():
-        if curves == "fit" and key in arm.muscle_file.curves:
-            colour = fit_colour(table, kin, [by_name[n] for n in group], [taut[n] for n in group], key, bound, prior)
-            muscle_fits = _muscle_fits(colour, [by_name[n] for n in group], [taut[n] for n in group])
-            estimates.update(_curve_estimates(colour))
-            updates.append(colour.update())
-            notes.append(_curve_note(colour))
-            blocks.append(_colour_block(colour))
-        else:
-            muscle_fits = [
-                _fit_muscle(table, kin, by_name[n], taut[n], bound, prior, curve_key(by_name[n], arm.muscle_file))
-                for n in group
-            ]
-            blocks += [fit.covariance_block() for fit in muscle_fits]
-        for fit in muscle_fits:
-            notes += fit.notes(bound)
-            estimates.update(fit.estimates())
-            updates += fit.updates()
-            per_row += fit.row_residuals(table)
-            fits[fit.muscle.name] = fit.summary()
+    estimates, updates, per_row, notes, fits, blocks = _fit_groups(table, kin, arm.muscle_file, names, bound, prior,
+                                                                   curves)  # fmt: skip
     fits = {n: fits[n] for n in names}  # the file's order (a colour's muscles were fitted together)
     per_row.sort(key=lambda e: e["line"])
     bad = [e for e in per_row if abs(e["normalized"]) > BAD_POSE_SIGMAS]
@@ -220,6 +197,38 @@ def fit_geometry(
     if plot:
         _plot(names, per_row, plot)
     return result
+
+
+def _fit_groups(table: Table, kin: PoseKinematics, muscle_file, names: list[str], bound: float, prior: float,
+                curves: str):  # fmt: skip
+    """Every muscle fitted, a colour's together with its curve: (estimates, updates, rows, notes, fits, blocks)."""
+    by_name = {m.name: m for m in muscle_file.muscles}
+    estimates, updates, per_row, notes, fits, blocks = {}, [], [], [], {}, []
+    taut = {}
+    for name in names:
+        taut[name], note = _taut_rows(table, name, by_name[name])
+        notes += note
+    for key, group in _by_curve(names, by_name, muscle_file, curves).items():
+        if curves == "fit" and key in muscle_file.curves:
+            colour = fit_colour(table, kin, [by_name[n] for n in group], [taut[n] for n in group], key, bound, prior)
+            muscle_fits = _muscle_fits(colour, [by_name[n] for n in group], [taut[n] for n in group])
+            estimates.update(_curve_estimates(colour))
+            updates.append(colour.update())
+            notes.append(_curve_note(colour))
+            blocks.append(_colour_block(colour))
+        else:
+            muscle_fits = [
+                _fit_muscle(table, kin, by_name[n], taut[n], bound, prior, curve_key(by_name[n], muscle_file))
+                for n in group
+            ]
+            blocks += [fit.covariance_block() for fit in muscle_fits]
+        for fit in muscle_fits:
+            notes += fit.notes(bound)
+            estimates.update(fit.estimates())
+            updates += fit.updates()
+            per_row += fit.row_residuals(table)
+            fits[fit.muscle.name] = fit.summary()
+    return estimates, updates, per_row, notes, fits, blocks
 
 
 # ---------------------------------------------------------------------- parse and validate
