@@ -14,6 +14,7 @@ each step (nominal files, geometry fit, identified).
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import tempfile
 import time
 from pathlib import Path
@@ -67,12 +68,33 @@ def z_scores(belief, truth) -> np.ndarray:
     return (belief.mean - true) / belief.sigma
 
 
+def planned(arm, prior):
+    """``identify plan reach --gravity 0``'s choice on ``arm`` (holds and the 1 g excitation, 15 min)."""
+    from pantomime.identify.plan import Target, plan_runs
+    from pantomime.instructions import InstructionSet
+    from pantomime.sets import set_path
+
+    target = Target("reach", InstructionSet.from_csv(set_path("reach", "_0g")), 0.0,
+                    InstructionSet.from_csv(set_path("reach", "")))  # fmt: skip
+    t = time.perf_counter()
+    plan, _ = plan_runs(arm, prior, [target], validation=("wave", InstructionSet.from_csv(set_path("wave", ""))))
+    holds = sum(c.kind == "hold" for c in plan.chosen)
+    print(f"  plan: {holds} holds, {len(plan.chosen) - holds} excitation(s), {plan.lab_time / 60:.1f} min, "
+          f"{time.perf_counter() - t:.0f} s")  # fmt: skip
+    return plan
+
+
 def main() -> None:
     """Run the chain on the seed given and print what each step's arm tracks."""
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--seed", type=int, default=3)
     p.add_argument("--poses", type=int, default=12, help="seeded poses of the holds (two pretensions each)")
     p.add_argument("--skip-nominal", action="store_true", help="leave out the nominal arm's design")
+    p.add_argument(
+        "--plan",
+        action="store_true",
+        help="the holds identify plan chooses for the 0 g reach (15 min; its 1 g excitation left out)",
+    )
     args = p.parse_args()
     nominal = load_arm()
     truth = true_arm(nominal, args.seed)
@@ -89,9 +111,14 @@ def main() -> None:
     if not args.skip_nominal:
         print("  " + row("nominal arm's design", nominal, truth))
     print("  " + row("geometry-fit arm's design", arm, truth))
-    plan = Plan(tuple(hold_candidates(arm, prior, candidate_holds(arm, poses=args.poses))), None, 0.0, 0.0, (), 0.0)
+    if args.plan:
+        plan = planned(arm, prior)
+    else:
+        plan = Plan(tuple(hold_candidates(arm, prior, candidate_holds(arm, poses=args.poses))), None, 0.0, 0.0, (),
+                    0.0)  # fmt: skip
     manifest = write_plan(folder / "lab", arm, plan, "chain")
     data = read_lab(read_manifest(run_lab(manifest, truth, seed=args.seed).manifest), arm)
+    data = dataclasses.replace(data, motions=())  # holds only: a motion costs a Batch of predictions per evaluation
     t = time.perf_counter()
     result = identify(arm, prior, data, workers=1)
     z = z_scores(result.posterior, truth)
