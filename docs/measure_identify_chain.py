@@ -69,13 +69,14 @@ def z_scores(belief, truth) -> np.ndarray:
 
 
 def planned(arm, prior):
-    """``identify plan reach --gravity 0``'s choice on ``arm`` (holds and the 1 g excitation, 15 min)."""
+    """What ``identify plan`` chooses on ``arm`` for the reach in 0 g designed on it (holds, the 1 g excitation)."""
     from pantomime.identify.plan import Target, plan_runs
     from pantomime.instructions import InstructionSet
     from pantomime.sets import set_path
 
-    target = Target("reach", InstructionSet.from_csv(set_path("reach", "_0g")), 0.0,
-                    InstructionSet.from_csv(set_path("reach", "")))  # fmt: skip
+    # the reach designed on this arm: the bundled sets (designed on the nominal arm) may start it past a stop
+    flight, lab = (design(arm, gesture(arm, "reach"), g).instructions for g in (0.0, 9.81))
+    target = Target("reach", flight, 0.0, lab)
     t = time.perf_counter()
     plan, _ = plan_runs(arm, prior, [target], validation=("wave", InstructionSet.from_csv(set_path("wave", ""))))
     holds = sum(c.kind == "hold" for c in plan.chosen)
