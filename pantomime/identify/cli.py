@@ -24,20 +24,34 @@ COMMANDS = {"identify": "plan lab runs and identify the arm's parameters from wh
 DEFAULT_RECORDS = "calibration/records"
 
 
-def _run_plan(args) -> int:
+def target_set(arm, gesture_name: str, gravity: float, designed: bool):
+    """The set of a bundled gesture for ``gravity`` [m/s^2]: the bundled one, or (``designed``) designed on ``arm``.
+
+    The bundled sets are designed on the bundled arm; on a calibrated arm their first pose
+    can rest past a stop, and a plan for them is refused (docs/identify.md).
+    """
     from ..instructions import InstructionSet
+    from ..sets import set_path
+
+    if not designed:
+        return InstructionSet.from_csv(set_path(gesture_name, "_0g" if gravity == 0 else ""))
+    from ..design.designer import design
+    from ..design.gestures import gesture
+
+    return design(arm, gesture(arm, gesture_name), gravity).instructions
+
+
+def _run_plan(args) -> int:
     from ..parameters.prior import from_records
     from ..physics.arm import load_arm
-    from ..sets import set_path
     from .plan import Target, plan_runs
     from .plan_files import write_plan
 
     arm = load_arm(args.urdf, args.muscles)
-    version = "_0g" if args.gravity == 0 else ""
-    target = Target(args.target, InstructionSet.from_csv(set_path(args.target, version)), args.gravity,
-                    InstructionSet.from_csv(set_path(args.target, "")))  # fmt: skip
+    target = Target(args.target, target_set(arm, args.target, args.gravity, args.design), args.gravity,
+                    target_set(arm, args.target, 9.81, args.design))  # fmt: skip
     others = [n for n in ("wave", "salute", "reach") if n != args.target]
-    validation = (others[0], InstructionSet.from_csv(set_path(others[0], "")))
+    validation = (others[0], target_set(arm, others[0], 9.81, args.design))
     plan, _ = plan_runs(arm, from_records(arm, args.records), [target], validation=validation,
                         budget=args.budget)  # fmt: skip
     manifest = write_plan(args.out, arm, plan, f"{args.target}, {args.gravity:g} m/s^2", overwrite=args.overwrite)
@@ -157,6 +171,12 @@ def add_parser(subparsers) -> None:
         type=number(0.0, PLAN_BUDGET_S, "s"),
         default=PLAN_BUDGET_S,
         help="[s] lab time, in (0, 900] (default %(default)g: 15 min)",
+    )
+    p.add_argument(
+        "--design",
+        action="store_true",
+        help="design the target (and the validation gesture) on --urdf/--muscles first, instead of the bundled "
+        "sets (designed on the bundled arm): for a calibrated arm, whose rest may lie past a stop in those",
     )
     p.add_argument("--records", default=DEFAULT_RECORDS, help="calibration records: the prior (default %(default)s)")
     output_dir(

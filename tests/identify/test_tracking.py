@@ -92,3 +92,20 @@ def test_the_set_designed_on_the_identified_arm_tracks_on_the_true_arm(world):
     assert np.sqrt(np.mean(e0**2)) <= RMS_0G, e0.mean()
     before = _tracking(nominal, truth, 9.81)  # what calibration and identification bought (measured 131 mm)
     assert np.sqrt(np.mean(before**2)) > 4 * RMS_1G
+
+
+def test_the_plan_can_take_the_target_designed_on_the_calibrated_arm(world):
+    """identify plan --design: the bundled reach (designed on the nominal arm) rests seed 3's fitted arm past a stop.
+
+    (So the plan was refused: docs/identify.md.)
+    """
+    from pantomime.errors import StaticsError
+    from pantomime.identify.cli import target_set
+
+    _, arm, *_ = world
+    bundled = target_set(arm, "reach", 0.0, designed=False)
+    with pytest.raises(StaticsError, match="past the elbow stop"):
+        _rest(arm, bundled, 0.0, float(bundled.t[0]), arm.rest_q())
+    designed = target_set(arm, "reach", 0.0, designed=True)
+    q = _rest(arm, designed, 0.0, float(designed.t[0]), arm.rest_q())  # raises if it rests past a stop
+    assert np.all(np.isfinite(q))
