@@ -147,7 +147,7 @@ def identify(arm: Arm, prior: Gaussian, data, *, workers: int | None = None, rob
 
 
 def _statics(arm: Arm, prior: Gaussian, data, x: np.ndarray, workers, progress):
-    """The holds alone: one-step rounds, then their rest poses with a robust loss.
+    """The holds alone: their rest poses (robust loss) from ``x``, after the one-step rounds if that stalls.
 
     Returns (x, data, dropped, result, rests), ``rests`` the rest poses found of the holds
     kept. A hold with no rest pose near the one seen at the statics' optimum (the true arm
