@@ -1,32 +1,38 @@
-"""Muscle path points from tensions measured at many poses (seed: in-line force sensors).
+"""Muscle path points, cord lengths and tubing curves from tensions measured at many poses.
 
-At each pose (seed angles phi, theta1, psi, theta2 [rad]) and horn angle lambda [rad]
-an in-line sensor reads the tension F [N] of a muscle. The tubing force law turns it into the
-measured stretch s with F(s) = F, F the muscle's tubing force law from the muscle file (fit and
-apply the tubing curve first). The model stretch comes from pantomime's own muscle
-layer (path through the points, minus cord and tubing rest length, plus r lambda), so
-the fit is of exactly the model the simulator uses. The free parameters are the
-coordinates of the path points that move relative to each other (endpoints of a
-segment that crosses a joint) and the muscle's cord length, bounded to +/- ``bound``
-[m] around the nominal ones; points joined only to points on their own link change the
-length by a constant, as the cord does, and are held fixed. The nominal values also
-enter as a weak prior (1 sigma = ``PRIOR``), so a direction the poses cannot determine
-(for a muscle crossing only the elbow, the two points' common offset along the elbow
-axis) keeps its nominal value with an honest uncertainty instead of a singular
-covariance; a constant length goes to the cord rather than to points pushed along
-such directions. Fitted by
-``scipy.optimize.least_squares`` per muscle; uncertainty
-cov = s^2 (J^T J)^-1 with J the Jacobian of the normalized residuals and
-s^2 = max(1, chi2 / dof). Rows with F below ``SLACK_SIGMAS`` sigma are slack (a slack
-cord only says stretch <= 0) and are left out.
+Seed: in-line force sensors. At each pose (seed angles phi, theta1, psi, theta2 [rad])
+and horn angle lambda [rad] an in-line sensor reads the tension F [N] of a muscle. The
+model stretch comes from pantomime's own muscle layer (path through the points, minus
+cord and tubing rest length, plus r lambda), so the fit is of exactly the model the
+simulator uses. The free parameters are the coordinates of the path points that move
+relative to each other (endpoints of a segment that crosses a joint) and the muscle's
+cord length, bounded to +/- ``bound`` [m] around the nominal ones; points joined only to
+points on their own link change the length by a constant, as the cord does, and are
+held fixed. The nominal values also enter as a weak prior (1 sigma = ``PRIOR``), so a
+direction the poses cannot determine (for a muscle crossing only the elbow, the two
+points' common offset along the elbow axis) keeps its nominal value with an honest
+uncertainty instead of a singular covariance. Rows with F below ``SLACK_SIGMAS`` sigma
+are slack (a slack cord only says stretch <= 0) and are left out.
 
-The data pin the muscle's length (cord plus path) far better than any one coordinate,
-and the fit holds the tubing curve at the muscle file's values, so the cord absorbs its
-error. The result keeps both: ``extra["covariance"]`` is the full covariance of
-everything fitted, how it would move with the curve held, and what the data say of the
-curve (:mod:`.geometry_covariance`). ``calibrate apply`` copies it into the record, and
-the ensembles draw the points, cords and curves together from it
-(:func:`pantomime.parameters.prior.from_records`).
+The tubing curves (``curves``):
+
+- ``"fit"`` (default): the muscles of one colour share its force curve, and the piece in
+  the arm differs from the chart or a Hooke sample by about 10 %; so each colour's curve
+  is fitted together with the points and cords of all its muscles, the muscle file's
+  covariance of the curve as its prior (:mod:`.geometry_curves`; residuals in force).
+  A muscle with its own curve is fitted with it held, as below.
+- ``"hold"``: each muscle alone, the curve held at the muscle file's values: the measured
+  stretch is the curve's inverse of F, and the cord absorbs the curve's error. The
+  result says how the points and cords would move with the curve and what the data say
+  of it (:mod:`.geometry_covariance`).
+
+Fitted by ``scipy.optimize.least_squares``; uncertainty cov = s^2 (J^T J)^-1 with J the
+Jacobian of the normalized residuals and s^2 = max(1, chi2 / dof). The data pin each
+muscle's length (cord plus path) over the poses far better than any one coordinate (the
+points slide along the cord): ``extra["covariance"]`` keeps the full covariance of
+everything fitted; ``calibrate apply`` copies it into the record (and a fitted curve into
+the muscle file), and :func:`pantomime.parameters.prior.from_records` makes the
+ensembles' and the identification's prior from it, points, cords and curves correlated.
 """
 
 from __future__ import annotations
@@ -44,6 +50,7 @@ from . import limits
 from .errors import CalibrationDataError, CalibrationFitError
 from .estimate import Estimate
 from .geometry_covariance import held_curve, joined, measured_stretch
+from .geometry_curves import ColourFit, fit_colour
 from .results import CalibrationResult, utc_now
 from .stats import birge
 from .table import Table, read_table
@@ -53,6 +60,7 @@ SLACK_SIGMAS = 3.0  # rows with tension < this many sigma are treated as slack
 BAD_POSE_SIGMAS = 3.0  # |normalized residual| above this: reported as a bad pose
 PRIOR = 0.01  # [m] 1-sigma trust in the nominal (anatomical) point: a weak prior
 CONDITION_LIMIT = 1e8  # J^T J condition number above which parameters are not identified
+CURVES = ("fit", "hold")  # what the fit does with the tubing curves (fit_geometry's ``curves``)
 
 
 def _replace_points(muscle, indices, flat):
@@ -127,6 +135,7 @@ def fit_geometry(
     only=None,
     bound: float = BOUND,
     prior: float = PRIOR,
+    curves: str = "fit",
 ) -> CalibrationResult:
     """Fit path points of every muscle in the CSV (or those named in ``only``).
 
@@ -140,10 +149,15 @@ def fit_geometry(
         only: muscle names to fit (default: all in the file).
         bound: box half-width around the nominal coordinates [m].
         prior: 1-sigma of the nominal coordinates as a weak prior [m].
+        curves: ``"fit"``: each tubing colour's force curve is fitted with the points and
+            cords of its muscles, under the muscle file's covariance as its prior
+            (:mod:`.geometry_curves`); ``"hold"``: every curve is held at the file's
+            values (a muscle's own curve always is), the result saying how the points
+            and cords move with it.
 
     Returns:
-        The result: fitted path-point coordinates [m] with 1-sigma, residual per row,
-        badly fitting poses.
+        The result: fitted path-point coordinates and cord lengths [m] (and curves) with
+        1-sigma, residual per row, badly fitting poses, the full covariance.
     """
     from ..physics.arm import load_arm
 
@@ -152,17 +166,12 @@ def fit_geometry(
     by_name = {m.name: m for m in arm.muscle_file.muscles}
     names = _muscles_to_fit(table, by_name, arm.muscles_path, only)
     kin = PoseKinematics(arm.model, np.column_stack([table.columns[c] for c in ("phi", "theta1", "psi", "theta2")]))
-    estimates, updates, per_row, notes, fits, blocks = {}, [], [], [], {}, []
-    for name in names:
-        rows, note = _taut_rows(table, name, by_name[name])
-        notes += note
-        fit = _fit_muscle(table, kin, by_name[name], rows, bound, prior, curve_key(by_name[name], arm.muscle_file))
-        notes += fit.notes(bound)
-        estimates.update(fit.estimates())
-        updates += fit.updates()
-        per_row += fit.row_residuals(table)
-        fits[name] = fit.summary()
-        blocks.append(fit.covariance_block())
+    if curves not in CURVES:
+        raise ValueError(f"curves must be one of {CURVES}, not {curves!r}")
+    estimates, updates, per_row, notes, fits, blocks = _fit_groups(table, kin, arm.muscle_file, names, bound, prior,
+                                                                   curves)  # fmt: skip
+    fits = {n: fits[n] for n in names}  # the file's order (a colour's muscles were fitted together)
+    per_row.sort(key=lambda e: e["line"])
     bad = [e for e in per_row if abs(e["normalized"]) > BAD_POSE_SIGMAS]
     notes += [
         f"line {b['line']}: pose {b['pose']} fits '{b['muscle']}' badly ({b['normalized']:+.1f} sigma)" for b in bad
@@ -183,11 +192,43 @@ def fit_geometry(
         tuple(updates),
         residuals,
         tuple(notes),
-        {"muscle_file": str(arm.muscles_path), "bound_m": bound, "covariance": joined(blocks)},
+        {"muscle_file": str(arm.muscles_path), "bound_m": bound, "curves": curves, "covariance": joined(blocks)},
     )
     if plot:
         _plot(names, per_row, plot)
     return result
+
+
+def _fit_groups(table: Table, kin: PoseKinematics, muscle_file, names: list[str], bound: float, prior: float,
+                curves: str):  # fmt: skip
+    """Every muscle fitted, a colour's together with its curve: (estimates, updates, rows, notes, fits, blocks)."""
+    by_name = {m.name: m for m in muscle_file.muscles}
+    estimates, updates, per_row, notes, fits, blocks = {}, [], [], [], {}, []
+    taut = {}
+    for name in names:
+        taut[name], note = _taut_rows(table, name, by_name[name])
+        notes += note
+    for key, group in _by_curve(names, by_name, muscle_file, curves).items():
+        if curves == "fit" and key in muscle_file.curves:
+            colour = fit_colour(table, kin, [by_name[n] for n in group], [taut[n] for n in group], key, bound, prior)
+            muscle_fits = _muscle_fits(colour, [by_name[n] for n in group], [taut[n] for n in group])
+            estimates.update(_curve_estimates(colour))
+            updates.append(colour.update())
+            notes.append(_curve_note(colour))
+            blocks.append(_colour_block(colour))
+        else:
+            muscle_fits = [
+                _fit_muscle(table, kin, by_name[n], taut[n], bound, prior, curve_key(by_name[n], muscle_file))
+                for n in group
+            ]
+            blocks += [fit.covariance_block() for fit in muscle_fits]
+        for fit in muscle_fits:
+            notes += fit.notes(bound)
+            estimates.update(fit.estimates())
+            updates += fit.updates()
+            per_row += fit.row_residuals(table)
+            fits[fit.muscle.name] = fit.summary()
+    return estimates, updates, per_row, notes, fits, blocks
 
 
 # ---------------------------------------------------------------------- parse and validate
@@ -256,13 +297,14 @@ class _MuscleFit:
     x: np.ndarray  # fitted coordinates and cord length [m]
     cov: np.ndarray  # their covariance [m^2]
     normalized: np.ndarray  # (model - measured stretch) / sigma per row
-    sigma: np.ndarray  # stretch sigma per row [m]
+    sigma: np.ndarray  # stretch sigma per row [m] (NaN: the residual was a force's, a curve fitted)
     chi2: float
     dof: int
     birge: float
     condition: float
     nfev: int
     held: dict = dataclasses.field(default_factory=dict)  # the curve held fixed: names, values, G, information
+    stretch_residual: np.ndarray | None = None  # [m] per row when not normalized * sigma (a fitted curve's)
 
     def notes(self, bound: float) -> list[str]:
         """Ill-conditioning and coordinates stopped at the bound."""
@@ -332,10 +374,13 @@ class _MuscleFit:
                 "pose": str(table.columns["pose"][row]),
                 "muscle": self.muscle.name,
                 "normalized": float(rr),
-                "stretch_residual_m": float(rr * sr),
+                "stretch_residual_m": float(ds),
             }
-            for rr, row, sr in zip(self.normalized, self.table_rows, self.sigma, strict=True)
+            for rr, row, ds in zip(self.normalized, self.table_rows, self._stretch_residual(), strict=True)
         ]
+
+    def _stretch_residual(self) -> np.ndarray:
+        return self.normalized * self.sigma if self.stretch_residual is None else self.stretch_residual
 
     def names(self) -> list[str]:
         """The fitted quantities' names, as :mod:`pantomime.parameters` names them."""
@@ -404,6 +449,51 @@ def _fit_muscle(
     return _MuscleFit(
         muscle, idx, rows, x0, fit.x, cov, r, sig, chi2, dof, s, float(np.linalg.cond(JTJ)), int(fit.nfev), held
     )
+
+
+# ---------------------------------------------------------------------- a colour's fit, per muscle
+def _by_curve(names: list[str], by_name: dict, muscle_file, curves: str) -> dict[str, list[str]]:
+    """The muscles to fit grouped by their force law's key, in the order they first appear."""
+    groups: dict[str, list[str]] = {}
+    for n in names:
+        key = curve_key(by_name[n], muscle_file)
+        groups.setdefault(key if curves == "fit" else n, []).append(n)
+    return groups
+
+
+def _muscle_fits(colour: ColourFit, muscles, rows) -> list[_MuscleFit]:
+    """Each muscle's share of a colour's fit (its points and cord, their marginal covariance)."""
+    out = []
+    pieces = zip(muscles, colour.slices, rows, colour.normalized, colour.stretch_residual, strict=True)
+    for m, sl, rw, r, ds in pieces:
+        x0 = np.concatenate([*(np.array(m.path[i].xyz) for i in free_points(m)), [m.cord_length]])
+        out.append(_MuscleFit(m, free_points(m), rw, x0, colour.x[sl], colour.cov[sl, sl], r, np.full(len(r), np.nan),
+                              float(r @ r), len(r) - len(x0), colour.birge, colour.condition, colour.nfev,
+                              stretch_residual=ds))  # fmt: skip
+    return out
+
+
+def _curve_estimates(colour: ColourFit) -> dict[str, Estimate]:
+    sd = np.sqrt(np.maximum(np.diag(colour.curve_cov), 0.0))
+    values = colour.fitted_curve.params
+    units = ("N", "N", "-")
+    return {n: Estimate(float(v), float(s), u) for n, v, s, u in zip(colour.curve_names, values, sd, units)}
+
+
+def _curve_note(colour: ColourFit) -> str:
+    """The fitted curve's force at 50 % strain against the file's: the force scale the data found."""
+    f0, f1 = float(colour.curve.force(0.5)), float(colour.fitted_curve.force(0.5))
+    g = np.array([float(v) for v in colour.fitted_curve.gradient(0.5)])
+    sigma = float(np.sqrt(max(g @ colour.curve_cov @ g, 0.0)))
+    return (f"{colour.key} curve fitted with its muscles: F(50 %) = {f1:.2f} +/- {sigma:.2f} N "
+            f"({f1 / f0:.3f} x the file's {f0:.2f} N)")  # fmt: skip
+
+
+def _colour_block(colour: ColourFit) -> dict:
+    """A colour's covariance block as the records keep it (nothing held)."""
+    n = len(colour.names)
+    given = {"names": [], "values": [], "sensitivity": np.zeros((n, 0)).tolist(), "information": []}
+    return {"names": colour.names, "covariance": colour.cov.tolist(), "given": given}
 
 
 # ---------------------------------------------------------------------- plot
