@@ -7,9 +7,10 @@ geometry fit's record puts it near the truth); if that stalls, their one-step
 (equation-error) model, defined far from the truth, with a continuation on the data's
 weight and then rounds with the stiffness held fixed (:func:`_one_step_rounds`), and the
 rest poses again from there; a hold that has no rest pose near the one seen, or whose cord
-rests at the slack kink, is dropped (:func:`_statics`). Then everything (the motions too): plain least squares (Gauss-Newton steps in a trust region), then a robust
-loss on the data rows (``soft_l1`` of scale ``ROBUST_SCALE`` sigma: an outlier frame or a
-hold that slipped counts like an absolute, not a squared, error). The prior's rows keep
+rests at the slack kink, is dropped (:func:`_statics`). Then everything (the motions too):
+plain least squares (Gauss-Newton steps in a trust region), then a robust loss on the data
+rows (``soft_l1`` of scale ``ROBUST_SCALE`` sigma: an outlier frame or a hold that slipped
+counts like an absolute, not a squared, error). The prior's rows keep
 their squares: the loss is a callable that treats only the data rows robustly. From the
 default prior (path points 3 mm) the statics stall in a local minimum (14-21 sigma on
 seeded true arms); seeded with the geometry fit's record (or with the points known to
