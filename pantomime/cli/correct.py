@@ -81,7 +81,7 @@ def _observed(args, arm):
     """(Observed, gravity, servo) of the --run of the --observed manifest."""
     import dataclasses
 
-    from ..design.correction import Observed
+    from ..identify.lab_iteration import observed_motion
     from ..identify.manifest import read_manifest
     from ..identify.observations import read_lab
 
@@ -94,7 +94,7 @@ def _observed(args, arm):
         raise DesignError(f"--observed {args.observed}: give --run NAME of one motion run (motion runs: {names})")
     lab = read_lab(dataclasses.replace(manifest, runs=tuple(motions)), arm)
     m = lab.motions[0]
-    return Observed(m.t, m.markers[:, 0], m.markers[:, 1], m.sigma, f"run {m.label}"), m.gravity, m.servo
+    return observed_motion(lab, f"run {m.label}"), m.gravity, m.servo
 
 
 def run_correct(args) -> int:

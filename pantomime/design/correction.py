@@ -46,14 +46,16 @@ from typing import Any
 
 import numpy as np
 
+from .camera_errors import CameraErrors, describe
+from .correction_fit import InputFit
+from .correction_fit import rms as _rms
+
 KNOT_SPACING = 0.5  # [s] between torque-correction knots (the refinement's)
 SLACK_WEIGHT = 0.05  # [N] a muscle at zero tension still shares this much of a correction
 TORQUE_STEP = 1e-2  # [N m] forward-difference step of a knot torque: ~mm at the hand, far above the integrator
 OFFSET_STEP = 2e-3  # [rad] forward-difference step of a horn offset: 50 um of cord, ~0.1 N of tension
 DAMPING = 1e-3  # [-] Levenberg-Marquardt damping (scaled columns) to start with and at least
 TOLERANCE = 1e-8  # [-] integrator tolerance of the model's predictions: ~1 um at the hand, 1e-3 of a step's effect
-FIT_ITERATIONS = 12  # Gauss-Newton iterations of each fit at most
-FIT_PROGRESS = 0.02  # [-] a fit stops when an iteration lowers the residual by less than this share
 PREDICTION_RATE = 500.0  # [Hz] model samples (the set's 50 Hz samples are among them)
 PARTS = ("offsets", "torques")  # the disturbance's parts (module docstring); a part left out is held at zero
 SETTLE = 5.0  # [s] an arm with no rest pose near the rest pose is let settle this long (damped: ~1 s to rest)
@@ -67,6 +69,8 @@ class Observed:
         t: set times [s] of the frames, (M,). hand: (M, 3) [m], inertial frame, NaN where lost.
         elbow: (M, 3) [m] likewise, or None when not tracked.
         noise: 1 sigma per axis per frame [m]. label: where it came from.
+        camera: the priors of the camera's registration and clock errors, fitted with the
+            disturbance (:mod:`pantomime.design.camera_errors`); None: taken as exact.
     """
 
     t: np.ndarray
@@ -74,6 +78,7 @@ class Observed:
     elbow: np.ndarray | None = None
     noise: float = 1e-3
     label: str = ""
+    camera: CameraErrors | None = None
 
 
 @dataclass(frozen=True)
@@ -111,6 +116,7 @@ class Correction:
         frames: observed frames used. predictions: model predictions run.
         range_clipped: muscles whose corrected horn angles were clipped to the servo's range.
         learning: what to carry to the next trial's correction.
+        camera, camera_fit: the observation's camera-error priors and their whitened fit (None: not fitted).
     """
 
     instructions: Any
@@ -126,6 +132,8 @@ class Correction:
     predictions: int
     range_clipped: tuple[str, ...] = ()
     learning: Learning | None = None
+    camera: CameraErrors | None = None
+    camera_fit: np.ndarray | None = None
 
     def summary(self) -> str:
         """One line for a report."""
@@ -133,7 +141,8 @@ class Correction:
         return (
             f"observed tracking {1e3 * self.observed_rms:.2f} mm RMS ({self.frames} frames); corrected, it should "
             f"be {1e3 * self.predicted_rms:.2f} mm (the model under the fitted disturbance explains the observation "
-            f"to {1e3 * self.explained_rms:.2f} mm; {self.predictions} model predictions){clipped}"
+            f"to {1e3 * self.explained_rms:.2f} mm; {self.predictions} model predictions)"
+            f"{describe(self.camera, self.camera_fit)}{clipped}"
         )
 
 
@@ -237,87 +246,23 @@ class _Trial:
         values = ins.values + self.basis @ p
         return InstructionSet(ins.t, ins.names, values, ins.interpolation, source=ins.source)
 
-    def markers(self, arm, p: np.ndarray) -> np.ndarray:
-        """The model's hand and elbow [m] (M, 2, 3) at ``t`` under the correction ``p`` (NaN if it fails)."""
+    def markers(self, arm, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(times [s] (T,), the model's hand and elbow [m] (T, 2, 3)) of its prediction under ``p`` (NaN if it fails).
+
+        The whole prediction at :data:`PREDICTION_RATE`, so a fit can read it at frames shifted by the clock's offset.
+        """
         from ..errors import PantomimeError
         from ..sensitivity.motion import marker_positions
 
         try:
             trajectory = _predict(arm, self.commands(arm, p), self.gravity, self.servo)
         except PantomimeError:
-            return np.full((self.t.size, 2, 3), np.nan)
-        seen = marker_positions(arm, trajectory.q).reshape(len(trajectory.t), 6)
-        return np.column_stack([np.interp(self.t, trajectory.t, seen[:, a]) for a in range(6)]).reshape(-1, 2, 3)
+            return self.t, np.full((self.t.size, 2, 3), np.nan)
+        return trajectory.t, marker_positions(arm, trajectory.q).reshape(len(trajectory.t), 2, 3)
 
 
-def _markers_job(arm, trial: _Trial, p: np.ndarray) -> np.ndarray:
+def _markers_job(arm, trial: _Trial, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return trial.markers(arm, p)
-
-
-def _damped_step(J: np.ndarray, r: np.ndarray, scale: np.ndarray, mu: float) -> np.ndarray:
-    """The step minimising |r + J p|^2 + (mu s_max)^2 |p / scale|^2 (unknowns in units of ``scale``; s_max of J scale).
-
-    (Marquardt's scaling by the column norms was tried: a column that barely moves the hand
-    then takes a step of its own size over a tiny norm, 1e9 rad; the unknowns' own scales,
-    their finite-difference steps, keep the damping where the model's physics puts it.)
-    """
-    U, s, Vt = np.linalg.svd(J * scale, full_matrices=False)
-    m = mu * s[0]
-    return -scale * (Vt.T @ ((s / np.maximum(s**2 + m**2, 1e-300)) * (U.T @ r)))
-
-
-class _Fit:
-    """Levenberg-Marquardt on the model: the input whose predicted markers match given ones (NaN: not used)."""
-
-    def __init__(self, batch, steps: np.ndarray, damping: float, say):
-        self.batch, self.steps, self.damping, self.say = batch, steps, damping, say
-        self.predictions = 0
-
-    def markers(self, u: np.ndarray) -> np.ndarray:
-        self.predictions += 1
-        return self.batch.map(_markers_job, [u])[0]
-
-    def jacobian(self, u: np.ndarray, at: np.ndarray, used: np.ndarray) -> np.ndarray:
-        n = self.steps.size
-        live = np.flatnonzero(self.steps > 0)  # a part left out has no column
-        shifted = self.batch.map(_markers_job, [u + self.steps[c] * np.eye(n)[c] for c in live])
-        self.predictions += live.size
-        J = np.zeros((int(used.sum()), n))
-        for c, h in zip(live, shifted):
-            J[:, c] = ((h - at) / self.steps[c])[used]
-        return np.where(np.isfinite(J), J, 0.0)  # a failed column: that unknown is not moved
-
-    def solve(self, wanted: np.ndarray, noise: float, what: str, start=None) -> tuple[np.ndarray, float]:
-        """(u, residual [m RMS per marker sample]) from ``start`` (default 0) until the residual stops falling."""
-        used = np.isfinite(wanted)
-        u = np.zeros(self.steps.size) if start is None else np.array(start, dtype=float)
-        at = self.markers(u)
-        r = (at - wanted)[used]
-        mu = self.damping
-        for k in range(FIT_ITERATIONS):
-            rms = _rms(r)
-            if rms < noise:
-                break
-            J = self.jacobian(u, at, used)
-            for _ in range(8):  # raise the damping until the step lowers the residual
-                trial_u = u + _damped_step(J, r, self.steps, mu)
-                trial_at = self.markers(trial_u)
-                trial_r = (trial_at - wanted)[used]
-                if np.all(np.isfinite(trial_r)) and _rms(trial_r) < rms:
-                    break
-                mu *= 10.0
-            else:
-                break
-            u, at, r, mu = trial_u, trial_at, trial_r, max(mu / 10.0, self.damping)
-            self.say(f"  {what}, iteration {k + 1}: {1e3 * _rms(r):.2f} mm RMS")
-            if _rms(r) > (1.0 - FIT_PROGRESS) * rms:
-                break
-        return u, _rms(r)
-
-
-def _rms(e: np.ndarray) -> float:
-    """RMS length [m] of 3-vectors (a flat array of their coordinates)."""
-    return float(np.sqrt(3.0 * np.mean(np.square(e)))) if np.size(e) else float("nan")
 
 
 def _wanted(observed: Observed, target_t: np.ndarray, target_hand: np.ndarray):
@@ -391,8 +336,8 @@ def correct(
         f"disturbance: {len(arm.muscle_names)} horn offsets and {knots.size} knots x "
         f"{arm.nv} torques; {steps.size + 1} predictions a Jacobian"
     )
-    fit, model_rms, u_tgt, tgt_rms, u_obs, explained = _fits(
-        arm, workers, trial, steps, damping, say, p, seen, target, observed.noise, learning
+    fit, model_rms, u_tgt, tgt_rms, u_obs, z, explained = _fits(
+        arm, workers, trial, steps, damping, say, p, seen, target, observed, learning
     )
     d = u_obs - p
     p_next = p + gain * (u_tgt - u_obs)  # = u_tgt - d at gain 1
@@ -412,16 +357,19 @@ def correct(
         fit.predictions,
         clipped,
         Learning(base, spacing, p_next, d, u_tgt, tgt_rms),
+        observed.camera,
+        None if observed.camera is None else z,
     )
 
 
-def _fits(arm, workers, trial, steps, damping, say, p, seen, target, noise, learning):
+def _fits(arm, workers, trial, steps, damping, say, p, seen, target, observed, learning):
     """The model's tracking of the driven set, the target's input and the observation's (module docstring)."""
     from ..batch import Batch
     from ..errors import DesignError
 
+    noise = observed.noise
     with Batch(arm, workers, trial, warm_up=trial.instructions) as batch:
-        fit = _Fit(batch, steps, damping, say)
+        fit = InputFit(batch, _markers_job, trial.t, steps, damping, say)
         driven = fit.markers(p)
         if not np.all(np.isfinite(driven)):
             raise DesignError("the model's prediction of the driven set failed: the model cannot steer a correction")
@@ -430,10 +378,13 @@ def _fits(arm, workers, trial, steps, damping, say, p, seen, target, noise, lear
         if u_tgt is None:
             u_tgt, tgt_rms = np.zeros_like(p), _rms((fit.markers(np.zeros_like(p))[:, 0] - target[:, 0]).ravel())
             if tgt_rms > noise:
-                u_tgt, tgt_rms = fit.solve(target, noise, "fit of the target")
+                u_tgt, _, tgt_rms = fit.solve(target, noise, "fit of the target")
         start = p if learning is None or learning.disturbance is None else p + learning.disturbance
-        u_obs, explained = fit.solve(seen, noise, "fit of the observation", start)
-    return fit, model_rms, u_tgt, tgt_rms, u_obs, explained
+        # the camera's errors against the landmarks' prior afresh each trial: carried from trial
+        # to trial, the estimate walks (a rotation about the shoulder is what the corrected set
+        # makes the arm do too, so the next trial's data cannot tell them apart)
+        u_obs, z, explained = fit.solve(seen, noise, "fit of the observation", start, observed.camera)
+    return fit, model_rms, u_tgt, tgt_rms, u_obs, z, explained
 
 
 def _same_set(a, b) -> bool:

@@ -82,8 +82,43 @@ def drive_and_observe(
     manifest = folder / f"{name}.observed.toml"
     text = MANIFEST.format(name=name, gravity=float(gravity), servo=servo, sync=float(sync))
     manifest.write_text(text, encoding="utf-8")
-    motion = read_lab(read_manifest(manifest), arm).motions[0]
-    return Observed(motion.t, motion.markers[:, 0], motion.markers[:, 1], motion.sigma, f"trial {name} ({manifest})")
+    return observed_motion(read_lab(read_manifest(manifest), arm), f"trial {name} ({manifest})")
+
+
+def observed_motion(lab, label: str) -> Observed:
+    """The lab data's only motion as the correction reads it, with its camera's error priors (registration, sync)."""
+    from ..design.camera_errors import CameraErrors
+
+    motion = lab.motions[0]
+    camera = CameraErrors(lab.registrations[motion.registration].covariance, motion.offset_mean, motion.offset_sigma)
+    return Observed(motion.t, motion.markers[:, 0], motion.markers[:, 1], motion.sigma, label, camera)
+
+
+def truth_from_file(path, nominal):
+    """The synthetic true arm of a ``truth.json`` of ``pantomime identify lab``, on the ``nominal`` arm it was drawn for.
+
+    So the lab's order runs on one arm: identify it (``identify lab``, ``identify fit``), then
+    iterate a set on the same truth (theta gives the truth's dynamics exactly: :mod:`.truth`).
+    Raises IdentifyError: not such a file, or its parameters are not the nominal arm's.
+    """
+    import json
+
+    from ..parameters.space import ParameterSpace
+    from .errors import IdentifyError
+    from .truth import TrueArm
+
+    try:
+        data = json.loads(Path(path).read_text(encoding="utf-8"))
+        names, theta, seed = list(data["names"]), np.asarray(data["theta"], dtype=float), int(data["seed"])
+    except (OSError, ValueError, KeyError, TypeError) as e:
+        raise IdentifyError(f"{path}: not a truth.json of pantomime identify lab ({e})") from None
+    space = ParameterSpace.of(nominal)
+    if names != list(space.names) or theta.shape != (len(names),):
+        raise IdentifyError(
+            f"{path}: its {len(names)} parameters are not the nominal arm's {len(space.names)} "
+            f"({nominal.muscles_path}); give the arm the lab was run for"
+        )
+    return TrueArm(space.apply(nominal, theta), theta, space, seed)
 
 
 def _motion_track(arm, instructions, gravity, servo: str) -> tuple[np.ndarray, np.ndarray]:
@@ -157,4 +192,4 @@ def iterate_in_lab(
     return trials
 
 
-__all__ = ["Trial", "drive_and_observe", "iterate_in_lab", "true_tracking"]
+__all__ = ["Trial", "drive_and_observe", "iterate_in_lab", "observed_motion", "true_tracking", "truth_from_file"]
