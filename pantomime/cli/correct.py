@@ -111,12 +111,15 @@ def run_correct(args) -> int:
 
     say = logging.getLogger("pantomime.cli.correct").info  # progress: stderr
 
-    if args.lab is not None:
+    if args.lab is not None or args.lab_truth is not None:
         return _lab(args, arm, instructions, name, out, say)
     if args.observed is None:
         from ..errors import OptionError
 
-        raise OptionError("give --observed MANIFEST (a filled-in lab-runs manifest) or --lab SEED (the synthetic lab)")
+        raise OptionError(
+            "give --observed MANIFEST (a filled-in lab-runs manifest) or --lab SEED / --lab-truth TRUTH_JSON "
+            "(the synthetic lab)"
+        )
     observed, gravity, servo = _observed(args, arm)
     args.servo = servo
     target_t, target_hand = _target(args, arm, instructions, gravity)
@@ -131,6 +134,7 @@ def run_correct(args) -> int:
         servo=servo,
         learning=learning,
         knot_spacing=args.knot_spacing,
+        parts=_parts(args),
         say=say,
     )
     print(c.summary())
@@ -149,20 +153,42 @@ def _outputs(args) -> list[Path]:
     """What ``correct`` writes in --out: the corrected set, its learning state and note (or the lab's trials)."""
     name = args.name or f"{Path(args.set).stem}_corrected"
     out = Path(args.out)
-    if args.lab is not None:
+    if args.lab is not None or args.lab_truth is not None:
         return [out / f"{name}.csv", out / "lab"]
     return [out / f"{name}{suffix}" for suffix in (".csv", "_learning.json", "_correction.md")]
 
 
+def _parts(args) -> tuple[str, ...]:
+    from ..design.correction import DEFAULT_PARTS
+
+    return (*DEFAULT_PARTS, "torques") if args.torques else DEFAULT_PARTS
+
+
+def _truth(args, arm, say):
+    """(the synthetic lab's true arm, its camera's seed): --lab SEED drawn about the model, or --lab-truth's."""
+    if args.lab_truth is None:
+        from ..identify.truth import true_arm
+
+        say(f"SYNTHETIC lab: true arm of seed {args.lab} (drawn from the documented uncertainties about the model)")
+        return true_arm(arm, args.lab), args.lab
+    import json
+
+    from ..identify.lab_iteration import truth_from_file
+    from ..physics.arm import load_arm
+
+    truth = truth_from_file(args.lab_truth, load_arm())
+    camera = json.loads(Path(args.lab_truth).read_text(encoding="utf-8")).get("camera_seed", truth.seed)
+    say(f"SYNTHETIC lab: the true arm of {args.lab_truth} (seed {truth.seed}, on the bundled arm), camera {camera}")
+    return truth, int(camera)
+
+
 def _lab(args, arm, instructions, name: str, out: Path, say) -> int:
-    """``--lab SEED --iterations N``: drive, observe and correct on the synthetic lab's true arm (no hardware)."""
+    """``--lab SEED|--lab-truth FILE --iterations N``: drive, observe and correct on the synthetic lab (no hardware)."""
     from ..identify.lab_iteration import iterate_in_lab
-    from ..identify.truth import true_arm
 
     gravity = float(args.gravity)
     target_t, target_hand = _target(args, arm, instructions, gravity)
-    truth = true_arm(arm, args.lab)
-    say(f"SYNTHETIC lab: true arm of seed {args.lab} (drawn from the documented uncertainties)")
+    truth, camera_seed = _truth(args, arm, say)
     trials = iterate_in_lab(
         arm,
         truth,
@@ -172,12 +198,16 @@ def _lab(args, arm, instructions, name: str, out: Path, say) -> int:
         target_hand,
         args.iterations,
         out / "lab",
+        camera_seed=camera_seed,
         servo=args.servo,
         say=say,
         knot_spacing=args.knot_spacing,
+        parts=_parts(args),
     )
     print("true tracking [mm RMS] by trial: " + ", ".join(f"{1e3 * tr.true_rms:.2f}" for tr in trials))
-    path = trials[-1].instructions.to_csv(out / f"{name}.csv", f"corrected on the synthetic lab (seed {args.lab})")
+    path = trials[-1].instructions.to_csv(
+        out / f"{name}.csv", f"corrected on the synthetic lab (true arm seed {truth.seed})"
+    )
     print(f"wrote {path} and the trials in {out / 'lab'}")
     return 0
 
@@ -198,7 +228,9 @@ def add_parser(subparsers) -> None:
         "lab (no hardware). Inertial frame: x up, y right, z forward; SI units.",
         epilog="examples:\n  pantomime correct sets/reach.csv --observed lab/runs.observed.toml --run reach "
         "--target out/reach_target.csv --out out/trial1\n"
-        "  pantomime correct reach --lab 0 --iterations 3 --out out/ilc",
+        "  pantomime correct reach --lab 0 --iterations 3 --out out/ilc\n"
+        "  pantomime correct out/id/reach.csv --target out/id/reach_target.csv --urdf my-arm/pantomime_arm.urdf "
+        "--lab-truth lab/plan/truth.json --out out/ilc",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument("set", type=instruction_set, help=set_help("the instruction set that was driven: a CSV"))
@@ -217,8 +249,23 @@ def add_parser(subparsers) -> None:
         default=KNOT_SPACING,
         help="[s] between the torque correction's knots (default %(default)s)",
     )
+    p.add_argument(
+        "--torques",
+        action="store_true",
+        help="fit joint torques along the motion too, not only a horn offset per muscle (for a model tens of mm "
+        "off; with the camera's registration fitted they trade with its rotation: docs/design.md)",
+    )
     g = p.add_argument_group("the synthetic lab (no hardware)")
-    g.add_argument("--lab", type=seed, help="run the loop on the synthetic lab's true arm of this seed")
+    lab = g.add_mutually_exclusive_group()
+    lab.add_argument(
+        "--lab", type=seed, help="run the loop on the synthetic lab's true arm of this seed, drawn about the model"
+    )
+    lab.add_argument(
+        "--lab-truth",
+        type=Path,
+        help="run the loop on the true arm of identify lab's truth.json (on the bundled arm; its camera): "
+        "identify it first, then iterate with --urdf/--muscles the identified files",
+    )
     g.add_argument(
         "--iterations",
         type=number(1, 20, low_inclusive=True, integer=True),

@@ -11,11 +11,16 @@ estimates them with the disturbance, each against its prior, as the identificati
 (:mod:`pantomime.identify.problem`): the registration's covariance from the landmarks'
 scatter (:func:`pantomime.identify.observations.registration_prior`) and the sync's
 half a frame +- frame/sqrt(12). The unknowns are whitened (``z``, 1 = one prior sigma):
-``(omega, tau) = L z[:6]`` (L the covariance's Cholesky factor), ``dt = mean + sigma z[6]``.
+``(omega, tau) = mean + L z[:6]`` (L the covariance's Cholesky factor), ``dt = mean + sigma z[6]``.
 
-The translation is seen through the arm's fixed shoulder and bone lengths; a rotation about
-the shoulder is what a change of joint torques also does, so that part stays near its
-prior (the landmarks' accuracy).
+The translation and the clock are seen through the arm's fixed shoulder and bone lengths
+and its speed. A rotation about the shoulder is what the corrected set can make the arm do
+too, so it trades with the disturbance: fitted, its estimate takes up whatever the
+disturbance cannot represent (on an identified arm 1 mm off, 0.1-0.2 deg, 2 mm at the
+hand, worse than the landmarks' 0.06 deg). So it is held at its prior's mean unless told
+(``fit_rotation``): the landmarks', or better an identification's (from holds in many
+poses, where the physics, not a free input, explains the arm: 0.06 deg on the synthetic
+lab, 0.6 mm at the hand).
 """
 
 from __future__ import annotations
@@ -33,11 +38,18 @@ class CameraErrors:
 
     Attributes:
         covariance: (6, 6) of (omega [rad], tau [m]). offset_mean, offset_sigma: of dt [s].
+        mean: (6,) the prior's (omega, tau) (None: zero, the landmarks' registration as it is;
+            an identification's fitted registration of the same camera:
+            :func:`pantomime.identify.lab_iteration.identified_camera`).
+        fit_rotation: whether omega is fitted; otherwise held at the prior's mean and tau
+            fitted given it (module docstring: the rotation trades with the disturbance).
     """
 
     covariance: np.ndarray
     offset_mean: float
     offset_sigma: float
+    mean: np.ndarray | None = None
+    fit_rotation: bool = False
 
     @property
     def factor(self) -> np.ndarray:
@@ -47,11 +59,11 @@ class CameraErrors:
 
     def unpack(self, z: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
         """(omega [rad], tau [m], dt [s]) of the whitened unknowns."""
-        v = self.factor @ z[:6]
+        v = self.factor @ z[:6] + (0.0 if self.mean is None else self.mean)
         return v[:3], v[3:], self.offset_mean + self.offset_sigma * float(z[6])
 
     def apply(self, t: np.ndarray, dense_t: np.ndarray, dense: np.ndarray, z: np.ndarray) -> np.ndarray:
-        """What the camera reports (M, k, 3) [m] of markers known densely (T, k, 3) at ``dense_t`` [s], at frames ``t``."""
+        """What the camera reports (M, k, 3) [m] at frames ``t`` of markers known (T, k, 3) at ``dense_t`` [s]."""
         omega, tau, dt = self.unpack(z)
         at = _at(t + dt, dense_t, dense)
         return at + np.cross(omega, at) + tau
@@ -70,6 +82,10 @@ class CameraErrors:
         out = np.zeros((*at.shape, SIZE))
         out[..., :6] = local @ self.factor
         out[..., 6] = self.offset_sigma * (velocity + np.cross(omega, velocity))
+        if (
+            not self.fit_rotation
+        ):  # z[:3] stays 0: omega at the mean, tau's whitening (L[3:, 3:]) then tau's given omega
+            out[..., :3] = 0.0
         return out
 
 

@@ -58,6 +58,9 @@ DAMPING = 1e-3  # [-] Levenberg-Marquardt damping (scaled columns) to start with
 TOLERANCE = 1e-8  # [-] integrator tolerance of the model's predictions: ~1 um at the hand, 1e-3 of a step's effect
 PREDICTION_RATE = 500.0  # [Hz] model samples (the set's 50 Hz samples are among them)
 PARTS = ("offsets", "torques")  # the disturbance's parts (module docstring); a part left out is held at zero
+#: the parts fitted unless told: the offsets alone (with the camera's errors fitted, the torques
+#: trade with the registration's rotation and the loop walks off: docs/design.md, "Lab iteration")
+DEFAULT_PARTS = ("offsets",)
 SETTLE = 5.0  # [s] an arm with no rest pose near the rest pose is let settle this long (damped: ~1 s to rest)
 
 
@@ -289,7 +292,7 @@ def correct(
     servo: str = "ideal",
     damping: float = DAMPING,
     knot_spacing: float = KNOT_SPACING,
-    parts=PARTS,
+    parts=DEFAULT_PARTS,
     gain: float = 1.0,
     workers: int | None = None,
     learning: Learning | None = None,
@@ -409,4 +412,13 @@ def _clipped(arm, instructions):
     return out, tuple(names)
 
 
-__all__ = ["Correction", "KNOT_SPACING", "Observed", "correct", "correction_basis", "knots_of"]
+__all__ = [
+    "Correction",
+    "DEFAULT_PARTS",
+    "KNOT_SPACING",
+    "Observed",
+    "PARTS",
+    "correct",
+    "correction_basis",
+    "knots_of",
+]

@@ -94,8 +94,30 @@ def observed_motion(lab, label: str) -> Observed:
     return Observed(motion.t, motion.markers[:, 0], motion.markers[:, 1], motion.sigma, label, camera)
 
 
+def identified_camera(identification, data) -> tuple[np.ndarray, np.ndarray]:
+    """(mean (6,), covariance (6, 6)) of the camera's registration error (omega [rad], tau [m]) an identification found.
+
+    The error of the landmarks' registration of ``data``'s only set-up, fitted with the arm
+    from holds in many poses (:class:`pantomime.identify.fit.Identification` ``nuisance``,
+    its covariance mapped from the whitened ``x``): the lab iteration's prior for the same
+    camera and landmarks (:mod:`pantomime.design.camera_errors`).
+    """
+    from .errors import IdentifyError
+
+    if len(data.registrations) != 1:
+        raise IdentifyError(
+            f"the identification has {len(data.registrations)} camera set-ups; give the one to iterate with"
+        )
+    name = next(iter(data.registrations))
+    omega, tau = identification.nuisance[0][name]
+    F = np.linalg.cholesky(data.registrations[name].covariance)  # x's registration block is whitened by it
+    k = identification.r
+    P = identification.covariance[k : k + 6, k : k + 6]
+    return np.concatenate([omega, tau]), F @ P @ F.T
+
+
 def truth_from_file(path, nominal):
-    """The synthetic true arm of a ``truth.json`` of ``pantomime identify lab``, on the ``nominal`` arm it was drawn for.
+    """The synthetic true arm of ``pantomime identify lab``'s ``truth.json``, on the ``nominal`` arm it was drawn for.
 
     So the lab's order runs on one arm: identify it (``identify lab``, ``identify fit``), then
     iterate a set on the same truth (theta gives the truth's dynamics exactly: :mod:`.truth`).
@@ -158,17 +180,28 @@ def iterate_in_lab(
     servo: str = "ideal",
     workers: int | None = None,
     say: Callable[[str], None] = lambda text: None,
+    registration=None,
+    fit_rotation: bool = False,
     **options,
 ) -> list[Trial]:
     """``iterations`` corrections, each from a trial on the true arm; returns every trial (the last uncorrected).
 
-    ``options`` go to :func:`~pantomime.design.correction.correct` (damping, knot_spacing).
+    ``registration``: (mean, covariance) of the camera's registration error to start from
+    (:func:`identified_camera`; default the landmarks' alone); ``fit_rotation``: fit its
+    rotation too (:mod:`pantomime.design.camera_errors`). ``options`` go to
+    :func:`~pantomime.design.correction.correct` (damping, knot_spacing, parts).
     """
+    import dataclasses
+
     trials = []
     current, learning = instructions, None
     for k in range(iterations + 1):
         name = f"trial{k}"
         observed = drive_and_observe(truth, arm, current, gravity, Path(folder), name, camera_seed, servo, k)
+        camera = dataclasses.replace(observed.camera, fit_rotation=fit_rotation)
+        if registration is not None:
+            camera = dataclasses.replace(camera, mean=np.asarray(registration[0]), covariance=registration[1])
+        observed = dataclasses.replace(observed, camera=camera)
         true_rms = true_tracking(truth, current, gravity, target_t, target_hand, servo)
         say(f"{name}: true tracking {1e3 * true_rms:.2f} mm RMS")
         if k == iterations:
@@ -192,4 +225,12 @@ def iterate_in_lab(
     return trials
 
 
-__all__ = ["Trial", "drive_and_observe", "iterate_in_lab", "observed_motion", "true_tracking", "truth_from_file"]
+__all__ = [
+    "Trial",
+    "drive_and_observe",
+    "identified_camera",
+    "iterate_in_lab",
+    "observed_motion",
+    "true_tracking",
+    "truth_from_file",
+]

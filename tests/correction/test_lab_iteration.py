@@ -54,14 +54,13 @@ def test_correct_refuses_a_learning_file_that_is_not_one(tmp_path, capsys):
 
 
 @pytest.mark.slow
-def test_three_trials_bring_the_reach_near_2_mm_on_a_true_arm_with_wrong_cords(arm, tmp_path):
+def test_three_trials_bring_the_reach_within_2_mm_on_a_true_arm_with_wrong_cords(arm, tmp_path):
     """The synthetic lab, a true arm whose cords alone are redrawn (1 mm): the loop converges.
 
-    Measured (seed 0): 7.08 -> 4.11 -> 2.51 -> 2.18 mm RMS on the true arm; each fit explains
-    its observation to 1.7-1.8 mm (the camera's 1 mm per axis), so the last 2 mm are the
-    camera's (noise, registration). The issue's 2 mm is not reached; on a true arm drawn
-    from every default uncertainty (3 mm path points, 151 mm open loop) the loop does not
-    converge (docs/design.md, "Lab iteration"): the asserts are the figures honestly reached.
+    A cord error is exactly a horn offset, so the disturbance is what the basis represents and
+    the camera's rotation can be fitted too (``fit_rotation``: the landmarks leave 2.2 mm at the
+    hand on this camera). Measured (seed 0): 7.08 -> 1.15 -> 1.13 -> 1.46 mm RMS on the true
+    arm (docs/design.md, "Lab iteration"); with the camera's errors taken as exact, 2.18 mm.
     """
     from pantomime.identify.lab_iteration import iterate_in_lab
     from pantomime.identify.truth import true_arm
@@ -69,8 +68,28 @@ def test_three_trials_bring_the_reach_near_2_mm_on_a_true_arm_with_wrong_cords(a
     ins = InstructionSet.from_csv(set_path("reach"))
     nominal = correction._predict(arm, ins, 9.81, "ideal")
     truth = true_arm(arm, 0, kinds=("cord",))
-    trials = iterate_in_lab(arm, truth, ins, 9.81, nominal.t, nominal.hand, 3, tmp_path)
+    trials = iterate_in_lab(arm, truth, ins, 9.81, nominal.t, nominal.hand, 3, tmp_path, fit_rotation=True)
     rms = [tr.true_rms for tr in trials]
     assert rms[0] > 5e-3  # [m] the open-loop set misses by millimetres on that arm
-    assert all(b < a for a, b in zip(rms, rms[1:]))  # every trial better than the last
-    assert rms[-1] <= 2.5e-3  # [m] measured 2.18 mm; the issue's goal is 2 mm (docstring)
+    assert max(rms[1:]) <= 2e-3  # [m] issue 25's 2 mm, from the first correction on
+
+
+def test_the_camera_errors_columns_are_the_derivatives_of_what_the_camera_reports():
+    """Independent check: the analytic columns of the registration and clock against central differences."""
+    from pantomime.design.camera_errors import SIZE, CameraErrors
+
+    rng = np.random.default_rng(3)
+    dense_t = np.linspace(0.0, 2.0, 10001)  # [s] a smooth marker path, (T, 2, 3) [m], on a 0.2 ms grid
+    dense = np.stack([np.stack([0.3 * np.sin(w * dense_t + k) for w in (1.0, 2.0, 3.0)], -1) for k in (0, 1)], 1)
+    cov = np.diag([1e-6, 2e-6, 1.5e-6, 4e-7, 3e-7, 5e-7])  # (omega [rad^2], tau [m^2]): a landmark registration's
+    camera = CameraErrors(cov, 0.005, 0.003)
+    t = np.linspace(0.2, 1.8, 37)
+    z = rng.standard_normal(SIZE)
+    columns = camera.columns(t, dense_t, dense, z)
+    h = 1.0  # whitened step: 1 sigma (3 ms of clock: many grid steps, so the interpolant's kinks average out)
+    for c in range(SIZE):
+        e = np.eye(SIZE)[c] * h
+        numeric = (camera.apply(t, dense_t, dense, z + e) - camera.apply(t, dense_t, dense, z - e)) / (2 * h)
+        # tolerance: omega and tau enter linearly (exact); the clock's central difference over 6 ms
+        # errs by jerk h^2 sigma^3 / 6 ~ 1e-10 m and the 0.2 ms interpolant by ~1e-8 m per sigma
+        assert np.allclose(columns[..., c], numeric, rtol=0, atol=5e-8), c
