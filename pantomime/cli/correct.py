@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import logging
 from pathlib import Path
@@ -79,8 +80,6 @@ def _learning_from_json(path: Path):
 
 def _observed(args, arm):
     """(Observed, gravity, servo) of the --run of the --observed manifest."""
-    import dataclasses
-
     from ..identify.lab_iteration import observed_motion
     from ..identify.manifest import read_manifest
     from ..identify.observations import read_lab
@@ -95,6 +94,24 @@ def _observed(args, arm):
     lab = read_lab(dataclasses.replace(manifest, runs=tuple(motions)), arm)
     m = lab.motions[0]
     return observed_motion(lab, f"run {m.label}"), m.gravity, m.servo
+
+
+def _registration(args):
+    """(mean, covariance) of the camera's registration error from --registration, or None (the landmarks')."""
+    if args.registration is None:
+        return None
+    from ..identify.lab_iteration import read_registration
+
+    return read_registration(args.registration)
+
+
+def _camera(args, camera):
+    """The observation's camera-error priors with --registration and --fit-rotation applied."""
+    registration = _registration(args)
+    camera = dataclasses.replace(camera, fit_rotation=args.fit_rotation)
+    if registration is None:
+        return camera
+    return dataclasses.replace(camera, mean=registration[0], covariance=registration[1])
 
 
 def run_correct(args) -> int:
@@ -121,6 +138,7 @@ def run_correct(args) -> int:
             "(the synthetic lab)"
         )
     observed, gravity, servo = _observed(args, arm)
+    observed = dataclasses.replace(observed, camera=_camera(args, observed.camera))
     args.servo = servo
     target_t, target_hand = _target(args, arm, instructions, gravity)
     learning = _learning_from_json(args.learning) if args.learning else None
@@ -199,6 +217,8 @@ def _lab(args, arm, instructions, name: str, out: Path, say) -> int:
         args.iterations,
         out / "lab",
         camera_seed=camera_seed,
+        registration=_registration(args),
+        fit_rotation=args.fit_rotation,
         servo=args.servo,
         say=say,
         knot_spacing=args.knot_spacing,
@@ -254,6 +274,18 @@ def add_parser(subparsers) -> None:
         action="store_true",
         help="fit joint torques along the motion too, not only a horn offset per muscle (for a model tens of mm "
         "off; with the camera's registration fitted they trade with its rotation: docs/design.md)",
+    )
+    p.add_argument(
+        "--registration",
+        type=Path,
+        help="identify fit's report.json: the camera registration it fitted (the same camera and landmarks) as the "
+        "prior of the camera's errors (default: the landmarks' registration as it is)",
+    )
+    p.add_argument(
+        "--fit-rotation",
+        action="store_true",
+        help="fit the registration's rotation too, not only its translation and the clock (it trades with the "
+        "disturbance: for a model the offsets represent exactly, as a cord error; docs/design.md)",
     )
     g = p.add_argument_group("the synthetic lab (no hardware)")
     lab = g.add_mutually_exclusive_group()

@@ -94,6 +94,7 @@ def _run_fit(args) -> int:
     from ..parameters.prior import from_records
     from ..physics.arm import load_arm
     from .fit import identify
+    from .lab_iteration import registration_record
     from .manifest import read_manifest
     from .observations import read_lab
     from .report import report, residual_plot
@@ -106,6 +107,7 @@ def _run_fit(args) -> int:
     data = read_lab(manifest, arm)
     result = identify(arm, from_records(arm, args.records), data)
     summary = report(arm, result, data)
+    summary["registration"] = registration_record(result, data)  # the camera, for correct --registration
     files = [str(e.observed) for e in manifest.runs if e.observed]
     write_result(target, identification_result(result, arm, files, summary))
     (out / FIT_FILES[1]).write_text(json.dumps(summary, indent=1) + "\n", encoding="utf-8")

@@ -82,7 +82,7 @@ def test_the_camera_errors_columns_are_the_derivatives_of_what_the_camera_report
     dense_t = np.linspace(0.0, 2.0, 10001)  # [s] a smooth marker path, (T, 2, 3) [m], on a 0.2 ms grid
     dense = np.stack([np.stack([0.3 * np.sin(w * dense_t + k) for w in (1.0, 2.0, 3.0)], -1) for k in (0, 1)], 1)
     cov = np.diag([1e-6, 2e-6, 1.5e-6, 4e-7, 3e-7, 5e-7])  # (omega [rad^2], tau [m^2]): a landmark registration's
-    camera = CameraErrors(cov, 0.005, 0.003)
+    camera = CameraErrors(cov, 0.005, 0.003, mean=np.array([1e-3, -2e-3, 5e-4, 1e-3, 0.0, -1e-3]), fit_rotation=True)
     t = np.linspace(0.2, 1.8, 37)
     z = rng.standard_normal(SIZE)
     columns = camera.columns(t, dense_t, dense, z)
@@ -93,3 +93,5 @@ def test_the_camera_errors_columns_are_the_derivatives_of_what_the_camera_report
         # tolerance: omega and tau enter linearly (exact); the clock's central difference over 6 ms
         # errs by jerk h^2 sigma^3 / 6 ~ 1e-10 m and the 0.2 ms interpolant by ~1e-8 m per sigma
         assert np.allclose(columns[..., c], numeric, rtol=0, atol=5e-8), c
+    held = CameraErrors(cov, 0.005, 0.003, fit_rotation=False).columns(t, dense_t, dense, z)
+    assert np.all(held[..., :3] == 0) and np.any(held[..., 3:] != 0)  # the rotation held: no column
