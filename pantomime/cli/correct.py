@@ -105,9 +105,14 @@ def _registration(args):
     return read_registration(args.registration)
 
 
+def _read_options(args) -> None:
+    """Read the option files before any work, so a bad one is refused first (args.registration_prior)."""
+    args.registration_prior = _registration(args)
+
+
 def _camera(args, camera):
     """The observation's camera-error priors with --registration and --fit-rotation applied."""
-    registration = _registration(args)
+    registration = args.registration_prior
     camera = dataclasses.replace(camera, fit_rotation=args.fit_rotation)
     if registration is None:
         return camera
@@ -121,6 +126,7 @@ def run_correct(args) -> int:
     from ..physics.arm import load_arm
     from ..table import write_text_atomic
 
+    _read_options(args)
     arm = load_arm(args.urdf, args.muscles)
     instructions = InstructionSet.from_csv(args.set)
     name = args.name or f"{Path(args.set).stem}_corrected"
@@ -217,7 +223,7 @@ def _lab(args, arm, instructions, name: str, out: Path, say) -> int:
         args.iterations,
         out / "lab",
         camera_seed=camera_seed,
-        registration=_registration(args),
+        registration=args.registration_prior,
         fit_rotation=args.fit_rotation,
         servo=args.servo,
         say=say,

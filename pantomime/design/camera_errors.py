@@ -16,11 +16,12 @@ half a frame +- frame/sqrt(12). The unknowns are whitened (``z``, 1 = one prior 
 The translation and the clock are seen through the arm's fixed shoulder and bone lengths
 and its speed. A rotation about the shoulder is what the corrected set can make the arm do
 too, so it trades with the disturbance: fitted, its estimate takes up whatever the
-disturbance cannot represent (on an identified arm 1 mm off, 0.1-0.2 deg, 2 mm at the
-hand, worse than the landmarks' 0.06 deg). So it is held at its prior's mean unless told
-(``fit_rotation``): the landmarks', or better an identification's (from holds in many
-poses, where the physics, not a free input, explains the arm: 0.06 deg on the synthetic
-lab, 0.6 mm at the hand).
+disturbance cannot represent (on an arm identified to about a millimetre, 0.1-0.2 deg, 2 mm
+at the hand, where the landmarks had left 0.8 mm). So it is held at its prior's mean unless
+told (``fit_rotation``, right where the offsets represent the arm exactly, as for a cord
+error): the landmarks' registration, or an identification's of the same camera (from holds
+in many poses, where the physics rather than a free input explains the arm). What is left of
+the rotation's error stays in the corrected motion: docs/design.md, "Lab iteration".
 """
 
 from __future__ import annotations

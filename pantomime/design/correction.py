@@ -4,12 +4,12 @@ The seed's trial and error, automated. A set is driven on the real arm and its h
 elbow) observed; the tracking error ``observed hand - target hand`` (inertial frame [m])
 is what the model got wrong. The arm is taken to be the model driven with a disturbed
 input, ``markers_arm(set) = markers_model(set + B d)``, in two parts the model's physics
-suggests:
+suggests (:data:`PARTS`; the first alone unless told, :data:`DEFAULT_PARTS`):
 
 - a **horn-angle offset per muscle** (12 numbers, [rad]): what a cord length or path error
   does (a millimetre of path is 2 N of tension at the cords' working strain, and a cord
   that is slack on the arm is a longer cord in the model);
-- a **joint-torque correction** ``delta_tau(t)`` [N m], piecewise linear between knots
+- a **joint-torque correction** ``delta_tau(t)`` [N m] (``parts`` with "torques"), piecewise linear between knots
   every :data:`KNOT_SPACING` s, 4 numbers a knot, the first knot included: what varies along
   the motion (path points move the length error with the pose; inertia, damping); each
   becomes horn angles along the model's prediction of the set, tensions through the moment
@@ -21,10 +21,12 @@ Two fits on the model alone, each damped Gauss-Newton (Levenberg-Marquardt, the 
 in units of their finite-difference steps, the damping relative to the Jacobian's largest
 singular value and raised until the residual falls, the Jacobian by
 forward differences of whole predictions on every core and recomputed each iteration):
-``u_obs``, the input under which the model does what was observed (hand and elbow), and
-``u_tgt``, the input under which it follows the target (zero for a set the model already
-tracks). The corrected set is ``set + B (u_tgt - u_obs)``: on the arm that is the model
-under ``u_tgt``, the target. How much it should improve: to the observation fit's residual
+``u_obs``, the input under which the model does what was observed (hand and elbow), with
+the camera's own errors (its registration's translation and its clock, the rotation too
+with ``fit_rotation``: :mod:`pantomime.design.camera_errors`), and ``u_tgt``, the input
+under which it follows the target (zero for a set the model already tracks). The
+corrected set is ``set + B (u_tgt - u_obs)``: on the arm that is the model under
+``u_tgt``, the target. How much it should improve: to the observation fit's residual
 (the camera's noise and what the disturbance cannot represent) combined with the target
 fit's. The disturbance depends a little on the motion, so each trial sharpens it: drive
 the corrected set, observe, correct again.
@@ -32,7 +34,15 @@ the corrected set, observe, correct again.
 (A single Gauss-Newton step on the observed error with the model's Jacobian at the driven
 set was tried first: on the synthetic lab's arms, 100-300 mm from the model with cords
 slack, it made the tracking worse, 151 -> 258 mm: the model's sensitivities at its own
-motion are not the arm's. The fits linearise where the arm actually went.)
+motion are not the arm's. The fits linearise where the arm actually went. The torques at
+0.5 s knots with the camera's errors fitted: 52 more unknowns that trade with the
+registration's rotation, and the loop walked off, 2.8 -> 2.1 -> 5.7 -> 15 mm; the offsets
+alone, 2.8 -> 0.8 mm: docs/design.md, "Lab iteration".)
+
+The loop is as good as the camera's registration: a rotation about the shoulder is what the
+arm itself can do, so what the landmarks leave of it stays in the corrected motion. Start
+from an identified arm and the identification's registration of the same camera
+(:func:`pantomime.identify.lab_iteration.identified_camera`).
 
 With the synthetic lab (:mod:`pantomime.identify.lab`) the loop runs without hardware
 (:mod:`pantomime.identify.lab_iteration`).

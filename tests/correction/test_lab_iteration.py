@@ -95,3 +95,30 @@ def test_the_camera_errors_columns_are_the_derivatives_of_what_the_camera_report
         assert np.allclose(columns[..., c], numeric, rtol=0, atol=5e-8), c
     held = CameraErrors(cov, 0.005, 0.003, fit_rotation=False).columns(t, dense_t, dense, z)
     assert np.all(held[..., :3] == 0) and np.any(held[..., 3:] != 0)  # the rotation held: no column
+
+
+def test_correct_refuses_a_truth_or_registration_file_that_is_not_one(tmp_path, capsys):
+    path = reach_start().to_csv(tmp_path / "lift.csv")
+    bad = tmp_path / "truth.json"
+    bad.write_text('{"seed": 1, "names": ["a"], "theta": [1.0]}')
+    out = tmp_path / "out"
+    assert main(["correct", str(path), "--lab-truth", str(bad), "--out", str(out)]) == 1
+    err = capsys.readouterr().err.strip()
+    assert "truth.json" in err and "nominal arm" in err and len(err.splitlines()) == 1
+    bad.write_text('{"chi2": 1.0}')  # a report.json without a registration
+    assert main(["correct", str(path), "--lab", "0", "--registration", str(bad), "--out", str(out)]) == 1
+    err = capsys.readouterr().err.strip()
+    assert "--registration" in err and "registration" in err and len(err.splitlines()) == 1
+    assert not out.exists()  # refused before anything was written
+
+
+def test_a_registration_record_reads_back_as_the_camera_prior(tmp_path):
+    import json
+
+    from pantomime.identify.lab_iteration import read_registration
+
+    cov = np.diag([1e-6, 2e-6, 3e-6, 1e-7, 2e-7, 3e-7])
+    record = {"camera": {"omega_rad": [1e-3, 2e-3, 3e-3], "tau_m": [1e-4, 2e-4, 3e-4], "covariance": cov.tolist()}}
+    (tmp_path / "report.json").write_text(json.dumps({"registration": record}))
+    mean, back = read_registration(tmp_path / "report.json")
+    assert np.allclose(mean, [1e-3, 2e-3, 3e-3, 1e-4, 2e-4, 3e-4]) and np.allclose(back, cov)
