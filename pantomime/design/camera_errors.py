@@ -103,8 +103,9 @@ def describe(errors: CameraErrors | None, z: np.ndarray | None) -> str:
     if errors is None or z is None:
         return ""
     omega, tau, dt = errors.unpack(z)
+    held = "" if errors.fit_rotation else " (held at its prior's)"
     return (
-        f"; camera errors fitted: registration {np.degrees(np.linalg.norm(omega)):.3f} deg, "
+        f"; the camera's errors: registration off by {np.degrees(np.linalg.norm(omega)):.3f} deg{held} and "
         f"{1e3 * np.linalg.norm(tau):.2f} mm, frames late by {1e3 * dt:.1f} ms"
     )
 
