@@ -100,7 +100,7 @@ def _registration(args):
     """(mean, covariance) of the camera's registration error from --registration, or None (the landmarks')."""
     if args.registration is None:
         return None
-    from ..identify.lab_iteration import read_registration
+    from ..identify.camera_registration import read_registration
 
     return read_registration(args.registration)
 

@@ -41,7 +41,7 @@ class CameraErrors:
         covariance: (6, 6) of (omega [rad], tau [m]). offset_mean, offset_sigma: of dt [s].
         mean: (6,) the prior's (omega, tau) (None: zero, the landmarks' registration as it is;
             an identification's fitted registration of the same camera:
-            :func:`pantomime.identify.lab_iteration.identified_camera`).
+            :func:`pantomime.identify.camera_registration.identified_camera`).
         fit_rotation: whether omega is fitted; otherwise held at the prior's mean and tau
             fitted given it (module docstring: the rotation trades with the disturbance).
     """

@@ -42,7 +42,7 @@ alone, 2.8 -> 0.8 mm: docs/design.md, "Lab iteration".)
 The loop is as good as the camera's registration: a rotation about the shoulder is what the
 arm itself can do, so what the landmarks leave of it stays in the corrected motion. Start
 from an identified arm and the identification's registration of the same camera
-(:func:`pantomime.identify.lab_iteration.identified_camera`).
+(:func:`pantomime.identify.camera_registration.identified_camera`).
 
 With the synthetic lab (:mod:`pantomime.identify.lab`) the loop runs without hardware
 (:mod:`pantomime.identify.lab_iteration`).

@@ -93,8 +93,8 @@ def _run_lab(args) -> int:
 def _run_fit(args) -> int:
     from ..parameters.prior import from_records
     from ..physics.arm import load_arm
+    from .camera_registration import registration_record
     from .fit import identify
-    from .lab_iteration import registration_record
     from .manifest import read_manifest
     from .observations import read_lab
     from .report import report, residual_plot

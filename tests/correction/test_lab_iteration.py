@@ -115,7 +115,7 @@ def test_correct_refuses_a_truth_or_registration_file_that_is_not_one(tmp_path, 
 def test_a_registration_record_reads_back_as_the_camera_prior(tmp_path):
     import json
 
-    from pantomime.identify.lab_iteration import read_registration
+    from pantomime.identify.camera_registration import read_registration
 
     cov = np.diag([1e-6, 2e-6, 3e-6, 1e-7, 2e-7, 3e-7])
     record = {"camera": {"omega_rad": [1e-3, 2e-3, 3e-3], "tau_m": [1e-4, 2e-4, 3e-4], "covariance": cov.tolist()}}
