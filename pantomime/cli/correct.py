@@ -248,7 +248,8 @@ def add_parser(subparsers) -> None:
         help=COMMANDS["correct"],
         description="The seed's trial and error, automated: from a set's observed motion on the arm (a motion run "
         "of a filled-in lab-runs manifest, docs/identify.md), the arm is taken as the model under a disturbed input "
-        "(a horn offset per muscle, joint torques along the motion), fitted to the observation on the model; the "
+        "(a horn offset per muscle; --torques: joint torques along the motion), fitted to the observation on the "
+        "model with the camera's clock and registration errors (--registration: identify fit's); the "
         "corrected set is the one the model under that input follows the target with. Says how much it should "
         "improve; drive it, observe, correct again with --learning. --lab SEED runs the loop on the synthetic "
         "lab (no hardware). Inertial frame: x up, y right, z forward; SI units.",
@@ -284,6 +285,7 @@ def add_parser(subparsers) -> None:
     p.add_argument(
         "--registration",
         type=Path,
+        metavar="REPORT_JSON",
         help="identify fit's report.json: the camera registration it fitted (the same camera and landmarks) as the "
         "prior of the camera's errors (default: the landmarks' registration as it is)",
     )
@@ -296,11 +298,15 @@ def add_parser(subparsers) -> None:
     g = p.add_argument_group("the synthetic lab (no hardware)")
     lab = g.add_mutually_exclusive_group()
     lab.add_argument(
-        "--lab", type=seed, help="run the loop on the synthetic lab's true arm of this seed, drawn about the model"
+        "--lab",
+        type=seed,
+        metavar="SEED",
+        help="run the loop on the synthetic lab's true arm of this seed, drawn about the model",
     )
     lab.add_argument(
         "--lab-truth",
         type=Path,
+        metavar="TRUTH_JSON",
         help="run the loop on the true arm of identify lab's truth.json (on the bundled arm; its camera): "
         "identify it first, then iterate with --urdf/--muscles the identified files",
     )
