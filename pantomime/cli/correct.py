@@ -159,6 +159,7 @@ def run_correct(args) -> int:
         learning=learning,
         knot_spacing=args.knot_spacing,
         parts=_parts(args),
+        gain=args.gain,
         say=say,
     )
     print(c.summary())
@@ -229,6 +230,7 @@ def _lab(args, arm, instructions, name: str, out: Path, say) -> int:
         say=say,
         knot_spacing=args.knot_spacing,
         parts=_parts(args),
+        gain=args.gain,
     )
     print("true tracking [mm RMS] by trial: " + ", ".join(f"{1e3 * tr.true_rms:.2f}" for tr in trials))
     path = trials[-1].instructions.to_csv(
@@ -240,7 +242,7 @@ def _lab(args, arm, instructions, name: str, out: Path, say) -> int:
 
 def add_parser(subparsers) -> None:
     """Register ``correct``."""
-    from ..design.correction import KNOT_SPACING
+    from ..design.correction import GAIN, KNOT_SPACING
     from .options import gravity_magnitude, instruction_set, servo_option, set_help
 
     p = subparsers.add_parser(
@@ -275,6 +277,12 @@ def add_parser(subparsers) -> None:
         type=number(0.05, 10.0, unit="s"),
         default=KNOT_SPACING,
         help="[s] between the torque correction's knots (default %(default)s)",
+    )
+    p.add_argument(
+        "--gain",
+        type=number(0.0, 1.0),
+        default=GAIN,
+        help="share of each correction taken, in (0, 1] (default %(default)s: 1 can walk off, docs/design.md)",
     )
     p.add_argument(
         "--torques",

@@ -26,10 +26,11 @@ the camera's own errors (its registration's translation and its clock, the rotat
 with ``fit_rotation``: :mod:`pantomime.design.camera_errors`), and ``u_tgt``, the input
 under which it follows the target (zero for a set the model already tracks). The
 corrected set is ``set + B (u_tgt - u_obs)``: on the arm that is the model under
-``u_tgt``, the target. How much it should improve: to the observation fit's residual
-(the camera's noise and what the disturbance cannot represent) combined with the target
-fit's. The disturbance depends a little on the motion, so each trial sharpens it: drive
-the corrected set, observe, correct again.
+``u_tgt``, the target. Only a share of the step is taken (:data:`GAIN`), so a trial's misjudged disturbance
+is averaged with the next ones'. How much it should improve: to the observation fit's
+residual (the camera's noise and what the disturbance cannot represent) combined with the
+target fit's and the share of the error not taken. The disturbance depends a little on
+the motion, so each trial sharpens it: drive the corrected set, observe, correct again.
 
 (A single Gauss-Newton step on the observed error with the model's Jacobian at the driven
 set was tried first: on the synthetic lab's arms, 100-300 mm from the model with cords
@@ -71,6 +72,11 @@ PARTS = ("offsets", "torques")  # the disturbance's parts (module docstring); a 
 #: the parts fitted unless told: the offsets alone (with the camera's errors fitted, the torques
 #: trade with the registration's rotation and the loop walks off: docs/design.md, "Lab iteration")
 DEFAULT_PARTS = ("offsets",)
+#: [-] share of each correction taken. Measured on identified arms (docs/design.md, "Lab
+#: iteration"): at 1 a fit that explains the observation to the noise can still give a
+#: disturbance that does not carry to the next motion (seed 5: 3.7 -> 6.7 -> 7.9 mm); at 0.7
+#: none walked off (seed 5: 2.5, 2.0, 2.2 mm; seed 3: 1.3, 0.9, 0.9 mm); 0.5 is slower
+GAIN = 0.7
 SETTLE = 5.0  # [s] an arm with no rest pose near the rest pose is let settle this long (damped: ~1 s to rest)
 
 
@@ -303,7 +309,7 @@ def correct(
     damping: float = DAMPING,
     knot_spacing: float = KNOT_SPACING,
     parts=DEFAULT_PARTS,
-    gain: float = 1.0,
+    gain: float = GAIN,
     workers: int | None = None,
     learning: Learning | None = None,
     say: Callable[[str], None] = lambda text: None,
@@ -316,7 +322,7 @@ def correct(
         target_t, target_hand: the target hand [s], [m] (inertial frame).
         observed: the trial's observed markers on the set's clock.
         damping: Levenberg-Marquardt's starting damping. knot_spacing: [s]. workers: processes.
-        parts: the disturbance's parts, of :data:`PARTS`. gain: share of the step taken (1: all).
+        parts: the disturbance's parts, of :data:`PARTS`. gain: share of the step taken (1: all; :data:`GAIN`).
         learning: the last correction's :attr:`Correction.learning` (None for the first trial):
             the basis stays the first set's, the disturbance fit starts from the last one.
 
@@ -363,7 +369,7 @@ def correct(
         knots,
         p_next[m:].reshape(knots.size, arm.nv),
         observed_rms,
-        float(np.hypot(explained, tgt_rms)),
+        float(np.sqrt(explained**2 + tgt_rms**2 + ((1.0 - gain) * observed_rms) ** 2)),  # the share not taken stays
         model_rms,
         explained,
         int(hand_seen.sum()),
@@ -425,6 +431,7 @@ def _clipped(arm, instructions):
 __all__ = [
     "Correction",
     "DEFAULT_PARTS",
+    "GAIN",
     "KNOT_SPACING",
     "Observed",
     "PARTS",

@@ -59,8 +59,9 @@ def test_three_trials_bring_the_reach_within_2_mm_on_a_true_arm_with_wrong_cords
 
     A cord error is exactly a horn offset, so the disturbance is what the basis represents and
     the camera's rotation can be fitted too (``fit_rotation``: the landmarks leave 2.2 mm at the
-    hand on this camera). Measured (seed 0): 7.08 -> 1.15 -> 1.13 -> 1.46 mm RMS on the true
-    arm (docs/design.md, "Lab iteration"); with the camera's errors taken as exact, 2.18 mm.
+    hand on this camera). Measured (seed 0, the default gain 0.7): 7.08 -> 1.96 -> 1.02 -> 1.25
+    mm RMS on the true arm (docs/design.md, "Lab iteration"); with the camera's errors taken
+    as exact (and the whole step), 2.18 mm.
     """
     from pantomime.identify.lab_iteration import iterate_in_lab
     from pantomime.identify.truth import true_arm
@@ -71,7 +72,8 @@ def test_three_trials_bring_the_reach_within_2_mm_on_a_true_arm_with_wrong_cords
     trials = iterate_in_lab(arm, truth, ins, 9.81, nominal.t, nominal.hand, 3, tmp_path, fit_rotation=True)
     rms = [tr.true_rms for tr in trials]
     assert rms[0] > 5e-3  # [m] the open-loop set misses by millimetres on that arm
-    assert max(rms[1:]) <= 2e-3  # [m] issue 25's 2 mm, from the first correction on
+    assert rms[-1] <= 2e-3  # [m] issue 25's 2 mm after three trials
+    assert max(rms[1:]) < 0.5 * rms[0]  # every corrected trial well below the open loop
 
 
 def test_the_camera_errors_columns_are_the_derivatives_of_what_the_camera_reports():
