@@ -240,38 +240,10 @@ def _lab(args, arm, instructions, name: str, out: Path, say) -> int:
     return 0
 
 
-def add_parser(subparsers) -> None:
-    """Register ``correct``."""
+def _unknowns_options(p) -> None:
+    """What the correction fits and how much of it it takes."""
     from ..design.correction import GAIN, KNOT_SPACING
-    from .options import gravity_magnitude, instruction_set, servo_option, set_help
 
-    p = subparsers.add_parser(
-        "correct",
-        help=COMMANDS["correct"],
-        description="The seed's trial and error, automated: from a set's observed motion on the arm (a motion run "
-        "of a filled-in lab-runs manifest, docs/identify.md), the arm is taken as the model under a disturbed input "
-        "(a horn offset per muscle; --torques: joint torques along the motion), fitted to the observation on the "
-        "model with the camera's clock and registration errors (--registration: identify fit's); the "
-        "corrected set is the one the model under that input follows the target with. Says how much it should "
-        "improve; drive it, observe, correct again with --learning. --lab SEED runs the loop on the synthetic "
-        "lab (no hardware). Inertial frame: x up, y right, z forward; SI units.",
-        epilog="examples:\n  pantomime correct sets/reach.csv --observed lab/runs.observed.toml --run reach "
-        "--target out/reach_target.csv --out out/trial1\n"
-        "  pantomime correct reach --lab 0 --iterations 3 --out out/ilc\n"
-        "  pantomime correct out/id/reach.csv --target out/id/reach_target.csv --urdf my-arm/pantomime_arm.urdf "
-        "--lab-truth lab/plan/truth.json --out out/ilc",
-        formatter_class=argparse.RawDescriptionHelpFormatter,
-    )
-    p.add_argument("set", type=instruction_set, help=set_help("the instruction set that was driven: a CSV"))
-    p.add_argument("--observed", type=Path, help="filled-in lab-runs manifest with the observed motion run")
-    p.add_argument("--run", help="the motion run's name in the manifest (default: its only motion run)")
-    p.add_argument(
-        "--target",
-        type=Path,
-        help="hand target CSV 't [s],x [m],y [m],z [m]' (design's NAME_target.csv; default: what the model "
-        "does with the set)",
-    )
-    p.add_argument("--learning", type=Path, help="NAME_learning.json of the last correction (the trial after)")
     p.add_argument(
         "--knot-spacing",
         type=number(0.05, 10.0, unit="s"),
@@ -288,7 +260,7 @@ def add_parser(subparsers) -> None:
         "--torques",
         action="store_true",
         help="fit joint torques along the motion too, not only a horn offset per muscle (for a model tens of mm "
-        "off; with the camera's registration fitted they trade with its rotation: docs/design.md)",
+        "off; they trade with the camera's clock and registration, and the loop can walk off: docs/design.md)",
     )
     p.add_argument(
         "--registration",
@@ -303,6 +275,12 @@ def add_parser(subparsers) -> None:
         help="fit the registration's rotation too, not only its translation and the clock (it trades with the "
         "disturbance: for a model the offsets represent exactly, as a cord error; docs/design.md)",
     )
+
+
+def _lab_options(p) -> None:
+    """The synthetic lab: its true arm, trials, gravity and servo."""
+    from .options import gravity_magnitude, servo_option
+
     g = p.add_argument_group("the synthetic lab (no hardware)")
     lab = g.add_mutually_exclusive_group()
     lab.add_argument(
@@ -331,6 +309,41 @@ def add_parser(subparsers) -> None:
         help="gravity of the synthetic lab, a magnitude [m/s^2] along -x_i (default 9.81)",
     )
     servo_option(g, "servo model of the synthetic lab")
+
+
+def add_parser(subparsers) -> None:
+    """Register ``correct``."""
+    from .options import instruction_set, set_help
+
+    p = subparsers.add_parser(
+        "correct",
+        help=COMMANDS["correct"],
+        description="The seed's trial and error, automated: from a set's observed motion on the arm (a motion run "
+        "of a filled-in lab-runs manifest, docs/identify.md), the arm is taken as the model under a disturbed input "
+        "(a horn offset per muscle; --torques: joint torques along the motion), fitted to the observation on the "
+        "model with the camera's clock and registration errors (--registration: identify fit's); the "
+        "corrected set is the one the model under that input follows the target with. Says how much it should "
+        "improve; drive it, observe, correct again with --learning. --lab SEED runs the loop on the synthetic "
+        "lab (no hardware). Inertial frame: x up, y right, z forward; SI units.",
+        epilog="examples:\n  pantomime correct sets/reach.csv --observed lab/runs.observed.toml --run reach "
+        "--target out/reach_target.csv --out out/trial1\n"
+        "  pantomime correct reach --lab 0 --iterations 3 --out out/ilc\n"
+        "  pantomime correct out/id/reach.csv --target out/id/reach_target.csv --urdf my-arm/pantomime_arm.urdf "
+        "--lab-truth lab/plan/truth.json --out out/ilc",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("set", type=instruction_set, help=set_help("the instruction set that was driven: a CSV"))
+    p.add_argument("--observed", type=Path, help="filled-in lab-runs manifest with the observed motion run")
+    p.add_argument("--run", help="the motion run's name in the manifest (default: its only motion run)")
+    p.add_argument(
+        "--target",
+        type=Path,
+        help="hand target CSV 't [s],x [m],y [m],z [m]' (design's NAME_target.csv; default: what the model "
+        "does with the set)",
+    )
+    p.add_argument("--learning", type=Path, help="NAME_learning.json of the last correction (the trial after)")
+    _unknowns_options(p)
+    _lab_options(p)
     output_dir(p, "--out", default="pantomime-correct", help="output directory (default %(default)s)")
     plan_outputs(p, _outputs)
     p.add_argument("--name", type=file_stem, help="file stem of the corrected set (default SET_corrected)")

@@ -285,16 +285,27 @@ def _markers_job(arm, trial: _Trial, p: np.ndarray) -> tuple[np.ndarray, np.ndar
 
 
 def _wanted(observed: Observed, target_t: np.ndarray, target_hand: np.ndarray):
-    """(frame times inside the target's span, observed markers (M, 2, 3) NaN where lost, target there (M, 2, 3))."""
+    """(frame times inside the target's span, observed markers (M, 2, 3) NaN where lost, target there, frames seen).
+
+    Raises DesignError: fewer than 2 frames with the hand seen in the target's span.
+    """
+    from ..errors import DesignError
+
     inside = (observed.t >= target_t[0]) & (observed.t <= target_t[-1])
     t = observed.t[inside]
     seen = np.full((t.size, 2, 3), np.nan)
     seen[:, 0] = observed.hand[inside]
     if observed.elbow is not None:
         seen[:, 1] = observed.elbow[inside]
+    frames = int(np.all(np.isfinite(seen[:, 0]), axis=1).sum())
+    if frames < 2:
+        raise DesignError(
+            f"{observed.label or 'the observation'}: fewer than 2 frames with the hand seen inside the "
+            f"target's span {target_t[0]:g}-{target_t[-1]:g} s; check the sync and the target"
+        )
     target = np.full((t.size, 2, 3), np.nan)
     target[:, 0] = np.column_stack([np.interp(t, target_t, target_hand[:, a]) for a in range(3)])
-    return t, seen, target
+    return t, seen, target, frames
 
 
 def correct(
@@ -331,15 +342,8 @@ def correct(
     from ..errors import DesignError
 
     instructions = instructions.reorder(arm.muscle_names)
-    target_t, target_hand = np.asarray(target_t, float), np.asarray(target_hand, float)
-    t, seen, target = _wanted(observed, target_t, target_hand)
-    hand_seen = np.all(np.isfinite(seen[:, 0]), axis=1)
-    if hand_seen.sum() < 2:
-        raise DesignError(
-            f"{observed.label or 'the observation'}: fewer than 2 frames with the hand seen inside the "
-            f"target's span {target_t[0]:g}-{target_t[-1]:g} s; check the sync and the target"
-        )
-    observed_rms = _rms((seen[hand_seen, 0] - target[hand_seen, 0]).ravel())
+    t, seen, target, frames = _wanted(observed, np.asarray(target_t, float), np.asarray(target_hand, float))
+    observed_rms = _rms((seen[:, 0] - target[:, 0])[np.all(np.isfinite(seen[:, 0]), axis=1)].ravel())
     base = instructions if learning is None else learning.base.reorder(arm.muscle_names)
     spacing = knot_spacing if learning is None else learning.knot_spacing
     knots = knots_of(float(base.t[0]), float(base.t[-1]), spacing)
@@ -351,10 +355,8 @@ def correct(
             "the driven set is not the one the last correction made (base + its input): give the "
             "observation of that set, or start again without the learning state"
         )
-    say(
-        f"disturbance: {len(arm.muscle_names)} horn offsets and {knots.size} knots x "
-        f"{arm.nv} torques; {steps.size + 1} predictions a Jacobian"
-    )
+    live = int(np.count_nonzero(steps))
+    say(f"disturbance: {live} unknowns ({', '.join(parts)}); {live + 1} predictions a Jacobian")
     fit, model_rms, u_tgt, tgt_rms, u_obs, z, explained = _fits(
         arm, workers, trial, steps, damping, say, p, seen, target, observed, learning
     )
@@ -372,7 +374,7 @@ def correct(
         float(np.sqrt(explained**2 + tgt_rms**2 + ((1.0 - gain) * observed_rms) ** 2)),  # the share not taken stays
         model_rms,
         explained,
-        int(hand_seen.sum()),
+        frames,
         fit.predictions,
         clipped,
         Learning(base, spacing, p_next, d, u_tgt, tgt_rms),

@@ -56,7 +56,8 @@ class InputFit:
         return _at(self.t, *self.dense(u))
 
     def _reported(self, dense, camera: CameraErrors | None, z) -> np.ndarray:
-        return _at(self.t, *dense) if camera is None else camera.apply(self.t, *dense, z)
+        times, markers = dense
+        return _at(self.t, times, markers) if camera is None else camera.apply(self.t, times, markers, z)
 
     def _jacobian(self, u, z, at, used, camera) -> np.ndarray:
         n = self.steps.size
@@ -93,7 +94,7 @@ class InputFit:
                 break
             J = self._jacobian(u, z, at, used, camera)
             if camera is not None:
-                J[:, n:] = camera.columns(self.t, *dense, z)[used]
+                J[:, n:] = camera.columns(self.t, dense[0], dense[1], z)[used]
                 J = np.vstack([J, np.hstack([np.zeros((z.size, n)), noise * np.eye(z.size)])])
             for _ in range(RAISES):  # raise the damping until the step lowers the objective
                 step = damped_step(J, r, scale, mu)

@@ -176,10 +176,12 @@ def iterate_in_lab(
     for k in range(iterations + 1):
         name = f"trial{k}"
         observed = drive_and_observe(truth, arm, current, gravity, Path(folder), name, camera_seed, servo, k)
-        camera = dataclasses.replace(observed.camera, fit_rotation=fit_rotation)
-        if registration is not None:
-            camera = dataclasses.replace(camera, mean=np.asarray(registration[0]), covariance=registration[1])
-        observed = dataclasses.replace(observed, camera=camera)
+        camera = observed.camera  # the lab's camera always has its priors (observed_motion)
+        if camera is not None:
+            camera = dataclasses.replace(camera, fit_rotation=fit_rotation)
+            if registration is not None:
+                camera = dataclasses.replace(camera, mean=np.asarray(registration[0]), covariance=registration[1])
+            observed = dataclasses.replace(observed, camera=camera)
         true_rms = true_tracking(truth, current, gravity, target_t, target_hand, servo)
         say(f"{name}: true tracking {1e3 * true_rms:.2f} mm RMS")
         if k == iterations:
