@@ -4,12 +4,12 @@ The seed's trial and error, automated. A set is driven on the real arm and its h
 elbow) observed; the tracking error ``observed hand - target hand`` (inertial frame [m])
 is what the model got wrong. The arm is taken to be the model driven with a disturbed
 input, ``markers_arm(set) = markers_model(set + B d)``, in two parts the model's physics
-suggests:
+suggests (:data:`PARTS`; the first alone unless told, :data:`DEFAULT_PARTS`):
 
 - a **horn-angle offset per muscle** (12 numbers, [rad]): what a cord length or path error
   does (a millimetre of path is 2 N of tension at the cords' working strain, and a cord
   that is slack on the arm is a longer cord in the model);
-- a **joint-torque correction** ``delta_tau(t)`` [N m], piecewise linear between knots
+- a **joint-torque correction** ``delta_tau(t)`` [N m] (``parts`` with "torques"), piecewise linear between knots
   every :data:`KNOT_SPACING` s, 4 numbers a knot, the first knot included: what varies along
   the motion (path points move the length error with the pose; inertia, damping); each
   becomes horn angles along the model's prediction of the set, tensions through the moment
@@ -21,18 +21,29 @@ Two fits on the model alone, each damped Gauss-Newton (Levenberg-Marquardt, the 
 in units of their finite-difference steps, the damping relative to the Jacobian's largest
 singular value and raised until the residual falls, the Jacobian by
 forward differences of whole predictions on every core and recomputed each iteration):
-``u_obs``, the input under which the model does what was observed (hand and elbow), and
-``u_tgt``, the input under which it follows the target (zero for a set the model already
-tracks). The corrected set is ``set + B (u_tgt - u_obs)``: on the arm that is the model
-under ``u_tgt``, the target. How much it should improve: to the observation fit's residual
-(the camera's noise and what the disturbance cannot represent) combined with the target
-fit's. The disturbance depends a little on the motion, so each trial sharpens it: drive
-the corrected set, observe, correct again.
+``u_obs``, the input under which the model does what was observed (hand and elbow), with
+the camera's own errors (its registration's translation and its clock, the rotation too
+with ``fit_rotation``: :mod:`pantomime.design.camera_errors`), and ``u_tgt``, the input
+under which it follows the target (zero for a set the model already tracks). The
+corrected set is ``set + B (u_tgt - u_obs)``: on the arm that is the model under
+``u_tgt``, the target. Only a share of the step is taken (:data:`GAIN`), so a trial's misjudged disturbance
+is averaged with the next ones'. How much it should improve: to the observation fit's
+residual (the camera's noise and what the disturbance cannot represent) combined with the
+target fit's and the share of the error not taken. The disturbance depends a little on
+the motion, so each trial sharpens it: drive the corrected set, observe, correct again.
 
 (A single Gauss-Newton step on the observed error with the model's Jacobian at the driven
 set was tried first: on the synthetic lab's arms, 100-300 mm from the model with cords
 slack, it made the tracking worse, 151 -> 258 mm: the model's sensitivities at its own
-motion are not the arm's. The fits linearise where the arm actually went.)
+motion are not the arm's. The fits linearise where the arm actually went. The torques at
+0.5 s knots with the camera's errors fitted: 52 more unknowns that trade with the
+registration's rotation, and the loop walked off, 2.8 -> 2.1 -> 5.7 -> 15 mm; the offsets
+alone, 2.8 -> 0.8 mm: docs/design.md, "Lab iteration".)
+
+The loop is as good as the camera's registration: a rotation about the shoulder is what the
+arm itself can do, so what the landmarks leave of it stays in the corrected motion. Start
+from an identified arm and the identification's registration of the same camera
+(:func:`pantomime.identify.camera_registration.identified_camera`).
 
 With the synthetic lab (:mod:`pantomime.identify.lab`) the loop runs without hardware
 (:mod:`pantomime.identify.lab_iteration`).
@@ -46,16 +57,26 @@ from typing import Any
 
 import numpy as np
 
+from .camera_errors import CameraErrors, describe
+from .correction_fit import InputFit
+from .correction_fit import rms as _rms
+
 KNOT_SPACING = 0.5  # [s] between torque-correction knots (the refinement's)
 SLACK_WEIGHT = 0.05  # [N] a muscle at zero tension still shares this much of a correction
 TORQUE_STEP = 1e-2  # [N m] forward-difference step of a knot torque: ~mm at the hand, far above the integrator
 OFFSET_STEP = 2e-3  # [rad] forward-difference step of a horn offset: 50 um of cord, ~0.1 N of tension
 DAMPING = 1e-3  # [-] Levenberg-Marquardt damping (scaled columns) to start with and at least
 TOLERANCE = 1e-8  # [-] integrator tolerance of the model's predictions: ~1 um at the hand, 1e-3 of a step's effect
-FIT_ITERATIONS = 12  # Gauss-Newton iterations of each fit at most
-FIT_PROGRESS = 0.02  # [-] a fit stops when an iteration lowers the residual by less than this share
 PREDICTION_RATE = 500.0  # [Hz] model samples (the set's 50 Hz samples are among them)
 PARTS = ("offsets", "torques")  # the disturbance's parts (module docstring); a part left out is held at zero
+#: the parts fitted unless told: the offsets alone (with the camera's errors fitted, the torques
+#: trade with the registration's rotation and the loop walks off: docs/design.md, "Lab iteration")
+DEFAULT_PARTS = ("offsets",)
+#: [-] share of each correction taken. Measured on identified arms (docs/design.md, "Lab
+#: iteration"): at 1 a fit that explains the observation to the noise can still give a
+#: disturbance that does not carry to the next motion (seed 5: 3.7 -> 6.7 -> 7.9 mm); at 0.7
+#: none walked off (seed 5: 2.5, 2.0, 2.2 mm; seed 3: 1.3, 0.9, 0.9 mm); 0.5 is slower
+GAIN = 0.7
 SETTLE = 5.0  # [s] an arm with no rest pose near the rest pose is let settle this long (damped: ~1 s to rest)
 
 
@@ -67,6 +88,8 @@ class Observed:
         t: set times [s] of the frames, (M,). hand: (M, 3) [m], inertial frame, NaN where lost.
         elbow: (M, 3) [m] likewise, or None when not tracked.
         noise: 1 sigma per axis per frame [m]. label: where it came from.
+        camera: the priors of the camera's registration and clock errors, fitted with the
+            disturbance (:mod:`pantomime.design.camera_errors`); None: taken as exact.
     """
 
     t: np.ndarray
@@ -74,6 +97,7 @@ class Observed:
     elbow: np.ndarray | None = None
     noise: float = 1e-3
     label: str = ""
+    camera: CameraErrors | None = None
 
 
 @dataclass(frozen=True)
@@ -111,6 +135,7 @@ class Correction:
         frames: observed frames used. predictions: model predictions run.
         range_clipped: muscles whose corrected horn angles were clipped to the servo's range.
         learning: what to carry to the next trial's correction.
+        camera, camera_fit: the observation's camera-error priors and their whitened fit (None: not fitted).
     """
 
     instructions: Any
@@ -126,6 +151,8 @@ class Correction:
     predictions: int
     range_clipped: tuple[str, ...] = ()
     learning: Learning | None = None
+    camera: CameraErrors | None = None
+    camera_fit: np.ndarray | None = None
 
     def summary(self) -> str:
         """One line for a report."""
@@ -133,7 +160,8 @@ class Correction:
         return (
             f"observed tracking {1e3 * self.observed_rms:.2f} mm RMS ({self.frames} frames); corrected, it should "
             f"be {1e3 * self.predicted_rms:.2f} mm (the model under the fitted disturbance explains the observation "
-            f"to {1e3 * self.explained_rms:.2f} mm; {self.predictions} model predictions){clipped}"
+            f"to {1e3 * self.explained_rms:.2f} mm; {self.predictions} model predictions)"
+            f"{describe(self.camera, self.camera_fit)}{clipped}"
         )
 
 
@@ -237,100 +265,47 @@ class _Trial:
         values = ins.values + self.basis @ p
         return InstructionSet(ins.t, ins.names, values, ins.interpolation, source=ins.source)
 
-    def markers(self, arm, p: np.ndarray) -> np.ndarray:
-        """The model's hand and elbow [m] (M, 2, 3) at ``t`` under the correction ``p`` (NaN if it fails)."""
+    def markers(self, arm, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(times [s] (T,), the model's hand and elbow [m] (T, 2, 3)) of its prediction under ``p`` (NaN if it fails).
+
+        The whole prediction at :data:`PREDICTION_RATE`, so a fit can read it at frames shifted by the clock's offset.
+        """
         from ..errors import PantomimeError
         from ..sensitivity.motion import marker_positions
 
         try:
             trajectory = _predict(arm, self.commands(arm, p), self.gravity, self.servo)
         except PantomimeError:
-            return np.full((self.t.size, 2, 3), np.nan)
-        seen = marker_positions(arm, trajectory.q).reshape(len(trajectory.t), 6)
-        return np.column_stack([np.interp(self.t, trajectory.t, seen[:, a]) for a in range(6)]).reshape(-1, 2, 3)
+            return self.t, np.full((self.t.size, 2, 3), np.nan)
+        return trajectory.t, marker_positions(arm, trajectory.q).reshape(len(trajectory.t), 2, 3)
 
 
-def _markers_job(arm, trial: _Trial, p: np.ndarray) -> np.ndarray:
+def _markers_job(arm, trial: _Trial, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return trial.markers(arm, p)
 
 
-def _damped_step(J: np.ndarray, r: np.ndarray, scale: np.ndarray, mu: float) -> np.ndarray:
-    """The step minimising |r + J p|^2 + (mu s_max)^2 |p / scale|^2 (unknowns in units of ``scale``; s_max of J scale).
-
-    (Marquardt's scaling by the column norms was tried: a column that barely moves the hand
-    then takes a step of its own size over a tiny norm, 1e9 rad; the unknowns' own scales,
-    their finite-difference steps, keep the damping where the model's physics puts it.)
-    """
-    U, s, Vt = np.linalg.svd(J * scale, full_matrices=False)
-    m = mu * s[0]
-    return -scale * (Vt.T @ ((s / np.maximum(s**2 + m**2, 1e-300)) * (U.T @ r)))
-
-
-class _Fit:
-    """Levenberg-Marquardt on the model: the input whose predicted markers match given ones (NaN: not used)."""
-
-    def __init__(self, batch, steps: np.ndarray, damping: float, say):
-        self.batch, self.steps, self.damping, self.say = batch, steps, damping, say
-        self.predictions = 0
-
-    def markers(self, u: np.ndarray) -> np.ndarray:
-        self.predictions += 1
-        return self.batch.map(_markers_job, [u])[0]
-
-    def jacobian(self, u: np.ndarray, at: np.ndarray, used: np.ndarray) -> np.ndarray:
-        n = self.steps.size
-        live = np.flatnonzero(self.steps > 0)  # a part left out has no column
-        shifted = self.batch.map(_markers_job, [u + self.steps[c] * np.eye(n)[c] for c in live])
-        self.predictions += live.size
-        J = np.zeros((int(used.sum()), n))
-        for c, h in zip(live, shifted):
-            J[:, c] = ((h - at) / self.steps[c])[used]
-        return np.where(np.isfinite(J), J, 0.0)  # a failed column: that unknown is not moved
-
-    def solve(self, wanted: np.ndarray, noise: float, what: str, start=None) -> tuple[np.ndarray, float]:
-        """(u, residual [m RMS per marker sample]) from ``start`` (default 0) until the residual stops falling."""
-        used = np.isfinite(wanted)
-        u = np.zeros(self.steps.size) if start is None else np.array(start, dtype=float)
-        at = self.markers(u)
-        r = (at - wanted)[used]
-        mu = self.damping
-        for k in range(FIT_ITERATIONS):
-            rms = _rms(r)
-            if rms < noise:
-                break
-            J = self.jacobian(u, at, used)
-            for _ in range(8):  # raise the damping until the step lowers the residual
-                trial_u = u + _damped_step(J, r, self.steps, mu)
-                trial_at = self.markers(trial_u)
-                trial_r = (trial_at - wanted)[used]
-                if np.all(np.isfinite(trial_r)) and _rms(trial_r) < rms:
-                    break
-                mu *= 10.0
-            else:
-                break
-            u, at, r, mu = trial_u, trial_at, trial_r, max(mu / 10.0, self.damping)
-            self.say(f"  {what}, iteration {k + 1}: {1e3 * _rms(r):.2f} mm RMS")
-            if _rms(r) > (1.0 - FIT_PROGRESS) * rms:
-                break
-        return u, _rms(r)
-
-
-def _rms(e: np.ndarray) -> float:
-    """RMS length [m] of 3-vectors (a flat array of their coordinates)."""
-    return float(np.sqrt(3.0 * np.mean(np.square(e)))) if np.size(e) else float("nan")
-
-
 def _wanted(observed: Observed, target_t: np.ndarray, target_hand: np.ndarray):
-    """(frame times inside the target's span, observed markers (M, 2, 3) NaN where lost, target there (M, 2, 3))."""
+    """(frame times inside the target's span, observed markers (M, 2, 3) NaN where lost, target there, frames seen).
+
+    Raises DesignError: fewer than 2 frames with the hand seen in the target's span.
+    """
+    from ..errors import DesignError
+
     inside = (observed.t >= target_t[0]) & (observed.t <= target_t[-1])
     t = observed.t[inside]
     seen = np.full((t.size, 2, 3), np.nan)
     seen[:, 0] = observed.hand[inside]
     if observed.elbow is not None:
         seen[:, 1] = observed.elbow[inside]
+    frames = int(np.all(np.isfinite(seen[:, 0]), axis=1).sum())
+    if frames < 2:
+        raise DesignError(
+            f"{observed.label or 'the observation'}: fewer than 2 frames with the hand seen inside the "
+            f"target's span {target_t[0]:g}-{target_t[-1]:g} s; check the sync and the target"
+        )
     target = np.full((t.size, 2, 3), np.nan)
     target[:, 0] = np.column_stack([np.interp(t, target_t, target_hand[:, a]) for a in range(3)])
-    return t, seen, target
+    return t, seen, target, frames
 
 
 def correct(
@@ -344,8 +319,8 @@ def correct(
     servo: str = "ideal",
     damping: float = DAMPING,
     knot_spacing: float = KNOT_SPACING,
-    parts=PARTS,
-    gain: float = 1.0,
+    parts=DEFAULT_PARTS,
+    gain: float = GAIN,
     workers: int | None = None,
     learning: Learning | None = None,
     say: Callable[[str], None] = lambda text: None,
@@ -358,7 +333,7 @@ def correct(
         target_t, target_hand: the target hand [s], [m] (inertial frame).
         observed: the trial's observed markers on the set's clock.
         damping: Levenberg-Marquardt's starting damping. knot_spacing: [s]. workers: processes.
-        parts: the disturbance's parts, of :data:`PARTS`. gain: share of the step taken (1: all).
+        parts: the disturbance's parts, of :data:`PARTS`. gain: share of the step taken (1: all; :data:`GAIN`).
         learning: the last correction's :attr:`Correction.learning` (None for the first trial):
             the basis stays the first set's, the disturbance fit starts from the last one.
 
@@ -367,15 +342,8 @@ def correct(
     from ..errors import DesignError
 
     instructions = instructions.reorder(arm.muscle_names)
-    target_t, target_hand = np.asarray(target_t, float), np.asarray(target_hand, float)
-    t, seen, target = _wanted(observed, target_t, target_hand)
-    hand_seen = np.all(np.isfinite(seen[:, 0]), axis=1)
-    if hand_seen.sum() < 2:
-        raise DesignError(
-            f"{observed.label or 'the observation'}: fewer than 2 frames with the hand seen inside the "
-            f"target's span {target_t[0]:g}-{target_t[-1]:g} s; check the sync and the target"
-        )
-    observed_rms = _rms((seen[hand_seen, 0] - target[hand_seen, 0]).ravel())
+    t, seen, target, frames = _wanted(observed, np.asarray(target_t, float), np.asarray(target_hand, float))
+    observed_rms = _rms((seen[:, 0] - target[:, 0])[np.all(np.isfinite(seen[:, 0]), axis=1)].ravel())
     base = instructions if learning is None else learning.base.reorder(arm.muscle_names)
     spacing = knot_spacing if learning is None else learning.knot_spacing
     knots = knots_of(float(base.t[0]), float(base.t[-1]), spacing)
@@ -387,12 +355,10 @@ def correct(
             "the driven set is not the one the last correction made (base + its input): give the "
             "observation of that set, or start again without the learning state"
         )
-    say(
-        f"disturbance: {len(arm.muscle_names)} horn offsets and {knots.size} knots x "
-        f"{arm.nv} torques; {steps.size + 1} predictions a Jacobian"
-    )
-    fit, model_rms, u_tgt, tgt_rms, u_obs, explained = _fits(
-        arm, workers, trial, steps, damping, say, p, seen, target, observed.noise, learning
+    live = int(np.count_nonzero(steps))
+    say(f"disturbance: {live} unknowns ({', '.join(parts)}); {live + 1} predictions a Jacobian")
+    fit, model_rms, u_tgt, tgt_rms, u_obs, z, explained = _fits(
+        arm, workers, trial, steps, damping, say, p, seen, target, observed, learning
     )
     d = u_obs - p
     p_next = p + gain * (u_tgt - u_obs)  # = u_tgt - d at gain 1
@@ -405,23 +371,26 @@ def correct(
         knots,
         p_next[m:].reshape(knots.size, arm.nv),
         observed_rms,
-        float(np.hypot(explained, tgt_rms)),
+        float(np.sqrt(explained**2 + tgt_rms**2 + ((1.0 - gain) * observed_rms) ** 2)),  # the share not taken stays
         model_rms,
         explained,
-        int(hand_seen.sum()),
+        frames,
         fit.predictions,
         clipped,
         Learning(base, spacing, p_next, d, u_tgt, tgt_rms),
+        observed.camera,
+        None if observed.camera is None else z,
     )
 
 
-def _fits(arm, workers, trial, steps, damping, say, p, seen, target, noise, learning):
+def _fits(arm, workers, trial, steps, damping, say, p, seen, target, observed, learning):
     """The model's tracking of the driven set, the target's input and the observation's (module docstring)."""
     from ..batch import Batch
     from ..errors import DesignError
 
+    noise = observed.noise
     with Batch(arm, workers, trial, warm_up=trial.instructions) as batch:
-        fit = _Fit(batch, steps, damping, say)
+        fit = InputFit(batch, _markers_job, trial.t, steps, damping, say)
         driven = fit.markers(p)
         if not np.all(np.isfinite(driven)):
             raise DesignError("the model's prediction of the driven set failed: the model cannot steer a correction")
@@ -430,10 +399,13 @@ def _fits(arm, workers, trial, steps, damping, say, p, seen, target, noise, lear
         if u_tgt is None:
             u_tgt, tgt_rms = np.zeros_like(p), _rms((fit.markers(np.zeros_like(p))[:, 0] - target[:, 0]).ravel())
             if tgt_rms > noise:
-                u_tgt, tgt_rms = fit.solve(target, noise, "fit of the target")
+                u_tgt, _, tgt_rms = fit.solve(target, noise, "fit of the target")
         start = p if learning is None or learning.disturbance is None else p + learning.disturbance
-        u_obs, explained = fit.solve(seen, noise, "fit of the observation", start)
-    return fit, model_rms, u_tgt, tgt_rms, u_obs, explained
+        # the camera's errors against the landmarks' prior afresh each trial: carried from trial
+        # to trial, the estimate walks (a rotation about the shoulder is what the corrected set
+        # makes the arm do too, so the next trial's data cannot tell them apart)
+        u_obs, z, explained = fit.solve(seen, noise, "fit of the observation", start, observed.camera)
+    return fit, model_rms, u_tgt, tgt_rms, u_obs, z, explained
 
 
 def _same_set(a, b) -> bool:
@@ -458,4 +430,14 @@ def _clipped(arm, instructions):
     return out, tuple(names)
 
 
-__all__ = ["Correction", "KNOT_SPACING", "Observed", "correct", "correction_basis", "knots_of"]
+__all__ = [
+    "Correction",
+    "DEFAULT_PARTS",
+    "GAIN",
+    "KNOT_SPACING",
+    "Observed",
+    "PARTS",
+    "correct",
+    "correction_basis",
+    "knots_of",
+]

@@ -82,8 +82,43 @@ def drive_and_observe(
     manifest = folder / f"{name}.observed.toml"
     text = MANIFEST.format(name=name, gravity=float(gravity), servo=servo, sync=float(sync))
     manifest.write_text(text, encoding="utf-8")
-    motion = read_lab(read_manifest(manifest), arm).motions[0]
-    return Observed(motion.t, motion.markers[:, 0], motion.markers[:, 1], motion.sigma, f"trial {name} ({manifest})")
+    return observed_motion(read_lab(read_manifest(manifest), arm), f"trial {name} ({manifest})")
+
+
+def observed_motion(lab, label: str) -> Observed:
+    """The lab data's only motion as the correction reads it, with its camera's error priors (registration, sync)."""
+    from ..design.camera_errors import CameraErrors
+
+    motion = lab.motions[0]
+    camera = CameraErrors(lab.registrations[motion.registration].covariance, motion.offset_mean, motion.offset_sigma)
+    return Observed(motion.t, motion.markers[:, 0], motion.markers[:, 1], motion.sigma, label, camera)
+
+
+def truth_from_file(path, nominal):
+    """The synthetic true arm of ``pantomime identify lab``'s ``truth.json``, on the ``nominal`` arm it was drawn for.
+
+    So the lab's order runs on one arm: identify it (``identify lab``, ``identify fit``), then
+    iterate a set on the same truth (theta gives the truth's dynamics exactly: :mod:`.truth`).
+    Raises IdentifyError: not such a file, or its parameters are not the nominal arm's.
+    """
+    import json
+
+    from ..parameters.space import ParameterSpace
+    from .errors import IdentifyError
+    from .truth import TrueArm
+
+    try:
+        data = json.loads(Path(path).read_text(encoding="utf-8"))
+        names, theta, seed = list(data["names"]), np.asarray(data["theta"], dtype=float), int(data["seed"])
+    except (OSError, ValueError, KeyError, TypeError) as e:
+        raise IdentifyError(f"{path}: not a truth.json of pantomime identify lab ({e})") from None
+    space = ParameterSpace.of(nominal)
+    if names != list(space.names) or theta.shape != (len(names),):
+        raise IdentifyError(
+            f"{path}: its {len(names)} parameters are not the nominal arm's {len(space.names)} "
+            f"({nominal.muscles_path}); give the arm the lab was run for"
+        )
+    return TrueArm(space.apply(nominal, theta), theta, space, seed)
 
 
 def _motion_track(arm, instructions, gravity, servo: str) -> tuple[np.ndarray, np.ndarray]:
@@ -123,17 +158,30 @@ def iterate_in_lab(
     servo: str = "ideal",
     workers: int | None = None,
     say: Callable[[str], None] = lambda text: None,
+    registration=None,
+    fit_rotation: bool = False,
     **options,
 ) -> list[Trial]:
     """``iterations`` corrections, each from a trial on the true arm; returns every trial (the last uncorrected).
 
-    ``options`` go to :func:`~pantomime.design.correction.correct` (damping, knot_spacing).
+    ``registration``: (mean, covariance) of the camera's registration error to start from
+    (:func:`pantomime.identify.camera_registration.identified_camera`; default the
+    landmarks' alone); ``fit_rotation``: fit its rotation too (:mod:`pantomime.design.camera_errors`). ``options`` go to
+    :func:`~pantomime.design.correction.correct` (damping, knot_spacing, parts).
     """
+    import dataclasses
+
     trials = []
     current, learning = instructions, None
     for k in range(iterations + 1):
         name = f"trial{k}"
         observed = drive_and_observe(truth, arm, current, gravity, Path(folder), name, camera_seed, servo, k)
+        camera = observed.camera  # the lab's camera always has its priors (observed_motion)
+        if camera is not None:
+            camera = dataclasses.replace(camera, fit_rotation=fit_rotation)
+            if registration is not None:
+                camera = dataclasses.replace(camera, mean=np.asarray(registration[0]), covariance=registration[1])
+            observed = dataclasses.replace(observed, camera=camera)
         true_rms = true_tracking(truth, current, gravity, target_t, target_hand, servo)
         say(f"{name}: true tracking {1e3 * true_rms:.2f} mm RMS")
         if k == iterations:
@@ -157,4 +205,11 @@ def iterate_in_lab(
     return trials
 
 
-__all__ = ["Trial", "drive_and_observe", "iterate_in_lab", "true_tracking"]
+__all__ = [
+    "Trial",
+    "drive_and_observe",
+    "iterate_in_lab",
+    "observed_motion",
+    "true_tracking",
+    "truth_from_file",
+]
