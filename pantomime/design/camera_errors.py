@@ -9,7 +9,7 @@ arm's tracking error drives the arm off by them (on the synthetic lab, 2.2 mm RM
 three trials with them, 0.4 mm with the camera's noise alone). So the observation fit
 estimates them with the disturbance, each against its prior, as the identification does
 (:mod:`pantomime.identify.problem`): the registration's covariance from the landmarks'
-scatter (:func:`pantomime.identify.observations.registration_prior`) and the sync's
+errors (:func:`pantomime.identify.registration.registration_prior`) and the sync's
 half a frame +- frame/sqrt(12). The unknowns are whitened (``z``, 1 = one prior sigma):
 ``(omega, tau) = mean + L z[:6]`` (L the covariance's Cholesky factor), ``dt = mean + sigma z[6]``.
 
