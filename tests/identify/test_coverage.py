@@ -8,11 +8,11 @@ reach on them (the band: the identified arm's prediction +/- 2 members' sd, per 
 ``compare`` draws it), and predict the same set on the true arm.
 
 What is reached (docs/identify.md, "Coverage"): the fits that converge (chi^2/dof near 1;
-8 of the 10 arms) cover the truth at 93 % of samples together, one of them at 51 % (its
+9 of the 10 arms) cover the truth at 92 % of samples together, one of them at 52 % (its
 parameters within 2.7 posterior sigma, the posterior about 1.3 x too narrow along what the
-0 g reach needs); the two that do not converge (chi^2/dof 53 and 2.6) are flagged by it and
-cover 67-71 %. So the test asserts the converged arms' coverage, and that a fit which did
-not converge says so. At the default 3 mm path points the statics do not converge yet.
+0 g reach needs); the one that does not converge (chi^2/dof 53) is flagged by it and covers
+69 %. So the test asserts the converged arms' coverage, and that a fit which did not
+converge says so. The full 3 mm problem's coverage is not tested (minutes per arm).
 """
 
 import numpy as np
@@ -37,8 +37,8 @@ HOLDS = 16
 ARMS = range(10)  # the issue: at least 10 true arms
 MEMBERS = 16  # posterior draws per arm: the sd to ~18 %, the band's coverage to a few per cent
 COVERAGE = (0.90, 0.99)  # the issue's range for a 2-sigma band (95 % if Gaussian and linear)
-CONVERGED = 1.5  # chi^2/dof at or below which a fit has converged (0.74-1.02 seen; the others 2.6 and 53)
-MIN_CONVERGED = 8  # of the 10 arms (seen: 8)
+CONVERGED = 1.5  # chi^2/dof at or below which a fit has converged (0.74-1.02 seen; the other 53)
+MIN_CONVERGED = 8  # of the 10 arms (seen: 9)
 Z_LIMIT = 3.0  # [posterior sigma] a determined parameter's error (the issue's done-when)
 Z_OUTLIERS = 0.01  # share of determined parameters allowed beyond Z_LIMIT (0.27 % for a Gaussian)
 
@@ -76,6 +76,7 @@ def _one_arm(lab, seed):
 def test_the_posterior_band_covers_the_true_arms_0g_reach(lab):
     arms = {seed: _one_arm(lab, seed) for seed in ARMS}
     seen = {seed: (round(a[0], 3), round(a[1], 2)) for seed, a in arms.items()}  # coverage, chi^2/dof
+    print(f"\n(coverage, chi^2/dof) by arm: {seen}")
     converged = [a for a in arms.values() if a[1] <= CONVERGED]
     assert len(converged) >= MIN_CONVERGED, seen
     assert COVERAGE[0] <= np.mean([a[0] for a in converged]) <= COVERAGE[1], seen
