@@ -29,7 +29,7 @@ from __future__ import annotations
 import dataclasses
 import time
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, cast
 
 import numpy as np
 from scipy.optimize import least_squares
@@ -169,7 +169,7 @@ def _statics(arm: Arm, prior: Gaussian, data, x: np.ndarray, workers, progress):
             x = _one_step_rounds(problem, x, progress)
         result, held, found = _rest_poses(arm, prior, statics, x, workers, progress, direct=False)
     L = prior.factor()
-    at = prior.space.apply(arm, prior.space.clip(prior.mean + L @ result.x[: L.shape[1]]))
+    at = cast("Arm", prior.space.apply(arm, prior.space.clip(prior.mean + L @ result.x[: L.shape[1]])))
     slack = [m is not None and _near_kink(at, h, q) for h, m, q in zip(data.holds, held, found)]
     lost = [m is None or s for m, s in zip(held, slack)]
     dropped = tuple(
