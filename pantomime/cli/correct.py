@@ -30,6 +30,8 @@ def _target(args, arm, instructions, gravity):
 
 
 def _learning_to_json(learning, path: Path) -> Path:
+    import numpy as np
+
     from ..table import write_text_atomic
 
     base = learning.base
@@ -44,6 +46,8 @@ def _learning_to_json(learning, path: Path) -> Path:
         "disturbance": learning.disturbance.tolist(),
         "target_input": learning.target_input.tolist(),
         "target_rms_m": learning.target_rms,
+        "best_input": None if learning.best_input is None else learning.best_input.tolist(),
+        "best_observed_rms_m": learning.best_rms if np.isfinite(learning.best_rms) else None,
     }
     return write_text_atomic(path, json.dumps(data) + "\n")
 
@@ -73,6 +77,8 @@ def _learning_from_json(path: Path):
             np.array(data["disturbance"]),
             np.array(data["target_input"]),
             float(data["target_rms_m"]),
+            None if data.get("best_input") is None else np.array(data["best_input"]),
+            float("inf") if data.get("best_observed_rms_m") is None else float(data["best_observed_rms_m"]),
         )
     except (OSError, ValueError, KeyError, TypeError) as e:
         raise DesignError(f"--learning {path}: not a learning state of pantomime correct ({e})") from None

@@ -77,6 +77,11 @@ DEFAULT_PARTS = ("offsets",)
 #: disturbance that does not carry to the next motion (seed 5: 3.7 -> 6.7 -> 7.9 mm); at 0.7
 #: none walked off (seed 5: 2.5, 2.0, 2.2 mm; seed 3: 1.3, 0.9, 0.9 mm); 0.5 is slower
 GAIN = 0.7
+#: [-] a trial observed worse than the best so far is undone: the next set goes back this share of
+#: the way to the best one (a backtracking line search on the observed tracking; docs/design.md)
+BACK_OFF = 0.5
+#: [-] how many standard deviations of the camera's noise in the observed RMS make a trial "worse"
+WORSE_SIGMAS = 2.0
 SETTLE = 5.0  # [s] an arm with no rest pose near the rest pose is let settle this long (damped: ~1 s to rest)
 
 
@@ -110,6 +115,8 @@ class Learning:
         disturbance: the input disturbance d last fitted (None before the first trial).
         target_input: u_tgt, the input under which the model follows the target.
         target_rms: how well it does [m RMS].
+        best_input: the input of the trial observed to track best so far (None: none yet).
+        best_rms: that trial's observed tracking [m RMS] (:func:`worse_than_best`).
     """
 
     base: Any
@@ -118,6 +125,8 @@ class Learning:
     disturbance: np.ndarray | None
     target_input: np.ndarray | None
     target_rms: float = float("nan")
+    best_input: np.ndarray | None = None
+    best_rms: float = float("inf")
 
 
 @dataclass(frozen=True)
@@ -136,6 +145,8 @@ class Correction:
         range_clipped: muscles whose corrected horn angles were clipped to the servo's range.
         learning: what to carry to the next trial's correction.
         camera, camera_fit: the observation's camera-error priors and their whitened fit (None: not fitted).
+        backed_off: the trial was observed worse than the best so far (:func:`worse_than_best`), so the
+            corrected set is :data:`BACK_OFF` of the way back to the best one, without a fit.
     """
 
     instructions: Any
@@ -153,10 +164,17 @@ class Correction:
     learning: Learning | None = None
     camera: CameraErrors | None = None
     camera_fit: np.ndarray | None = None
+    backed_off: bool = False
 
     def summary(self) -> str:
         """One line for a report."""
         clipped = f"; clipped to the servo range: {', '.join(self.range_clipped)}" if self.range_clipped else ""
+        if self.backed_off:
+            return (
+                f"observed tracking {1e3 * self.observed_rms:.2f} mm RMS ({self.frames} frames): worse than the best "
+                f"trial's {1e3 * self.learning.best_rms:.2f} mm beyond the camera's noise, so the corrected set goes "
+                f"{BACK_OFF:g} of the way back to the best set (no fit){clipped}"
+            )
         return (
             f"observed tracking {1e3 * self.observed_rms:.2f} mm RMS ({self.frames} frames); corrected, it should "
             f"be {1e3 * self.predicted_rms:.2f} mm (the model under the fitted disturbance explains the observation "
@@ -355,6 +373,10 @@ def correct(
             "the driven set is not the one the last correction made (base + its input): give the "
             "observation of that set, or start again without the learning state"
         )
+    m = len(arm.muscle_names)
+    if learning is not None and learning.best_input is not None:
+        if worse_than_best(observed_rms, learning.best_rms, observed.noise, frames):
+            return _backed_off(arm, instructions, trial, knots, p, learning, observed_rms, frames, observed.camera)
     live = int(np.count_nonzero(steps))
     say(f"disturbance: {live} unknowns ({', '.join(parts)}); {live + 1} predictions a Jacobian")
     fit, model_rms, u_tgt, tgt_rms, u_obs, z, explained = _fits(
@@ -363,7 +385,8 @@ def correct(
     d = u_obs - p
     p_next = p + gain * (u_tgt - u_obs)  # = u_tgt - d at gain 1
     corrected, clipped = _clipped(arm, trial.commands(arm, p_next))
-    m = len(arm.muscle_names)
+    better = learning is None or observed_rms < learning.best_rms
+    best_input, best_rms = (p, observed_rms) if better else (learning.best_input, learning.best_rms)
     return Correction(
         corrected,
         instructions,
@@ -377,9 +400,54 @@ def correct(
         frames,
         fit.predictions,
         clipped,
-        Learning(base, spacing, p_next, d, u_tgt, tgt_rms),
+        Learning(base, spacing, p_next, d, u_tgt, tgt_rms, best_input, best_rms),
         observed.camera,
         None if observed.camera is None else z,
+    )
+
+
+def worse_than_best(observed_rms: float, best_rms: float, noise: float, frames: int) -> bool:
+    """Whether a trial's observed tracking [m RMS] is worse than the best trial's beyond the camera's noise.
+
+    The camera stays put between trials, so its registration error is common to both and only its
+    noise (``noise`` [m] per axis per frame, independent frames) tells two trials' RMS apart: an RMS
+    r over M frames of error e plus noise has sd(r^2) ~ sqrt(4 noise^2 r^2 + 6 noise^4) / sqrt(M)
+    (r standing in for e: conservative), so sd(r) ~ sd(r^2) / (2 r); two trials' difference is sqrt(2)
+    of it, and "worse" is :data:`WORSE_SIGMAS` of that.
+    """
+    r = max(observed_rms, best_rms)
+    sd = np.sqrt(4.0 * noise**2 * r**2 + 6.0 * noise**4) / (2.0 * r * np.sqrt(max(frames, 1)))
+    return observed_rms > best_rms + WORSE_SIGMAS * np.sqrt(2.0) * sd
+
+
+def _backed_off(arm, instructions, trial, knots, p, learning, observed_rms, frames, camera):
+    """The correction of a trial observed worse than the best: :data:`BACK_OFF` of the way back to the best set.
+
+    A backtracking line search on the observed tracking, the one measure of the arm a lab has: the
+    learnt disturbance and target input are kept, the best set stays the best.
+    """
+    import dataclasses
+
+    p_next = learning.best_input + BACK_OFF * (p - learning.best_input)
+    corrected, clipped = _clipped(arm, trial.commands(arm, p_next))
+    m = len(arm.muscle_names)
+    return Correction(
+        corrected,
+        instructions,
+        p_next[:m],
+        knots,
+        p_next[m:].reshape(knots.size, arm.nv),
+        observed_rms,
+        float("nan"),  # no fit: nothing to predict from
+        float("nan"),
+        float("nan"),
+        frames,
+        0,
+        clipped,
+        dataclasses.replace(learning, input=p_next),
+        camera,
+        None,
+        backed_off=True,
     )
 
 
@@ -431,11 +499,13 @@ def _clipped(arm, instructions):
 
 
 __all__ = [
+    "BACK_OFF",
     "Correction",
     "DEFAULT_PARTS",
     "GAIN",
     "KNOT_SPACING",
     "Observed",
+    "worse_than_best",
     "PARTS",
     "correct",
     "correction_basis",
