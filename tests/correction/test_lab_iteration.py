@@ -124,3 +124,23 @@ def test_a_registration_record_reads_back_as_the_camera_prior(tmp_path):
     (tmp_path / "report.json").write_text(json.dumps({"registration": record}))
     mean, back = read_registration(tmp_path / "report.json")
     assert np.allclose(mean, [1e-3, 2e-3, 3e-3, 1e-4, 2e-4, 3e-4]) and np.allclose(back, cov)
+
+
+def test_a_trial_is_called_worse_only_beyond_the_camera_noise():
+    """The "worse than the best" test's noise model, by Monte Carlo: two trials of the same tracking
+    error under the camera's noise are called worse at most at the one-sided 2-sigma rate (2.3 %; 1.1 %
+    measured, the formula's r standing in for the error is conservative), and a
+    real 0.3 mm rise at 3 mm is called worse nearly always."""
+    rng = np.random.default_rng(0)
+    frames, noise = 600, 1e-3  # [m] per axis per frame: the synthetic camera's
+    error = rng.normal(0.0, 3e-3 / np.sqrt(3.0), (frames, 3))  # [m] the arm's tracking error, 3 mm RMS
+
+    def observed_rms(e):
+        return float(np.sqrt(np.mean(np.sum((e + rng.normal(0.0, noise, e.shape)) ** 2, axis=1))))
+
+    same = [correction.worse_than_best(observed_rms(error), observed_rms(error), noise, frames) for _ in range(2000)]
+    assert 0.003 < np.mean(same) < 0.035, np.mean(same)  # binomial sd 0.25 % at 1.1 %
+    rise = [
+        correction.worse_than_best(observed_rms(1.1 * error), observed_rms(error), noise, frames) for _ in range(200)
+    ]
+    assert np.mean(rise) > 0.95
