@@ -155,6 +155,7 @@ class Correction:
         camera, camera_fit: the observation's camera-error priors and their whitened fit (None: not fitted).
         backed_off: the trial was observed worse than the best so far (:func:`worse_than_best`), so the
             corrected set is :data:`BACK_OFF` of the way back to the best one, without a fit.
+        share: the share of the gain taken (:func:`telling_share`).
     """
 
     instructions: Any
@@ -173,6 +174,7 @@ class Correction:
     camera: CameraErrors | None = None
     camera_fit: np.ndarray | None = None
     backed_off: bool = False
+    share: float = 1.0
 
     def summary(self) -> str:
         """One line for a report."""
@@ -187,7 +189,8 @@ class Correction:
             f"observed tracking {1e3 * self.observed_rms:.2f} mm RMS ({self.frames} frames); corrected, it should "
             f"be {1e3 * self.predicted_rms:.2f} mm (the model under the fitted disturbance explains the observation "
             f"to {1e3 * self.explained_rms:.2f} mm; {self.predictions} model predictions)"
-            f"{describe(self.camera, self.camera_fit)}{clipped}"
+            f"{describe(self.camera, self.camera_fit)}; {100 * self.share:.0f} % of the gain taken (what the "
+            f"observation tells apart from the registration's uncertainty){clipped}"
         )
 
 
@@ -391,6 +394,8 @@ def correct(
         arm, workers, trial, steps, damping, say, p, seen, target, observed, learning
     )
     d = u_obs - p
+    share = telling_share(observed, seen[:, 0], observed_rms)
+    gain = gain * share  # only what the observation tells apart from the camera's own errors
     p_next = p + gain * (u_tgt - u_obs)  # = u_tgt - d at gain 1
     corrected, clipped = _clipped(arm, trial.commands(arm, p_next))
     better = learning is None or observed_rms < learning.best_rms
@@ -411,7 +416,41 @@ def correct(
         Learning(base, spacing, p_next, d, u_tgt, tgt_rms, best_input, best_rms),
         observed.camera,
         None if observed.camera is None else z,
+        share=share,
     )
+
+
+def registration_floor(camera: CameraErrors | None, hand: np.ndarray) -> float:
+    """[m RMS] what the registration's stated uncertainty makes of the hand: its covariance propagated to the frames.
+
+    ``hand`` (M, 3) [m] the observed hand (NaN where lost); ``observed = true + omega x true + tau``,
+    so a frame's error is ``[-[p]x, I] (omega, tau)`` and its variance the trace of that map of the
+    (6, 6) covariance; the RMS over frames. 0 without camera priors (the observation taken as exact).
+    """
+    if camera is None:
+        return 0.0
+    p = hand[np.all(np.isfinite(hand), axis=1)]
+    cov = np.asarray(camera.covariance, float)
+    x, y, z = p[:, 0], p[:, 1], p[:, 2]
+    zero = np.zeros_like(x)
+    minus_skew = np.stack(
+        [np.stack([zero, z, -y], -1), np.stack([-z, zero, x], -1), np.stack([y, -x, zero], -1)], -2
+    )  # d(omega x p)/d omega
+    J = np.concatenate([minus_skew, np.broadcast_to(np.eye(3), minus_skew.shape)], axis=-1)  # (M, 3, 6)
+    return float(np.sqrt(np.mean(np.einsum("mij,jk,mik->m", J, cov, J))))
+
+
+def telling_share(observed: Observed, hand: np.ndarray, observed_rms: float) -> float:
+    """[0, 1] the share of a correction the observation supports: 1 - floor^2 / signal^2, at least 0.
+
+    signal^2: the observed tracking's mean square less the noise's (3 noise^2); floor: the registration's
+    stated uncertainty at the hand (:func:`registration_floor`). An error no larger than what the
+    camera's own registration could make is not taken for the arm's (a James-Stein-like shrinkage).
+    """
+    signal2 = observed_rms**2 - 3.0 * observed.noise**2
+    if signal2 <= 0.0:
+        return 0.0
+    return float(max(0.0, 1.0 - registration_floor(observed.camera, hand) ** 2 / signal2))
 
 
 def worse_than_best(observed_rms: float, best_rms: float, noise: float, frames: int) -> bool:
