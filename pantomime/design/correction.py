@@ -421,11 +421,13 @@ def correct(
 
 
 def registration_floor(camera: CameraErrors | None, hand: np.ndarray) -> float:
-    """[m RMS] what the registration's stated uncertainty makes of the hand: its covariance propagated to the frames.
+    """[m RMS] what the registration's stated rotation uncertainty makes of the hand, propagated to the frames.
 
     ``hand`` (M, 3) [m] the observed hand (NaN where lost); ``observed = true + omega x true + tau``,
-    so a frame's error is ``[-[p]x, I] (omega, tau)`` and its variance the trace of that map of the
-    (6, 6) covariance; the RMS over frames. 0 without camera priors (the observation taken as exact).
+    so a frame's error is ``-[p]x omega`` and its variance the trace of that map of omega's (3, 3)
+    covariance; the RMS over frames. Only the rotation: the translation and the clock are fitted (the
+    fixed shoulder and the arm's speed tell them apart), the rotation is held at its prior's mean and
+    trades with the disturbance (:mod:`pantomime.design.camera_errors`). 0 without camera priors.
     """
     if camera is None:
         return 0.0
@@ -436,8 +438,7 @@ def registration_floor(camera: CameraErrors | None, hand: np.ndarray) -> float:
     minus_skew = np.stack(
         [np.stack([zero, z, -y], -1), np.stack([-z, zero, x], -1), np.stack([y, -x, zero], -1)], -2
     )  # d(omega x p)/d omega
-    J = np.concatenate([minus_skew, np.broadcast_to(np.eye(3), minus_skew.shape)], axis=-1)  # (M, 3, 6)
-    return float(np.sqrt(np.mean(np.einsum("mij,jk,mik->m", J, cov, J))))
+    return float(np.sqrt(np.mean(np.einsum("mij,jk,mik->m", minus_skew, cov[:3, :3], minus_skew))))
 
 
 def telling_share(observed: Observed, hand: np.ndarray, observed_rms: float) -> float:
