@@ -48,6 +48,7 @@ def _learning_to_json(learning, path: Path) -> Path:
         "target_rms_m": learning.target_rms,
         "best_input": None if learning.best_input is None else learning.best_input.tolist(),
         "best_observed_rms_m": learning.best_rms if np.isfinite(learning.best_rms) else None,
+        "step_scale": learning.step_scale,
     }
     return write_text_atomic(path, json.dumps(data) + "\n")
 
@@ -79,6 +80,7 @@ def _learning_from_json(path: Path):
             float(data["target_rms_m"]),
             None if data.get("best_input") is None else np.array(data["best_input"]),
             float("inf") if data.get("best_observed_rms_m") is None else float(data["best_observed_rms_m"]),
+            float(data.get("step_scale", 1.0)),
         )
     except (OSError, ValueError, KeyError, TypeError) as e:
         raise DesignError(f"--learning {path}: not a learning state of pantomime correct ({e})") from None

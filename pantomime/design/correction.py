@@ -125,6 +125,8 @@ class Learning:
         target_rms: how well it does [m RMS].
         best_input: the input of the trial observed to track best so far (None: none yet).
         best_rms: that trial's observed tracking [m RMS] (:func:`worse_than_best`).
+        step_scale: [-] the gain's scale, :data:`BACK_OFF` times each back-off so far (a trust region:
+            a fit whose step made a trial worse is trusted less after it).
     """
 
     base: Any
@@ -135,6 +137,7 @@ class Learning:
     target_rms: float = float("nan")
     best_input: np.ndarray | None = None
     best_rms: float = float("inf")
+    step_scale: float = 1.0
 
 
 @dataclass(frozen=True)
@@ -395,7 +398,8 @@ def correct(
     )
     d = u_obs - p
     share = telling_share(observed, seen[:, 0], observed_rms)
-    gain = gain * share  # only what the observation tells apart from the camera's own errors
+    step_scale = 1.0 if learning is None else learning.step_scale
+    gain = gain * share * step_scale  # only what the observation tells apart from the camera's own errors
     p_next = p + gain * (u_tgt - u_obs)  # = u_tgt - d at gain 1
     corrected, clipped = _clipped(arm, trial.commands(arm, p_next))
     better = learning is None or observed_rms < learning.best_rms
@@ -413,7 +417,7 @@ def correct(
         frames,
         fit.predictions,
         clipped,
-        Learning(base, spacing, p_next, d, u_tgt, tgt_rms, best_input, best_rms),
+        Learning(base, spacing, p_next, d, u_tgt, tgt_rms, best_input, best_rms, step_scale),
         observed.camera,
         None if observed.camera is None else z,
         share=share,
@@ -492,7 +496,7 @@ def _backed_off(arm, instructions, trial, knots, p, learning, observed_rms, fram
         frames,
         0,
         clipped,
-        dataclasses.replace(learning, input=p_next),
+        dataclasses.replace(learning, input=p_next, step_scale=BACK_OFF * learning.step_scale),
         camera,
         None,
         backed_off=True,
