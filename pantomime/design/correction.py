@@ -158,7 +158,7 @@ class Correction:
         camera, camera_fit: the observation's camera-error priors and their whitened fit (None: not fitted).
         backed_off: the trial was observed worse than the best so far (:func:`worse_than_best`), so the
             corrected set is :data:`BACK_OFF` of the way back to the best one, without a fit.
-        share: the share of the gain taken (:func:`telling_share`).
+        floor: [m RMS] the registration rotation's stated uncertainty at the hand (:func:`registration_floor`).
     """
 
     instructions: Any
@@ -177,7 +177,7 @@ class Correction:
     camera: CameraErrors | None = None
     camera_fit: np.ndarray | None = None
     backed_off: bool = False
-    share: float = 1.0
+    floor: float = 0.0
 
     def summary(self) -> str:
         """One line for a report."""
@@ -192,8 +192,8 @@ class Correction:
             f"observed tracking {1e3 * self.observed_rms:.2f} mm RMS ({self.frames} frames); corrected, it should "
             f"be {1e3 * self.predicted_rms:.2f} mm (the model under the fitted disturbance explains the observation "
             f"to {1e3 * self.explained_rms:.2f} mm; {self.predictions} model predictions)"
-            f"{describe(self.camera, self.camera_fit)}; {100 * self.share:.0f} % of the gain taken (what the "
-            f"observation tells apart from the registration's uncertainty){clipped}"
+            f"{describe(self.camera, self.camera_fit)}; the registration's stated uncertainty leaves "
+            f"{1e3 * self.floor:.2f} mm at the hand{clipped}"
         )
 
 
@@ -397,9 +397,9 @@ def correct(
         arm, workers, trial, steps, damping, say, p, seen, target, observed, learning
     )
     d = u_obs - p
-    share = telling_share(observed, seen[:, 0], observed_rms)
+    floor = registration_floor(observed.camera, seen[:, 0])
     step_scale = 1.0 if learning is None else learning.step_scale
-    gain = gain * share * step_scale  # only what the observation tells apart from the camera's own errors
+    gain = gain * step_scale  # halved by each back-off so far
     p_next = p + gain * (u_tgt - u_obs)  # = u_tgt - d at gain 1
     corrected, clipped = _clipped(arm, trial.commands(arm, p_next))
     better = learning is None or observed_rms < learning.best_rms
@@ -420,7 +420,7 @@ def correct(
         Learning(base, spacing, p_next, d, u_tgt, tgt_rms, best_input, best_rms, step_scale),
         observed.camera,
         None if observed.camera is None else z,
-        share=share,
+        floor=floor,
     )
 
 
@@ -443,19 +443,6 @@ def registration_floor(camera: CameraErrors | None, hand: np.ndarray) -> float:
         [np.stack([zero, z, -y], -1), np.stack([-z, zero, x], -1), np.stack([y, -x, zero], -1)], -2
     )  # d(omega x p)/d omega
     return float(np.sqrt(np.mean(np.einsum("mij,jk,mik->m", minus_skew, cov[:3, :3], minus_skew))))
-
-
-def telling_share(observed: Observed, hand: np.ndarray, observed_rms: float) -> float:
-    """[0, 1] the share of a correction the observation supports: 1 - floor^2 / signal^2, at least 0.
-
-    signal^2: the observed tracking's mean square less the noise's (3 noise^2); floor: the registration's
-    stated uncertainty at the hand (:func:`registration_floor`). An error no larger than what the
-    camera's own registration could make is not taken for the arm's (a James-Stein-like shrinkage).
-    """
-    signal2 = observed_rms**2 - 3.0 * observed.noise**2
-    if signal2 <= 0.0:
-        return 0.0
-    return float(max(0.0, 1.0 - registration_floor(observed.camera, hand) ** 2 / signal2))
 
 
 def worse_than_best(observed_rms: float, best_rms: float, noise: float, frames: int) -> bool:
