@@ -34,11 +34,12 @@ the motion, so each trial sharpens it: drive the corrected set, observe, correct
 A trial observed to track worse than the best one so far, beyond what the camera's noise
 makes of two RMS (:func:`worse_than_best`; the camera and its registration error stay put
 between trials, so they are common to both), is undone: the next set goes :data:`BACK_OFF`
-of the way back to the best set, without a fit (a backtracking line search on the observed
-tracking, the one measure of the arm a lab has). Where the registration's error dominates
+of the way back to the best set, without a fit, and every later step takes :data:`BACK_OFF`
+of the gain (a backtracking line search with a trust region on the observed tracking, the one
+measure of the arm a lab has; :attr:`Learning.step_scale`). Where the registration's error dominates
 the observation (seed 7: 3.2 mm observed at 1.3 mm true), the fit takes it for the arm's
 and the loop walked off, 1.34 -> 1.92 -> 2.43 -> 6.56 mm, while the observed tracking rose
-3.18 -> 3.49 mm: the rule stops it after one trial (docs/design.md, "Lab iteration").
+3.18 -> 3.49 mm: with the rule 1.34, 1.92, 1.57, 1.93 mm (docs/design.md, "Lab iteration").
 
 (A single Gauss-Newton step on the observed error with the model's Jacobian at the driven
 set was tried first: on the synthetic lab's arms, 100-300 mm from the model with cords
