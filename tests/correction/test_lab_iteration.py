@@ -144,3 +144,16 @@ def test_a_trial_is_called_worse_only_beyond_the_camera_noise():
         correction.worse_than_best(observed_rms(1.1 * error), observed_rms(error), noise, frames) for _ in range(200)
     ]
     assert np.mean(rise) > 0.95
+
+
+def test_the_learning_file_carries_the_best_trial_and_the_trust_to_the_next_correction(tmp_path):
+    """What the back-off needs across ``pantomime correct`` runs survives NAME_learning.json."""
+    from pantomime.cli.correct import _learning_from_json, _learning_to_json
+
+    base = reach_start()
+    learning = correction.Learning(
+        base, 0.5, np.arange(3.0), np.ones(3), np.zeros(3), 1e-3, np.array([0.5, 0.0, -1.0]), 3.18e-3, 0.25
+    )
+    back = _learning_from_json(_learning_to_json(learning, tmp_path / "l.json"))
+    assert np.array_equal(back.best_input, learning.best_input)
+    assert (back.best_rms, back.step_scale) == (3.18e-3, 0.25)
