@@ -183,7 +183,7 @@ class Correction:
     def summary(self) -> str:
         """One line for a report."""
         clipped = f"; clipped to the servo range: {', '.join(self.range_clipped)}" if self.range_clipped else ""
-        if self.backed_off:
+        if self.backed_off and self.learning is not None:
             return (
                 f"observed tracking {1e3 * self.observed_rms:.2f} mm RMS ({self.frames} frames): worse than the best "
                 f"trial's {1e3 * self.learning.best_rms:.2f} mm beyond the camera's noise, so the corrected set goes "
@@ -403,8 +403,9 @@ def correct(
     gain = gain * step_scale  # halved by each back-off so far
     p_next = p + gain * (u_tgt - u_obs)  # = u_tgt - d at gain 1
     corrected, clipped = _clipped(arm, trial.commands(arm, p_next))
-    better = learning is None or observed_rms < learning.best_rms
-    best_input, best_rms = (p, observed_rms) if better else (learning.best_input, learning.best_rms)
+    best_input, best_rms = p, observed_rms
+    if learning is not None and learning.best_rms <= observed_rms:
+        best_input, best_rms = learning.best_input, learning.best_rms
     return Correction(
         corrected,
         instructions,
