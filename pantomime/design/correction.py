@@ -403,7 +403,8 @@ def correct(
     gain = gain * step_scale  # halved by each back-off so far
     p_next = p + gain * (u_tgt - u_obs)  # = u_tgt - d at gain 1
     corrected, clipped = _clipped(arm, trial.commands(arm, p_next))
-    best_input, best_rms = p, observed_rms
+    best_input: np.ndarray | None = p
+    best_rms = observed_rms
     if learning is not None and learning.best_rms <= observed_rms:
         best_input, best_rms = learning.best_input, learning.best_rms
     return Correction(
