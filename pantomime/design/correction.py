@@ -31,6 +31,15 @@ is averaged with the next ones'. How much it should improve: to the observation 
 residual (the camera's noise and what the disturbance cannot represent) combined with the
 target fit's and the share of the error not taken. The disturbance depends a little on
 the motion, so each trial sharpens it: drive the corrected set, observe, correct again.
+A trial observed to track worse than the best one so far, beyond what the camera's noise
+makes of two RMS (:func:`worse_than_best`; the camera and its registration error stay put
+between trials, so they are common to both), is undone: the next set goes :data:`BACK_OFF`
+of the way back to the best set, without a fit, and every later step takes :data:`BACK_OFF`
+of the gain (a backtracking line search with a trust region on the observed tracking, the one
+measure of the arm a lab has; :attr:`Learning.step_scale`). Where the registration's error dominates
+the observation (seed 7: 3.2 mm observed at 1.3 mm true), the fit takes it for the arm's
+and the loop walked off, 1.34 -> 1.92 -> 2.43 -> 6.56 mm, while the observed tracking rose
+3.18 -> 3.49 mm: with the rule 1.34, 1.92, 1.57, 1.93 mm (docs/design.md, "Lab iteration").
 
 (A single Gauss-Newton step on the observed error with the model's Jacobian at the driven
 set was tried first: on the synthetic lab's arms, 100-300 mm from the model with cords
@@ -77,6 +86,11 @@ DEFAULT_PARTS = ("offsets",)
 #: disturbance that does not carry to the next motion (seed 5: 3.7 -> 6.7 -> 7.9 mm); at 0.7
 #: none walked off (seed 5: 2.5, 2.0, 2.2 mm; seed 3: 1.3, 0.9, 0.9 mm); 0.5 is slower
 GAIN = 0.7
+#: [-] a trial observed worse than the best so far is undone: the next set goes back this share of
+#: the way to the best one (a backtracking line search on the observed tracking; docs/design.md)
+BACK_OFF = 0.5
+#: [-] how many standard deviations of the camera's noise in the observed RMS make a trial "worse"
+WORSE_SIGMAS = 2.0
 SETTLE = 5.0  # [s] an arm with no rest pose near the rest pose is let settle this long (damped: ~1 s to rest)
 
 
@@ -110,6 +124,10 @@ class Learning:
         disturbance: the input disturbance d last fitted (None before the first trial).
         target_input: u_tgt, the input under which the model follows the target.
         target_rms: how well it does [m RMS].
+        best_input: the input of the trial observed to track best so far (None: none yet).
+        best_rms: that trial's observed tracking [m RMS] (:func:`worse_than_best`).
+        step_scale: [-] the gain's scale, :data:`BACK_OFF` times each back-off so far (a trust region:
+            a fit whose step made a trial worse is trusted less after it).
     """
 
     base: Any
@@ -118,6 +136,9 @@ class Learning:
     disturbance: np.ndarray | None
     target_input: np.ndarray | None
     target_rms: float = float("nan")
+    best_input: np.ndarray | None = None
+    best_rms: float = float("inf")
+    step_scale: float = 1.0
 
 
 @dataclass(frozen=True)
@@ -136,6 +157,9 @@ class Correction:
         range_clipped: muscles whose corrected horn angles were clipped to the servo's range.
         learning: what to carry to the next trial's correction.
         camera, camera_fit: the observation's camera-error priors and their whitened fit (None: not fitted).
+        backed_off: the trial was observed worse than the best so far (:func:`worse_than_best`), so the
+            corrected set is :data:`BACK_OFF` of the way back to the best one, without a fit.
+        floor: [m RMS] the registration rotation's stated uncertainty at the hand (:func:`registration_floor`).
     """
 
     instructions: Any
@@ -153,15 +177,24 @@ class Correction:
     learning: Learning | None = None
     camera: CameraErrors | None = None
     camera_fit: np.ndarray | None = None
+    backed_off: bool = False
+    floor: float = 0.0
 
     def summary(self) -> str:
         """One line for a report."""
         clipped = f"; clipped to the servo range: {', '.join(self.range_clipped)}" if self.range_clipped else ""
+        if self.backed_off and self.learning is not None:
+            return (
+                f"observed tracking {1e3 * self.observed_rms:.2f} mm RMS ({self.frames} frames): worse than the best "
+                f"trial's {1e3 * self.learning.best_rms:.2f} mm beyond the camera's noise, so the corrected set goes "
+                f"{BACK_OFF:g} of the way back to the best set (no fit){clipped}"
+            )
         return (
             f"observed tracking {1e3 * self.observed_rms:.2f} mm RMS ({self.frames} frames); corrected, it should "
             f"be {1e3 * self.predicted_rms:.2f} mm (the model under the fitted disturbance explains the observation "
             f"to {1e3 * self.explained_rms:.2f} mm; {self.predictions} model predictions)"
-            f"{describe(self.camera, self.camera_fit)}{clipped}"
+            f"{describe(self.camera, self.camera_fit)}; the registration's stated uncertainty leaves "
+            f"{1e3 * self.floor:.2f} mm at the hand{clipped}"
         )
 
 
@@ -355,15 +388,25 @@ def correct(
             "the driven set is not the one the last correction made (base + its input): give the "
             "observation of that set, or start again without the learning state"
         )
+    m = len(arm.muscle_names)
+    if learning is not None and learning.best_input is not None:
+        if worse_than_best(observed_rms, learning.best_rms, observed.noise, frames):
+            return _backed_off(arm, instructions, trial, knots, p, learning, observed_rms, frames, observed.camera)
     live = int(np.count_nonzero(steps))
     say(f"disturbance: {live} unknowns ({', '.join(parts)}); {live + 1} predictions a Jacobian")
     fit, model_rms, u_tgt, tgt_rms, u_obs, z, explained = _fits(
         arm, workers, trial, steps, damping, say, p, seen, target, observed, learning
     )
     d = u_obs - p
+    floor = registration_floor(observed.camera, seen[:, 0])
+    step_scale = 1.0 if learning is None else learning.step_scale
+    gain = gain * step_scale  # halved by each back-off so far
     p_next = p + gain * (u_tgt - u_obs)  # = u_tgt - d at gain 1
     corrected, clipped = _clipped(arm, trial.commands(arm, p_next))
-    m = len(arm.muscle_names)
+    best_input: np.ndarray | None = p
+    best_rms = observed_rms
+    if learning is not None and learning.best_rms <= observed_rms:
+        best_input, best_rms = learning.best_input, learning.best_rms
     return Correction(
         corrected,
         instructions,
@@ -377,9 +420,76 @@ def correct(
         frames,
         fit.predictions,
         clipped,
-        Learning(base, spacing, p_next, d, u_tgt, tgt_rms),
+        Learning(base, spacing, p_next, d, u_tgt, tgt_rms, best_input, best_rms, step_scale),
         observed.camera,
         None if observed.camera is None else z,
+        floor=floor,
+    )
+
+
+def registration_floor(camera: CameraErrors | None, hand: np.ndarray) -> float:
+    """[m RMS] what the registration's stated rotation uncertainty makes of the hand, propagated to the frames.
+
+    ``hand`` (M, 3) [m] the observed hand (NaN where lost); ``observed = true + omega x true + tau``,
+    so a frame's error is ``-[p]x omega`` and its variance the trace of that map of omega's (3, 3)
+    covariance; the RMS over frames. Only the rotation: the translation and the clock are fitted (the
+    fixed shoulder and the arm's speed tell them apart), the rotation is held at its prior's mean and
+    trades with the disturbance (:mod:`pantomime.design.camera_errors`). 0 without camera priors.
+    """
+    if camera is None:
+        return 0.0
+    p = hand[np.all(np.isfinite(hand), axis=1)]
+    cov = np.asarray(camera.covariance, float)
+    x, y, z = p[:, 0], p[:, 1], p[:, 2]
+    zero = np.zeros_like(x)
+    minus_skew = np.stack(
+        [np.stack([zero, z, -y], -1), np.stack([-z, zero, x], -1), np.stack([y, -x, zero], -1)], -2
+    )  # d(omega x p)/d omega
+    return float(np.sqrt(np.mean(np.einsum("mij,jk,mik->m", minus_skew, cov[:3, :3], minus_skew))))
+
+
+def worse_than_best(observed_rms: float, best_rms: float, noise: float, frames: int) -> bool:
+    """Whether a trial's observed tracking [m RMS] is worse than the best trial's beyond the camera's noise.
+
+    The camera stays put between trials, so its registration error is common to both and only its
+    noise (``noise`` [m] per axis per frame, independent frames) tells two trials' RMS apart: an RMS
+    r over M frames of error e plus noise has sd(r^2) ~ sqrt(4 noise^2 r^2 + 6 noise^4) / sqrt(M)
+    (r standing in for e: conservative), so sd(r) ~ sd(r^2) / (2 r); two trials' difference is sqrt(2)
+    of it, and "worse" is :data:`WORSE_SIGMAS` of that.
+    """
+    r = max(observed_rms, best_rms)
+    sd = np.sqrt(4.0 * noise**2 * r**2 + 6.0 * noise**4) / (2.0 * r * np.sqrt(max(frames, 1)))
+    return observed_rms > best_rms + WORSE_SIGMAS * np.sqrt(2.0) * sd
+
+
+def _backed_off(arm, instructions, trial, knots, p, learning, observed_rms, frames, camera):
+    """The correction of a trial observed worse than the best: :data:`BACK_OFF` of the way back to the best set.
+
+    A backtracking line search on the observed tracking, the one measure of the arm a lab has: the
+    learnt disturbance and target input are kept, the best set stays the best.
+    """
+    import dataclasses
+
+    p_next = learning.best_input + BACK_OFF * (p - learning.best_input)
+    corrected, clipped = _clipped(arm, trial.commands(arm, p_next))
+    m = len(arm.muscle_names)
+    return Correction(
+        corrected,
+        instructions,
+        p_next[:m],
+        knots,
+        p_next[m:].reshape(knots.size, arm.nv),
+        observed_rms,
+        float("nan"),  # no fit: nothing to predict from
+        float("nan"),
+        float("nan"),
+        frames,
+        0,
+        clipped,
+        dataclasses.replace(learning, input=p_next, step_scale=BACK_OFF * learning.step_scale),
+        camera,
+        None,
+        backed_off=True,
     )
 
 
@@ -431,11 +541,13 @@ def _clipped(arm, instructions):
 
 
 __all__ = [
+    "BACK_OFF",
     "Correction",
     "DEFAULT_PARTS",
     "GAIN",
     "KNOT_SPACING",
     "Observed",
+    "worse_than_best",
     "PARTS",
     "correct",
     "correction_basis",
