@@ -384,10 +384,7 @@ def correct(
     trial = _Trial(base, B, gravity, servo, t)
     p = np.zeros(steps.size) if learning is None else learning.input
     if learning is not None and not _same_set(trial.commands(arm, p), instructions):
-        raise DesignError(
-            "the driven set is not the one the last correction made (base + its input): give the "
-            "observation of that set, or start again without the learning state"
-        )
+        raise DesignError(DRIVEN_ANOTHER_SET)
     m = len(arm.muscle_names)
     if learning is not None and learning.best_input is not None:
         if worse_than_best(observed_rms, learning.best_rms, observed.noise, frames):
@@ -403,10 +400,7 @@ def correct(
     gain = gain * step_scale  # halved by each back-off so far
     p_next = p + gain * (u_tgt - u_obs)  # = u_tgt - d at gain 1
     corrected, clipped = _clipped(arm, trial.commands(arm, p_next))
-    best_input: np.ndarray | None = p
-    best_rms = observed_rms
-    if learning is not None and learning.best_rms <= observed_rms:
-        best_input, best_rms = learning.best_input, learning.best_rms
+    best_input, best_rms = _best_so_far(learning, p, observed_rms)
     return Correction(
         corrected,
         instructions,
@@ -425,6 +419,19 @@ def correct(
         None if observed.camera is None else z,
         floor=floor,
     )
+
+
+DRIVEN_ANOTHER_SET = (
+    "the driven set is not the one the last correction made (base + its input): give the "
+    "observation of that set, or start again without the learning state"
+)
+
+
+def _best_so_far(learning: Learning | None, p: np.ndarray, observed_rms: float):
+    """(input, observed RMS [m]) of the best trial so far, this one (input ``p``) included."""
+    if learning is not None and learning.best_rms <= observed_rms:
+        return learning.best_input, learning.best_rms
+    return p, observed_rms
 
 
 def registration_floor(camera: CameraErrors | None, hand: np.ndarray) -> float:
