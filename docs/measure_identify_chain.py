@@ -21,13 +21,13 @@ from pathlib import Path
 
 import numpy as np
 
-from pantomime import load_arm, simulate
+from pantomime import load_arm
 from pantomime.design.designer import design
 from pantomime.design.gestures import gesture
 from pantomime.errors import PantomimeError
 from pantomime.identify.candidates import candidate_holds
 from pantomime.identify.fit import identify
-from pantomime.identify.lab import _rest, run_lab
+from pantomime.identify.lab import reach_tracking, run_lab
 from pantomime.identify.lab_geometry import calibrate_geometry
 from pantomime.identify.manifest import read_manifest
 from pantomime.identify.observations import read_lab
@@ -39,23 +39,12 @@ from pantomime.parameters import ParameterSpace, from_records
 KINDS = ("cord", "point", "curve")  # what statics determine (holds carry nothing of inertias or damping)
 
 
-def tracking(arm, truth, gravity: float) -> np.ndarray:
-    """Hand errors [m] of the reach designed on ``arm`` for ``gravity``, driven on the true arm from its rest."""
-    d = design(arm, gesture(arm, "reach"), gravity)
-    s = d.instructions
-    q0 = _rest(truth.arm, s, gravity, float(s.t[0]), truth.arm.rest_q())
-    run = simulate(truth.arm, s, gravity, tol=1e-8, q0=q0, check_start=False, sample_rate=100)
-    hand = np.array([truth.arm.hand_position(q) for q in run.q])
-    target = np.stack([np.interp(run.t, d.t, d.target_hand[:, i]) for i in range(3)], -1)
-    return np.linalg.norm(hand - target, axis=1)
-
-
 def row(label: str, arm, truth) -> str:
     """One line: the reach designed on ``arm`` and driven on the truth, RMS (max) [mm] in 1 g and 0 g."""
     out = []
     for gravity in (9.81, 0.0):
         try:
-            e = tracking(arm, truth, gravity)
+            e = reach_tracking(arm, truth, gravity)
             out.append(f"{gravity / 9.81:g} g: {1e3 * float(np.sqrt(np.mean(e**2))):.1f} ({1e3 * e.max():.1f}) mm")
         except PantomimeError as error:  # the set's start has no rest pose on the true arm
             out.append(f"{gravity / 9.81:g} g: no start ({error})")

@@ -70,6 +70,25 @@ def _gravity_vector(setting, t: float) -> np.ndarray:
     return np.asarray(as_gravity(setting)(t), dtype=float)
 
 
+def reach_tracking(arm: Arm, truth: TrueArm, gravity: float) -> np.ndarray:
+    """Hand errors [m] (N,) of the bundled reach designed on ``arm`` for ``gravity``, driven on the true arm.
+
+    The set is driven from the true arm's own rest at its first commands; the hand is
+    compared with the designed target at 100 Hz (inertial frame). SYNTHETIC: the truth's.
+    """
+    from ..design.designer import design
+    from ..design.gestures import gesture
+    from ..simulation import simulate
+
+    d = design(arm, gesture(arm, "reach"), gravity)
+    s = d.instructions
+    q0 = _rest(truth.arm, s, gravity, float(s.t[0]), truth.arm.rest_q())
+    run = simulate(truth.arm, s, gravity, tol=1e-8, q0=q0, check_start=False, sample_rate=100)
+    hand = np.array([truth.arm.hand_position(q) for q in run.q])
+    target = np.stack([np.interp(run.t, d.t, d.target_hand[:, i]) for i in range(3)], -1)
+    return np.linalg.norm(hand - target, axis=1)
+
+
 def _rest(arm: Arm, instructions, gravity, t: float, q_start) -> np.ndarray:
     lam = np.asarray(instructions.reorder(arm.muscle_names)(t), dtype=float)
     return equilibrium(arm, Hold(lam, _gravity_vector(gravity, t), q_start, "start"))[0]

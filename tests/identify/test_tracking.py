@@ -22,13 +22,13 @@ true arm itself, free of the camera's errors.
 import numpy as np
 import pytest
 
-from pantomime import load_arm, simulate
+from pantomime import load_arm
 from pantomime.design.designer import design
 from pantomime.design.gestures import gesture
 from pantomime.identify.camera_registration import identified_camera, read_registration, registration_record
 from pantomime.identify.candidates import candidate_holds
 from pantomime.identify.fit import identify
-from pantomime.identify.lab import _rest, run_lab
+from pantomime.identify.lab import _rest, reach_tracking, run_lab
 from pantomime.identify.lab_geometry import calibrate_geometry
 from pantomime.identify.lab_iteration import iterate_in_lab
 from pantomime.identify.manifest import read_manifest
@@ -69,17 +69,6 @@ def _within(belief, truth) -> float:
     return float(np.mean(np.abs(belief.mean - true) < 3.0 * belief.sigma))
 
 
-def _tracking(arm, truth, gravity: float) -> np.ndarray:
-    """Hand errors [m] of the reach designed on ``arm`` for ``gravity``, driven on the true arm."""
-    d = design(arm, gesture(arm, "reach"), gravity)
-    s = d.instructions
-    q0 = _rest(truth.arm, s, gravity, float(s.t[0]), truth.arm.rest_q())
-    run = simulate(truth.arm, s, gravity, tol=1e-8, q0=q0, check_start=False, sample_rate=100)
-    hand = np.array([truth.arm.hand_position(q) for q in run.q])
-    target = np.stack([np.interp(run.t, d.t, d.target_hand[:, i]) for i in range(3)], -1)
-    return np.linalg.norm(hand - target, axis=1)
-
-
 def test_the_geometry_fit_on_the_true_arm_is_honest(world):
     _, _, step, prior, truth, _, _ = world
     # 480 taut rows of correct sigmas: the normalized RMS is 1 within about 0.1 (measured 0.87)
@@ -95,10 +84,10 @@ def test_the_identified_parameters_are_within_their_posterior_sigmas(world):
 def test_the_set_designed_on_the_identified_arm_tracks_on_the_true_arm(world):
     nominal, arm, _, prior, truth, result, _ = world
     identified = prior.space.apply(arm, result.posterior.mean)
-    e1, e0 = _tracking(identified, truth, 9.81), _tracking(identified, truth, 0.0)
+    e1, e0 = reach_tracking(identified, truth, 9.81), reach_tracking(identified, truth, 0.0)
     assert np.sqrt(np.mean(e1**2)) <= RMS_1G and e1.max() <= MAX_1G, (e1.mean(), e1.max())
     assert np.sqrt(np.mean(e0**2)) <= RMS_0G, e0.mean()
-    before = _tracking(nominal, truth, 9.81)  # what calibration and identification bought (measured 131 mm)
+    before = reach_tracking(nominal, truth, 9.81)  # what calibration and identification bought (measured 131 mm)
     assert np.sqrt(np.mean(before**2)) > 4 * RMS_1G
 
 
