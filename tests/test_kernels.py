@@ -215,3 +215,28 @@ def test_build_trajectory_fast_equals_reference(arm):
         assert_equal_scaled(fast.energy[name], ref.energy[name], f"energy {name}")
     euler = np.unwrap(np.array([arm.euler_from_q(q) for q in traj.q]), axis=0)
     assert_equal_scaled(fast.euler, euler, "vectorised euler_from_q")
+
+
+@pytest.mark.parametrize("gravity", [9.81, 0.0, np.array([-3.0, 1.0, 2.0])])
+def test_restoring_force_fast_equals_reference(some_arm, gravity):
+    """The compiled Q = A f - g of a held arm (one call and many) equals the muscle layer's and Pinocchio's."""
+    from pantomime.physics.statics import restoring_force, restoring_force_reference, restoring_forces
+
+    arm = some_arm
+    rng = np.random.default_rng(5)
+    m = len(arm.muscle_names)
+    # horn angles around the rest pose's: taut and slack cords both occur at these poses
+    qs = np.array([arm.q_from_euler(arm.rest_euler + rng.normal(0.0, 0.8, 4)) for _ in range(N_STATES)])
+    lams = rng.uniform(2.5, 3.8, (N_STATES, m))
+    reference = [restoring_force_reference(arm, q, lam, gravity) for q, lam in zip(qs, lams)]
+    fast = [restoring_force(arm, q, lam, gravity) for q, lam in zip(qs, lams)]
+    assert_equal_scaled(fast, reference, "restoring_force")
+    g = np.broadcast_to(np.asarray(restoring_gravity(gravity), dtype=float), (N_STATES, 3))
+    assert_equal_scaled(restoring_forces(arm, qs, lams, g), reference, "restoring_forces")
+
+
+def restoring_gravity(gravity):
+    """The gravity vector [m/s^2] of a setting (a magnitude points along -x_i)."""
+    from pantomime.physics.gravity import as_gravity
+
+    return as_gravity(gravity)(0.0)

@@ -15,6 +15,7 @@ Servos' masses (from the muscle file) are added to the link that carries each on
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
@@ -78,6 +79,34 @@ class Arm:
         self.upper_arm_frame = self.model.getFrameId(UPPER_ARM_LINK, pin.BODY)
         self.shoulder_joint = self.model.frames[self.upper_arm_frame].parentJoint
         self.elbow_joint = self.model.getJointId(ELBOW_JOINT)
+
+    @cached_property
+    def static_inputs(self) -> tuple:
+        """The constant inputs of the compiled restoring force (:func:`~.statics.restoring_force`), packed once.
+
+        (tree, axes, lp_R, lp_p, mass [kg], com [m], paths, muscle parameters): read from the
+        model and the muscle layer at first use, so an arm is not changed in place after
+        it is used for statics (:meth:`~pantomime.parameters.ParameterSpace.apply` makes a new arm).
+        """
+        from ..numerics import compiled_cache
+        from ..numerics.kernels import kinematic_tree
+
+        compiled_cache.prepare()
+        layer = self.muscles
+        inertias = self.model.inertias
+        mass = np.array([i.mass for i in inertias])
+        com = np.ascontiguousarray([i.lever for i in inertias], dtype=float)
+        paths = (layer.point_local, layer.point_joint, layer.seg_a, layer.seg_b, layer.seg_muscle)
+        tubing = layer.tubing
+        params = (layer.slack_length, layer.horn_radius, tubing.stiffness, tubing.toe_force, tubing.inv_toe_stretch)
+        c = np.ascontiguousarray
+        return (
+            *kinematic_tree(self.model),
+            mass,
+            com,
+            tuple(c(a) for a in paths),
+            tuple(c(a, dtype=float) for a in params),
+        )
 
     # ------------------------------------------------------------------ names
     @property

@@ -104,7 +104,43 @@ def resting_cords(arm: Arm, q: np.ndarray, lam: np.ndarray):
 
 
 def restoring_force(arm: Arm, q: np.ndarray, lam: np.ndarray, gravity=9.81) -> np.ndarray:
-    """Generalised force [N m] of the muscles (at rest, no damping) and gravity at ``q``."""
+    """Generalised force [N m] of the muscles (at rest, no damping) and gravity at ``q``, horn angles ``lam`` [rad].
+
+    One compiled call (:func:`pantomime.numerics.kernels.statics.static_force`, ~2 us);
+    :func:`restoring_force_reference` is the same in numpy and Pinocchio. ``gravity``: any
+    setting :func:`~.gravity.as_gravity` takes (its value at t = 0), a (3,) array [m/s^2]
+    in the inertial frame taken as it is.
+    """
+    from ..numerics.kernels.statics import static_force
+
+    if isinstance(gravity, np.ndarray) and gravity.shape == (3,) and gravity.dtype == np.float64:
+        g = gravity
+    else:
+        g = np.ascontiguousarray(as_gravity(gravity)(0.0), dtype=float)
+    out = np.empty(arm.nv)
+    static_force(np.asarray(q, dtype=float), np.asarray(lam, dtype=float), g, *arm.static_inputs, out)
+    return out
+
+
+def restoring_forces(arm: Arm, q: np.ndarray, lam: np.ndarray, gravity: np.ndarray, inputs=None) -> np.ndarray:
+    """:func:`restoring_force` [N m] of many holds, (H, nv).
+
+    ``q`` (H, nq) poses, ``lam`` (H, m) horn angles [rad], ``gravity`` (H, 3) [m/s^2] inertial frame.
+
+    ``inputs``: the arm's :attr:`~.arm.Arm.static_inputs` (default), or those of another
+    theta of its parameter space (:class:`pantomime.parameters.static_inputs.StaticInputs`).
+    """
+    from ..numerics.kernels.statics import static_forces
+
+    c = np.ascontiguousarray
+    out = np.empty((len(q), arm.nv))
+    inputs = arm.static_inputs if inputs is None else inputs
+    static_forces(c(q, dtype=float), c(lam, dtype=float), c(gravity, dtype=float), *inputs, out)
+    return out
+
+
+def restoring_force_reference(arm: Arm, q: np.ndarray, lam: np.ndarray, gravity=9.81) -> np.ndarray:
+    """:func:`restoring_force` by the readable path: the muscle layer's tensions, ``A(q) f - g(q)``."""
     tension = resting_cords(arm, q, lam).tension
     return moment_arms(arm, q) @ tension - gravity_torque(arm, q, gravity)
 

@@ -162,17 +162,22 @@ def force_derivatives(
 ) -> np.ndarray:
     """dQ/d(coordinate) (H, nv, r) [N m per unit] of each hold's generalised force at its pose ``q[i]``.
 
-    Central differences along ``directions`` (n, r) of ``STATIC_STEP x steps``: one arm per
-    column (``space.apply``), evaluated at every hold's pose.
+    Central differences along ``directions`` (n, r) of ``STATIC_STEP x steps``: the compiled
+    force's inputs of each column's theta (:class:`~pantomime.parameters.static_inputs.StaticInputs`),
+    evaluated at every hold's pose in one call.
     """
+    from ..parameters.static_inputs import StaticInputs
+    from ..physics.statics import restoring_forces
+
     D = np.asarray(directions, dtype=float)
     dQ = np.zeros((len(holds), arm.nv, D.shape[1]))
+    lam = np.array([hold.lam for hold in holds], dtype=float).reshape(len(holds), -1)
+    g = np.array([hold.gravity for hold in holds], dtype=float).reshape(len(holds), 3)
+    inputs = StaticInputs(space, arm)  # Q's inputs of each theta, without building its arm
     for c in range(D.shape[1]):
         h = STATIC_STEP * steps[c]
-        plus, minus = space.apply(arm, theta + h * D[:, c]), space.apply(arm, theta - h * D[:, c])
-        for i, hold in enumerate(holds):
-            g = np.asarray(hold.gravity, dtype=float)
-            dQ[i, :, c] = (_force(plus, q[i], hold.lam, g) - _force(minus, q[i], hold.lam, g)) / (2 * h)
+        plus, minus = inputs(theta + h * D[:, c]), inputs(theta - h * D[:, c])
+        dQ[:, :, c] = (restoring_forces(arm, q, lam, g, plus) - restoring_forces(arm, q, lam, g, minus)) / (2 * h)
     return dQ
 
 

@@ -1,0 +1,90 @@
+"""The compiled restoring force's inputs for any theta, without building the arm of theta.
+
+A hold's Jacobian differentiates ``Q(q; lambda, theta)`` (:func:`pantomime.physics.statics.restoring_force`)
+along every direction of the prior, at every fit iteration: two arms per direction.
+:meth:`ParameterSpace.apply` builds a whole :class:`~pantomime.physics.arm.Arm` (~0.4 ms:
+muscles, curves, the muscle layer, the model), while Q depends on theta only through a few
+arrays of :attr:`~pantomime.physics.arm.Arm.static_inputs`:
+
+- ``cord``: the slack length, cord + tubing rest length [m];
+- ``point``: the path point in its parent joint's frame, the link frame's placement applied [m];
+- ``curve``: the per-muscle law, stiffness k / L0 [N/m], toe force [N], 1 / (toe strain x L0) [1/m];
+- ``inertia`` and ``damping``: nothing (statics depend on the masses and centres of mass,
+  which are weighed and not varied, and not on the damping).
+
+:class:`StaticInputs` writes those arrays directly; ``tests/identify/test_static_inputs.py``
+checks them equal to ``space.apply(arm, theta).static_inputs`` at seeded thetas.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from ..errors import ModelFileError
+from .space import CURVE_PARAMETERS, ParameterSpace
+
+if TYPE_CHECKING:  # the arm's type only; the module stays light
+    from ..physics.arm import Arm
+
+PATHS, PARAMS = 6, 7  # positions of the paths and the muscle parameters in Arm.static_inputs
+SLACK, STIFFNESS, TOE_FORCE, INV_TOE = 0, 2, 3, 4  # rows of the muscle parameters
+
+
+class StaticInputs:
+    """``theta -> space.apply(arm, theta).static_inputs``, written directly (module docstring).
+
+    Args:
+        space: the parameter space, made of ``arm``.
+        arm: the nominal arm.
+    """
+
+    def __init__(self, space: ParameterSpace, arm: Arm):
+        import pinocchio as pin
+
+        self.space, self.base = space, arm.static_inputs
+        layer, model = arm.muscles, arm.model
+        self.rest = layer.tubing_rest_length
+        names = {name: i for i, name in enumerate(space.names)}
+        first = np.cumsum([0] + [len(m.path) for m in arm.muscle_file.muscles])
+        cords = [j for j, m in enumerate(arm.muscle_file.muscles) if f"{m.name}.cord_length" in names]
+        self.cord_muscle = np.array(cords, dtype=int)
+        self.cord_index = np.array([names[f"{arm.muscle_file.muscles[j].name}.cord_length"] for j in cords], dtype=int)
+        points = []  # (global point, theta index or -1 per axis, the file's xyz, frame rotation, translation)
+        for j, m in enumerate(arm.muscle_file.muscles):
+            for k, point in enumerate(m.path):
+                at = [names.get(f"{m.name}.path[{k}].{a}", -1) for a in "xyz"]
+                if max(at) >= 0:
+                    placement = model.frames[model.getFrameId(point.link, pin.BODY)].placement
+                    points.append((first[j] + k, at, point.xyz, placement.rotation, placement.translation))
+        self.point = np.array([p[0] for p in points], dtype=int)
+        self.point_index = np.array([p[1] for p in points], dtype=int).reshape(-1, 3)
+        self.point_xyz = np.array([p[2] for p in points], dtype=float).reshape(-1, 3)
+        self.point_R = np.array([p[3] for p in points], dtype=float).reshape(-1, 3, 3)
+        self.point_t = np.array([p[4] for p in points], dtype=float).reshape(-1, 3)
+        self.curves = []  # (muscles using it, theta index or -1 per curve parameter, the file's parameters)
+        for key in dict.fromkeys(space.curve_of):
+            muscles = np.array([j for j, c in enumerate(space.curve_of) if c == key])
+            index = np.array([names.get(f"curve.{key}.{p}", -1) for p in CURVE_PARAMETERS])
+            if max(index) >= 0:
+                self.curves.append((muscles, index, arm.muscle_file.muscles[muscles[0]].curve.params))
+
+    def __call__(self, theta: np.ndarray) -> tuple:
+        """The inputs of ``theta`` (the layout of :attr:`Arm.static_inputs`); the nominal ones shared, the rest new."""
+        theta = np.asarray(theta, dtype=float)
+        paths, params = list(self.base[PATHS]), [a.copy() for a in self.base[PARAMS]]
+        params[SLACK][self.cord_muscle] = theta[self.cord_index] + self.rest[self.cord_muscle]
+        if self.point.size:
+            local = np.where(self.point_index >= 0, theta[np.maximum(self.point_index, 0)], self.point_xyz)
+            paths[0] = paths[0].copy()
+            paths[0][self.point] = np.einsum("pij,pj->pi", self.point_R, local) + self.point_t
+        for muscles, index, nominal in self.curves:
+            k, toe, strain = np.where(index >= 0, theta[np.maximum(index, 0)], nominal)
+            if not (k > 0 and toe >= 0 and (toe == 0 or strain > 0)):
+                raise ModelFileError(f"tubing curve parameters {[k, toe, strain]} are unphysical (k > 0, toe >= 0)")
+            rest = self.rest[muscles]
+            params[STIFFNESS][muscles] = k / rest
+            params[TOE_FORCE][muscles] = toe
+            params[INV_TOE][muscles] = 1.0 / (strain * rest) if toe > 0 else 0.0
+        return (*self.base[:PATHS], tuple(paths), tuple(params))
