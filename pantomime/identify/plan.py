@@ -96,35 +96,47 @@ def motion_rows(batch, prior, motions) -> list[np.ndarray]:
 
 def spread(Jt: np.ndarray, P: np.ndarray) -> float:
     """RMS over samples of the target hand's sigma [m]: sqrt(trace(J_t P J_t^T) / samples), Jt (samples*3, r)."""
-    return float(np.sqrt(np.einsum("ij,jk,ik->", Jt, P, Jt) / (Jt.shape[0] / 3)))
+    return float(np.sqrt(np.sum((Jt.T @ Jt) * P) / (Jt.shape[0] / 3)))
 
 
 def choose(Jt: np.ndarray, candidates: list[Candidate], budget: float) -> tuple[list[Candidate], list[float]]:
-    """Greedy choice (module docstring); returns the chosen runs and the spread after each."""
-    r = Jt.shape[1]
-    P = np.eye(r)
+    """Greedy choice (module docstring); returns the chosen runs and the spread after each.
+
+    A candidate's fall of the variance is scored without forming its posterior: with its
+    rows R, G = J_t^T J_t, K = P R^T and S = I + R K (Woodbury, P_new = P - K S^-1 K^T),
+    trace(G P_new) = trace(G P) - trace(S^-1 K^T G K), a (rows x rows) solve.
+    """
+    G = Jt.T @ Jt
+    samples = Jt.shape[0] / 3
+    P = np.eye(Jt.shape[1])
+    # a motion has far more rows than parameters: its information R^T R is that of QR's (r x r) factor
+    rows = {id(c): c.rows if c.rows.shape[0] <= P.shape[0] else np.linalg.qr(c.rows, mode="r") for c in candidates}
+    variance = float(np.sum(G * P)) / samples  # [m^2] the spread squared
     left = list(candidates)
-    chosen, steps = [], [spread(Jt, P)]
+    chosen, steps = [], [float(np.sqrt(variance))]
     used = 0.0
     while left:
-        best, best_gain, best_P = None, 0.0, None
+        best, best_gain, best_K = None, 0.0, None
         for c in left:
             if used + c.cost > budget:
                 continue
-            S = np.eye(c.rows.shape[0]) + c.rows @ P @ c.rows.T  # Woodbury: P - P R^T S^-1 R P
-            K = P @ c.rows.T
-            P_new = P - K @ np.linalg.solve(S, K.T)
-            gain = (steps[-1] - spread(Jt, P_new)) / c.cost
+            R = rows[id(c)]
+            K = P @ R.T
+            S = np.eye(R.shape[0]) + R @ K
+            fall = float(np.trace(np.linalg.solve(S, K.T @ G @ K))) / samples
+            gain = (steps[-1] - np.sqrt(max(variance - fall, 0.0))) / c.cost
             if gain > best_gain:
-                best, best_gain, best_P = c, gain, P_new
+                best, best_gain, best_K = c, gain, (K, S)
         if best is None or best_gain * best.cost < MIN_GAIN * steps[-1]:
             break
         chosen.append(best)
         left.remove(best)
         used += best.cost
-        assert best_P is not None  # set with best
-        P = best_P
-        steps.append(spread(Jt, P))
+        assert best_K is not None  # set with best
+        K, S = best_K
+        P = P - K @ np.linalg.solve(S, K.T)
+        variance = float(np.sum(G * P)) / samples
+        steps.append(float(np.sqrt(variance)))
     return chosen, steps
 
 
