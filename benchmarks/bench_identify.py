@@ -1,13 +1,17 @@
-"""Identification (issue 24): ``python benchmarks/bench_identify.py [--full] [--workers N]``.
+"""Identification (issue 24): ``python benchmarks/bench_identify.py [--seed N] [--excitation] [--reduced]``.
 
-- **identification time**: the whole statics loop on the synthetic lab (plan holds on the
-  nominal arm, drive them on seeded true arm 3, record with the camera model at 1 mm and
-  100 Hz, identify), wall time and model evaluations. Default: the reduced problem of
-  ``tests/identify/test_loop.py`` (cords and curves, 27 parameters, 16 holds), which
-  converges; ``--full``: cords, path points (``--path-sigma``, default 3 mm) and curves
-  (111 parameters) from the holds of 20 seeded poses, which converges at 1 mm and not at
-  3 mm (docs/identify.md): its data RMS and the truth's z-scores are printed. The issue's
-  goal is <= 60 s on 2 cores.
+- **identification time for the planned runs** (the issue's goal: <= 60 s on 2 cores), in
+  the lab's order on seeded true arm ``--seed`` (default 3; SYNTHETIC, docs/identify.md):
+  the force-sensor geometry fit of the true arm, its record as the prior (cords, path
+  points, curves: 111 parameters); ``identify plan`` for the bundled reach in 0 g designed
+  on that arm (its 1 g version the excitation candidate, the wave the validation run);
+  the planned runs driven on the true arm and recorded by the camera model (1 mm, 100 Hz);
+  then the fit. Printed: the plan's time and runs, the fit's wall time and evaluations,
+  the data RMS, the share of parameters within 3 posterior sigma of the truth. The fit is
+  of the planned holds; ``--excitation`` fits the planned 1 g excitation too (each
+  evaluation then a Batch of predictions along every direction) and prints that time.
+  ``--reduced``: the cords and curves of ``tests/identify/test_loop.py`` (27 parameters,
+  16 holds, the nominal arm's prior) instead.
 - **Jacobian**: finite differences of the 6 s 1 g reach's hand and elbow (100 Hz) along
   every whitened direction of the default prior, in a :class:`~pantomime.batch.Batch`
   (one prediction per column), against the building block an analytical forward
@@ -15,7 +19,8 @@
   ``computeABADerivatives`` (d(ddq)/d(q, v, tau)), timed against ``aba`` itself. The
   sensitivity ODE that would use it (with the muscle forces' derivatives in q, v and
   theta) is not built: this prints what it could cost at best, per column, against
-  what finite differences cost per column.
+  what finite differences cost per column. The holds' Jacobian needs no integration: the
+  implicit function theorem on the compiled restoring force (``sensitivity.holds``).
 
 The machine is shared: ``os.getloadavg`` is printed with every figure.
 """
@@ -44,38 +49,76 @@ def load() -> str:
     return "load {:.1f} {:.1f} {:.1f}".format(*os.getloadavg())
 
 
-def identification(full: bool, workers: int, path_sigma: float) -> None:
-    """The statics loop on true arm 3 (module docstring): wall [s], evaluations, truth's z."""
+def reduced_identification(workers: int) -> None:
+    """test_loop's set-up on true arm 3 (cords and curves, 16 holds, the nominal prior): wall [s], evaluations."""
     from pantomime.identify.candidates import candidate_holds
+    from pantomime.identify.plan import Plan, hold_candidates
+
+    arm = load_arm()
+    kinds = ("cord", "curve")
+    prior = default_prior(arm, ParameterSpace.of(arm, kinds))
+    plan = Plan(tuple(hold_candidates(arm, prior, candidate_holds(arm, poses=12)[:16])), None, 0.0, 0.0, (), 0.0)
+    fit(arm, prior, plan, true_arm_of(arm, 3, kinds), 3, workers, excitation=False, label="reduced")
+
+
+def true_arm_of(arm, seed: int, kinds=None):
+    from pantomime.identify.truth import true_arm
+
+    return true_arm(arm, seed, kinds) if kinds else true_arm(arm, seed)
+
+
+def chain_identification(seed: int, workers: int, excitation: bool) -> None:
+    """The lab's order on true arm ``seed`` (module docstring): plan and fit times."""
+    from pantomime.identify.cli import target_set
+    from pantomime.identify.lab_geometry import calibrate_geometry
+    from pantomime.identify.plan import Target, plan_runs
+    from pantomime.parameters import from_records
+
+    truth = true_arm_of(load_arm(), seed)
+    with tempfile.TemporaryDirectory() as folder:
+        started = time.perf_counter()
+        step = calibrate_geometry(truth, Path(folder), seed=seed)
+        arm = step.arm
+        prior = from_records(arm, step.records, ParameterSpace.of(arm, ("cord", "point", "curve")))
+        geometry = time.perf_counter() - started
+        started = time.perf_counter()
+        target = Target("reach", target_set(arm, "reach", 0.0, True), 0.0, target_set(arm, "reach", 9.81, True))
+        plan, _ = plan_runs(arm, prior, [target], validation=("wave", target_set(arm, "wave", 9.81, True)),
+                            workers=workers)  # fmt: skip
+        holds = sum(c.kind == "hold" for c in plan.chosen)
+        print(f"seed {seed}: geometry fit {geometry:.1f} s; plan {time.perf_counter() - started:.1f} s "
+              f"(targets designed on the calibrated arm): {holds} holds, {len(plan.chosen) - holds} excitation(s), "
+              f"{plan.lab_time / 60:.1f} min of lab time; {load()}")  # fmt: skip
+        fit(arm, prior, plan, truth, seed, workers, excitation=False, label="planned holds")
+        if excitation:
+            fit(arm, prior, plan, truth, seed, workers, excitation=True, label="planned holds + excitation")
+
+
+def fit(arm, prior, plan, truth, seed: int, workers: int, *, excitation: bool, label: str) -> None:
+    """Drive ``plan`` on ``truth``, record it, identify: prints the fit's wall time against the goal."""
+    import dataclasses
+
     from pantomime.identify.fit import identify
     from pantomime.identify.lab import run_lab
     from pantomime.identify.manifest import read_manifest
     from pantomime.identify.observations import read_lab
-    from pantomime.identify.plan import Plan, hold_candidates
     from pantomime.identify.plan_files import write_plan
-    from pantomime.identify.truth import true_arm
 
-    kinds = ("cord", "point", "curve") if full else ("cord", "curve")
-    arm = load_arm()
-    prior = default_prior(arm, ParameterSpace.of(arm, kinds), path_sigma=path_sigma)
-    holds = candidate_holds(arm, poses=20) if full else candidate_holds(arm, poses=12)[:16]
-    started = time.perf_counter()
-    plan = Plan(tuple(hold_candidates(arm, prior, holds)), None, 0.0, 0.0, (), 0.0)
     with tempfile.TemporaryDirectory() as out:
         manifest = write_plan(Path(out), arm, plan, "benchmark")
-        truth = true_arm(arm, 3, kinds, path_sigma=path_sigma)
-        session = run_lab(manifest, truth, seed=3)
-        data = read_lab(read_manifest(session.manifest), arm)
-        lab = time.perf_counter() - started
+        data = read_lab(read_manifest(run_lab(manifest, truth, seed=seed).manifest), arm)
+        if not excitation:
+            data = dataclasses.replace(data, motions=())
+        started = time.perf_counter()
         result = identify(arm, prior, data, workers=workers)
-    wall = time.perf_counter() - started - lab
+    wall = time.perf_counter() - started
     true = np.array([truth.theta[truth.space.index(n)] for n in prior.space.names])
     z = (result.posterior.mean - true) / result.posterior.sigma
     rms = float(np.sqrt(np.mean(result.residual**2)))
-    print(f"identify ({'full' if full else 'reduced'}: {prior.space.size} parameters, {len(data.holds)} holds "
-          f"seen of {len(holds)}): lab {lab:.1f} s, fit {wall:.1f} s (goal {IDENTIFY_GOAL_S:g} s), "
-          f"{result.evaluations} evaluations, data RMS {rms:.2f} sigma, max |z| {np.abs(z).max():.1f}, "
-          f"|z| < 3: {np.mean(np.abs(z) < 3):.0%}; {load()}")  # fmt: skip
+    print(f"identify, {label} ({prior.space.size} parameters, {len(data.holds)} holds and {len(data.motions)} "
+          f"motions seen, {len(result.dropped)} dropped): fit {wall:.1f} s (goal {IDENTIFY_GOAL_S:g} s), "
+          f"{result.evaluations} evaluations, data RMS {rms:.2f} sigma, chi2/dof {result.chi2 / result.dof:.2f}, "
+          f"|z| < 3: {np.mean(np.abs(z) < 3):.0%} of the parameters; {load()}")  # fmt: skip
 
 
 def jacobian(workers: int) -> None:
@@ -119,14 +162,19 @@ def jacobian(workers: int) -> None:
 
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--full", action="store_true", help="the full problem (minutes; converges at --path-sigma 1)")
+    p.add_argument("--seed", type=int, default=3, help="the seeded true arm (default 3)")
+    p.add_argument("--excitation", action="store_true", help="also fit the planned 1 g excitation (minutes)")
+    p.add_argument("--reduced", action="store_true", help="test_loop's cords-and-curves problem instead")
     p.add_argument("--workers", type=int, default=2, help="processes for the Batch (default 2)")
-    p.add_argument("--path-sigma", type=float, default=3.0, help="[mm] path points' sigma, --full (default 3)")
     p.add_argument("--skip-identify", action="store_true", help="only the Jacobian figures")
     args = p.parse_args()
     jacobian(args.workers)
-    if not args.skip_identify:
-        identification(args.full, args.workers, args.path_sigma * 1e-3)
+    if args.skip_identify:
+        return
+    if args.reduced:
+        reduced_identification(args.workers)
+    else:
+        chain_identification(args.seed, args.workers, args.excitation)
 
 
 if __name__ == "__main__":
