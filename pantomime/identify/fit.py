@@ -114,6 +114,10 @@ def _robust_loss(n_data: int, scale: float):
 def identify(arm: Arm, prior: Gaussian, data, *, workers: int | None = None, robust: bool = True, progress=None):
     """Fit ``data`` (:class:`~.observations.LabData`, the runs to fit) on ``arm`` with ``prior``.
 
+    The fit's linear algebra runs on one BLAS thread (``threadpoolctl``): its matrices are
+    small (hundreds of rows), and OpenBLAS's threads, spinning on a busy machine, made the
+    same fit 14 x slower (140 s against 9.6 s, seeded arm 3's planned holds at load 3).
+
     Args:
         arm: the nominal arm (the prior's mean is its files' values).
         prior: theta's prior (:func:`pantomime.parameters.prior.from_records`).
@@ -125,6 +129,14 @@ def identify(arm: Arm, prior: Gaussian, data, *, workers: int | None = None, rob
     Raises:
         IdentifyError: no data, or the solver could not evaluate the model at the prior's mean.
     """
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(limits=1, user_api="blas"):
+        return _identify(arm, prior, data, workers, robust, progress)
+
+
+def _identify(arm: Arm, prior: Gaussian, data, workers, robust: bool, progress) -> Identification:
+    """:func:`identify`'s body."""
     data = data.of_role("fit")
     started = time.perf_counter()
     x = np.zeros(prior.factor().shape[1] + 6 * len(data.registrations))
