@@ -26,8 +26,9 @@ ORDER_SLACK = 0.25
 BS3_ENERGY_DRIFT = 2e-8
 #: [m] hand-path difference over 4 s, kinks stepped over vs restarted at every sample, wave (20 Hz key-pose
 #: blends) read linear at tol 1e-6: the error control answers for the slope jumps only roughly (measured
-#: 5.4e-5 m; 1e-4 m bounds it with a margin of 2, and is the loose tolerances' accuracy step-over is for)
-STEP_OVER_HAND = 1e-4
+#: 1.5e-4 m with the PI step control, 7.5e-5 m with the I control before it; the restarted run is itself
+#: 2.7e-5 m from tol 1e-10): 3e-4 m bounds it with a margin of 2; step-over is for loose tolerances)
+STEP_OVER_HAND = 3e-4
 
 
 def test_the_bs3_tableau_is_scipys_bogacki_shampine():

@@ -19,11 +19,13 @@ The method (all times [s]):
   evaluations per step, cheaper where the tolerance is loose). Both are first-same-as-last;
   the tableau is part of the state (:func:`tableau`), so one compiled method runs either;
 - error norm: RMS of ``w_err * e / (1 + |z|)`` (Hairer's), accepted when <= 1;
-- step control: ``h_new = h * 0.9 * err^(-1/(q+1))`` (q the error estimate's order: 4 or
-  2), within [0.2, 5] times h, not growing
-  right after a rejection; inside each interval between breakpoints the steps are then
-  made equal (``ceil(remaining / proposal)`` of them), so no interval ends with a sliver
-  of a step and the proposal survives the restart at the next breakpoint;
+- step control: PI (Gustafsson), ``h_new = h * 0.9 * err^-(a) * err_old^b`` with
+  ``b = 0.3 / (q + 1)``, ``a = 1 / (q + 1) - 0.75 b`` (q the error estimate's order: 4 or 2;
+  err_old the previous accepted step's), within [0.2, 5] times h, not growing right after
+  a rejection; a rejected step shrinks by ``0.9 * err^(-1/(q+1))``; inside each interval
+  between breakpoints the steps are then made equal (``ceil(remaining / proposal)`` of
+  them), so no interval ends with a sliver of a step and the proposal survives the
+  restart at the next breakpoint;
 - the integration restarts at every breakpoint, where the slope may jump: the first
   stage there is evaluated afresh, with that interval's ``segment time`` (or NaN, when the
   driver says the right-hand side finds its own interval by the time: steps then cross
@@ -81,6 +83,11 @@ BS_C = np.array([0, 1 / 2, 3 / 4, 1.0])  # (4,) stage times in units of h
 BS_E = np.array([5 / 72, -1 / 12, -1 / 9, 1 / 8])  # (4,) error weights
 BS_P = np.array([[1, -4 / 3, 5 / 9], [0, 1, -2 / 3], [0, 4 / 3, -8 / 9], [0, -1, 1]])  # (4, 3) dense output
 SAFETY, MIN_FACTOR, MAX_FACTOR = 0.9, 0.2, 5.0
+#: PI step control: beta = PI_BETA * exponent, between Hairer's DOPRI5 (0.2) and Gustafsson's 0.4 (Hairer & Wanner,
+#: Solving ODEs II, IV.2): on the arm's 20 s set 0.3 and 0.4 cut the rejections alike (56 of 283 steps to 16-20 and
+#: 4-5 at 0.1 mm), 0.3 reaches 0.01 mm on the kinked linear set in fewer evaluations (3811 against 5137), 0.5 and up
+#: stall the step's growth; the errors it remembers are at least ERR_FLOOR (Hairer's DOPRI5)
+PI_BETA, ERR_FLOOR = 0.3, 1e-4
 #: the embedded pairs by name (:func:`tableau`)
 METHODS = {"dopri5": "Dormand-Prince 5(4)", "bs3": "Bogacki-Shampine 3(2)"}
 MAX_STAGES = 7  # rows of the stage arrays: Dormand-Prince's 6 stages and the new state's
@@ -117,7 +124,8 @@ UNDERFLOW = 3  # the step size fell below rounding (clock[H] holds it)
 SAMPLES = 4  # (arm's fast path) a step passed the state check and completed samples; call resume()
 
 # slots of ``clock`` (float64)
-T, H, PROPOSAL, SEG_END, T_REQ, SEG_MID, EXPONENT = range(7)
+T, H, PROPOSAL, SEG_END, T_REQ, SEG_MID, EXPONENT, BETA, ERR_OLD = range(9)
+CLOCK_SLOTS = 9
 # slots of ``counters`` (int64)
 STAGE, SEGMENT, NEXT_SAMPLE, EVALUATIONS, N_ACCEPTED, N_REJECTED, REJECTED_LAST, LAST_STEP, REPORTED, LAST = range(10)
 SEGMENT_TIMES = 10  # 1: tell the right-hand side its interval's midpoint; 0: NaN (it finds its interval by the time)
@@ -303,6 +311,28 @@ def resume(S):
     return NEED
 
 
+@njit(**ENTRY, inline="always")
+def _next_proposal(clock, counters, h, err, exponent):
+    """The proposal [s] after a step of h [s] accepted with error ``err`` (<= 1); remembers err.
+
+    PI control (Gustafsson's, as in Hairer's DOPRI5): ``h * SAFETY * err^-(exponent - 0.75
+    beta) * err_old^beta``, err_old the last accepted step's error: it damps the step-size
+    oscillation of the plain (I) control ``h * SAFETY * err^-exponent`` where stability,
+    not accuracy, bounds the step (a rejected step every fourth or fifth on the arm). A
+    step a breakpoint cut short of the proposal keeps the I control (beta 0): its error
+    does not measure the proposal. No growth right after a rejection.
+    """
+    err = err if err > ERR_FLOOR else ERR_FLOOR
+    beta = 0.0 if counters[LAST_STEP] and h < clock[PROPOSAL] else clock[BETA]
+    factor = SAFETY * err ** (-exponent + 0.75 * beta) * clock[ERR_OLD] ** beta
+    factor = MAX_FACTOR if factor > MAX_FACTOR else (MIN_FACTOR if factor < MIN_FACTOR else factor)
+    clock[ERR_OLD] = err
+    if counters[REJECTED_LAST] and factor > 1.0:
+        factor = 1.0
+    counters[REJECTED_LAST] = 0
+    return h * factor
+
+
 @njit(**WITHOUT_WRAPPERS)
 def advance(S):
     """Take the derivative in (v_in, ydot_in) at the requested stage and go on to the next request."""
@@ -331,13 +361,7 @@ def advance(S):
     t_new = S.clock[SEG_END] if S.counters[LAST_STEP] else S.clock[T] + h
     _write_samples(S, t_new)
     S.counters[N_ACCEPTED] += 1
-    factor = MAX_FACTOR
-    if err != 0.0 and SAFETY * err**-exponent < MAX_FACTOR:
-        factor = SAFETY * err**-exponent
-    if S.counters[REJECTED_LAST] and factor > 1.0:
-        factor = 1.0
-    S.counters[REJECTED_LAST] = 0
-    S.clock[PROPOSAL] = h * factor
+    S.clock[PROPOSAL] = _next_proposal(S.clock, S.counters, h, err, exponent)
     # the new state, and first-same-as-last: in the new chart (delta = 0, Jr = I) the
     # last stage's raw derivative is the new first stage
     S.clock[T] = t_new

@@ -203,9 +203,11 @@ class _Run:
         n_err = max(1, int(np.count_nonzero(w_err)))
         w_err = w_err / (tol * math.sqrt(n_err))  # err = |w_err * e / (1 + |z|)|_2, an RMS
         rk_a, rk_c, rk_e, rk_p, last, exponent = dopri5.tableau(method)
-        self.clock = np.zeros(7)
+        self.clock = np.zeros(dopri5.CLOCK_SLOTS)
         self.clock[dopri5.PROPOSAL] = first_step or 1e-3 * tol**0.2  # [s]
         self.clock[dopri5.EXPONENT] = exponent
+        self.clock[dopri5.BETA] = dopri5.PI_BETA * exponent
+        self.clock[dopri5.ERR_OLD] = dopri5.ERR_FLOOR
         self.counters = np.zeros(12, dtype=np.int64)
         self.counters[dopri5.LAST] = last
         self.counters[dopri5.SEGMENT_TIMES] = 1
