@@ -55,13 +55,13 @@ DURATION = 20.0  # [s]
 RATIO_GOAL = 0.5  # ours / MuJoCo at equal hand error (issue 24)
 TARGETS = (1e-4, 1e-5)  # [m] the equal hand errors compared
 TOLERANCES = tuple(10.0 ** (-3 - k / 8) for k in range(41))  # 1e-3 to 1e-8, 8 a decade (as fine as MuJoCo's steps)
-#: our settings tried (keyword arguments of simulate), each at every tolerance of TOLERANCES: both pairs, and
-#: (for the linear reading) the kinks stepped over
-OUR_SETTINGS = (
-    {"method": "dopri5"},
-    {"method": "bs3"},
-    {"method": "dopri5", "kinks": "step-over"},
-    {"method": "bs3", "kinks": "step-over"},
+#: our settings tried (keyword arguments of simulate), each at every tolerance of TOLERANCES: both pairs, (for the
+#: linear reading) the kinks stepped over, and both step controls
+OUR_SETTINGS = tuple(
+    {"method": method, **kinks, **control}
+    for control in ({}, {"step_control": "pi"})
+    for kinks in ({}, {"kinks": "step-over"})
+    for method in ("dopri5", "bs3")
 )
 TIGHT_TOLERANCES = (1e-9, 1e-10, 1e-11, 1e-12)
 CONVERGED = 1e-8  # [m] our reference is converged when tightening changes the hand path less

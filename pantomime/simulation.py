@@ -27,6 +27,7 @@ DEFAULT_TOLERANCE = 1e-7  # relative local error per step; see docs/prediction.m
 #: hand error there: one step per 10 ms interval either way, 4 evaluations instead of 7), Dormand-Prince below
 BS3_FROM_TOLERANCE = 1e-5
 KINKS = ("restart", "step-over")  # what a prediction does at a linear set's samples
+STEP_CONTROLS = ("i", "pi")  # the step-size controllers (numerics.dopri5)
 #: tolerances accepted: below 1e-12 the steps shrink to rounding error, above 1e-2 the motion is not worth plotting
 TOLERANCE_RANGE = (1e-12, 1e-2)
 DEFAULT_SAMPLE_RATE = 100.0  # [Hz] output samples (a 100 fps camera)
@@ -121,6 +122,7 @@ def simulate(
     check_start: bool = True,
     method: str = "auto",
     kinks: str = "restart",
+    step_control: str = "i",
 ) -> Trajectory:
     """Predict the arm's motion under ``instructions``.
 
@@ -146,6 +148,10 @@ def simulate(
             let the error control answer for them (many fewer evaluations on a densely sampled
             smooth motion; its hand error stops falling near 1e-5 m on the benchmark's set:
             for loose tolerances; docs/prediction.md).
+        step_control: ``i`` (the default) or ``pi``, the PI controller (fewer rejected steps
+            where stability bounds them, and smaller errors at each tolerance: cheaper for a
+            given hand error on the benchmark's 20 s set, dearer on ``flight20``;
+            docs/performance.md).
 
     Returns:
         The trajectory. Raises :class:`~pantomime.errors.SimulationError` (with
@@ -154,6 +160,8 @@ def simulate(
     _check_settings(instructions, duration, tol, sample_rate)
     if kinks not in KINKS:
         raise OptionError(f"kinks {kinks!r} unknown; choose from {KINKS}")
+    if step_control not in STEP_CONTROLS:
+        raise OptionError(f"step control {step_control!r} unknown; choose from {STEP_CONTROLS}")
     step_over = kinks == "step-over" and instructions.interpolation == "linear"
     method = integration_method(tol, method, restart_bound=not step_over and instructions.breakpoints.size > 2)
     compiled_before = compile_seconds()  # the first prediction after install compiles (reported apart)
@@ -170,11 +178,12 @@ def simulate(
         metadata = _metadata(arm, instructions, dynamics, servo, tol)
         metadata["method"] = method
         metadata["kinks"] = "step-over" if step_over else "restart"
+        metadata["step_control"] = step_control
         t_eval = sample_times(t0, t1, sample_rate)
         recorder = _Recorder(dynamics, metadata, t_eval, progress, partial_csv, partial_interval, warmup)
         warmup.kernel_compiled()  # the helper may compile the observation pass while this process compiles on
         warmup.wait("stepper")
-        metadata.update(_integrate(arm, dynamics, q, y0, recorder, tol, partial_csv, method, step_over))
+        metadata.update(_integrate(arm, dynamics, q, y0, recorder, tol, partial_csv, (method, step_over, step_control)))
         recorder.done = recorder.t_eval.size
         trajectory = recorder.so_far(metadata)
     if compile_seconds() > compiled_before:
@@ -183,14 +192,17 @@ def simulate(
 
 
 def _integrate(
-    arm: Arm, dynamics: ArmDynamics, q, y0, recorder: _Recorder, tol: float, partial_csv, method: str, step_over: bool
+    arm: Arm, dynamics: ArmDynamics, q, y0, recorder: _Recorder, tol: float, partial_csv, how: tuple[str, bool, str]
 ) -> dict[str, str]:
     """Run the integrator into ``recorder``; the header fields it measured.
+
+    ``how``: (method, whether the kinks are stepped over, step control), as :func:`simulate` resolved them.
 
     Raises:
         SimulationError: a step failed; its ``.trajectory`` is the motion so far (also
             written to ``partial_csv`` when given).
     """
+    method, step_over, step_control = how
     commands = dynamics.instructions.breakpoints
     commands = commands[[0, -1]] if step_over else commands  # the command's kinks: restarts, or stepped over
     breakpoints = np.concatenate([commands, dynamics.gravity.breakpoints])
@@ -210,6 +222,7 @@ def _integrate(
             on_samples=recorder,
             method=method,
             segment_times=not step_over,
+            step_control=step_control,
         )
     except StepFailure as failure:
         recorder.metadata["status"] = f"failed: {failure}"

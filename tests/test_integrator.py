@@ -90,12 +90,10 @@ STEP_COUNT_SHARE = 0.01
 
 
 def test_step_sequence_is_the_established_one():
-    """The controller's step sequence on wave in 1 g, as the PI controller takes it (dopri5.PI_BETA 0.3).
+    """The controller's step sequence on wave in 1 g, as the Python integrator it replaced took it (55f9e16).
 
-    On the Hooke's-law arm (tests/data/muscles_linear_k.toml) at the default tolerance:
-    8896 evaluations, 1292 accepted and 164 rejected steps, within :data:`STEP_COUNT_SHARE`.
-    (The I controller before it, as the Python integrator took it at 55f9e16: 7672, 1069
-    and 183, with a hand error of 0.97 mm against tol 1e-10, where the PI's is 0.27 mm.)
+    On the arm of that commit: Hooke's-law tubing (tests/data/muscles_linear_k.toml):
+    7672 evaluations, 1069 accepted and 183 rejected steps, within :data:`STEP_COUNT_SHARE`.
     """
     from pantomime import load_arm
     from pantomime.physics.arm import bundled_model_dir
@@ -105,8 +103,8 @@ def test_step_sequence_is_the_established_one():
     traj = simulate(arm, instructions, 9.81)
     evaluations = int(traj.metadata["evaluations"])
     accepted, rejected = (int(word) for word in traj.metadata["steps"].split()[::2])
-    assert evaluations == pytest.approx(8896, rel=STEP_COUNT_SHARE)
-    assert accepted == pytest.approx(1292, rel=STEP_COUNT_SHARE)
+    assert evaluations == pytest.approx(7672, rel=STEP_COUNT_SHARE)
+    assert accepted == pytest.approx(1069, rel=STEP_COUNT_SHARE)
     # exactly: six new stages per step (first same as last) and one fresh stage per interval
     intervals = len(instructions.breakpoints) - 1
     assert evaluations == 6 * (accepted + rejected) + intervals

@@ -4,11 +4,13 @@ Bogacki-Shampine 3(2) beside Dormand-Prince 5(4): its tableau is SciPy's, its ob
 on a known problem is 3 (Dormand-Prince's 5), it conserves the arm's energy where nothing
 dissipates, and its first-same-as-last costs 3 evaluations per step. ``kinks="step-over"``
 crosses a linear set's samples under the error control and stays near the exact prediction.
+``step_control="pi"`` rejects fewer steps where stability bounds them, for no larger an error.
 """
 
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -19,6 +21,8 @@ from pantomime.numerics import dopri5
 from pantomime.simulation import integration_method, simulate
 from tests.test_integrator import OMEGA, oscillator, oscillator_exact, run
 
+SMOOTH20 = Path(__file__).resolve().parents[1] / "benchmarks" / "sets" / "smooth20_linear_k.csv"
+
 #: an observed order (log2 of the error ratio when the step halves) within this of the method's order
 ORDER_SLACK = 0.25
 #: relative energy drift over 3 s of an undamped swing, Bogacki-Shampine at tol 1e-9: a third-order
@@ -26,9 +30,8 @@ ORDER_SLACK = 0.25
 BS3_ENERGY_DRIFT = 2e-8
 #: [m] hand-path difference over 4 s, kinks stepped over vs restarted at every sample, wave (20 Hz key-pose
 #: blends) read linear at tol 1e-6: the error control answers for the slope jumps only roughly (measured
-#: 1.5e-4 m with the PI step control, 7.5e-5 m with the I control before it; the restarted run is itself
-#: 2.7e-5 m from tol 1e-10): 3e-4 m bounds it with a margin of 2; step-over is for loose tolerances)
-STEP_OVER_HAND = 3e-4
+#: 5.4e-5 m; 1e-4 m bounds it with a margin of 2, and is the loose tolerances' accuracy step-over is for)
+STEP_OVER_HAND = 1e-4
 
 
 def test_the_bs3_tableau_is_scipys_bogacki_shampine():
@@ -112,3 +115,22 @@ def test_kinks_stepped_over_stay_near_the_restarted_prediction(linear_arm):
     assert int(stepped.metadata["evaluations"]) < int(restarted.metadata["evaluations"])
     with pytest.raises(OptionError, match="kinks"):
         simulate(linear_arm, instructions, 9.81, kinks="smooth")
+
+
+def test_pi_control_rejects_fewer_steps_for_no_larger_an_error(linear_arm):
+    """The benchmark's 20 s smooth set on the Hooke's-law arm at tol 1e-4, where stability bounds the steps.
+
+    Measured: I control 1699 evaluations, 56 of 283 steps rejected, hand 7.4e-5 m from tol 1e-8;
+    PI 1609 evaluations, 18 of 268 rejected, 5.2e-5 m.
+    """
+    instructions = InstructionSet.from_csv(SMOOTH20, "cubic")
+    reference = simulate(linear_arm, instructions, 9.81, tol=1e-8).hand
+    runs = {c: simulate(linear_arm, instructions, 9.81, tol=1e-4, step_control=c) for c in ("i", "pi")}
+    rejected = {c: int(t.metadata["steps"].split()[2]) for c, t in runs.items()}
+    error = {c: float(np.max(np.linalg.norm(t.hand - reference, axis=1))) for c, t in runs.items()}
+    assert runs["pi"].metadata["step_control"] == "pi"
+    assert rejected["pi"] < rejected["i"] / 2, rejected
+    assert int(runs["pi"].metadata["evaluations"]) < int(runs["i"].metadata["evaluations"])
+    assert error["pi"] <= error["i"], error
+    with pytest.raises(OptionError, match="step control"):
+        simulate(linear_arm, instructions, 9.81, step_control="pid")

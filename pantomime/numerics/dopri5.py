@@ -19,10 +19,11 @@ The method (all times [s]):
   evaluations per step, cheaper where the tolerance is loose). Both are first-same-as-last;
   the tableau is part of the state (:func:`tableau`), so one compiled method runs either;
 - error norm: RMS of ``w_err * e / (1 + |z|)`` (Hairer's), accepted when <= 1;
-- step control: PI (Gustafsson), ``h_new = h * 0.9 * err^-(a) * err_old^b`` with
-  ``b = 0.3 / (q + 1)``, ``a = 1 / (q + 1) - 0.75 b`` (q the error estimate's order: 4 or 2;
-  err_old the previous accepted step's), within [0.2, 5] times h, not growing right after
-  a rejection; a rejected step shrinks by ``0.9 * err^(-1/(q+1))``; inside each interval
+- step control: ``h_new = h * 0.9 * err^(-1/(q+1))`` (q the error estimate's order: 4 or
+  2), or the PI control (the driver's choice: ``clock[BETA]`` > 0), ``h * 0.9 * err^-(a) *
+  err_old^b`` with ``b = 0.3 / (q + 1)``, ``a = 1 / (q + 1) - 0.75 b`` (err_old the previous
+  accepted step's); within [0.2, 5] times h, not growing right after a rejection; a
+  rejected step shrinks by ``0.9 * err^(-1/(q+1))``; inside each interval
   between breakpoints the steps are then made equal (``ceil(remaining / proposal)`` of
   them), so no interval ends with a sliver of a step and the proposal survives the
   restart at the next breakpoint;
@@ -84,9 +85,9 @@ BS_E = np.array([5 / 72, -1 / 12, -1 / 9, 1 / 8])  # (4,) error weights
 BS_P = np.array([[1, -4 / 3, 5 / 9], [0, 1, -2 / 3], [0, 4 / 3, -8 / 9], [0, -1, 1]])  # (4, 3) dense output
 SAFETY, MIN_FACTOR, MAX_FACTOR = 0.9, 0.2, 5.0
 #: PI step control: beta = PI_BETA * exponent, between Hairer's DOPRI5 (0.2) and Gustafsson's 0.4 (Hairer & Wanner,
-#: Solving ODEs II, IV.2): on the arm's 20 s set 0.3 and 0.4 cut the rejections alike (56 of 283 steps to 16-20 and
-#: 4-5 at 0.1 mm), 0.3 reaches 0.01 mm on the kinked linear set in fewer evaluations (3811 against 5137), 0.5 and up
-#: stall the step's growth; the errors it remembers are at least ERR_FLOOR (Hairer's DOPRI5)
+#: Solving ODEs II, IV.2): on benchmarks/sets/smooth20_linear_k.csv 0.3 and 0.4 cut the rejections alike (56 of 283
+#: steps to 16-20 and 4-5 at 0.1 mm), 0.3 reaches 0.01 mm on the kinked linear reading in fewer evaluations (3811
+#: against 5137), 0.5 and up stall the step's growth; the errors it remembers are at least ERR_FLOOR (Hairer's DOPRI5)
 PI_BETA, ERR_FLOOR = 0.3, 1e-4
 #: the embedded pairs by name (:func:`tableau`)
 METHODS = {"dopri5": "Dormand-Prince 5(4)", "bs3": "Bogacki-Shampine 3(2)"}
@@ -315,12 +316,13 @@ def resume(S):
 def _next_proposal(clock, counters, h, err, exponent):
     """The proposal [s] after a step of h [s] accepted with error ``err`` (<= 1); remembers err.
 
-    PI control (Gustafsson's, as in Hairer's DOPRI5): ``h * SAFETY * err^-(exponent - 0.75
-    beta) * err_old^beta``, err_old the last accepted step's error: it damps the step-size
-    oscillation of the plain (I) control ``h * SAFETY * err^-exponent`` where stability,
-    not accuracy, bounds the step (a rejected step every fourth or fifth on the arm). A
-    step a breakpoint cut short of the proposal keeps the I control (beta 0): its error
-    does not measure the proposal. No growth right after a rejection.
+    ``h * SAFETY * err^-(exponent - 0.75 beta) * err_old^beta``, err_old the last accepted
+    step's error, beta = ``clock[BETA]``: 0 is the plain (I) control ``h * SAFETY *
+    err^-exponent``, bit for bit; beta > 0 the PI control (Gustafsson's, as in Hairer's
+    DOPRI5), which damps the step-size oscillation where stability, not accuracy, bounds
+    the step (on the arm a rejected step every fourth or fifth under I control). A step a
+    breakpoint cut short of the proposal keeps the I control: its error does not measure
+    the proposal. No growth right after a rejection.
     """
     err = err if err > ERR_FLOOR else ERR_FLOOR
     beta = 0.0 if counters[LAST_STEP] and h < clock[PROPOSAL] else clock[BETA]

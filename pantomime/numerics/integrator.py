@@ -117,6 +117,7 @@ def integrate(
     on_samples: Callable | None = None,
     method: str = "dopri5",
     segment_times: bool = True,
+    step_control: str = "i",
 ) -> Stats:
     """Integrate ``(q_dot, y_dot) = rhs(t, q, y, segment_time)`` and report samples.
 
@@ -144,6 +145,8 @@ def integrate(
         segment_times: pass each evaluation the midpoint of its interval between
             breakpoints as ``segment_time`` (False: NaN to a compiled right-hand side, None to
             a Python one: the right-hand side picks its formula by the time alone).
+        step_control: ``i`` (``h * 0.9 * err^-exponent``) or ``pi`` (Gustafsson's PI control:
+            the previous step's error too; :func:`pantomime.numerics.dopri5.advance`).
 
     Returns:
         The work done (evaluations, accepted and rejected steps).
@@ -155,6 +158,9 @@ def integrate(
     breakpoints = np.empty(0) if breakpoints is None else np.asarray(breakpoints, dtype=float)
     run = _Run(model, q0, y0, t_eval, breakpoints, tol, weights, first_step, on_sample, samples, on_samples, method)
     run.counters[dopri5.SEGMENT_TIMES] = segment_times
+    if step_control not in ("i", "pi"):
+        raise ValueError(f"step control {step_control!r} unknown; choose from ('i', 'pi')")
+    run.clock[dopri5.BETA] = dopri5.PI_BETA * run.clock[dopri5.EXPONENT] if step_control == "pi" else 0.0
     if isinstance(rhs, CompiledForces):
         if check is not None and check != rhs.check:
             raise ValueError(
@@ -206,7 +212,6 @@ class _Run:
         self.clock = np.zeros(dopri5.CLOCK_SLOTS)
         self.clock[dopri5.PROPOSAL] = first_step or 1e-3 * tol**0.2  # [s]
         self.clock[dopri5.EXPONENT] = exponent
-        self.clock[dopri5.BETA] = dopri5.PI_BETA * exponent
         self.clock[dopri5.ERR_OLD] = dopri5.ERR_FLOOR
         self.counters = np.zeros(12, dtype=np.int64)
         self.counters[dopri5.LAST] = last
