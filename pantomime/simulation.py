@@ -105,6 +105,14 @@ def _check_settings(instructions: InstructionSet, duration: float | None, tol: f
         raise OptionError(f"sample rate {sample_rate} Hz must be a finite number > 0")
 
 
+def _check_choices(kinks: str, step_control: str) -> None:
+    """Refuse an unknown kink rule or step control (OptionError naming the choices)."""
+    if kinks not in KINKS:
+        raise OptionError(f"kinks {kinks!r} unknown; choose from {KINKS}")
+    if step_control not in STEP_CONTROLS:
+        raise OptionError(f"step control {step_control!r} unknown; choose from {STEP_CONTROLS}")
+
+
 def simulate(
     arm: Arm,
     instructions: InstructionSet,
@@ -148,20 +156,16 @@ def simulate(
             let the error control answer for them (many fewer evaluations on a densely sampled
             smooth motion; its hand error stops falling near 1e-5 m on the benchmark's set:
             for loose tolerances; docs/prediction.md).
-        step_control: ``i`` (the default) or ``pi``, the PI controller (fewer rejected steps
-            where stability bounds them, and smaller errors at each tolerance: cheaper for a
-            given hand error on the benchmark's 20 s set, dearer on ``flight20``;
-            docs/performance.md).
+        step_control: ``i`` (the default) or ``pi``, the PI controller: fewer rejected steps
+            where stability bounds them; for a given hand error cheaper on some sets, dearer
+            on others (docs/performance.md, "The integrator").
 
     Returns:
         The trajectory. Raises :class:`~pantomime.errors.SimulationError` (with
         ``.trajectory`` holding the motion up to the failure) on a non-physical state.
     """
     _check_settings(instructions, duration, tol, sample_rate)
-    if kinks not in KINKS:
-        raise OptionError(f"kinks {kinks!r} unknown; choose from {KINKS}")
-    if step_control not in STEP_CONTROLS:
-        raise OptionError(f"step control {step_control!r} unknown; choose from {STEP_CONTROLS}")
+    _check_choices(kinks, step_control)
     step_over = kinks == "step-over" and instructions.interpolation == "linear"
     method = integration_method(tol, method, restart_bound=not step_over and instructions.breakpoints.size > 2)
     compiled_before = compile_seconds()  # the first prediction after install compiles (reported apart)
