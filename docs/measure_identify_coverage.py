@@ -1,0 +1,93 @@
+"""Measure the posterior band's coverage on the full 3 mm chain (docs/identify.md, "Coverage").
+
+SYNTHETIC. For each seeded true arm (every default uncertainty, path points 3 mm): the
+force-sensor geometry fit and its record as the prior (cords, points, curves: 111
+parameters); the 0 g reach designed on that arm; ``identify plan`` for it (its 1 g version
+the excitation candidate); the planned runs driven on the true arm and seen by the camera
+model (1 mm, 100 Hz); the holds identified; MEMBERS arms drawn from the posterior
+predicting the 0 g set. Prints per arm: holds seen and dropped, chi^2/dof, the identified
+arm's 0 g prediction against the true arm's (RMS [mm]), the band's mean sd [mm] and the
+share of samples and axes it covers (identified prediction +/- 2 sd), the members' RMS
+deviations from the identified prediction [mm], and the times [s].
+
+    python docs/measure_identify_coverage.py 0 1 2 3 4 5 6 7 8 9
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from pantomime import load_arm, simulate
+from pantomime.design.designer import design
+from pantomime.design.gestures import gesture
+from pantomime.errors import PantomimeError
+from pantomime.identify.fit import identify
+from pantomime.identify.lab import run_lab
+from pantomime.identify.lab_geometry import calibrate_geometry
+from pantomime.identify.manifest import read_manifest
+from pantomime.identify.observations import read_lab
+from pantomime.identify.plan import Target, plan_runs
+from pantomime.identify.plan_files import write_plan
+from pantomime.identify.truth import true_arm
+from pantomime.parameters import ParameterSpace, from_records
+from pantomime.parameters.ensemble import BAND_SIGMAS, run_ensemble
+
+KINDS = ("cord", "point", "curve")  # what statics determine
+MEMBERS = 16  # posterior draws per arm
+
+
+def one_arm(seed: int, members: int) -> str:
+    """The line of one seeded true arm (module docstring)."""
+    times = {}
+    started = time.perf_counter()
+    truth = true_arm(load_arm(), seed)
+    folder = Path(tempfile.mkdtemp(prefix=f"coverage{seed}-"))
+    step = calibrate_geometry(truth, folder, seed=seed)
+    arm = step.arm
+    prior = from_records(arm, step.records, ParameterSpace.of(arm, KINDS))
+    flight, lab = (design(arm, gesture(arm, "reach"), g).instructions for g in (0.0, 9.81))
+    plan, _ = plan_runs(arm, prior, [Target("reach", flight, 0.0, lab)])
+    manifest = write_plan(folder / "lab", arm, plan, "coverage")
+    data = read_lab(read_manifest(run_lab(manifest, truth, seed=seed).manifest), arm)
+    data = dataclasses.replace(data, motions=())  # holds only, as the measured fits
+    times["chain"] = time.perf_counter() - started
+    started = time.perf_counter()
+    result = identify(arm, prior, data, workers=1)
+    times["fit"] = time.perf_counter() - started
+    post = result.posterior
+    ensemble = run_ensemble(arm, flight, 0.0, post, members, seed, workers=2)
+    centre = simulate(post.space.apply(arm, post.mean), flight, 0.0, check_start=False).hand
+    true = simulate(truth.arm, flight, 0.0, check_start=False).hand
+    n = min(centre.shape[0], true.shape[0], ensemble.hand.shape[1])
+    sd = ensemble.hand_sigma()[:n]
+    covered = np.abs(true[:n] - centre[:n]) <= BAND_SIGMAS * sd
+    error = 1e3 * np.sqrt(np.mean(np.sum((true[:n] - centre[:n]) ** 2, axis=1)))
+    spread = 1e3 * np.sqrt(np.mean(np.sum((ensemble.hand[:, :n] - centre[None, :n]) ** 2, axis=2), axis=1))
+    return (f"seed {seed}: {len(data.holds)} holds seen ({len(result.dropped)} dropped), chi2/dof "
+            f"{result.chi2 / result.dof:.2f}; 0 g: identified vs true {error:.2f} mm RMS, band sd "
+            f"{1e3 * sd.mean():.2f} mm, covers {covered.mean():.1%} ({len(ensemble.failed)} draws failed); "
+            f"members' RMS from the identified prediction {np.round(np.sort(spread), 1).tolist()} mm; "
+            f"chain {times['chain']:.0f} s, fit {times['fit']:.0f} s")  # fmt: skip
+
+
+def main() -> None:
+    """Print the line of each seed given."""
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("seeds", type=int, nargs="+")
+    p.add_argument("--members", type=int, default=MEMBERS)
+    args = p.parse_args()
+    for seed in args.seeds:
+        try:
+            print(one_arm(seed, args.members), flush=True)
+        except PantomimeError as error:
+            print(f"seed {seed}: {error}", flush=True)
+
+
+if __name__ == "__main__":
+    main()
