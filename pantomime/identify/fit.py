@@ -37,7 +37,7 @@ from scipy.optimize import least_squares
 from ..parameters.gaussian import Gaussian
 from ..sensitivity.holds import Hold
 from .errors import IdentifyError
-from .problem import FAILED_RESIDUAL, Problem
+from .problem import Problem
 
 if TYPE_CHECKING:  # the arm's type only; the module stays light
     from ..physics.arm import Arm
@@ -54,6 +54,10 @@ ONE_STEP_GAIN = 0.05  # [-] stop the rounds when one lowers the cost by less tha
 #: truth. 0.1 mm is about 5 posterior sigmas of a cord (20 um) and 0.25 N at the toe's
 #: 2-2.4 N/mm; a cord slack by more (past the kink) or tauter is described by the Gaussian
 KINK_STRETCH = 1e-4
+#: [m] a hold whose modelled marker rests farther than this from the one observed at the statics' optimum
+#: rests in another basin of the model (seen on a seeded arm: 0.6 m off): it is dropped as having no rest
+#: pose near the one seen (the fit's misfits there are < 1 mm)
+FAR_REST = 0.01
 #: [sigma] data RMS (the residuals themselves, not their loss) above which the direct fit of the rest
 #: poses from the prior's mean counts as stalled: stalled fits end at 14-21, converged ones at 0.5-1.0
 #: (docs/identify.md)
@@ -150,9 +154,10 @@ def _identify(arm: Arm, prior: Gaussian, data, workers, robust: bool, progress) 
             problem.holds = [Hold(h.lam, h.gravity, q, h.label) for h, q in zip(problem.holds, rests)]
         if problem.data_size == 0:
             raise IdentifyError("no observed values to fit (every run empty or lost)")
-        if np.any(problem.residual(x)[: problem.data_size] >= FAILED_RESIDUAL):
+        lost = problem.unpredicted(x)
+        if lost:
             raise IdentifyError(
-                "the model cannot predict some runs at the start of the fit (no rest pose near a hold, or a "
+                f"the model cannot predict the runs {lost} at the start of the fit (no rest pose near a hold, or a "
                 "prediction that fails); check the holds' windows and the model files"
             )
         if data.motions or statics_result is None:
@@ -182,11 +187,13 @@ def _statics(arm: Arm, prior: Gaussian, data, x: np.ndarray, workers, progress):
         result, held, found = _rest_poses(arm, prior, statics, x, workers, progress, direct=False)
     L = prior.factor()
     at = cast("Arm", prior.space.apply(arm, prior.space.clip(prior.mean + L @ result.x[: L.shape[1]])))
-    slack = [m is not None and _near_kink(at, h, q) for h, m, q in zip(data.holds, held, found)]
-    lost = [m is None or s for m, s in zip(held, slack)]
+    far = [m is not None and bool(np.nanmax(np.abs(m - h.markers)) > FAR_REST) for h, m in zip(data.holds, held)]
+    slack = [m is not None and not f and _near_kink(at, h, q) for h, m, f, q in zip(data.holds, held, far, found)]
+    lost = [m is None or f or s for m, f, s in zip(held, far, slack)]
+    kink = f"a cord within {KINK_STRETCH * 1e3:g} mm of slack"
     dropped = tuple(
-        f"{h.label} ({'no rest pose near it' if m is None else f'a cord within {KINK_STRETCH * 1e3:g} mm of slack'})"
-        for h, m, gone in zip(data.holds, held, lost) if gone
+        f"{h.label} ({'no rest pose near it' if m is None or f else kink})"
+        for h, m, f, gone in zip(data.holds, held, far, lost) if gone
     )  # fmt: skip
     rests = [q for q, gone in zip(found, lost) if not gone]
     if dropped:
@@ -210,7 +217,7 @@ def _rest_poses(arm: Arm, prior: Gaussian, statics, x: np.ndarray, workers, prog
     ``DIRECT_RMS`` sigma (stalled in a local minimum: the caller takes the one-step path).
     """
     with Problem(arm, prior, statics, workers) as problem:  # robust: a slipped hold is an outlier
-        if direct and np.any(problem.residual(x)[: problem.data_size] >= FAILED_RESIDUAL):
+        if direct and problem.unpredicted(x):
             return None, None, None
         result = _solve(problem, x, [("robust", _robust_loss(problem.data_size, ROBUST_SCALE))], progress)
         if direct and np.sqrt(np.mean(result.fun[: problem.data_size] ** 2)) > DIRECT_RMS:

@@ -110,7 +110,10 @@ def choose(Jt: np.ndarray, candidates: list[Candidate], budget: float) -> tuple[
     samples = Jt.shape[0] / 3
     P = np.eye(Jt.shape[1])
     # a motion has far more rows than parameters: its information R^T R is that of QR's (r x r) factor
-    rows = {id(c): c.rows if c.rows.shape[0] <= P.shape[0] else np.linalg.qr(c.rows, mode="r") for c in candidates}
+    rows = {
+        id(c): c.rows if c.rows.shape[0] <= P.shape[0] else np.asarray(np.linalg.qr(c.rows, mode="r"))
+        for c in candidates
+    }
     variance = float(np.sum(G * P)) / samples  # [m^2] the spread squared
     left = list(candidates)
     chosen, steps = [], [float(np.sqrt(variance))]

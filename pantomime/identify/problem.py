@@ -155,6 +155,12 @@ class Problem:
             motions = [None if isinstance(m, str) else m for m in motions]
         return holds, motions
 
+    def unpredicted(self, x: np.ndarray) -> list[str]:
+        """Labels of the runs the model cannot predict at ``x`` (a hold without a rest pose, a failed motion)."""
+        holds, motions = self.predict(x)
+        runs = list(self.data.holds) + list(self.data.motions)
+        return [run.label for run, m in zip(runs, list(holds) + list(motions)) if m is None]
+
     def _nearer_rest(self, at, i: int, markers: np.ndarray) -> np.ndarray:
         """Hold ``i``'s rest pose from the pose seen, if its markers are nearer the observed ones than ``markers``.
 

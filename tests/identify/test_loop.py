@@ -53,3 +53,19 @@ def test_the_holds_determine_the_cords_within_their_posterior_sigmas(identified)
     cords = [i for i, n in enumerate(names) if n.endswith("cord_length")]
     # the prior's cords: 3-6 mm (the points they fold in); the holds pin them far below
     assert np.all(result.posterior.sigma[cords] < 0.2 * prior.sigma[cords])
+
+
+def test_a_hold_resting_far_from_where_it_was_seen_is_dropped_not_fitted(arm, identified):
+    """A hold the model rests 5 cm from its observation (another basin, a slipped hold) is named and left out.
+
+    Seen on a seeded 3 mm arm: one hold's modelled hand 0.6 m from the observed one, kept by
+    the statics (the robust loss made it harmless there) and then refused by the whole fit.
+    """
+    import dataclasses
+
+    prior, _, data, _ = identified
+    moved = data.holds[0]
+    shifted = dataclasses.replace(moved, markers=moved.markers + np.array([0.05, 0.0, 0.0]))
+    result = identify(arm, prior, dataclasses.replace(data, holds=(shifted, *data.holds[1:])), workers=1)
+    assert f"{moved.label} (no rest pose near it)" in result.dropped
+    assert result.chi2 / result.dof < 1.5  # the others fit as before
