@@ -115,8 +115,9 @@ def fit(arm, prior, plan, truth, seed: int, workers: int, *, excitation: bool, l
     true = np.array([truth.theta[truth.space.index(n)] for n in prior.space.names])
     z = (result.posterior.mean - true) / result.posterior.sigma
     rms = float(np.sqrt(np.mean(result.residual**2)))
-    print(f"identify, {label} ({prior.space.size} parameters, {len(data.holds)} holds and {len(data.motions)} "
-          f"motions seen, {len(result.dropped)} dropped): fit {wall:.1f} s (goal {IDENTIFY_GOAL_S:g} s), "
+    print(f"identify, {label} ({prior.space.size} parameters, {len(data.holds)} holds and "
+          f"{len(data.of_role('fit').motions)} motions to fit, {len(result.dropped)} dropped): "
+          f"fit {wall:.1f} s (goal {IDENTIFY_GOAL_S:g} s), "
           f"{result.evaluations} evaluations, data RMS {rms:.2f} sigma, chi2/dof {result.chi2 / result.dof:.2f}, "
           f"|z| < 3: {np.mean(np.abs(z) < 3):.0%} of the parameters; {load()}")  # fmt: skip
 
