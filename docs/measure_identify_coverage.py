@@ -1,16 +1,19 @@
 """Measure the posterior band's coverage on the full 3 mm chain (docs/identify.md, "Coverage").
 
 SYNTHETIC. For each seeded true arm (every default uncertainty, path points 3 mm): the
-force-sensor geometry fit and its record as the prior (cords, points, curves: 111
-parameters); the 0 g reach designed on that arm; ``identify plan`` for it (its 1 g version
-the excitation candidate); the planned runs driven on the true arm and seen by the camera
-model (1 mm, 100 Hz); the holds identified; MEMBERS arms drawn from the posterior
-predicting the 0 g set. Prints per arm: holds seen and dropped, chi^2/dof, the identified
-arm's 0 g prediction against the true arm's (RMS [mm]), the band's mean sd [mm] and the
-share of samples and axes it covers (identified prediction +/- 2 sd), the members' RMS
-deviations from the identified prediction [mm], and the times [s].
+force-sensor geometry fit and its record as the prior (all 129 parameters); the 0 g reach
+designed on that arm; ``identify plan`` for it (its 1 g version the excitation candidate);
+the planned runs driven on the true arm and seen by the camera model (1 mm, 100 Hz); the
+holds identified; MEMBERS arms drawn from the posterior predicting the 0 g set. Prints per
+arm: holds seen and dropped, chi^2/dof, the identified arm's 0 g prediction against the
+true arm's (RMS [mm]), the band's mean sd [mm] and the share of samples and axes it covers
+(identified prediction +/- 2 sd), the members' RMS deviations from the identified
+prediction [mm], and the times [s]. ``--rml``: also the band of as many draws by
+randomize-then-optimize (:mod:`pantomime.identify.posterior_draws`). Every kind is
+fitted, as ``identify fit`` does: the holds inform the cords, points and curves; the
+inertias and damping keep their prior, and the draws carry it.
 
-    python docs/measure_identify_coverage.py 0 1 2 3 4 5 6 7 8 9
+    python docs/measure_identify_coverage.py 0 1 2 3 4 5 6 7 8 9 --rml
 """
 
 from __future__ import annotations
@@ -38,11 +41,17 @@ from pantomime.identify.truth import true_arm
 from pantomime.parameters import ParameterSpace, from_records
 from pantomime.parameters.ensemble import BAND_SIGMAS, run_ensemble
 
-KINDS = ("cord", "point", "curve")  # what statics determine
+KINDS = (
+    "cord",
+    "point",
+    "curve",
+    "inertia",
+    "damping",
+)  # every kind, as identify fit takes them: the holds inform the first three
 MEMBERS = 16  # posterior draws per arm
 
 
-def one_arm(seed: int, members: int) -> str:
+def one_arm(seed: int, members: int, rml_draws: bool) -> str:
     """The line of one seeded true arm (module docstring)."""
     times = {}
     started = time.perf_counter()
@@ -62,6 +71,7 @@ def one_arm(seed: int, members: int) -> str:
     times["fit"] = time.perf_counter() - started
     post = result.posterior
     ensemble = run_ensemble(arm, flight, 0.0, post, members, seed, workers=2)
+    rml = _rml_line(arm, result, flight, members, seed, truth) if rml_draws else ""
     centre = simulate(post.space.apply(arm, post.mean), flight, 0.0, check_start=False).hand
     true = simulate(truth.arm, flight, 0.0, check_start=False).hand
     n = min(centre.shape[0], true.shape[0], ensemble.hand.shape[1])
@@ -73,7 +83,34 @@ def one_arm(seed: int, members: int) -> str:
             f"{result.chi2 / result.dof:.2f}; 0 g: identified vs true {error:.2f} mm RMS, band sd "
             f"{1e3 * sd.mean():.2f} mm, covers {covered.mean():.1%} ({len(ensemble.failed)} draws failed); "
             f"members' RMS from the identified prediction {np.round(np.sort(spread), 1).tolist()} mm; "
-            f"chain {times['chain']:.0f} s, fit {times['fit']:.0f} s")  # fmt: skip
+            f"chain {times['chain']:.0f} s, fit {times['fit']:.0f} s" + rml)  # fmt: skip
+
+
+def _rml_line(arm, result, flight, members, seed, truth) -> str:
+    """The band of randomize-then-optimize draws (pantomime.identify.posterior_draws) of the same fit."""
+    from pantomime.batch import Batch, Job
+    from pantomime.identify.posterior_draws import posterior_draws
+    from pantomime.parameters.ensemble import WithParameters
+
+    started = time.perf_counter()
+    draws = posterior_draws(arm, result, members, seed)
+    thetas, failed = draws.theta, draws.failed
+    took = time.perf_counter() - started
+    post = result.posterior
+    jobs = [Job(flight, 0.0, 1e-7, "ideal", 100.0, None, arm_change=WithParameters(post.space, th),
+                check_start=False) for th in thetas]  # fmt: skip
+    with Batch(arm, 2, warm_up=flight) as batch:
+        outs = batch.predict(jobs, ("t", "hand"))
+    hands = np.array([o.values["hand"] for o in outs if o.ok])
+    centre = simulate(post.space.apply(arm, post.mean), flight, 0.0, check_start=False).hand
+    true = simulate(truth.arm, flight, 0.0, check_start=False).hand
+    n = min(len(centre), len(true), hands.shape[1])
+    sd = hands[:, :n].std(axis=0, ddof=1)
+    covered = np.abs(true[:n] - centre[:n]) <= BAND_SIGMAS * sd
+    return (
+        f"\n  RML: {len(thetas)} draws ({failed} failed) in {took:.0f} s: band sd {1e3 * sd.mean():.2f} mm, "
+        f"covers {covered.mean():.1%}"
+    )
 
 
 def main() -> None:
@@ -81,10 +118,11 @@ def main() -> None:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("seeds", type=int, nargs="+")
     p.add_argument("--members", type=int, default=MEMBERS)
+    p.add_argument("--rml", action="store_true", help="also the band of randomize-then-optimize draws")
     args = p.parse_args()
     for seed in args.seeds:
         try:
-            print(one_arm(seed, args.members), flush=True)
+            print(one_arm(seed, args.members, args.rml), flush=True)
         except PantomimeError as error:
             print(f"seed {seed}: {error}", flush=True)
 

@@ -79,6 +79,7 @@ class Identification:
         r: size of theta's whitened coordinates (x[:r]).
         dropped: holds left out, each with why: no rest pose near the one seen at the statics'
             optimum, or a cord within KINK_STRETCH of slack there (a kink the posterior cannot describe).
+        data: the :class:`~.observations.LabData` fitted (the 'fit' runs, the dropped holds left out).
     """
 
     prior: Gaussian
@@ -97,6 +98,7 @@ class Identification:
     message: str
     r: int
     dropped: tuple[str, ...] = ()
+    data: object = None
 
 
 def _robust_loss(n_data: int, scale: float):
@@ -167,7 +169,7 @@ def _identify(arm: Arm, prior: Gaussian, data, workers, robust: bool, progress) 
         else:  # holds only: the statics' robust stage was this same problem's fit
             result = statics_result
         found = _posterior(problem, prior, result.x, result, robust or statics_result is result, started)
-        return dataclasses.replace(found, dropped=dropped)
+        return dataclasses.replace(found, dropped=dropped, data=data)
 
 
 def _statics(arm: Arm, prior: Gaussian, data, x: np.ndarray, workers, progress):

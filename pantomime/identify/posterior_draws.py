@@ -1,0 +1,101 @@
+"""Posterior draws that honour the data: randomize-then-optimize (randomized maximum likelihood).
+
+The Laplace posterior of :mod:`.fit` is a Gaussian in theta, exact for a model linear in
+theta. The holds are not: a path point slides along its cord with the cord's length held
+(the data pin the length, the point only its prior), and the length moves with the square
+of that slide, so a Gaussian draw a few of its sigmas along such a direction misses the
+holds by millimetres (seeded arms: chi^2 up by 10^5-10^7 for draws at 1 sigma, against
+~100 for a linear model; the 0 g reach's band 5-40 x too wide). Each draw here is instead
+the optimum of the fit with its data and its prior perturbed by their own noise::
+
+    x_k = argmin |(r_d(x) - e_k)|^2 + |x - xi_k|^2,   e_k ~ N(0, I), xi_k ~ N(0, I)
+
+(whitened coordinates of :mod:`.problem`; the data's sigmas times the fit's Birge ratio),
+from the MAP. For a linear model the x_k are exact posterior draws; for this one they
+follow the curved valley of the data (Oliver, He and Reynolds 1996; Bardsley et al. 2014,
+"randomize-then-optimize"). Each costs a short fit: on the full 3 mm problem's planned
+holds 4-6 s (docs/identify.md, "Coverage"). Not yet in ``identify fit``'s output nor in
+the ensembles of ``compare`` and ``design``, which draw from the Laplace Gaussian.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+from scipy.optimize import least_squares
+
+from .problem import Problem
+
+if TYPE_CHECKING:  # the arm's type only; the module stays light
+    from ..physics.arm import Arm
+
+MAX_EVALUATIONS = 100  # least-squares evaluations per draw (from the MAP on the full 3 mm problem: 36-100 seen)
+TOLERANCE = 1e-6  # relative change of the cost / of x at which a draw's fit stops
+
+
+@dataclass(frozen=True)
+class PosteriorDraws:
+    """Draws of :func:`posterior_draws`.
+
+    Attributes:
+        theta: (k, n) the parameters of each draw (SI, theta's order).
+        x: (k, n_x) each draw's whitened coordinates, nuisances included (:mod:`.problem`).
+        failed: draws left out (a hold the model could not predict at their optimum).
+    """
+
+    theta: np.ndarray
+    x: np.ndarray
+    failed: int
+
+
+def posterior_draws(arm: Arm, identification, members: int, seed: int = 0, progress=None) -> PosteriorDraws:
+    """``members`` draws by randomize-then-optimize (module docstring).
+
+    Args:
+        arm: the nominal arm the identification was made on.
+        identification: an :class:`~.fit.Identification` (its data, prior, optimum and Birge ratio).
+        members: number of draws; member k uses ``SeedSequence(seed).spawn(members)[k]``.
+        progress: ``progress(done, members)`` after each draw, or None.
+
+    A draw whose fit ends with a hold it cannot predict is left out (counted).
+    """
+    from threadpoolctl import threadpool_limits
+
+    fit = identification
+    xs, failed = [], 0
+    with threadpool_limits(limits=1, user_api="blas"), Problem(arm, fit.prior, fit.data, workers=1) as problem:
+        problem.noise_scale = fit.birge
+        starts = list(problem.holds)
+        nd = problem.data_size
+        for k, s in enumerate(np.random.SeedSequence(seed).spawn(members)):
+            rng = np.random.default_rng(s)
+            e, xi = rng.standard_normal(nd), rng.standard_normal(problem.n)
+            problem.holds = list(starts)  # each draw's Newton starts from the poses seen
+            x = _draw(problem, fit.x, e, xi)
+            if x is None:
+                failed += 1
+            else:
+                xs.append(x)
+            if progress is not None:
+                progress(k + 1, members)
+        x = np.array(xs).reshape(-1, fit.x.size)
+        theta = np.array([problem.theta(v) for v in x]).reshape(-1, fit.prior.space.size)
+    return PosteriorDraws(theta, x, failed)
+
+
+def _draw(problem: Problem, x0: np.ndarray, e: np.ndarray, xi: np.ndarray) -> np.ndarray | None:
+    """The optimum of the perturbed fit from ``x0``, or None when some hold cannot be predicted there."""
+    nd = problem.data_size
+
+    def fun(x):
+        r = problem.residual(x)
+        return np.concatenate([r[:nd] - e, r[nd:] - xi])
+
+    def jac(x):
+        return problem.jacobian(x)  # the perturbations are constants
+
+    result = least_squares(fun, x0, jac=jac, method="trf", x_scale=1.0, ftol=TOLERANCE, xtol=TOLERANCE,
+                           gtol=TOLERANCE, max_nfev=MAX_EVALUATIONS)  # fmt: skip
+    return None if problem.unpredicted(result.x) else result.x
