@@ -5,7 +5,7 @@ theta. The holds are not: a path point slides along its cord with the cord's len
 (the data pin the length, the point only its prior), and the length moves with the square
 of that slide, so a Gaussian draw a few of its sigmas along such a direction misses the
 holds by millimetres (seeded arms: chi^2 up by 10^5-10^7 for draws at 1 sigma, against
-~100 for a linear model; the 0 g reach's band 3-25 x wider than its error). Each draw
+~100 for a linear model; the 0 g reach's band 2-17 x wider than its error). Each draw
 here is instead the optimum of the fit with its data and its prior perturbed by their
 own noise::
 
