@@ -11,7 +11,8 @@ own noise::
 
     x_k = argmin |(r_d(x) - e_k)|^2 + |x - xi_k|^2,   e_k ~ N(0, I), xi_k ~ N(0, I)
 
-(whitened coordinates of :mod:`.problem`; the data's sigmas times the fit's Birge ratio),
+(whitened coordinates of :mod:`.problem`; the data's sigmas times the fit's Birge ratio;
+plain squares, without the MAP's robust loss: the holds kept fit within their noise),
 from the MAP. For a linear model the x_k are exact posterior draws; for this one they
 follow the curved valley of the data (Oliver, He and Reynolds 1996; Bardsley et al. 2014,
 "randomize-then-optimize"). Each costs a short fit: on the full 3 mm problem's planned
