@@ -12,7 +12,9 @@ What is reached (docs/identify.md, "Coverage"): the fits that converge (chi^2/do
 parameters within 2.7 posterior sigma, the posterior about 1.3 x too narrow along what the
 0 g reach needs); the one that does not converge (chi^2/dof 53) is flagged by it and covers
 69 %. So the test asserts the converged arms' coverage, and that a fit which did not
-converge says so. The full 3 mm problem's coverage is not tested (minutes per arm).
+converge says so. The full 3 mm problem (129 parameters, the planned holds) is measured by
+docs/measure_identify_coverage.py, 30-60 s an arm: there the Laplace band covers 99.9 %,
+2-17 x wider than the error, and is not the band to assert (docs/identify.md).
 """
 
 import numpy as np
