@@ -40,6 +40,7 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent))
 
 from pantomime import InstructionSet, load_arm  # noqa: E402
+from pantomime.identify.truth import true_arm  # noqa: E402
 from pantomime.parameters import ParameterSpace, default_prior  # noqa: E402
 
 IDENTIFY_GOAL_S = 60.0  # [s] the goal for the planned runs on 2 cores
@@ -58,13 +59,7 @@ def reduced_identification(workers: int) -> None:
     kinds = ("cord", "curve")
     prior = default_prior(arm, ParameterSpace.of(arm, kinds))
     plan = Plan(tuple(hold_candidates(arm, prior, candidate_holds(arm, poses=12)[:16])), None, 0.0, 0.0, (), 0.0)
-    fit(arm, prior, plan, true_arm_of(arm, 3, kinds), 3, workers, excitation=False, label="reduced")
-
-
-def true_arm_of(arm, seed: int, kinds=None):
-    from pantomime.identify.truth import true_arm
-
-    return true_arm(arm, seed, kinds) if kinds else true_arm(arm, seed)
+    fit(arm, prior, plan, true_arm(arm, 3, kinds), 3, workers, excitation=False, label="reduced")
 
 
 def chain_identification(seed: int, workers: int, excitation: bool) -> None:
@@ -74,7 +69,7 @@ def chain_identification(seed: int, workers: int, excitation: bool) -> None:
     from pantomime.identify.plan import Target, plan_runs
     from pantomime.parameters import from_records
 
-    truth = true_arm_of(load_arm(), seed)
+    truth = true_arm(load_arm(), seed)
     with tempfile.TemporaryDirectory() as folder:
         started = time.perf_counter()
         step = calibrate_geometry(truth, Path(folder), seed=seed)

@@ -70,15 +70,13 @@ def one_arm(seed: int, members: int, rml_draws: bool) -> str:
     result = identify(arm, prior, data, workers=1)
     times["fit"] = time.perf_counter() - started
     post = result.posterior
-    ensemble = run_ensemble(arm, flight, 0.0, post, members, seed, workers=2)
-    rml = _rml_line(arm, result, flight, members, seed, truth) if rml_draws else ""
     centre = simulate(post.space.apply(arm, post.mean), flight, 0.0, check_start=False).hand
     true = simulate(truth.arm, flight, 0.0, check_start=False).hand
-    n = min(centre.shape[0], true.shape[0], ensemble.hand.shape[1])
-    sd = ensemble.hand_sigma()[:n]
-    covered = np.abs(true[:n] - centre[:n]) <= BAND_SIGMAS * sd
+    ensemble = run_ensemble(arm, flight, 0.0, post, members, seed, workers=2)
+    n, sd, covered = _band(ensemble, centre, true)
     error = 1e3 * np.sqrt(np.mean(np.sum((true[:n] - centre[:n]) ** 2, axis=1)))
     spread = 1e3 * np.sqrt(np.mean(np.sum((ensemble.hand[:, :n] - centre[None, :n]) ** 2, axis=2), axis=1))
+    rml = _rml_line(arm, result, flight, members, seed, centre, true) if rml_draws else ""
     return (f"seed {seed}: {len(data.holds)} holds seen ({len(result.dropped)} dropped), chi2/dof "
             f"{result.chi2 / result.dof:.2f}; 0 g: identified vs true {error:.2f} mm RMS, band sd "
             f"{1e3 * sd.mean():.2f} mm, covers {covered.mean():.1%} ({len(ensemble.failed)} draws failed); "
@@ -86,30 +84,26 @@ def one_arm(seed: int, members: int, rml_draws: bool) -> str:
             f"chain {times['chain']:.0f} s, fit {times['fit']:.0f} s" + rml)  # fmt: skip
 
 
-def _rml_line(arm, result, flight, members, seed, truth) -> str:
+def _band(ensemble, centre: np.ndarray, true: np.ndarray):
+    """(samples compared, the members' sd [m] (n, 3), whether the truth is within centre +/- BAND_SIGMAS sd)."""
+    n = min(centre.shape[0], true.shape[0], ensemble.hand.shape[1])
+    sd = ensemble.hand_sigma()[:n]
+    return n, sd, np.abs(true[:n] - centre[:n]) <= BAND_SIGMAS * sd
+
+
+def _rml_line(arm, result, flight, members: int, seed: int, centre: np.ndarray, true: np.ndarray) -> str:
     """The band of randomize-then-optimize draws (pantomime.identify.posterior_draws) of the same fit."""
-    from pantomime.batch import Batch, Job
     from pantomime.identify.posterior_draws import posterior_draws
-    from pantomime.parameters.ensemble import WithParameters
+    from pantomime.parameters.ensemble import ensemble_of
 
     started = time.perf_counter()
     draws = posterior_draws(arm, result, members, seed)
-    thetas, failed = draws.theta, draws.failed
     took = time.perf_counter() - started
-    post = result.posterior
-    jobs = [Job(flight, 0.0, 1e-7, "ideal", 100.0, None, arm_change=WithParameters(post.space, th),
-                check_start=False) for th in thetas]  # fmt: skip
-    with Batch(arm, 2, warm_up=flight) as batch:
-        outs = batch.predict(jobs, ("t", "hand"))
-    hands = np.array([o.values["hand"] for o in outs if o.ok])
-    centre = simulate(post.space.apply(arm, post.mean), flight, 0.0, check_start=False).hand
-    true = simulate(truth.arm, flight, 0.0, check_start=False).hand
-    n = min(len(centre), len(true), hands.shape[1])
-    sd = hands[:, :n].std(axis=0, ddof=1)
-    covered = np.abs(true[:n] - centre[:n]) <= BAND_SIGMAS * sd
+    ensemble = ensemble_of(arm, flight, 0.0, result.posterior.space, draws.theta, seed, workers=2)
+    _, sd, covered = _band(ensemble, centre, true)
     return (
-        f"\n  RML: {len(thetas)} draws ({failed} failed) in {took:.0f} s: band sd {1e3 * sd.mean():.2f} mm, "
-        f"covers {covered.mean():.1%}"
+        f"\n  RML: {len(draws.theta)} draws ({draws.failed} failed) in {took:.0f} s: band sd "
+        f"{1e3 * sd.mean():.2f} mm, covers {covered.mean():.1%}"
     )
 
 

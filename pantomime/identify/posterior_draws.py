@@ -95,9 +95,7 @@ def _draw(problem: Problem, x0: np.ndarray, e: np.ndarray, xi: np.ndarray) -> np
         r = problem.residual(x)
         return np.concatenate([r[:nd] - e, r[nd:] - xi])
 
-    def jac(x):
-        return problem.jacobian(x)  # the perturbations are constants
-
-    result = least_squares(fun, x0, jac=jac, method="trf", x_scale=1.0, ftol=TOLERANCE, xtol=TOLERANCE,
+    # the perturbations are constants: the Jacobian is the fit's own
+    result = least_squares(fun, x0, jac=problem.jacobian, method="trf", x_scale=1.0, ftol=TOLERANCE, xtol=TOLERANCE,
                            gtol=TOLERANCE, max_nfev=MAX_EVALUATIONS)  # fmt: skip
     return None if problem.unpredicted(result.x) else result.x
