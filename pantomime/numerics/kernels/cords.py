@@ -174,17 +174,26 @@ def muscle_tension(
         j = point_joint[i]
         if j == 0:
             continue
-        g0, g1, g2 = force[i, 0], force[i, 1], force[i, 2]  # (each read once: compile time)
-        f0 = R[j, 0, 0] * g0 + R[j, 1, 0] * g1 + R[j, 2, 0] * g2
-        f1 = R[j, 0, 1] * g0 + R[j, 1, 1] * g1 + R[j, 2, 1] * g2
-        f2 = R[j, 0, 2] * g0 + R[j, 1, 2] * g1 + R[j, 2, 2] * g2
-        pl0, pl1, pl2 = point_local[i, 0], point_local[i, 1], point_local[i, 2]
-        out_wrench[j, 0] += f0
-        out_wrench[j, 1] += f1
-        out_wrench[j, 2] += f2
-        out_wrench[j, 3] += pl1 * f2 - pl2 * f1
-        out_wrench[j, 4] += pl2 * f0 - pl0 * f2
-        out_wrench[j, 5] += pl0 * f1 - pl1 * f0
+        # (each element read once: compile time)
+        add_force_at(out_wrench, R, j, force[i, 0], force[i, 1], force[i, 2], point_local[i, 0], point_local[i, 1],
+                     point_local[i, 2])  # fmt: skip
+
+
+@njit(**ENTRY, inline="always")
+def add_force_at(wrench, R, j, g0, g1, g2, p0, p1, p2):
+    """``wrench[j] += (f, p x f)``: the world force (g0, g1, g2) [N] at the point p [m] of joint j's frame.
+
+    f = R[j]^T g is the force in the joint's frame (LOCAL), the moment about its origin.
+    """
+    f0 = R[j, 0, 0] * g0 + R[j, 1, 0] * g1 + R[j, 2, 0] * g2
+    f1 = R[j, 0, 1] * g0 + R[j, 1, 1] * g1 + R[j, 2, 1] * g2
+    f2 = R[j, 0, 2] * g0 + R[j, 1, 2] * g1 + R[j, 2, 2] * g2
+    wrench[j, 0] += f0
+    wrench[j, 1] += f1
+    wrench[j, 2] += f2
+    wrench[j, 3] += p1 * f2 - p2 * f1
+    wrench[j, 4] += p2 * f0 - p0 * f2
+    wrench[j, 5] += p0 * f1 - p1 * f0
 
 
 @njit(**ENTRY, inline="always")

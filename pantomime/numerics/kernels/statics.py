@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .cords import muscle_forces
+from .cords import add_force_at, muscle_forces
 from .jit_options import ENTRY
 from .kinematics import add_generalized_force, joint_kinematics
 
@@ -43,17 +43,8 @@ def static_force(q, lam, gravity, tree, axes, lp_R, lp_p, mass, com, paths, musc
         zeros, np.empty((5, m)), wrench,
     )  # fmt: skip
     for j in range(1, tree.shape[0]):  # the segment's weight: a force at its centre of mass
-        g0, g1, g2 = mass[j] * gravity[0], mass[j] * gravity[1], mass[j] * gravity[2]
-        f0 = R[j, 0, 0] * g0 + R[j, 1, 0] * g1 + R[j, 2, 0] * g2  # in the joint's frame
-        f1 = R[j, 0, 1] * g0 + R[j, 1, 1] * g1 + R[j, 2, 1] * g2
-        f2 = R[j, 0, 2] * g0 + R[j, 1, 2] * g1 + R[j, 2, 2] * g2
-        c0, c1, c2 = com[j, 0], com[j, 1], com[j, 2]
-        wrench[j, 0] += f0
-        wrench[j, 1] += f1
-        wrench[j, 2] += f2
-        wrench[j, 3] += c1 * f2 - c2 * f1
-        wrench[j, 4] += c2 * f0 - c0 * f2
-        wrench[j, 5] += c0 * f1 - c1 * f0
+        add_force_at(wrench, R, j, mass[j] * gravity[0], mass[j] * gravity[1], mass[j] * gravity[2], com[j, 0],
+                     com[j, 1], com[j, 2])  # fmt: skip
     out_tau[:] = 0.0
     for j in range(1, tree.shape[0]):
         add_generalized_force(j, wrench[j, :3], wrench[j, 3:], tree, axes, R, p, out_tau)
