@@ -359,6 +359,8 @@ def _relinearized(problem: Problem, result, rerun, loss):
             problem.misfit = misfit
             break
         best, result = cost, candidate
+    else:  # every round kept its rerun: the misfit of the last, against the tangent it was fitted by
+        problem.tangent_misfit(result.x)
     return result
 
 

@@ -5,8 +5,9 @@ model: the fit must find the same optimum and the same posterior as the fit that
 the motions' exact Jacobian at every iteration (``exact_jacobian``).
 Lean: test_loop's cords and curves (27 parameters, where the holds' optimum is a point,
 not the path points' slide) on seeded true arm 3, 8 holds and the first 2 s of the
-bundled reach driven in 1 g as the excitation (about 16 s: slow); the full problem is the
-benchmark's (``bench_identify.py --excitation --exact-jacobian``).
+bundled reach driven in 1 g as the excitation (about 16 s, and 8 s for each of the two
+control paths refitted at the end: slow); the full problem is the benchmark's
+(``bench_identify.py --excitation --exact-jacobian``).
 """
 
 import numpy as np
@@ -55,25 +56,61 @@ def fits(tmp_path_factory):
     session = run_lab(write_plan(out, arm, plan, "test"), true_arm(arm, 3, KINDS), seed=3)
     data = read_lab(read_manifest(session.manifest), arm)
     assert len(data.of_role("fit").motions) == 1
-    return identify(arm, prior, data, workers=1), identify(arm, prior, data, workers=1, exact_jacobian=True)
+    return identify(arm, prior, data, workers=1), identify(arm, prior, data, workers=1, exact_jacobian=True), data
 
 
 def test_the_tangent_finds_the_exact_jacobians_optimum(fits):
-    tangent, exact = fits
+    tangent, exact, _ = fits
     shift = np.abs(tangent.posterior.mean - exact.posterior.mean) / exact.posterior.sigma
     assert shift.max() < MEAN_TOLERANCE, shift.max()
     assert tangent.tangent_misfit < TANGENT_MISFIT
 
 
 def test_the_tangent_fits_posterior_is_the_exact_jacobians(fits):
-    tangent, exact = fits
+    tangent, exact, _ = fits
     ratio = tangent.posterior.sigma / exact.posterior.sigma
     assert np.all(np.abs(ratio - 1.0) < SIGMA_TOLERANCE), (ratio.min(), ratio.max())
     assert abs(tangent.chi2 - exact.chi2) < 0.01 * exact.chi2
 
 
 def test_the_tangent_takes_a_finite_difference_jacobian_a_stage_not_an_iteration(fits):
-    tangent, exact = fits
+    tangent, exact, _ = fits
     # one a stage (linear, robust), one a re-linearized rerun, one for the posterior at the optimum
     assert tangent.motion_jacobians <= 2 + TANGENT_ROUNDS + 1
     assert exact.motion_jacobians > tangent.motion_jacobians
+
+
+def test_the_reported_tangent_misfit_is_the_optimums_when_the_reruns_run_out(fits, monkeypatch):
+    """With no rerun left the fit still reports how far the motions left the tangent it ended on (not 0)."""
+    from pantomime.identify import fit
+
+    tangent, _, data = fits
+    monkeypatch.setattr(fit, "TANGENT_ROUNDS", 0)
+    arm = load_arm()
+    ended = identify(arm, tangent.prior, data, workers=1)
+    # the same stages from the same start: the same optimum, whose tangent misfit the full fit measured
+    assert 0.0 < ended.tangent_misfit < np.inf  # the old code reported the 0 it started with
+
+
+def test_a_stage_whose_tangent_ends_where_the_motion_fails_is_fitted_again_exactly(fits, monkeypatch):
+    """The first stage's end is reported lost (a motion the model cannot predict there): the fit redoes it exactly.
+
+    The tangent cannot see a motion fail (it extrapolates), so the stage is refitted with the
+    exact Jacobian from the same start; the fit must still reach the exact-Jacobian fit's optimum.
+    """
+    from pantomime.identify import fit
+
+    _, exact, data = fits
+    real, calls = fit._motion_lost, []
+
+    def lost_once(problem, x):
+        calls.append(problem.linear)
+        return len(calls) == 1 or real(problem, x)
+
+    monkeypatch.setattr(fit, "_motion_lost", lost_once)
+    redone = identify(load_arm(), exact.prior, data, workers=1)
+    assert len(calls) >= 2  # the redone stage's end was checked again, by the real check
+    shift = np.abs(redone.posterior.mean - exact.posterior.mean) / exact.posterior.sigma
+    assert shift.max() < MEAN_TOLERANCE, shift.max()
+    # the redone stage took the exact Jacobian at every iteration: more motion Jacobians than a stage's one
+    assert redone.motion_jacobians > 2 + TANGENT_ROUNDS + 1
