@@ -12,9 +12,14 @@ share of samples and axes it covers (identified prediction +/- 2 sd), the member
 deviations from the identified prediction [mm], and the times [s]. ``--rml``: also the band of as many draws by
 randomize-then-optimize (:mod:`pantomime.identify.posterior_draws`). Every kind is
 fitted, as ``identify fit`` does: the holds inform the cords, points and curves; the
-inertias and damping keep their prior, and the draws carry it.
+inertias and damping keep their prior, and the draws carry it. ``--excitation``: the
+plan's 1 g excitation is fitted too (every run ``identify plan`` proposed; it informs the
+inertias and damping). Also printed: the share of the parameters the report calls
+determined (:func:`pantomime.identify.report.determined`) within 3 posterior sigma of the
+truth, and the bundled reach designed on the identified arm and driven on the true arm
+from its rest, hand against the designed target, RMS (max) [mm] in 1 g and 0 g.
 
-    python docs/measure_identify_coverage.py 0 1 2 3 4 5 6 7 8 9 --rml
+    python docs/measure_identify_coverage.py 0 1 2 3 4 5 6 7 8 9 --rml [--excitation]
 """
 
 from __future__ import annotations
@@ -32,12 +37,13 @@ from pantomime.design.designer import design
 from pantomime.design.gestures import gesture
 from pantomime.errors import PantomimeError
 from pantomime.identify.fit import identify
-from pantomime.identify.lab import run_lab
+from pantomime.identify.lab import reach_tracking, run_lab
 from pantomime.identify.lab_geometry import calibrate_geometry
 from pantomime.identify.manifest import read_manifest
 from pantomime.identify.observations import read_lab
 from pantomime.identify.plan import Target, plan_runs
 from pantomime.identify.plan_files import write_plan
+from pantomime.identify.report import determined
 from pantomime.identify.truth import true_arm
 from pantomime.parameters import ParameterSpace, from_records
 from pantomime.parameters.ensemble import BAND_SIGMAS, run_ensemble
@@ -52,7 +58,7 @@ KINDS = (
 MEMBERS = 16  # posterior draws per arm
 
 
-def one_arm(seed: int, members: int, rml_draws: bool) -> str:
+def one_arm(seed: int, members: int, rml_draws: bool, excitation: bool) -> str:
     """The line of one seeded true arm (module docstring)."""
     times = {}
     started = time.perf_counter()
@@ -65,7 +71,8 @@ def one_arm(seed: int, members: int, rml_draws: bool) -> str:
     plan, _ = plan_runs(arm, prior, [Target("reach", flight, 0.0, lab)])
     manifest = write_plan(folder / "lab", arm, plan, "coverage")
     data = read_lab(read_manifest(run_lab(manifest, truth, seed=seed).manifest), arm)
-    data = dataclasses.replace(data, motions=())  # holds only, as the measured fits
+    if not excitation:
+        data = dataclasses.replace(data, motions=())  # holds only
     times["chain"] = time.perf_counter() - started
     started = time.perf_counter()
     result = identify(arm, prior, data, workers=1)
@@ -79,11 +86,35 @@ def one_arm(seed: int, members: int, rml_draws: bool) -> str:
     spread = 1e3 * np.sqrt(np.mean(np.sum((ensemble.hand[:, :n] - centre[None, :n]) ** 2, axis=2), axis=1))
     rml = _rml_line(arm, result, flight, members, seed, centre, true) if rml_draws else ""
     prior_only = _prior_only_error(arm, post, truth, flight, true)
-    return (f"seed {seed}: {len(data.holds)} holds seen ({len(result.dropped)} dropped), chi2/dof "
+    checks = f"\n  {_determined_line(result, truth)}; {_tracking_line(post.space.apply(arm, post.mean), truth)}"
+    return (f"seed {seed}: {len(data.holds)} holds seen ({len(result.dropped)} dropped), "
+            f"{len(data.motions)} motion(s), chi2/dof "
             f"{result.chi2 / result.dof:.2f}; 0 g: identified vs true {error:.2f} mm RMS ({prior_only}), band sd "
             f"{1e3 * sd.mean():.2f} mm, covers {covered.mean():.1%} ({len(ensemble.failed)} draws failed); "
             f"members' RMS from the identified prediction {np.round(np.sort(spread), 1).tolist()} mm; "
-            f"chain {times['chain']:.0f} s, fit {times['fit']:.0f} s" + rml)  # fmt: skip
+            f"chain {times['chain']:.0f} s, fit {times['fit']:.0f} s" + checks + rml)  # fmt: skip
+
+
+def _determined_line(result, truth) -> str:
+    """How many of the parameters the report calls determined lie within 3 posterior sigma of the truth."""
+    post = result.posterior
+    true = np.array([truth.theta[truth.space.index(n)] for n in post.space.names])
+    z = np.abs(post.mean - true) / post.sigma
+    det = determined(result)
+    worst = f", worst {z[det].max():.1f}" if det.any() else ""
+    return f"determined: {int(np.sum(z[det] < 3))} of {int(det.sum())} within 3 sigma{worst}"
+
+
+def _tracking_line(identified, truth) -> str:
+    """The reach designed on the identified arm, driven on the true arm: RMS (max) [mm] in 1 g and 0 g."""
+    out = []
+    for gravity in (9.81, 0.0):
+        try:
+            e = reach_tracking(identified, truth, gravity)
+            out.append(f"{gravity / 9.81:g} g {1e3 * np.sqrt(np.mean(e**2)):.1f} ({1e3 * e.max():.1f}) mm")
+        except PantomimeError as error:  # the set's start has no rest pose on the true arm
+            out.append(f"{gravity / 9.81:g} g: no start ({error})")
+    return "tracking on the true arm: " + ", ".join(out)
 
 
 def _prior_only_error(arm, post, truth, flight, true: np.ndarray) -> str:
@@ -109,7 +140,7 @@ def _rml_line(arm, result, flight, members: int, seed: int, centre: np.ndarray, 
     from pantomime.identify.posterior_draws import with_posterior_draws
 
     started = time.perf_counter()
-    sampled, failed = with_posterior_draws(arm, result, members, seed)
+    sampled, failed = with_posterior_draws(arm, result, members, seed, workers=1)
     took = time.perf_counter() - started
     kept = sampled.posterior.sample_count
     ensemble = run_ensemble(arm, flight, 0.0, sampled.posterior, kept, seed, workers=2)
@@ -126,10 +157,11 @@ def main() -> None:
     p.add_argument("seeds", type=int, nargs="+")
     p.add_argument("--members", type=int, default=MEMBERS)
     p.add_argument("--rml", action="store_true", help="also the band of randomize-then-optimize draws")
+    p.add_argument("--excitation", action="store_true", help="fit the plan's 1 g excitation too (every planned run)")
     args = p.parse_args()
     for seed in args.seeds:
         try:
-            print(one_arm(seed, args.members, args.rml), flush=True)
+            print(one_arm(seed, args.members, args.rml, args.excitation), flush=True)
         except PantomimeError as error:
             print(f"seed {seed}: {error}", flush=True)
 

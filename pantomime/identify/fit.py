@@ -171,7 +171,16 @@ def identify(arm: Arm, prior: Gaussian, data, *, workers: int | None = None, rob
 
 def _identify(arm: Arm, prior: Gaussian, data, workers, robust: bool, progress, motion_jacobian,
               tangent: bool) -> Identification:  # fmt: skip
-    """:func:`identify`'s body."""
+    """:func:`identify`'s body: the statics, then every run; a motion with state events at the optimum is dropped.
+
+    A motion whose cords go slack and taut (or that touches a stop) where the fit ends has
+    markers that bend there with a kink in theta: its Jacobian (finite differences, the
+    analytical one not holding across the events) does not converge as the step shrinks
+    (seeded arm 0's planned excitation: 15 % off between steps of 0.02 and 0.005 sigma, central),
+    and neither the tangent nor the Gaussian posterior can describe it (the randomize-then-optimize
+    draws stalled after 15 evaluations, their band covering 28 % of the truth). So it is dropped,
+    named in ``dropped``, and the rest fitted again, as a hold near slack is (:func:`_statics`).
+    """
     data = data.of_role("fit")
     started = time.perf_counter()
     x = np.zeros(prior.factor().shape[1] + 6 * len(data.registrations))
@@ -179,7 +188,26 @@ def _identify(arm: Arm, prior: Gaussian, data, workers, robust: bool, progress, 
     statics_result, rests = None, None
     if data.holds:  # statics first: cheap, and they pin the cords, points and curves the motions need
         x, data, dropped, statics_result, rests = _statics(arm, prior, data, x, workers, progress)
-    x = np.concatenate([x, np.zeros(len(data.motions))])
+    while True:
+        found, kinked = _fit_runs(arm, prior, data, x, rests, statics_result, robust, progress,
+                                  (workers, motion_jacobian, tangent))  # fmt: skip
+        if not kinked:
+            return dataclasses.replace(found, dropped=dropped, data=data,
+                                       wall_time=time.perf_counter() - started)  # fmt: skip
+        data = dataclasses.replace(data, motions=tuple(m for m in data.motions if m.label not in kinked))
+        dropped += tuple(f"{label} ({why} at the fit's optimum: a kink the posterior cannot describe)"
+                         for label, why in kinked.items())  # fmt: skip
+
+
+def _fit_runs(arm: Arm, prior: Gaussian, data, x, rests, statics_result, robust: bool, progress, how):
+    """The fit of ``data``'s holds and motions from the statics' ``x``: (identification, {motion: its events}).
+
+    ``how``: (workers, motion_jacobian, tangent). The events are those of each motion where the
+    posterior's Jacobian is taken (the optimum); empty when it has none.
+    """
+    workers, motion_jacobian, tangent = how
+    started = time.perf_counter()
+    x = np.concatenate([x[: prior.factor().shape[1] + 6 * len(data.registrations)], np.zeros(len(data.motions))])
     with Problem(arm, prior, data, workers, motion_jacobian=motion_jacobian) as problem:
         if rests is not None:  # Newton from the rest poses the statics found, not from the poses seen
             problem.holds = [Hold(h.lam, h.gravity, q, h.label) for h, q in zip(problem.holds, rests)]
@@ -198,8 +226,8 @@ def _identify(arm: Arm, prior: Gaussian, data, workers, robust: bool, progress, 
         else:  # holds only: the statics' robust stage was this same problem's fit
             result = statics_result
         found = _posterior(problem, prior, result.x, result, robust or statics_result is result, started)
-        return dataclasses.replace(found, dropped=dropped, data=data, motion_jacobians=problem.jacobians,
-                                   tangent_misfit=problem.misfit)  # fmt: skip
+        kinked = {m.label: "; ".join(e) for m, e in zip(data.motions, problem.events) if e}
+        return dataclasses.replace(found, motion_jacobians=problem.jacobians, tangent_misfit=problem.misfit), kinked
 
 
 def _statics(arm: Arm, prior: Gaussian, data, x: np.ndarray, workers, progress):

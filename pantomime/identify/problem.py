@@ -106,6 +106,7 @@ class Problem:
         self.linear = False  # the motions by their tangent (linearize) instead of predictions
         self.tangent: MotionTangent | None = None  # the motions' last Jacobian
         self.jacobians = 0  # Jacobians of the motions computed
+        self.events: list[tuple[str, ...]] = []  # per motion, its state events where the last Jacobian was taken
         self.misfit = 0.0  # [sigma] the last tangent_misfit
         self._predicted: tuple[bytes, list] | None = None  # (xi, motions' markers) of the last prediction
         self._observed, self._sigma = self._stack_observations()
@@ -224,6 +225,7 @@ class Problem:
             compute = analytic.jacobians if self.motion_jacobian == "analytic" else jacobians
             MJ = compute(self.batch, self.space, theta, self.motions, steps, directions=self.L)
             self.tangent = MotionTangent(x[: self.r], [mj.markers for mj in MJ], [mj.jacobian for mj in MJ])
+            self.events = [mj.events for mj in MJ]
             self._predicted = (x[: self.r].tobytes(), [mj.markers for mj in MJ])
             self.jacobians += 1
         return self.tangent
