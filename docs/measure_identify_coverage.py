@@ -88,7 +88,7 @@ def one_arm(seed: int, members: int, rml_draws: bool, excitation: bool) -> str:
     prior_only = _prior_only_error(arm, post, truth, flight, true)
     checks = f"\n  {_determined_line(result, truth)}; {_tracking_line(post.space.apply(arm, post.mean), truth)}"
     return (f"seed {seed}: {len(data.holds)} holds seen ({len(result.dropped)} dropped), "
-            f"{len(data.motions)} motion(s), chi2/dof "
+            f"{len(data.motions)} motion(s) ({len(data.motions) - len(result.data.motions)} dropped), chi2/dof "
             f"{result.chi2 / result.dof:.2f}; 0 g: identified vs true {error:.2f} mm RMS ({prior_only}), band sd "
             f"{1e3 * sd.mean():.2f} mm, covers {covered.mean():.1%} ({len(ensemble.failed)} draws failed); "
             f"members' RMS from the identified prediction {np.round(np.sort(spread), 1).tolist()} mm; "
