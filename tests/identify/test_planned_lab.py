@@ -1,0 +1,81 @@
+"""The issue's done-when chain as written: the runs ``identify plan`` proposes, every one of them fitted.
+
+A true arm drawn from the default uncertainties (path points 3 mm per coordinate; seed 3).
+The lab's order (docs/identify.md): the force-sensor geometry fit of the true arm, applied;
+the prior from its record over every kind ``identify fit`` takes (cords, points, curves,
+inertias, damping); the reach designed on that arm for 0 g (the flight) and its 1 g version;
+``identify plan`` for the flight (holds and the 1 g excitation, at most 15 minutes of lab
+time); every planned run driven on the true arm, seen by the camera model (1 mm per axis,
+100 Hz) and identified, the excitation by its tangent. Then the reach designed on the
+identified arm for 1 g and 0 g is driven on the true arm from its rest. tests/identify/
+test_tracking.py runs the same chain with seeded holds and no excitation, and the lab's
+trials after it; docs/measure_identify_coverage.py ``--excitation`` measures this chain's
+band over ten arms. 34 s at load 3: slow.
+"""
+
+import numpy as np
+import pytest
+
+from pantomime import load_arm
+from pantomime.design.designer import design
+from pantomime.design.gestures import gesture
+from pantomime.identify.fit import identify
+from pantomime.identify.lab import reach_tracking, run_lab
+from pantomime.identify.lab_geometry import calibrate_geometry
+from pantomime.identify.manifest import read_manifest
+from pantomime.identify.observations import read_lab
+from pantomime.identify.plan import Target, plan_runs
+from pantomime.identify.plan_files import write_plan
+from pantomime.identify.report import determined
+from pantomime.identify.truth import true_arm
+from pantomime.parameters import ParameterSpace, from_records
+
+pytestmark = pytest.mark.slow
+
+KINDS = ("cord", "point", "curve", "inertia", "damping")  # every kind, as identify fit takes them
+SEED = 3
+LAB_TIME = 15 * 60  # [s] the issue's most lab time for the planned runs
+#: [m] the issue's figures: RMS and max in 1 g, RMS in 0 g (measured on seed 3: see docs/identify.md, "Coverage")
+RMS_1G, MAX_1G, RMS_0G = 5e-3, 10e-3, 10e-3
+#: share of the parameters the report calls determined within 3 posterior sigma of the truth: a Gaussian
+#: puts 99.7 % there, so of ~100 determined ones a calibrated posterior misses about one in three runs
+WITHIN = 0.95
+
+
+@pytest.fixture(scope="module")
+def chain(tmp_path_factory):
+    truth = true_arm(load_arm(), SEED)
+    step = calibrate_geometry(truth, tmp_path_factory.mktemp("geometry"), seed=SEED)
+    arm = step.arm
+    prior = from_records(arm, step.records, ParameterSpace.of(arm, KINDS))
+    flight, lab = (design(arm, gesture(arm, "reach"), g).instructions for g in (0.0, 9.81))
+    plan, _ = plan_runs(arm, prior, [Target("reach", flight, 0.0, lab)])
+    manifest = write_plan(tmp_path_factory.mktemp("lab"), arm, plan, "test")
+    data = read_lab(read_manifest(run_lab(manifest, truth, seed=SEED).manifest), arm)
+    return arm, truth, plan, identify(arm, prior, data, workers=1)
+
+
+def test_the_plan_takes_at_most_15_minutes_and_its_excitation_is_fitted(chain):
+    _, _, plan, result = chain
+    assert plan.lab_time <= LAB_TIME, plan.lab_time
+    assert [c.label for c in plan.chosen if c.kind == "motion"] == ["reach_1g"]
+    assert [m.label for m in result.data.motions] == ["reach_1g"], result.dropped  # not dropped: fitted
+    assert result.converged, result.chi2 / result.dof
+
+
+def test_the_parameters_the_report_calls_determined_are_within_3_sigma_of_the_truth(chain):
+    _, truth, _, result = chain
+    post = result.posterior
+    true = np.array([truth.theta[truth.space.index(n)] for n in post.space.names])
+    z = np.abs(post.mean - true) / post.sigma
+    det = determined(result)
+    assert det[np.isin(post.space.kinds, ("inertia", "damping"))].any()  # what only the excitation informs
+    assert np.mean(z[det] < 3.0) >= WITHIN, (np.mean(z[det] < 3.0), z[det].max())
+
+
+def test_the_sets_designed_on_the_identified_arm_track_on_the_true_arm(chain):
+    arm, truth, _, result = chain
+    identified = result.posterior.space.apply(arm, result.posterior.mean)
+    e1, e0 = reach_tracking(identified, truth, 9.81), reach_tracking(identified, truth, 0.0)
+    assert np.sqrt(np.mean(e1**2)) <= RMS_1G and e1.max() <= MAX_1G, (np.sqrt(np.mean(e1**2)), e1.max())
+    assert np.sqrt(np.mean(e0**2)) <= RMS_0G, np.sqrt(np.mean(e0**2))
