@@ -226,7 +226,7 @@ def _fit_runs(arm: Arm, prior: Gaussian, data, x, rests, statics_result, robust:
         else:  # holds only: the statics' robust stage was this same problem's fit
             result = statics_result
         found = _posterior(problem, prior, result.x, result, robust or statics_result is result, started)
-        kinked = {m.label: "; ".join(e) for m, e in zip(data.motions, problem.events) if e}
+        kinked = {m.label: "; ".join(e) for m, e in zip(data.motions, problem.state_events(result.x)) if e}
         return dataclasses.replace(found, motion_jacobians=problem.jacobians, tangent_misfit=problem.misfit), kinked
 
 

@@ -106,7 +106,6 @@ class Problem:
         self.linear = False  # the motions by their tangent (linearize) instead of predictions
         self.tangent: MotionTangent | None = None  # the motions' last Jacobian
         self.jacobians = 0  # Jacobians of the motions computed
-        self.events: list[tuple[str, ...]] = []  # per motion, its state events where the last Jacobian was taken
         self.misfit = 0.0  # [sigma] the last tangent_misfit
         self._predicted: tuple[bytes, list] | None = None  # (xi, motions' markers) of the last prediction
         self._observed, self._sigma = self._stack_observations()
@@ -225,10 +224,18 @@ class Problem:
             compute = analytic.jacobians if self.motion_jacobian == "analytic" else jacobians
             MJ = compute(self.batch, self.space, theta, self.motions, steps, directions=self.L)
             self.tangent = MotionTangent(x[: self.r], [mj.markers for mj in MJ], [mj.jacobian for mj in MJ])
-            self.events = [mj.events for mj in MJ]
             self._predicted = (x[: self.r].tobytes(), [mj.markers for mj in MJ])
             self.jacobians += 1
         return self.tangent
+
+    def state_events(self, x: np.ndarray) -> list[tuple[str, ...]]:
+        """Per motion, its state events at ``x``: cords going slack and taut, a bone stop touched (none: ``()``).
+
+        From one integration of each motion's sensitivity along a null direction (about a prediction's
+        cost), whichever way the Jacobians are computed.
+        """
+        theta, none = self.theta(x), np.zeros((self.space.size, 1))  # one null column: S stays 0
+        return [analytic.integrate_sensitivity(self.arm, self.space, theta, m, none).events for m in self.motions]
 
     def unpredicted(self, x: np.ndarray) -> list[str]:
         """Labels of the runs the model cannot predict at ``x`` (a hold without a rest pose, a failed motion)."""
