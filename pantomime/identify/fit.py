@@ -73,6 +73,14 @@ STALLED_CHI2_DOF = 3.0
 #: ended: below it, to first order, the surrogate's optimum is within 0.1 posterior sigma of the exact fit's
 #: (the data's rows have norm <= 1 in the posterior's metric)
 TANGENT_MISFIT = 0.1
+#: [-] a motion whose cords go slack and taut (or that touches a stop) at the optimum is kept when the central
+#: differences of its markers at the two KINK_STEPS agree to this (relative norm) along KINK_DIRECTIONS seeded
+#: directions: its Jacobian's error, and so the posterior's, then stays well below the ~18 % sampling error of
+#: a band's sd from 16 draws. Seeded arm 0's planned excitation: 0.1-12 % (when it was kept, its draws stalled
+#: after 15 evaluations and their band covered 28 % of the truth); arm 7's: 0.1-0.7 %; no events (arm 3): 0.0-0.1 %
+KINK_TOLERANCE = 0.05
+KINK_STEPS = (0.02, 0.005)  # [prior sigma] the whitened steps of the two central differences
+KINK_DIRECTIONS = 4
 TANGENT_ROUNDS = 4  # [-] at most this many re-linearized reruns of the last stage
 TANGENT_ITERATIONS = 40  # least-squares evaluations of a stage on the motions' tangent (each costs a hold fit's)
 
@@ -171,15 +179,16 @@ def identify(arm: Arm, prior: Gaussian, data, *, workers: int | None = None, rob
 
 def _identify(arm: Arm, prior: Gaussian, data, workers, robust: bool, progress, motion_jacobian,
               tangent: bool) -> Identification:  # fmt: skip
-    """:func:`identify`'s body: the statics, then every run; a motion with state events at the optimum is dropped.
+    """:func:`identify`'s body: the statics, then every run; a motion with a kink at the optimum is dropped.
 
-    A motion whose cords go slack and taut (or that touches a stop) where the fit ends has
-    markers that bend there with a kink in theta: its Jacobian (finite differences, the
-    analytical one not holding across the events) does not converge as the step shrinks
-    (seeded arm 0's planned excitation: 15 % off between steps of 0.02 and 0.005 sigma, central),
-    and neither the tangent nor the Gaussian posterior can describe it (the randomize-then-optimize
-    draws stalled after 15 evaluations, their band covering 28 % of the truth). So it is dropped,
-    named in ``dropped``, and the rest fitted again, as a hold near slack is (:func:`_statics`).
+    A motion whose cords go slack and taut (or that touches a stop) where the fit ends can bend
+    there with a kink in theta: its Jacobian (finite differences, the analytical one not holding
+    across the events) then does not converge as the step shrinks (seeded arm 0's planned
+    excitation: central differences 12 % apart between steps of 0.02 and 0.005 sigma), and neither
+    the tangent nor the Gaussian posterior can describe it (the randomize-then-optimize draws
+    stalled after 15 evaluations, their band covering 28 % of the truth). Such a motion
+    (:func:`_kinked_motions`, KINK_TOLERANCE) is dropped, named in ``dropped``, and the rest fitted
+    again, as a hold near slack is (:func:`_statics`); a brief graze of slack is kept.
     """
     data = data.of_role("fit")
     started = time.perf_counter()
@@ -226,8 +235,39 @@ def _fit_runs(arm: Arm, prior: Gaussian, data, x, rests, statics_result, robust:
         else:  # holds only: the statics' robust stage was this same problem's fit
             result = statics_result
         found = _posterior(problem, prior, result.x, result, robust or statics_result is result, started)
-        kinked = {m.label: "; ".join(e) for m, e in zip(data.motions, problem.state_events(result.x)) if e}
+        kinked = _kinked_motions(problem, result.x)
         return dataclasses.replace(found, motion_jacobians=problem.jacobians, tangent_misfit=problem.misfit), kinked
+
+
+def _kinked_motions(problem: Problem, x: np.ndarray) -> dict[str, str]:
+    """{label: why} of the motions with state events at ``x`` whose markers are not differentiable there.
+
+    Differentiable enough: central differences at the two KINK_STEPS agree to KINK_TOLERANCE along
+    KINK_DIRECTIONS seeded directions in the prior's whitened coordinates (a brief graze of slack
+    bends the markers little; seeded arm 0's slack cords 12 %). Checked only where the events are.
+    """
+    from ..sensitivity.finite_differences import predict_many
+
+    events = problem.state_events(x)
+    kinked = [j for j, e in enumerate(events) if e]
+    if not kinked:
+        return {}
+    directions = np.random.default_rng(0).standard_normal((KINK_DIRECTIONS, problem.r))
+    directions /= np.linalg.norm(directions, axis=1, keepdims=True)
+    thetas = [problem.theta(np.concatenate([x[: problem.r] + sign * h * d, x[problem.r :]]))
+              for d in directions for h in KINK_STEPS for sign in (1.0, -1.0)]  # fmt: skip
+    gap = dict.fromkeys(kinked, 0.0)
+    for j in kinked:
+        m = predict_many(problem.batch, problem.space, [(j, theta) for theta in thetas])
+        if any(isinstance(v, str) for v in m):
+            gap[j] = np.inf  # a step the model cannot predict: no derivative to trust
+            continue
+        for k in range(KINK_DIRECTIONS):
+            coarse, fine = ((m[4 * k + 2 * i] - m[4 * k + 2 * i + 1]) / (2 * h) for i, h in enumerate(KINK_STEPS))
+            gap[j] = max(gap[j], float(np.linalg.norm(coarse - fine) / max(np.linalg.norm(fine), 1e-300)))
+    return {problem.data.motions[j].label: f"{'; '.join(events[j])}, its markers' slopes {gap[j]:.0%} apart "
+            f"between steps of {KINK_STEPS[0]:g} and {KINK_STEPS[1]:g} prior sigma"
+            for j in kinked if gap[j] > KINK_TOLERANCE}  # fmt: skip
 
 
 def _statics(arm: Arm, prior: Gaussian, data, x: np.ndarray, workers, progress):

@@ -1,6 +1,8 @@
 """The issue's done-when chain as written: the runs ``identify plan`` proposes, every one of them fitted.
 
-A true arm drawn from the default uncertainties (path points 3 mm per coordinate; seed 3).
+Two true arms drawn from the default uncertainties (path points 3 mm per coordinate): seed 3,
+whose excitation is fitted, and seed 0, whose excitation grazes slack on the fitted arm (BRA and
+LAT2): its markers kink there, and the fit drops it, saying why.
 The lab's order (docs/identify.md): the force-sensor geometry fit of the true arm, applied;
 the prior from its record over every kind ``identify fit`` takes (cords, points, curves,
 inertias, damping); the reach designed on that arm for 0 g (the flight) and its 1 g version;
@@ -10,7 +12,7 @@ time); every planned run driven on the true arm, seen by the camera model (1 mm 
 identified arm for 1 g and 0 g is driven on the true arm from its rest. tests/identify/
 test_tracking.py runs the same chain with seeded holds and no excitation, and the lab's
 trials after it; docs/measure_identify_coverage.py ``--excitation`` measures this chain's
-band over ten arms. 34 s at load 3: slow.
+band over ten arms. 34 s (seed 3) and about 70 s (seed 0) at load 3: slow.
 """
 
 import numpy as np
@@ -33,7 +35,8 @@ from pantomime.parameters import ParameterSpace, from_records
 pytestmark = pytest.mark.slow
 
 KINDS = ("cord", "point", "curve", "inertia", "damping")  # every kind, as identify fit takes them
-SEED = 3
+#: seed: whether its planned excitation is fitted (else dropped for its kink: fit.KINK_TOLERANCE)
+EXCITATION_FITTED = {3: True, 0: False}
 LAB_TIME = 15 * 60  # [s] the issue's most lab time for the planned runs
 #: [m] the issue's figures: RMS and max in 1 g, RMS in 0 g (measured on seed 3: see docs/identify.md, "Coverage")
 RMS_1G, MAX_1G, RMS_0G = 5e-3, 10e-3, 10e-3
@@ -42,39 +45,45 @@ RMS_1G, MAX_1G, RMS_0G = 5e-3, 10e-3, 10e-3
 WITHIN = 0.95
 
 
-@pytest.fixture(scope="module")
-def chain(tmp_path_factory):
-    truth = true_arm(load_arm(), SEED)
-    step = calibrate_geometry(truth, tmp_path_factory.mktemp("geometry"), seed=SEED)
+@pytest.fixture(scope="module", params=sorted(EXCITATION_FITTED), ids=lambda seed: f"seed{seed}")
+def chain(request, tmp_path_factory):
+    seed = request.param
+    truth = true_arm(load_arm(), seed)
+    step = calibrate_geometry(truth, tmp_path_factory.mktemp("geometry"), seed=seed)
     arm = step.arm
     prior = from_records(arm, step.records, ParameterSpace.of(arm, KINDS))
     flight, lab = (design(arm, gesture(arm, "reach"), g).instructions for g in (0.0, 9.81))
     plan, _ = plan_runs(arm, prior, [Target("reach", flight, 0.0, lab)])
     manifest = write_plan(tmp_path_factory.mktemp("lab"), arm, plan, "test")
-    data = read_lab(read_manifest(run_lab(manifest, truth, seed=SEED).manifest), arm)
-    return arm, truth, plan, identify(arm, prior, data, workers=1)
+    data = read_lab(read_manifest(run_lab(manifest, truth, seed=seed).manifest), arm)
+    return arm, truth, plan, identify(arm, prior, data, workers=1), seed
 
 
-def test_the_plan_takes_at_most_15_minutes_and_its_excitation_is_fitted(chain):
-    _, _, plan, result = chain
+def test_the_plan_takes_at_most_15_minutes_and_its_excitation_is_fitted_unless_it_kinks(chain):
+    _, _, plan, result, seed = chain
     assert plan.lab_time <= LAB_TIME, plan.lab_time
     assert [c.label for c in plan.chosen if c.kind == "motion"] == ["reach_1g"]
-    assert [m.label for m in result.data.motions] == ["reach_1g"], result.dropped  # not dropped: fitted
     assert result.converged, result.chi2 / result.dof
+    if EXCITATION_FITTED[seed]:
+        assert [m.label for m in result.data.motions] == ["reach_1g"], result.dropped
+    else:
+        assert result.data.motions == ()
+        assert [d for d in result.dropped if d.startswith("reach_1g (") and "slopes" in d], result.dropped
 
 
 def test_the_parameters_the_report_calls_determined_are_within_3_sigma_of_the_truth(chain):
-    _, truth, _, result = chain
+    _, truth, _, result, seed = chain
     post = result.posterior
     true = np.array([truth.theta[truth.space.index(n)] for n in post.space.names])
     z = np.abs(post.mean - true) / post.sigma
     det = determined(result)
-    assert det[np.isin(post.space.kinds, ("inertia", "damping"))].any()  # what only the excitation informs
+    if EXCITATION_FITTED[seed]:
+        assert det[np.isin(post.space.kinds, ("inertia", "damping"))].any()  # what only the excitation informs
     assert np.mean(z[det] < 3.0) >= WITHIN, (np.mean(z[det] < 3.0), z[det].max())
 
 
 def test_the_sets_designed_on_the_identified_arm_track_on_the_true_arm(chain):
-    arm, truth, _, result = chain
+    arm, truth, _, result, _ = chain
     identified = result.posterior.space.apply(arm, result.posterior.mean)
     e1, e0 = reach_tracking(identified, truth, 9.81), reach_tracking(identified, truth, 0.0)
     assert np.sqrt(np.mean(e1**2)) <= RMS_1G and e1.max() <= MAX_1G, (np.sqrt(np.mean(e1**2)), e1.max())

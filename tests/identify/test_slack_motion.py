@@ -1,14 +1,13 @@
-"""A motion whose cords go slack and taut at the fit's optimum is dropped, and the rest fitted as without it.
+"""A motion whose cord goes slack and taut smoothly is fitted: the fit drops only a motion with a kink.
 
-Across a cord's slack and taut events the markers bend with a kink in theta: no Jacobian
-converges there, and neither the motions' tangent nor the Gaussian posterior can describe it
-(seeded arm 0's planned excitation: its randomize-then-optimize band covered 28 % of the truth,
-docs/identify.md). Lean, as test_tangent: test_loop's cords and curves on seeded true arm 3, 8
-holds and the first 2 s of the bundled reach with BRA's servo paid out by 0.5 rad for half a
-second, which slackens BRA alone (about 15 s: slow).
+Across a cord's slack and taut events the analytical sensitivity does not hold, but the markers
+may still be differentiable in theta: a cord paid out well past slack and taken in again bends
+them smoothly, and the fit keeps such a motion. What it drops is a motion whose markers kink
+(central differences that disagree between steps: a cord grazing slack, seeded arm 0's planned
+excitation, tests/identify/test_planned_lab.py). Lean, as test_tangent: test_loop's cords and
+curves on seeded true arm 3, 8 holds and the first 2 s of the bundled reach with BRA's servo
+paid out by 0.5 rad for half a second, which slackens BRA alone (about 10 s: slow).
 """
-
-import dataclasses
 
 import numpy as np
 import pytest
@@ -56,13 +55,13 @@ def lab(tmp_path_factory):
     return arm, prior, data
 
 
-def test_a_motion_that_slackens_a_cord_at_the_optimum_is_dropped_with_why(lab):
+def test_a_motion_whose_cord_goes_slack_and_taut_smoothly_is_fitted(lab):
+    from pantomime.identify.fit import _kinked_motions
+    from pantomime.identify.problem import Problem
+
     arm, prior, data = lab
     result = identify(arm, prior, data, workers=1)
-    kinked = [d for d in result.dropped if d.startswith("slack_bra")]
-    assert len(kinked) == 1 and "cord BRA went slack and taut" in kinked[0], result.dropped
-    assert result.data.motions == ()  # what the posterior and its draws are made of
-    # the rest is fitted as if the motion had not been driven
-    holds_only = identify(arm, prior, dataclasses.replace(data, motions=()), workers=1)
-    assert np.allclose(result.posterior.mean, holds_only.posterior.mean, rtol=0, atol=1e-12)
-    assert np.allclose(result.posterior.covariance, holds_only.posterior.covariance, rtol=0, atol=1e-18)
+    assert [m.label for m in result.data.motions] == ["slack_bra"], result.dropped
+    with Problem(arm, prior, result.data, workers=1) as problem:
+        assert problem.state_events(result.x) == [("cord BRA went slack and taut",)]  # the events are there
+        assert _kinked_motions(problem, result.x) == {}  # and the slopes agree within KINK_TOLERANCE
