@@ -87,7 +87,7 @@ def one_arm(seed: int, members: int, rml_draws: bool, excitation: bool) -> str:
     rml = _rml_line(arm, result, flight, members, seed, centre, true) if rml_draws else ""
     prior_only = _prior_only_error(arm, post, truth, flight, true)
     checks = f"\n  {_determined_line(result, truth)}; {_tracking_line(post.space.apply(arm, post.mean), truth)}"
-    return (f"seed {seed}: {len(data.holds)} holds seen ({len(result.dropped)} dropped), "
+    return (f"seed {seed}: {len(data.holds)} holds seen ({len(data.holds) - len(result.data.holds)} dropped), "
             f"{len(data.motions)} motion(s) ({len(data.motions) - len(result.data.motions)} dropped), chi2/dof "
             f"{result.chi2 / result.dof:.2f}; 0 g: identified vs true {error:.2f} mm RMS ({prior_only}), band sd "
             f"{1e3 * sd.mean():.2f} mm, covers {covered.mean():.1%} ({len(ensemble.failed)} draws failed); "

@@ -127,18 +127,20 @@ def _run_fit(args) -> int:
     result = identify(arm, from_records(arm, args.records), data, motion_jacobian=args.motion_jacobian)
     print(f"identified in {result.wall_time:.1f} s ({result.evaluations} evaluations): chi2/dof "
           f"{result.chi2:.0f}/{result.dof:.0f}, Birge {result.birge:.2f}")  # fmt: skip
-    driven = {m.label for m in data.of_role("fit").motions}
-    for why in (d for d in result.dropped if d.split(" (")[0] in driven):
+    fitted = {m.label for m in result.data.motions}
+    gone = {m.label for m in data.of_role("fit").motions} - fitted
+    for why in (d for d in result.dropped if any(d.startswith(f"{label} (") for label in gone)):
         logging.getLogger("pantomime").warning(
-            "the motion %s is left out of the fit, so what only a motion informs (the inertias and damping) keeps "
-            "its prior: drive an excitation that keeps every cord taut on the identified arm (identify plan "
-            "--design --urdf the identified files), or give the run role 'validate' in the manifest", why)  # fmt: skip
+            "the motion %s is left out of the fit%s: drive an excitation that keeps every cord taut and clear of "
+            "the stops on the identified arm (identify plan --design --urdf the identified files), or give the run "
+            "role 'validate' in the manifest", why,
+            "" if fitted else ", so what only a motion informs (the inertias and damping) keeps its prior")  # fmt: skip
     if not result.converged:
         logging.getLogger("pantomime").warning(
             "the fit has not converged: chi2/dof %.1f (the data scatter %.1f x their noise about it; %d holds "
             "dropped): its posterior is no band to trust; see %s, and plan the holds again on the identified "
             "arm (identify plan --design --urdf the identified files)", result.chi2 / result.dof, result.birge,
-            len(result.dropped), out / FIT_FILES[2])  # fmt: skip
+            len(data.of_role("fit").holds) - len(result.data.holds), out / FIT_FILES[2])  # fmt: skip
     if args.draws:
         result = _with_draws(arm, result, args.draws, args.seed, args.motion_jacobian)
     summary = report(arm, result, data)

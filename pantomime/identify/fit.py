@@ -76,8 +76,9 @@ TANGENT_MISFIT = 0.1
 #: [-] a motion whose cords go slack and taut (or that touches a stop) at the optimum is kept when the central
 #: differences of its markers at the two KINK_STEPS agree to this (relative norm) along KINK_DIRECTIONS seeded
 #: directions: its Jacobian's error, and so the posterior's, then stays well below the ~18 % sampling error of
-#: a band's sd from 16 draws. Seeded arm 0's planned excitation: 0.1-12 % (when it was kept, its draws stalled
-#: after 15 evaluations and their band covered 28 % of the truth); arm 7's: 0.1-0.7 %; no events (arm 3): 0.0-0.1 %
+#: a band's sd from 16 draws. Seeded arm 0's planned excitation: 9 % along these directions, up to 12 % along
+#: others (when it was kept, its draws stalled after 15 evaluations and their band covered 28 % of the truth);
+#: arm 7's, whose four cords go slack and taut too: 0.1-0.7 %; no events (arm 3): 0.0-0.1 %
 KINK_TOLERANCE = 0.05
 KINK_STEPS = (0.02, 0.005)  # [prior sigma] the whitened steps of the two central differences
 KINK_DIRECTIONS = 4
@@ -98,9 +99,10 @@ class Identification:
         nuisance: ({set-up: (omega [rad], tau [m])}, motions' sync lateness [s]).
         evaluations: model evaluations. wall_time: seconds. message: the solver's.
         r: size of theta's whitened coordinates (x[:r]).
-        dropped: holds left out, each with why: no rest pose near the one seen at the statics'
-            optimum, or a cord within KINK_STRETCH of slack there (a kink the posterior cannot describe).
-        data: the :class:`~.observations.LabData` fitted (the 'fit' runs, the dropped holds left out).
+        dropped: runs left out, each ``"label (why)"``: a hold with no rest pose near the one seen at the
+            statics' optimum, or with a cord within KINK_STRETCH of slack there; a motion whose markers
+            kink at the fit's optimum (KINK_TOLERANCE). Either is a kink the posterior cannot describe.
+        data: the :class:`~.observations.LabData` fitted (the 'fit' runs, the dropped ones left out).
         motion_jacobians: Jacobians of the motions computed (analytical or finite differences: ``motion_jacobian``).
         tangent_misfit: norm [sigma] over the motions' values of their predicted markers at the optimum against
             the tangent the last stage fitted them by (:mod:`.tangent`); 0 without motions or ``exact_jacobian``.
@@ -184,11 +186,11 @@ def _identify(arm: Arm, prior: Gaussian, data, workers, robust: bool, progress, 
     A motion whose cords go slack and taut (or that touches a stop) where the fit ends can bend
     there with a kink in theta: its Jacobian (finite differences, the analytical one not holding
     across the events) then does not converge as the step shrinks (seeded arm 0's planned
-    excitation: central differences 12 % apart between steps of 0.02 and 0.005 sigma), and neither
+    excitation: central differences 9-12 % apart between steps of 0.02 and 0.005 sigma), and neither
     the tangent nor the Gaussian posterior can describe it (the randomize-then-optimize draws
     stalled after 15 evaluations, their band covering 28 % of the truth). Such a motion
     (:func:`_kinked_motions`, KINK_TOLERANCE) is dropped, named in ``dropped``, and the rest fitted
-    again, as a hold near slack is (:func:`_statics`); a brief graze of slack is kept.
+    again, as a hold near slack is (:func:`_statics`); a motion that goes slack smoothly is kept.
     """
     data = data.of_role("fit")
     started = time.perf_counter()
@@ -197,15 +199,20 @@ def _identify(arm: Arm, prior: Gaussian, data, workers, robust: bool, progress, 
     statics_result, rests = None, None
     if data.holds:  # statics first: cheap, and they pin the cords, points and curves the motions need
         x, data, dropped, statics_result, rests = _statics(arm, prior, data, x, workers, progress)
+    evaluations = jacobians = 0  # over every round
     while True:
         found, kinked = _fit_runs(arm, prior, data, x, rests, statics_result, robust, progress,
                                   (workers, motion_jacobian, tangent))  # fmt: skip
+        evaluations, jacobians = evaluations + found.evaluations, jacobians + found.motion_jacobians
         if not kinked:
-            return dataclasses.replace(found, dropped=dropped, data=data,
-                                       wall_time=time.perf_counter() - started)  # fmt: skip
+            return dataclasses.replace(found, dropped=dropped, data=data, wall_time=time.perf_counter() - started,
+                                       evaluations=evaluations, motion_jacobians=jacobians)  # fmt: skip
         data = dataclasses.replace(data, motions=tuple(m for m in data.motions if m.label not in kinked))
         dropped += tuple(f"{label} ({why} at the fit's optimum: a kink the posterior cannot describe)"
                          for label, why in kinked.items())  # fmt: skip
+        if not data.holds and not data.motions:
+            raise IdentifyError(f"nothing left to fit: {'; '.join(dropped)}; drive motions that keep every cord "
+                                "taut, or add holds")  # fmt: skip
 
 
 def _fit_runs(arm: Arm, prior: Gaussian, data, x, rests, statics_result, robust: bool, progress, how):
@@ -243,8 +250,8 @@ def _kinked_motions(problem: Problem, x: np.ndarray) -> dict[str, str]:
     """{label: why} of the motions with state events at ``x`` whose markers are not differentiable there.
 
     Differentiable enough: central differences at the two KINK_STEPS agree to KINK_TOLERANCE along
-    KINK_DIRECTIONS seeded directions in the prior's whitened coordinates (a brief graze of slack
-    bends the markers little; seeded arm 0's slack cords 12 %). Checked only where the events are.
+    KINK_DIRECTIONS seeded directions in the prior's whitened coordinates (a cord slack for a while
+    bends the markers little; seeded arm 0's slack cords: 9 %). Checked only where the events are.
     """
     from ..sensitivity.finite_differences import predict_many
 
@@ -263,7 +270,8 @@ def _kinked_motions(problem: Problem, x: np.ndarray) -> dict[str, str]:
             gap[j] = np.inf  # a step the model cannot predict: no derivative to trust
             continue
         for k in range(KINK_DIRECTIONS):
-            coarse, fine = ((m[4 * k + 2 * i] - m[4 * k + 2 * i + 1]) / (2 * h) for i, h in enumerate(KINK_STEPS))
+            at = 2 * len(KINK_STEPS) * k  # (direction, step, sign) order of thetas
+            coarse, fine = ((m[at + 2 * i] - m[at + 2 * i + 1]) / (2 * h) for i, h in enumerate(KINK_STEPS))
             gap[j] = max(gap[j], float(np.linalg.norm(coarse - fine) / max(np.linalg.norm(fine), 1e-300)))
     return {problem.data.motions[j].label: f"{'; '.join(events[j])}, its markers' slopes {gap[j]:.0%} apart "
             f"between steps of {KINK_STEPS[0]:g} and {KINK_STEPS[1]:g} prior sigma"

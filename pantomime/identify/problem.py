@@ -235,7 +235,13 @@ class Problem:
         cost), whichever way the Jacobians are computed.
         """
         theta, none = self.theta(x), np.zeros((self.space.size, 1))  # one null column: S stays 0
-        return [analytic.integrate_sensitivity(self.arm, self.space, theta, m, none).events for m in self.motions]
+        out = []
+        for m in self.motions:
+            try:
+                out.append(analytic.integrate_sensitivity(self.arm, self.space, theta, m, none).events)
+            except PantomimeError as e:  # the slopes' test (fit._kinked_motions) then decides
+                out.append((f"its sensitivity could not be integrated ({e})",))
+        return out
 
     def unpredicted(self, x: np.ndarray) -> list[str]:
         """Labels of the runs the model cannot predict at ``x`` (a hold without a rest pose, a failed motion)."""

@@ -79,7 +79,7 @@ def report(arm: Arm, identification, data) -> dict:
         "prior_only": [n for n, d in zip(names, det) if not d],
         "held_out": held_out(arm, identification, data),
         "holds_fitted": len(identification.data.holds) if identification.data is not None else None,
-        "dropped": list(identification.dropped),  # holds the fit left out, each with why
+        "dropped": list(identification.dropped),  # runs the fit left out, each with why
         "band": identification.posterior.label,  # the Laplace Gaussian, or its randomize-then-optimize draws
         "posterior_draws": identification.posterior.sample_count,
         "notes": list(data.notes),

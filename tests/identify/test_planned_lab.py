@@ -1,8 +1,8 @@
 """The issue's done-when chain as written: the runs ``identify plan`` proposes, every one of them fitted.
 
 Two true arms drawn from the default uncertainties (path points 3 mm per coordinate): seed 3,
-whose excitation is fitted, and seed 0, whose excitation grazes slack on the fitted arm (BRA and
-LAT2): its markers kink there, and the fit drops it, saying why.
+whose excitation is fitted, and seed 0, whose excitation's cords BRA and LAT2 go slack and taut
+on the fitted arm: its markers kink there, and the fit drops it, saying why.
 The lab's order (docs/identify.md): the force-sensor geometry fit of the true arm, applied;
 the prior from its record over every kind ``identify fit`` takes (cords, points, curves,
 inertias, damping); the reach designed on that arm for 0 g (the flight) and its 1 g version;

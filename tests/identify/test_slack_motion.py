@@ -3,8 +3,8 @@
 Across a cord's slack and taut events the analytical sensitivity does not hold, but the markers
 may still be differentiable in theta: a cord paid out well past slack and taken in again bends
 them smoothly, and the fit keeps such a motion. What it drops is a motion whose markers kink
-(central differences that disagree between steps: a cord grazing slack, seeded arm 0's planned
-excitation, tests/identify/test_planned_lab.py). Lean, as test_tangent: test_loop's cords and
+(central differences that disagree between steps: seeded arm 0's planned excitation,
+tests/identify/test_planned_lab.py). Lean, as test_tangent: test_loop's cords and
 curves on seeded true arm 3, 8 holds and the first 2 s of the bundled reach with BRA's servo
 paid out by 0.5 rad for half a second, which slackens BRA alone (about 10 s: slow).
 """

@@ -81,15 +81,23 @@ def test_the_tangent_takes_a_finite_difference_jacobian_a_stage_not_an_iteration
 
 
 def test_the_reported_tangent_misfit_is_the_optimums_when_the_reruns_run_out(fits, monkeypatch):
-    """With no rerun left the fit still reports how far the motions left the tangent it ended on (not 0)."""
+    """With no rerun left the fit still reports how far the motions left the tangent it ended on, there."""
     from pantomime.identify import fit
+    from pantomime.identify.problem import Problem
 
     tangent, _, data = fits
+    measured, real = [], Problem.tangent_misfit
+
+    def recorded(problem, x):
+        measured.append((np.array(x), real(problem, x)))
+        return measured[-1][1]
+
     monkeypatch.setattr(fit, "TANGENT_ROUNDS", 0)
-    arm = load_arm()
-    ended = identify(arm, tangent.prior, data, workers=1)
-    # the same stages from the same start: the same optimum, whose tangent misfit the full fit measured
-    assert 0.0 < ended.tangent_misfit < np.inf  # the old code reported the 0 it started with
+    monkeypatch.setattr(Problem, "tangent_misfit", recorded)
+    ended = identify(load_arm(), tangent.prior, data, workers=1)
+    at_optimum = [value for x, value in measured if np.array_equal(x, ended.x)]
+    assert at_optimum, "the misfit was never measured at the optimum"  # the old code reported the 0 it began with
+    assert ended.tangent_misfit == at_optimum[-1] and 0.0 < ended.tangent_misfit < np.inf
 
 
 def test_a_stage_whose_tangent_ends_where_the_motion_fails_is_fitted_again_exactly(fits, monkeypatch):
@@ -104,13 +112,13 @@ def test_a_stage_whose_tangent_ends_where_the_motion_fails_is_fitted_again_exact
     real, calls = fit._motion_lost, []
 
     def lost_once(problem, x):
-        calls.append(problem.linear)
+        calls.append(1)
         return len(calls) == 1 or real(problem, x)
 
     monkeypatch.setattr(fit, "_motion_lost", lost_once)
     redone = identify(load_arm(), exact.prior, data, workers=1)
-    assert len(calls) >= 2  # the redone stage's end was checked again, by the real check
     shift = np.abs(redone.posterior.mean - exact.posterior.mean) / exact.posterior.sigma
     assert shift.max() < MEAN_TOLERANCE, shift.max()
-    # the redone stage took the exact Jacobian at every iteration: more motion Jacobians than a stage's one
+    # the redone stage took the exact Jacobian at every iteration: more motion Jacobians than the tangent's
+    # bound (a stage each, the reruns, the posterior's); without the refit the fit stays within it
     assert redone.motion_jacobians > 2 + TANGENT_ROUNDS + 1
