@@ -216,10 +216,10 @@ def _identify(arm: Arm, prior: Gaussian, data, workers, robust: bool, progress, 
 
 
 def _fit_runs(arm: Arm, prior: Gaussian, data, x, rests, statics_result, robust: bool, progress, how):
-    """The fit of ``data``'s holds and motions from the statics' ``x``: (identification, {motion: its events}).
+    """The fit of ``data``'s holds and motions from the statics' ``x``: (identification, {motion: why it kinks}).
 
-    ``how``: (workers, motion_jacobian, tangent). The events are those of each motion where the
-    posterior's Jacobian is taken (the optimum); empty when it has none.
+    ``how``: (workers, motion_jacobian, tangent). The kinks are :func:`_kinked_motions`' at the
+    optimum (empty when no motion kinks there).
     """
     workers, motion_jacobian, tangent = how
     started = time.perf_counter()
