@@ -13,20 +13,10 @@ control paths refitted at the end: slow); the full problem is the benchmark's
 import numpy as np
 import pytest
 
-from pantomime import InstructionSet, load_arm
-from pantomime.identify.candidates import candidate_holds
+from pantomime import load_arm
 from pantomime.identify.fit import TANGENT_MISFIT, TANGENT_ROUNDS, identify
-from pantomime.identify.lab import run_lab
-from pantomime.identify.manifest import read_manifest
-from pantomime.identify.observations import read_lab
-from pantomime.identify.plan import Candidate, Plan, hold_candidates
-from pantomime.identify.plan_files import write_plan
-from pantomime.identify.truth import true_arm
-from pantomime.parameters import ParameterSpace, default_prior
-from pantomime.sets import set_path
+from tests.identify.lean_lab import lean_lab, reach_start
 
-KINDS = ("cord", "curve")
-HOLDS = 8
 EXCITATION = 2.0  # [s] of the bundled reach driven as the excitation
 #: [posterior sigma] the two fits' means may differ by this: both stop at the solver's relative
 #: tolerance (1e-8 in cost and x) or its 40 evaluations a stage, far inside a twentieth of a sigma
@@ -35,27 +25,13 @@ MEAN_TOLERANCE = 0.05
 SIGMA_TOLERANCE = 0.02
 
 
-def _excitation(arm) -> InstructionSet:
-    reach = InstructionSet.from_csv(set_path("reach", "")).reorder(arm.muscle_names)
-    keep = reach.t <= reach.t[0] + EXCITATION
-    return InstructionSet(reach.t[keep], reach.names, reach.values[keep], reach.interpolation)
-
-
 pytestmark = pytest.mark.slow
 
 
 @pytest.fixture(scope="module")
 def fits(tmp_path_factory):
-    arm = load_arm()
-    prior = default_prior(arm, ParameterSpace.of(arm, KINDS))
-    holds = hold_candidates(arm, prior, candidate_holds(arm, poses=HOLDS // 2 + 4)[:HOLDS])
-    motion = Candidate("motion", "reach_1g", EXCITATION, np.zeros((0, prior.factor().shape[1])),
-                       ("reach", _excitation(arm), 9.81))  # fmt: skip
-    plan = Plan((*holds, motion), None, 0.0, 0.0, (), 0.0)
     out = tmp_path_factory.mktemp("lab")
-    session = run_lab(write_plan(out, arm, plan, "test"), true_arm(arm, 3, KINDS), seed=3)
-    data = read_lab(read_manifest(session.manifest), arm)
-    assert len(data.of_role("fit").motions) == 1
+    arm, prior, data = lean_lab(out, "reach_1g", "reach", reach_start(load_arm(), EXCITATION), EXCITATION)
     return identify(arm, prior, data, workers=1), identify(arm, prior, data, workers=1, exact_jacobian=True), data
 
 
