@@ -31,13 +31,14 @@ import time
 from pathlib import Path
 
 import numpy as np
+from measure_identify_chain import row  # beside this script: the reach designed on an arm, driven on the truth
 
 from pantomime import load_arm, simulate
 from pantomime.design.designer import design
 from pantomime.design.gestures import gesture
 from pantomime.errors import PantomimeError
 from pantomime.identify.fit import identify
-from pantomime.identify.lab import reach_tracking, run_lab
+from pantomime.identify.lab import run_lab
 from pantomime.identify.lab_geometry import calibrate_geometry
 from pantomime.identify.manifest import read_manifest
 from pantomime.identify.observations import read_lab
@@ -86,7 +87,8 @@ def one_arm(seed: int, members: int, rml_draws: bool, excitation: bool) -> str:
     spread = 1e3 * np.sqrt(np.mean(np.sum((ensemble.hand[:, :n] - centre[None, :n]) ** 2, axis=2), axis=1))
     rml = _rml_line(arm, result, flight, members, seed, centre, true) if rml_draws else ""
     prior_only = _prior_only_error(arm, post, truth, flight, true)
-    checks = f"\n  {_determined_line(result, truth)}; {_tracking_line(post.space.apply(arm, post.mean), truth)}"
+    identified = post.space.apply(arm, post.mean)
+    checks = f"\n  {_determined_line(result, truth)}; {row('tracking on the true arm', identified, truth)}"
     return (f"seed {seed}: {len(data.holds)} holds seen ({len(data.holds) - len(result.data.holds)} dropped), "
             f"{len(data.motions)} motion(s) ({len(data.motions) - len(result.data.motions)} dropped), chi2/dof "
             f"{result.chi2 / result.dof:.2f}; 0 g: identified vs true {error:.2f} mm RMS ({prior_only}), band sd "
@@ -103,18 +105,6 @@ def _determined_line(result, truth) -> str:
     det = determined(result)
     worst = f", worst {z[det].max():.1f}" if det.any() else ""
     return f"determined: {int(np.sum(z[det] < 3))} of {int(det.sum())} within 3 sigma{worst}"
-
-
-def _tracking_line(identified, truth) -> str:
-    """The reach designed on the identified arm, driven on the true arm: RMS (max) [mm] in 1 g and 0 g."""
-    out = []
-    for gravity in (9.81, 0.0):
-        try:
-            e = reach_tracking(identified, truth, gravity)
-            out.append(f"{gravity / 9.81:g} g {1e3 * np.sqrt(np.mean(e**2)):.1f} ({1e3 * e.max():.1f}) mm")
-        except PantomimeError as error:  # the set's start has no rest pose on the true arm
-            out.append(f"{gravity / 9.81:g} g: no start ({error})")
-    return "tracking on the true arm: " + ", ".join(out)
 
 
 def _prior_only_error(arm, post, truth, flight, true: np.ndarray) -> str:
