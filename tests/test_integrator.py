@@ -82,6 +82,33 @@ def test_time_dependent_rate_is_integrated_to_the_tolerance(euler_arm):
         assert np.abs(y[:, 0] - np.sin(3.0 * t) / 3.0).max() < 20 * tol
 
 
+def test_a_jump_after_an_accepted_step_is_integrated_from_there(euler_arm):
+    """``jump`` kicks the first oscillator's velocity by 1 rad/s after the first step past 1 s.
+
+    The solution is the kicked oscillator's from the step's end: the method must take the
+    derivative there again (first-same-as-last would carry the velocity from before the kick:
+    an error of ~0.1 h, 1e-3 rad at these steps, against 20 tol).
+    """
+    kicks = []
+
+    def kick(t, q, y):
+        if kicks or t < 1.0:
+            return False
+        kicks.append(t)
+        y[0] += 1.0  # [rad/s]
+        return True
+
+    t_eval = np.linspace(0.0, 3.0, 121)
+    q0 = oscillator_exact(np.zeros(1))[0]
+    tol = 1e-8
+    t, q, _, _ = run(euler_arm.model, oscillator, q0, np.zeros(4), t_eval, tol, jump=kick)
+    (t_kick,) = kicks
+    exact = oscillator_exact(t)
+    after = t > t_kick
+    exact[after, 0] += np.sin(OMEGA[0] * (t[after] - t_kick)) / OMEGA[0]
+    assert np.abs(q - exact).max() < 20 * tol
+
+
 # Work of the established step sequence may drift by this share when only rounding changes
 # (a reordered sum flips a few borderline accept/reject decisions: a handful of 1252 steps);
 # a change of the method or its controller moves it by more: the safety factor 0.9 -> 0.85

@@ -201,6 +201,7 @@ def new_state(
 # (inline="always": no compiled function of their own), and nothing copies arrays with
 # ``a[:] = b`` (that compiles numba's shape-error message, seconds).
 START, RESUME, ADVANCE = 0, 1, 2  # what step() and step_arm() are asked to do
+REFRESH = 3  # step() only: the accepted state was changed (a jump): evaluate its derivative again
 
 
 @njit(**WITHOUT_WRAPPERS)
@@ -379,13 +380,17 @@ def advance(S):
 def step(S, action):
     """Driver's entry for a Python right-hand side: ``action`` START, RESUME or ADVANCE.
 
-    Returns NEED (evaluate at the request, then ADVANCE), ACCEPTED (check, then RESUME),
-    DONE or UNDERFLOW.
+    Returns NEED (evaluate at the request, then ADVANCE), ACCEPTED (check, then RESUME,
+    or REFRESH after changing the accepted state: its first-same-as-last derivative is
+    stale, and NEED asks for it), DONE or UNDERFLOW.
     """
     if action == ADVANCE:
         return advance(S)
     if action == RESUME:
         return resume(S)
+    if action == REFRESH:
+        _request_first_stage(S)
+        return NEED
     return start(S)
 
 

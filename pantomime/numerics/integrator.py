@@ -118,6 +118,7 @@ def integrate(
     method: str = "dopri5",
     segment_times: bool = True,
     step_control: str = "i",
+    jump: Callable | None = None,
 ) -> Stats:
     """Integrate ``(q_dot, y_dot) = rhs(t, q, y, segment_time)`` and report samples.
 
@@ -149,6 +150,10 @@ def integrate(
             a Python one: the right-hand side picks its formula by the time alone).
         step_control: ``i`` (``h * 0.9 * err^-exponent``) or ``pi`` (Gustafsson's PI control:
             the previous step's error too; :func:`pantomime.numerics.dopri5.advance`).
+        jump: ``jump(t, q, y) -> changed`` after each accepted step and its check (a Python
+            right-hand side only): it may change y in place where the state jumps at an event
+            within the step (the sensitivities' jumps, :mod:`pantomime.sensitivity.analytic`);
+            True re-evaluates the derivative there.
 
     Returns:
         The work done (evaluations, accepted and rejected steps).
@@ -164,6 +169,8 @@ def integrate(
         raise ValueError(f"step control {step_control!r} unknown; choose from ('i', 'pi')")
     run.clock[dopri5.BETA] = dopri5.PI_BETA * run.clock[dopri5.EXPONENT] if step_control == "pi" else 0.0
     if isinstance(rhs, CompiledForces):
+        if jump is not None:
+            raise ValueError("jump needs a Python right-hand side (the compiled path has no hook per step)")
         if check is not None and check != rhs.check:
             raise ValueError(
                 "with CompiledForces the state check is compiled (kernels.state_check): "
@@ -171,7 +178,7 @@ def integrate(
             )
         status = _drive_compiled(model, rhs, run)
     else:
-        status = _drive_python(rhs, run, check)
+        status = _drive_python(rhs, run, check, jump)
     run.emit()
     if status != DONE:  # UNDERFLOW
         t, h = float(run.clock[dopri5.T]), float(run.clock[dopri5.H])
@@ -300,7 +307,7 @@ def _drive_compiled(model: pin.Model, rhs: CompiledForces, run: _Run) -> int:
             return status
 
 
-def _drive_python(rhs: Callable, run: _Run, check: Callable | None) -> int:
+def _drive_python(rhs: Callable, run: _Run, check: Callable | None, jump: Callable | None) -> int:
     """Any model: the method compiled, the right-hand side a Python callable; returns the final status."""
     state, clock, v_in, ydot_in = run.state, run.clock, run.v_in, run.ydot_in
     step = _entry(dopri5.step, state, dopri5.START)
@@ -316,6 +323,7 @@ def _drive_python(rhs: Callable, run: _Run, check: Callable | None) -> int:
             status = step(state, ADVANCE)
         elif status == ACCEPTED:
             run.accepted(check)
-            status = step(state, RESUME)
+            changed = jump is not None and jump(float(clock[dopri5.T]), run.q, run.z0[run.nv :])
+            status = step(state, dopri5.REFRESH if changed else RESUME)
         else:
             return status
