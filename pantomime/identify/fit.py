@@ -184,8 +184,8 @@ def _identify(arm: Arm, prior: Gaussian, data, workers, robust: bool, progress, 
     """:func:`identify`'s body: the statics, then every run; a motion with a kink at the optimum is dropped.
 
     A motion whose cords go slack and taut (or that touches a stop) where the fit ends can bend
-    there with a kink in theta: its Jacobian (finite differences, the analytical one not holding
-    across the events) then does not converge as the step shrinks (seeded arm 0's planned
+    there with a kink in theta (a cord that grazes taut: the sensitivity's jump there switches on and
+    off with theta): its slopes then do not converge as the step shrinks (seeded arm 0's planned
     excitation: central differences 9-12 % apart between steps of 0.02 and 0.005 sigma), and neither
     the tangent nor the Gaussian posterior can describe it (the randomize-then-optimize draws
     stalled after 15 evaluations, their band covering 28 % of the truth). Such a motion

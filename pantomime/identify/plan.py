@@ -90,7 +90,8 @@ def motion_rows(batch, prior, motions) -> list[np.ndarray]:
     """Whitened hand-and-elbow Jacobians (N*6, r) of ``motions`` (:class:`~pantomime.sensitivity.motion.Motion`).
 
     Analytical (:mod:`pantomime.sensitivity.analytic`, one job of ``batch`` per motion; by
-    finite differences for a motion where a cord goes slack and taut or a stop is touched).
+    finite differences for a motion that touches a stop, or whose cords go slack and taut under the
+    servo model).
     """
     from ..sensitivity.analytic import jacobians
     from ..sensitivity.finite_differences import STEP_SIGMAS

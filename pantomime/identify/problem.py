@@ -17,7 +17,8 @@ motions along the columns of L by their variational equations, each motion a job
 faster than finite differences on the 6 s 1 g reach and free of their truncation error,
 ``benchmarks/bench_sensitivity.py``) or by finite differences of whole predictions in it
 (:mod:`pantomime.sensitivity.finite_differences`, ``motion_jacobian="finite-differences"``;
-a motion where a cord changes between slack and taut or a stop is touched always is), the
+a motion that touches a stop always is, and under the servo model one whose cords go slack and
+taut), the
 nuisances analytically (-[m]x, I, dm/dt). With ``linear`` set, the motions' markers are
 instead their tangent at the point :meth:`Problem.linearize` was given (:mod:`.tangent`),
 residual and Jacobian alike; the Jacobian of the last point is reused when the exact

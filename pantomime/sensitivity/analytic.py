@@ -27,12 +27,29 @@ A motion that starts from the rest pose of the arm it runs on (``Motion.start``)
 with ``dq/dxi = K^-1 dQ/dxi`` (the implicit function theorem on the restoring force of
 statics, :mod:`.holds`), at rest.
 
-What it does not handle: a state event where the right-hand side jumps (a cord going taut
-while stretching, whose damper then pulls at once; a bone stop entered at speed): the
-sensitivity would jump there, and the variational equations alone miss it. A motion on
-which any cord changes between slack and taut, or a stop is touched, is reported in
+A cord going taut while it stretches is a state event where the right-hand side jumps:
+its damper pulls at once with c sd. The variational equations alone miss it; S jumps there
+by the saltation matrix of the event surface s_j = 0 (s_j the stretch; Aizerman and
+Gantmacher, 1958): ``S+ = S- + (f+ - f-) (ds_j/dxi) / s_j'`` with ``f+ - f- = -M^-1 G_j^T c_j s_j'``
+in the velocity's rows, so ``dS_v = -c_j M^-1 G_j^T (G_j S_q + ds_j/dxi at the state)``,
+finite however slowly the cord goes taut. It is applied after the step in which the
+stretch changed sign (:meth:`VariationalRightHandSide.jump`, the integrator's ``jump``
+hook), the configuration's rows moved on by dS_v times the time since the crossing (the
+stretch taken linear over the step). A cord going slack, or its damper clipped, changes no
+force at once (the tension reaches 0 first): no jump. Within a step the finite differences
+of the force pass keep every cord on the branch of the law the state is on
+(:func:`~pantomime.numerics.kernels.variational.hold_cord_branches`), so no difference
+straddles the jump. ``tests/sensitivity/test_analytic_jacobian.py`` checks a motion whose
+cords go slack and taut against central differences (1.7e-5 of each column, converging as
+the step squared).
+
+What it does not handle: a bone stop entered at speed (its damper jumps the same way) and,
+for the servo model, a cord going taut (its horn rate follows the tension too). A motion with
+either reports it in :attr:`SensitivityRun.unhandled` and
 :attr:`~.finite_differences.MotionJacobian.events`; :func:`jacobians` then computes it by
-finite differences instead (the identification's motions keep clear of both).
+finite differences instead. Every state event, the handled ones too, is in
+:attr:`SensitivityRun.events`: a cord that only grazes taut bends the markers as a kink in
+theta, which the identification tests for (:func:`pantomime.identify.fit._kinked_motions`).
 """
 
 from __future__ import annotations
@@ -82,6 +99,7 @@ class _Buffers:
     dlam_rate: np.ndarray  # (m, r) [rad/s]
     A: np.ndarray  # (nv, nx) scratch
     flags: np.ndarray  # (m + 1,) event bits
+    branches: tuple  # (base (3, m): stretch [m], rate [m/s], tension [N] at the state; J, G scratch)
 
 
 def _point_segments(layer) -> tuple[np.ndarray, np.ndarray]:
@@ -120,12 +138,12 @@ class VariationalRightHandSide:
         self.y_size = dynamics.y_size
         self.layout = manifold_chart.chart_layout(model)
         r, nx = self.r, self.nx
+        n_points = len(layer.point_joint)
         self.buffers = _Buffers(
             np.zeros((nv + ms, nx)), np.zeros((m, r)), np.zeros((nv, r)), np.zeros((m, r)), np.zeros((nv, nx)),
-            np.zeros(m + 1, dtype=np.int64),
+            np.zeros(m + 1, dtype=np.int64), (np.zeros((3, m)), np.zeros((n_points, 3, nv)), np.zeros((m, nv))),
         )  # fmt: skip
         ends, muscle_of = _point_segments(layer)
-        n_points = len(layer.point_joint)
         scratch = (np.zeros((n_points, 3, nv)), np.zeros((n_points, nv + 2, 3)), np.zeros((m, nv)), np.zeros((m, r)),
                    np.zeros((m, r)), muscle_of)  # fmt: skip
         b = self.buffers
@@ -133,7 +151,7 @@ class VariationalRightHandSide:
                 np.zeros(nv))  # fmt: skip
         steps = np.full(nx, STATE_STEP)
         steps[nv : 2 * nv] = VELOCITY_STEP
-        self._jacobian_args = (self.layout, steps, work, b.F)
+        self._jacobian_args = (self.layout, steps, work, b.F, b.branches)
         self._direction_args = ((directions.muscle, directions.points, directions.moving_points), ends, scratch)
         self._outputs = (b.dtension, b.dtau, b.dlam_rate)
         self._pi_xi = directions.inertia if directions.moves_inertia else np.zeros((0, r))
@@ -142,6 +160,9 @@ class VariationalRightHandSide:
         self._regressor_data = model.createData()  # the regressor's own: ABA's derivatives stay in forces.data
         self._forces, self._rates = variational.variational_forces, variational.variational_rates
         self._typed = False
+        self._accepted = None  # (time [s], stretches [m]) of the last state accepted; set by the first evaluation
+        self._aba = ()  # (ABA_q, ABA_v, M^-1) of the last evaluation
+        self.jumps = 0  # cords gone taut so far, each a jump of the sensitivity (:meth:`jump`)
 
     def _type(self, t, q, y):
         """Look the compiled functions up once, for these argument types."""
@@ -178,6 +199,9 @@ class VariationalRightHandSide:
             self._gravity_set = forces.constant_gravity
         v = own[:nv]
         aba = pin.computeABADerivatives(model, data, q, v, forces.tau)
+        self._aba = aba
+        if self._accepted is None:  # the run's first state
+            self._accepted = (float(t), self.buffers.branches[0][0].copy())
         ydot[:nv] = data.ddq
         if self._pi_xi.shape[0]:
             regressor = pin.computeJointTorqueRegressor(model, self._regressor_data, q, v, ydot[:nv])
@@ -189,8 +213,37 @@ class VariationalRightHandSide:
                     self.buffers.A, ydot[n:].reshape(self.nx, self.r))  # fmt: skip
         return v, ydot
 
+    def jump(self, t: float, q: np.ndarray, y: np.ndarray) -> bool:
+        """After an accepted step to time t [s]: S's jump where a cord went taut in it (module docstring).
+
+        The integrator's hook (:func:`~pantomime.numerics.integrator.integrate`'s ``jump``): the
+        last evaluation was at this state, so the buffers hold its stretches, moment arms G,
+        fixed-state stretch derivatives and M^-1. Changes S in ``y`` in place; True if it did.
+        """
+        assert self._accepted is not None  # (the first evaluation set it)
+        t_before, before = self._accepted
+        now = self.buffers.branches[0][0]
+        self._accepted = (float(t), now.copy())
+        if self.nx != 2 * self.nv:  # the servo model: its cords' events go to finite differences
+            return False
+        gone_taut = np.flatnonzero((before <= 0.0) & (now > 0.0))
+        if gone_taut.size == 0:
+            return False
+        nv, S = self.nv, y[self.y_size :].reshape(self.nx, self.r)
+        G, dl = self._direction_args[2][2], self._direction_args[2][3]
+        damping, Minv = self.dynamics.layer.damping, self._aba[2]  # [N s/m] the arm of theta's, the kernel's c
+        for j in gone_taut:
+            # d(stretch)/dxi along the motion: through the state, and at a fixed state (dslack/dxi in muscle[0])
+            dstretch = G[j] @ S[:nv] + dl[j] - self.directions.muscle[0, j]
+            dS_v = -damping[j] * np.outer(Minv @ G[j], dstretch)
+            since = (t - t_before) * now[j] / (now[j] - before[j])  # [s] since the crossing (stretch linear)
+            S[nv : 2 * nv] += dS_v
+            S[:nv] += since * dS_v  # dq' = dv: the configuration's rows have moved since
+        self.jumps += gone_taut.size
+        return True
+
     def events(self, names) -> tuple[str, ...]:
-        """What makes the sensitivity of this run invalid (module docstring), from the evaluations so far."""
+        """The state events of this run, from the evaluations so far: cords slack and taut, a stop touched."""
         from ..numerics.kernels.variational import SLACK, STOP, TAUT
 
         flags = self.buffers.flags
@@ -198,6 +251,11 @@ class VariationalRightHandSide:
         if flags[-1] & STOP:
             out.append("a bone stop was touched")
         return tuple(out)
+
+    def unhandled(self, names) -> tuple[str, ...]:
+        """The events S's jumps do not carry (module docstring): a stop touched; any cord's, for the servo model."""
+        events = self.events(names)
+        return events if self.nx != 2 * self.nv else tuple(e for e in events if not e.startswith("cord "))
 
 
 def start_sensitivity(arm: Arm, space, theta, motion: Motion, q0: np.ndarray, directions, shape) -> np.ndarray:
@@ -246,15 +304,20 @@ class SensitivityRun:
     Attributes:
         arm: the arm of theta it ran on. q: (N, nq) configurations.
         S: (N, nx, r) the state's sensitivity (configuration rows in the tangent space).
-        events: as :attr:`~.finite_differences.MotionJacobian.events`.
+        events: the state events seen (cords going slack and taut, a stop touched).
+        unhandled: those S's jumps do not carry, so S does not hold
+            (:attr:`~.finite_differences.MotionJacobian.events`).
         evaluations: of the right-hand side (each one of the motion and of S).
+        jumps: cords gone taut, each a jump of S.
     """
 
     arm: Arm
     q: np.ndarray
     S: np.ndarray
     events: tuple[str, ...]
+    unhandled: tuple[str, ...]
     evaluations: int
+    jumps: int = 0
 
 
 def integrate_sensitivity(arm: Arm, space, theta: np.ndarray, motion: Motion, directions: np.ndarray) -> SensitivityRun:
@@ -284,12 +347,13 @@ def integrate_sensitivity(arm: Arm, space, theta: np.ndarray, motion: Motion, di
     try:
         stats = integrate(dynamics.model, rhs, q0, np.concatenate([y0, S0.ravel()]), t_eval, tol=motion.tol,
                           breakpoints=breakpoints, weights=weights, check=dynamics.check,
-                          samples=(out_q, out_y))  # fmt: skip
+                          samples=(out_q, out_y), jump=rhs.jump)  # fmt: skip
     except StepFailure as failure:
         raise SimulationError(f"the sensitivity of {motion.label or 'a motion'} stopped: {failure}") from None
     rows = np.searchsorted(t_eval, motion.t)
     S = out_y[rows, rhs.y_size :].reshape(len(rows), rhs.nx, rhs.r)
-    return SensitivityRun(at, out_q[rows], S, rhs.events(at.muscle_names), stats.evaluations)
+    names = at.muscle_names
+    return SensitivityRun(at, out_q[rows], S, rhs.events(names), rhs.unhandled(names), stats.evaluations, rhs.jumps)
 
 
 def motion_jacobian(arm: Arm, space, theta: np.ndarray, motion: Motion, directions: np.ndarray) -> MotionJacobian:
@@ -302,7 +366,7 @@ def motion_jacobian(arm: Arm, space, theta: np.ndarray, motion: Motion, directio
     run = integrate_sensitivity(arm, space, theta, motion, directions)
     nv = run.arm.nv
     J = np.stack([np.einsum("mav,vr->mar", marker_jacobian_at(run.arm, qk), Sk[:nv]) for qk, Sk in zip(run.q, run.S)])
-    return MotionJacobian(motion, marker_positions(run.arm, run.q), J, events=run.events)
+    return MotionJacobian(motion, marker_positions(run.arm, run.q), J, events=run.unhandled)
 
 
 def _jacobian_job(arm: Arm, context, item):

@@ -39,8 +39,8 @@ class MotionJacobian:
             default]; NaN columns where a step failed.
         failed: messages of the predictions that failed.
         events: why the analytical sensitivity (:mod:`.analytic`) does not hold on this motion
-            (a cord going taut or slack, a bone stop touched), when it was asked for and the
-            finite differences were computed instead; empty otherwise.
+            (a bone stop touched; for the servo model, a cord going slack and taut), when it was
+            asked for and the finite differences were computed instead; empty otherwise.
     """
 
     motion: Motion

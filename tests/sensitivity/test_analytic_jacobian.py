@@ -80,30 +80,54 @@ def test_analytical_jacobian_equals_central_differences(shoulder, servo, request
         assert error <= RELATIVE * scale + FLOOR, (label, error, scale)
 
 
-def test_a_cord_going_slack_is_reported(arm):
-    """Unspooling DELT1 for a moment: its cord goes slack and taut again, where the sensitivity jumps."""
-    prior = default_prior(arm, ParameterSpace.of(arm))
+#: [prior sigmas] the central differences' step on the motion where a cord goes slack and taut: the
+#: markers' second derivative in theta jumps where the crossing time moves, so the differences converge
+#: only as step^2 from ~3e-4 at STEP (measured 2.8e-4, 7.0e-5, 1.7e-5, 4.0e-6 at 0.02, 0.01, 0.005, 0.0025)
+TAUT_STEP = 0.005
+#: [-] of each column's largest value, at TAUT_STEP: measured 1.7e-5, x 6. Without the jump of S where
+#: the cord goes taut (its damper pulls at once) the analytical columns were 1.1e-2 off
+TAUT_RELATIVE = 1e-4
+
+
+def unspool_motion(arm, servo: str = "ideal") -> Motion:
+    """The reach's first second with DELT1 paid out 0.6 rad for a while: DELT1 and DELT3 go slack and taut."""
     reach = InstructionSet.from_csv(set_path("reach", ""))
     values = np.tile(reach(0.0), (4, 1))
     values[1:3, reach.names.index("DELT1")] -= 0.6  # [rad]
     unspool = InstructionSet(np.array([0.0, 0.3, 0.6, 1.0]), reach.names, values, "pchip")
-    motion = Motion(unspool, 9.81, np.arange(0.0, 1.0, 0.01), tol=1e-8, start=arm.rest_q(), label="unspool")
-    events = motion_jacobian(arm, prior.space, prior.mean, motion, prior.factor()[:, :2]).events
-    assert "cord DELT1 went slack and taut" in events
+    return Motion(unspool, 9.81, np.arange(0.0, 1.0, 0.01), servo=servo, tol=TOL, start=arm.rest_q(), label="unspool")
 
 
-def test_jacobians_fall_back_to_finite_differences_where_a_motion_has_events(arm):
-    """analytic.jacobians: each motion analytical, but the one with events by its finite differences (same Batch)."""
+def test_the_sensitivity_jumps_where_a_cord_goes_taut(arm):
+    """A cord going taut while stretching: its damper pulls at once, S jumps there; equals central differences."""
+    from pantomime.sensitivity.analytic import integrate_sensitivity
+
+    prior = default_prior(arm, ParameterSpace.of(arm))
+    space, theta = prior.space, prior.mean
+    motion = unspool_motion(arm)
+    D = directions(space, prior)[:, [0, 1, 2, 9, -2, -1]]  # DELT1's cord, points, damper; two combinations
+    run = integrate_sensitivity(arm, space, theta, motion, D)
+    assert "cord DELT1 went slack and taut" in run.events and run.unhandled == () and run.jumps >= 2
+    analytic = motion_jacobian(arm, space, theta, motion, D)
+    assert analytic.events == ()  # carried by the jumps: no finite differences needed
+    for c in range(D.shape[1]):
+        plus = predict_markers(space.apply(arm, theta + TAUT_STEP * D[:, c]), motion)
+        minus = predict_markers(space.apply(arm, theta - TAUT_STEP * D[:, c]), motion)
+        fd = (plus - minus) / (2 * TAUT_STEP)
+        scale = np.abs(fd).max()
+        assert np.abs(analytic.jacobian[..., c] - fd).max() <= TAUT_RELATIVE * scale + FLOOR, c
+
+
+def test_jacobians_fall_back_to_finite_differences_where_the_jumps_do_not_hold(arm):
+    """analytic.jacobians: each motion analytical, but one with events S's jumps do not carry (the servo
+    model's cords: their horn rates follow the tension) by its finite differences (same Batch)."""
     from pantomime.sensitivity import analytic, finite_differences
 
     prior = default_prior(arm, ParameterSpace.of(arm))
     space, D = prior.space, prior.factor()[:, :2]
     reach = InstructionSet.from_csv(set_path("reach", ""))
-    values = np.tile(reach(0.0), (4, 1))
-    values[1:3, reach.names.index("DELT1")] -= 0.6  # [rad]
-    unspool = InstructionSet(np.array([0.0, 0.3, 0.6, 1.0]), reach.names, values, "pchip")
     t = np.arange(0.0, 1.0, 0.01)
-    motions = [Motion(s, 9.81, t, tol=1e-8, start=arm.rest_q(), label=s.source or "unspool") for s in (reach, unspool)]
+    motions = [Motion(reach, 9.81, t, tol=1e-8, start=arm.rest_q(), label="reach"), unspool_motion(arm, "servo")]
     steps = np.full(2, finite_differences.STEP_SIGMAS)
     with finite_differences.open_batch(arm, space, motions, workers=1) as batch:
         smooth, slack = analytic.jacobians(batch, space, prior.mean, motions, steps, directions=D)

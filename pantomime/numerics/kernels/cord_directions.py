@@ -37,7 +37,7 @@ import math
 from numba import njit
 
 from .cords import tension_of
-from .jit_options import ENTRY, INTERNAL, internal
+from .jit_options import ENTRY, INTERNAL, WITHOUT_WRAPPERS, internal
 from .kinematics import REVOLUTE
 
 
@@ -176,6 +176,20 @@ def moment_arms(x, J, seg_a, seg_b, seg_muscle, out_G):
             out_G[j, k] += (
                 u0 * (J[b, 0, k] - J[a, 0, k]) + u1 * (J[b, 1, k] - J[a, 1, k]) + u2 * (J[b, 2, k] - J[a, 2, k])
             )
+
+
+@njit(**WITHOUT_WRAPPERS)  # reads the kernel's structref: numba's runtime
+def current_moment_arms(k, J, out_G):
+    """``out_G`` (m, nv): every cord's G_j = dl_j/dq at the state whose kinematics the kernel's scratch holds.
+
+    ``J`` (P, 3, nv) scratch. For a state :func:`.arm_pass.arm_forces` has just evaluated.
+    """
+    tree = k.tree
+    R, kin, _ = k.work
+    nj, n_points = tree.shape[0], J.shape[0]
+    x = kin[3 * nj + 4 : 3 * nj + 4 + n_points]
+    point_jacobians(tree, k.axes, R, kin[0:nj], x, k.point_joint, J)
+    moment_arms(x, J, k.seg_a, k.seg_b, k.seg_muscle, out_G)
 
 
 @internal

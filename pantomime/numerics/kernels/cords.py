@@ -201,6 +201,12 @@ def elastic_force(stretch, k, toe_force, inv_toe_stretch):
     """Elastic force [N] of the tubing law (:func:`pantomime.model.tubing.laws_force`); 0 while slack."""
     if stretch <= 0.0:
         return 0.0
+    return elastic_extension(stretch, k, toe_force, inv_toe_stretch)
+
+
+@njit(**ENTRY, inline="always")
+def elastic_extension(stretch, k, toe_force, inv_toe_stretch):
+    """The tubing law's taut branch [N] at any stretch [m], negative ones too (the law is 0 there)."""
     f = k * stretch
     if toe_force != 0.0:  # Hooke's law skips the exponential
         f += toe_force * -math.expm1(-stretch * inv_toe_stretch)

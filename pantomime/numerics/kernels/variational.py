@@ -24,6 +24,10 @@ and rounding both ~1e-10 relative); forward in v, where the forces are piecewise
 (dampers c sd, bursae -d omega, the stops' k pen + c rate, the servo's load factor linear
 in the tension), so a step of 1e-4 rad/s is exact to rounding (~1e-11 relative) but
 within a step of a kink. With the state itself, 1 + 3 nv + 2 ms passes: 13 for ideal servos.
+For ideal servos, a perturbed pass keeps every cord on the law's branch of the state
+(:func:`hold_cord_branches`): taut cords on the taut branch, slack or clipped ones at 0.
+The jump of a cord's damper where it goes taut is then no difference quotient (c sd / 2h)
+but the sensitivity's jump, :mod:`pantomime.sensitivity.analytic`'s.
 """
 
 from __future__ import annotations
@@ -33,24 +37,56 @@ from numba import njit
 
 from ..manifold_chart import QUATERNION, chart_point
 from .arm_pass import arm_forces
-from .cord_directions import cord_directions
-from .jit_options import ENTRY
+from .cord_directions import cord_directions, current_moment_arms
+from .cords import elastic_extension
+from .jit_options import ENTRY, WITHOUT_WRAPPERS
 
 TAUT, SLACK, STOP = 1, 2, 4  # bits of the event flags: a cord seen taut, seen slack; a bone stop touched
 
 
+@njit(**WITHOUT_WRAPPERS)  # reads the kernel's structref: numba's runtime
+def hold_cord_branches(k, base_tension, J, G, tau):
+    """Adds to ``tau`` [N m], a perturbed pass's, what puts every cord back on the law's branch of the base state.
+
+    A cord taut at the base state (``base_tension`` (m,) [N] > 0) pulls with the taut branch's
+    tension (elastic extension plus damper, unclipped) at the perturbed state, one slack or
+    clipped there pulls nothing: the differences are then the one-sided derivatives of the
+    branch the state is on, not a difference across a cord's jump (its damper, c sd, at
+    stretch 0), which the caller's jumps carry instead (:mod:`pantomime.sensitivity.analytic`).
+    ``J`` (P, 3, nv), ``G`` (m, nv) scratch; used only where a cord changed branch.
+    """
+    params, out_muscle = k.muscle_params, k.out_muscle
+    arms_known = False
+    for j in range(base_tension.shape[0]):
+        tension = out_muscle[4, j]
+        if (base_tension[j] > 0.0) == (tension > 0.0):
+            continue
+        held = 0.0
+        if base_tension[j] > 0.0:
+            held = elastic_extension(out_muscle[2, j], params[2, j], params[7, j], params[8, j])
+            held += params[3, j] * out_muscle[3, j]
+        if not arms_known:
+            current_moment_arms(k, J, G)
+            arms_known = True
+        for r in range(tau.shape[0]):  # tau = -sum_j T_j G_j
+            tau[r] -= (held - tension) * G[j, r]
+
+
 @njit(**ENTRY)
-def state_jacobian(time, segment_time, q, y, k, layout, steps, work, out_F):
+def state_jacobian(time, segment_time, q, y, k, layout, steps, work, out_F, branches):
     """``out_F`` (nv + ms, nx): d(tau [N m], horn rates [rad/s])/d(dq, v, lambda), finite differences.
 
     ms = m for the servo model (horn rates in y), else 0; nx = 2 nv + ms. ``steps`` (nx,)
     [rad, rad/s, rad]: central differences in dq and lambda, forward in v (module docstring)
     from the state's own forces, which the caller has just evaluated (``k.out_tau``, and
     its horn rates in ``work[3]``). ``work`` = (q (nq,), y (y size,), ydot (y size,), horn
-    rates (m,), delta (nv,), tau (nv,)) scratch. Leaves ``k.out_tau`` as it found it, the
-    kernel's other outputs at the last perturbed state.
+    rates (m,), delta (nv,), tau (nv,)) scratch. ``branches`` = (base (3, m): stretch [m],
+    its rate [m/s], tension [N] at the state, then J (P, 3, nv), G (m, nv) scratch): for
+    ideal servos each cord stays on its branch of the law (:func:`hold_cord_branches`).
+    Leaves ``k.out_tau`` as it found it, the kernel's other outputs at the last perturbed state.
     """
     q_work, y_work, ydot_work, rates0, delta, tau0 = work
+    base, J, G = branches
     tau = k.out_tau
     nv, nx, ms = tau.shape[0], out_F.shape[1], out_F.shape[0] - tau.shape[0]
     for r in range(nv):
@@ -76,6 +112,8 @@ def state_jacobian(time, segment_time, q, y, k, layout, steps, work, out_F):
                     q_work[i] = q[i]
                 y_work[c - nv] += sign * h
             arm_forces(time, segment_time, q_work, y_work, ydot_work, k)
+            if ms == 0:  # (the servo model's horn rates follow the tension too: its events go to differences)
+                hold_cord_branches(k, base[2], J, G, tau)
             scale = sign / h if forward else sign / (2.0 * h)
             for r in range(nv):
                 out_F[r, c] += scale * tau[r]
@@ -92,12 +130,18 @@ def variational_forces(time, segment_time, q, y, ydot, k, jacobian_args, directi
     Args:
         time, segment_time, q, y: as :func:`.arm_pass.arm_forces` (``y`` the state's own extra variables).
         ydot: (y size,) filled from nv on (ABA gives the first nv), ``k.out_tau`` and ``k.out_g`` too.
-        jacobian_args: (layout, steps, work, out_F) of :func:`state_jacobian`.
+        jacobian_args: (layout, steps, work, out_F, branches) of :func:`state_jacobian`; its
+            ``branches[0]`` (3, m) is filled here: stretch [m], rate [m/s], tension [N] of every cord.
         direction_args: (directions, point_segments, scratch) of :func:`.cord_directions.cord_directions`.
         outputs: (out_dtension, out_dtau, out_dlam_rate) of it.
         flags: (m + 1,) int64 event bits, or-ed: per cord :data:`TAUT` or :data:`SLACK`, last :data:`STOP`.
     """
     arm_forces(time, segment_time, q, y, ydot, k)
+    layout, steps, work, out_F, branches = jacobian_args
+    base = branches[0]
+    for row in range(3):
+        for j in range(base.shape[1]):
+            base[row, j] = k.out_muscle[2 + row, j]
     directions, point_segments, scratch = direction_args
     out_dtension, out_dtau, out_dlam_rate = outputs
     # first, while the kernel's scratch holds this state's kinematics
@@ -107,11 +151,10 @@ def variational_forces(time, segment_time, q, y, ydot, k, jacobian_args, directi
         flags[j] |= TAUT if k.out_muscle[4, j] > 0.0 else SLACK
     if k.out_stops[4] > 0.0 or k.out_stops[5] > 0.0 or k.out_stops[6] > 0.0:
         flags[m] |= STOP
-    layout, steps, work, out_F = jacobian_args
     rates0, nv = work[3], k.out_tau.shape[0]
     for j in range(out_F.shape[0] - nv):
         rates0[j] = ydot[nv + j]
-    state_jacobian(time, segment_time, q, y, k, layout, steps, work, out_F)
+    state_jacobian(time, segment_time, q, y, k, layout, steps, work, out_F, branches)
 
 
 @njit(**ENTRY)
