@@ -5,7 +5,7 @@ model: the fit must find the same optimum and the same posterior as the fit that
 the motions' exact Jacobian at every iteration (``exact_jacobian``).
 Lean: test_loop's cords and curves (27 parameters, where the holds' optimum is a point,
 not the path points' slide) on seeded true arm 3, 8 holds and the first 2 s of the
-bundled reach driven in 1 g as the excitation (about 16 s, and 8 s for each of the two
+bundled reach driven in 1 g as the excitation (about 16 s, and 8-16 s for each of the three
 control paths refitted at the end: slow); the full problem is the benchmark's
 (``bench_identify.py --excitation --exact-jacobian``).
 """
@@ -98,3 +98,39 @@ def test_a_stage_whose_tangent_ends_where_the_motion_fails_is_fitted_again_exact
     # the redone stage took the exact Jacobian at every iteration: more motion Jacobians than the tangent's
     # bound (a stage each, the reruns, the posterior's); without the refit the fit stays within it
     assert redone.motion_jacobians > 2 + TANGENT_ROUNDS + 1
+
+
+def test_a_stage_whose_tangent_leads_uphill_is_fitted_again_exactly(fits, monkeypatch):
+    """The first stage's tangent points the wrong way (its Jacobian negated): the stage ends uphill of its
+    start in the exact cost, and the fit redoes it exactly, reaching the exact-Jacobian fit's optimum.
+
+    (Seeded arm 1's planned excitation: a tangent stage that ended at chi^2/dof 37.5 was kept.)
+    """
+    from pantomime.identify import fit
+    from pantomime.identify.problem import Problem
+    from pantomime.identify.tangent import MotionTangent
+
+    _, exact, data = fits
+    real_tangent, real_misled, verdicts = Problem._tangent_at, fit._tangent_misled, []
+
+    def backwards_once(problem, x):
+        if verdicts and getattr(problem.tangent, "backwards", False):
+            problem.tangent = None  # the guard has seen it: the exact refit takes the true Jacobian there
+        tangent = real_tangent(problem, x)
+        if not verdicts:  # the first stage's tangent, until the guard has looked at it
+            tangent = MotionTangent(tangent.xi, tangent.markers, [-J for J in tangent.jacobian])
+            tangent.backwards = True
+            problem.tangent = tangent
+        return tangent
+
+    def recorded(*args):
+        verdicts.append(real_misled(*args))
+        return verdicts[-1]
+
+    monkeypatch.setattr(Problem, "_tangent_at", backwards_once)
+    monkeypatch.setattr(fit, "_tangent_misled", recorded)
+    redone = identify(load_arm(), exact.prior, data, workers=1)
+    assert verdicts[0], "the backwards tangent's stage was not seen to go uphill"
+    shift = np.abs(redone.posterior.mean - exact.posterior.mean) / exact.posterior.sigma
+    assert shift.max() < MEAN_TOLERANCE, shift.max()
+    assert redone.motion_jacobians > 2 + TANGENT_ROUNDS + 1  # the redone stage's exact Jacobians
