@@ -365,8 +365,9 @@ def _solve(problem: Problem, x: np.ndarray, stages, progress, tangent: bool = Tr
     With motions (``tangent``), each stage fits them by their tangent at its start
     (:mod:`.tangent`: one Jacobian a stage, not one an iteration; a stage that ends where a
     motion cannot be predicted, or where the exact cost is higher than where it started, is
-    fitted again with the exact Jacobian) and the holds exactly; where the last stage ends the motions are predicted, and while they left
-    that tangent by more than ``TANGENT_MISFIT`` the stage runs again from a tangent there
+    fitted again with the exact Jacobian) and the holds exactly; where the last stage ends
+    the motions are predicted, and while they left that tangent by more than
+    ``TANGENT_MISFIT`` the stage runs again from a tangent there
     (:func:`_relinearized`). The posterior then takes the exact Jacobian at the optimum
     (:func:`_posterior`). Without ``tangent``: the exact Jacobian at every iteration.
     """

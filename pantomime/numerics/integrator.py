@@ -168,17 +168,7 @@ def integrate(
     if step_control not in ("i", "pi"):
         raise ValueError(f"step control {step_control!r} unknown; choose from ('i', 'pi')")
     run.clock[dopri5.BETA] = dopri5.PI_BETA * run.clock[dopri5.EXPONENT] if step_control == "pi" else 0.0
-    if isinstance(rhs, CompiledForces):
-        if jump is not None:
-            raise ValueError("jump needs a Python right-hand side (the compiled path has no hook per step)")
-        if check is not None and check != rhs.check:
-            raise ValueError(
-                "with CompiledForces the state check is compiled (kernels.state_check): "
-                "pass check=None or the right-hand side's own check"
-            )
-        status = _drive_compiled(model, rhs, run)
-    else:
-        status = _drive_python(rhs, run, check, jump)
+    status = _drive(model, rhs, run, check, jump)
     run.emit()
     if status != DONE:  # UNDERFLOW
         t, h = float(run.clock[dopri5.T]), float(run.clock[dopri5.H])
@@ -280,6 +270,20 @@ class _Run:
             if message:
                 raise StepFailure(message, float(self.clock[dopri5.T]))
         self.emit()
+
+
+def _drive(model: pin.Model, rhs: Callable | CompiledForces, run: _Run, check, jump) -> int:
+    """The run on the path ``rhs`` takes (:func:`integrate`'s arguments); returns the final status."""
+    if not isinstance(rhs, CompiledForces):
+        return _drive_python(rhs, run, check, jump)
+    if jump is not None:
+        raise ValueError("jump needs a Python right-hand side (the compiled path has no hook per step)")
+    if check is not None and check != rhs.check:
+        raise ValueError(
+            "with CompiledForces the state check is compiled (kernels.state_check): "
+            "pass check=None or the right-hand side's own check"
+        )
+    return _drive_compiled(model, rhs, run)
 
 
 def _drive_compiled(model: pin.Model, rhs: CompiledForces, run: _Run) -> int:
