@@ -415,7 +415,9 @@ def _tangent_misled(problem: Problem, start: np.ndarray, end: np.ndarray, loss) 
     stage ended at chi^2/dof 37.5, 2799 sigma off its tangent, where the exact fit from the
     same start ends at 1.5.
     """
-    return _motion_lost(problem, end) or _exact_cost(problem, end, loss) > _exact_cost(problem, start, loss)
+    if _motion_lost(problem, end):
+        return True
+    return _exact_cost(problem, end, loss) > (1.0 + TOLERANCE) * _exact_cost(problem, start, loss)  # (not rounding)
 
 
 def _motion_lost(problem: Problem, x: np.ndarray) -> bool:

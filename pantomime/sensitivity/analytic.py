@@ -43,9 +43,14 @@ straddles the jump. ``tests/sensitivity/test_analytic_jacobian.py`` checks a mot
 cords go slack and taut against central differences (1.7e-5 of each column, converging as
 the step squared).
 
-What it does not handle: a bone stop entered at speed (its damper jumps the same way) and,
-for the servo model, a cord going taut (its horn rate follows the tension too). A motion with
-either reports it in :attr:`SensitivityRun.unhandled` and
+A command that steps at a breakpoint ('previous' interpolation) and takes a cord taut does
+so at a fixed time: no event of theta, and no jump (the stretch before a step is the one
+evaluated at its start, after the breakpoint).
+
+What it does not handle: a bone stop entered at speed (its damper jumps the same way); for
+the servo model, a cord going taut (its horn rate follows the tension too); a cord that goes
+taut and slack again between the ends of one step (seen only by the stages). A motion with
+any of them reports it in :attr:`SensitivityRun.unhandled` and
 :attr:`~.finite_differences.MotionJacobian.events`; :func:`jacobians` then computes it by
 finite differences instead. Every state event, the handled ones too, is in
 :attr:`SensitivityRun.events`: a cord that only grazes taut bends the markers as a kink in
@@ -161,6 +166,8 @@ class VariationalRightHandSide:
         self._forces, self._rates = variational.variational_forces, variational.variational_rates
         self._typed = False
         self._accepted = None  # (time [s], stretches [m]) of the last state accepted; set by the first evaluation
+        self._stages: list = []  # (time [s], cords taut) of the evaluations since
+        self._within: set[int] = set()  # cords that changed branch and back within one step (:meth:`jump`)
         self._aba = ()  # (ABA_q, ABA_v, M^-1) of the last evaluation
         self.jumps = 0  # cords gone taut so far, each a jump of the sensitivity (:meth:`jump`)
 
@@ -200,8 +207,13 @@ class VariationalRightHandSide:
         v = own[:nv]
         aba = pin.computeABADerivatives(model, data, q, v, forces.tau)
         self._aba = aba
-        if self._accepted is None:  # the run's first state
-            self._accepted = (float(t), self.buffers.branches[0][0].copy())
+        stretch = self.buffers.branches[0][0]
+        if self._accepted is None or t == self._accepted[0]:
+            # the run's first state, or a step's start evaluated again (after a breakpoint, a jump): a
+            # command that steps at a breakpoint moves the stretch at a fixed time, no event of theta
+            self._accepted = (float(t), stretch.copy())
+        else:
+            self._stages.append((float(t), stretch > 0.0))
         ydot[:nv] = data.ddq
         if self._pi_xi.shape[0]:
             regressor = pin.computeJointTorqueRegressor(model, self._regressor_data, q, v, ydot[:nv])
@@ -224,8 +236,13 @@ class VariationalRightHandSide:
         t_before, before = self._accepted
         now = self.buffers.branches[0][0]
         self._accepted = (float(t), now.copy())
+        inside = [taut for ts, taut in self._stages if t_before < ts < t]  # (a rejected try's stages too)
+        self._stages.clear()
         if self.nx != 2 * self.nv:  # the servo model: its cords' events go to finite differences
             return False
+        ends = now > 0.0
+        for taut in inside:  # a stage on the other branch than both ends: a crossing and back, no jump seen
+            self._within.update(np.flatnonzero((ends == (before > 0.0)) & (taut != ends)).tolist())
         gone_taut = np.flatnonzero((before <= 0.0) & (now > 0.0))
         if gone_taut.size == 0:
             return False
@@ -253,9 +270,17 @@ class VariationalRightHandSide:
         return tuple(out)
 
     def unhandled(self, names) -> tuple[str, ...]:
-        """The events S's jumps do not carry (module docstring): a stop touched; any cord's, for the servo model."""
+        """The events S's jumps do not carry (module docstring), from the evaluations so far.
+
+        A stop touched; for the servo model, any cord's; a cord whose branch changed and
+        changed back within one step (no jump seen: the step control keeps such steps short,
+        and none was seen on the motions tried).
+        """
         events = self.events(names)
-        return events if self.nx != 2 * self.nv else tuple(e for e in events if not e.startswith("cord "))
+        if self.nx != 2 * self.nv:
+            return events
+        within = tuple(f"cord {names[j]} went slack and taut within one step" for j in sorted(self._within))
+        return tuple(e for e in events if not e.startswith("cord ")) + within
 
 
 def start_sensitivity(arm: Arm, space, theta, motion: Motion, q0: np.ndarray, directions, shape) -> np.ndarray:

@@ -87,27 +87,39 @@ TAUT_STEP = 0.005
 #: [-] of each column's largest value, at TAUT_STEP: measured 1.7e-5, x 6. Without the jump of S where
 #: the cord goes taut (its damper pulls at once) the analytical columns were 1.1e-2 off
 TAUT_RELATIVE = 1e-4
+#: [-] the same where a command's step at a breakpoint takes DELT1 taut ('previous'): the differences
+#: converge as step^2 from further (5.5e-4 at 0.01, 1.3e-4 at TAUT_STEP), x 3; with a jump taken at the
+#: command's step (no event of theta: it is at a fixed time) the columns were 9e-3 off
+STEP_COMMAND_RELATIVE = 4e-4
 
 
-def unspool_motion(arm, servo: str = "ideal") -> Motion:
-    """The reach's first second with DELT1 paid out 0.6 rad for a while: DELT1 and DELT3 go slack and taut."""
+def unspool_motion(arm, servo: str = "ideal", interpolation: str = "pchip", until: int = 3) -> Motion:
+    """The reach's first second with DELT1 paid out 0.6 rad (0.3 for 'previous') from 0.3 s to breakpoint
+    ``until`` (2: 0.6 s, 3: 1 s): DELT1 and another cord go slack and taut."""
     reach = InstructionSet.from_csv(set_path("reach", ""))
     values = np.tile(reach(0.0), (4, 1))
-    values[1:3, reach.names.index("DELT1")] -= 0.6  # [rad]
-    unspool = InstructionSet(np.array([0.0, 0.3, 0.6, 1.0]), reach.names, values, "pchip")
+    values[1:until, reach.names.index("DELT1")] -= 0.3 if interpolation == "previous" else 0.6  # [rad]
+    unspool = InstructionSet(np.array([0.0, 0.3, 0.6, 1.0]), reach.names, values, interpolation)
     return Motion(unspool, 9.81, np.arange(0.0, 1.0, 0.01), servo=servo, tol=TOL, start=arm.rest_q(), label="unspool")
 
 
-def test_the_sensitivity_jumps_where_a_cord_goes_taut(arm):
-    """A cord going taut while stretching: its damper pulls at once, S jumps there; equals central differences."""
+@pytest.mark.parametrize(
+    ("interpolation", "until", "relative"), [("pchip", 3, TAUT_RELATIVE), ("previous", 2, STEP_COMMAND_RELATIVE)]
+)
+def test_the_sensitivity_jumps_where_a_cord_goes_taut(arm, interpolation, until, relative):
+    """A cord going taut while stretching: its damper pulls at once, S jumps there; equals central differences.
+
+    With 'previous' the commands step at the breakpoints, and the step at 0.6 s takes DELT1 taut
+    at a fixed time: no event of theta, no jump; DELT1 and another cord then cross by themselves.
+    """
     from pantomime.sensitivity.analytic import integrate_sensitivity
 
     prior = default_prior(arm, ParameterSpace.of(arm))
     space, theta = prior.space, prior.mean
-    motion = unspool_motion(arm)
+    motion = unspool_motion(arm, interpolation=interpolation, until=until)
     D = directions(space, prior)[:, [0, 1, 2, 9, -2, -1]]  # DELT1's cord, points, damper; two combinations
     run = integrate_sensitivity(arm, space, theta, motion, D)
-    assert "cord DELT1 went slack and taut" in run.events and run.unhandled == () and run.jumps >= 2
+    assert "cord DELT1 went slack and taut" in run.events and run.unhandled == () and run.jumps >= 1
     analytic = motion_jacobian(arm, space, theta, motion, D)
     assert analytic.events == ()  # carried by the jumps: no finite differences needed
     for c in range(D.shape[1]):
@@ -115,7 +127,7 @@ def test_the_sensitivity_jumps_where_a_cord_goes_taut(arm):
         minus = predict_markers(space.apply(arm, theta - TAUT_STEP * D[:, c]), motion)
         fd = (plus - minus) / (2 * TAUT_STEP)
         scale = np.abs(fd).max()
-        assert np.abs(analytic.jacobian[..., c] - fd).max() <= TAUT_RELATIVE * scale + FLOOR, c
+        assert np.abs(analytic.jacobian[..., c] - fd).max() <= relative * scale + FLOOR, c
 
 
 def test_jacobians_fall_back_to_finite_differences_where_the_jumps_do_not_hold(arm):
