@@ -12,7 +12,7 @@ time); every planned run driven on the true arm, seen by the camera model (1 mm 
 identified arm for 1 g and 0 g is driven on the true arm from its rest. tests/identify/
 test_tracking.py runs the same chain with seeded holds and no excitation, and the lab's
 trials after it; docs/measure_identify_coverage.py ``--excitation`` measures this chain's
-band over ten arms. 34 s (seed 3) and about 70 s (seed 0) at load 3: slow.
+band over twelve arms. 34 s (seed 3) and about 70 s (seed 0) at load 3: slow.
 """
 
 import numpy as np
