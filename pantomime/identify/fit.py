@@ -415,9 +415,10 @@ def _tangent_misled(problem: Problem, start: np.ndarray, end: np.ndarray, loss) 
     stage ended at chi^2/dof 37.5, 2799 sigma off its tangent, where the exact fit from the
     same start ends at 1.5.
     """
-    if _motion_lost(problem, end):
+    start_cost = _exact_cost(problem, start, loss)  # first: usually cached, the stage's tangent taken there
+    if _motion_lost(problem, end):  # then end, whose prediction stays cached for what follows
         return True
-    return _exact_cost(problem, end, loss) > (1.0 + TOLERANCE) * _exact_cost(problem, start, loss)  # (not rounding)
+    return _exact_cost(problem, end, loss) > (1.0 + TOLERANCE) * start_cost  # (not rounding)
 
 
 def _motion_lost(problem: Problem, x: np.ndarray) -> bool:

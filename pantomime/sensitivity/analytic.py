@@ -140,6 +140,7 @@ class VariationalRightHandSide:
         nv, m = model.nv, dynamics.m
         ms = m if dynamics.servo == "servo" else 0
         self.nv, self.nx, self.r = nv, 2 * nv + ms, directions.muscle.shape[2]
+        self.jumps_carried = ms == 0  # ideal servos; the servo model's cords' events go to finite differences
         self.y_size = dynamics.y_size
         self.layout = manifold_chart.chart_layout(model)
         r, nx = self.r, self.nx
@@ -238,7 +239,7 @@ class VariationalRightHandSide:
         self._accepted = (float(t), now.copy())
         inside = [taut for ts, taut in self._stages if t_before < ts < t]  # (a rejected try's stages too)
         self._stages.clear()
-        if self.nx != 2 * self.nv:  # the servo model: its cords' events go to finite differences
+        if not self.jumps_carried:
             return False
         ends = now > 0.0
         for taut in inside:  # a stage on the other branch than both ends: a crossing and back, no jump seen
@@ -261,13 +262,18 @@ class VariationalRightHandSide:
 
     def events(self, names) -> tuple[str, ...]:
         """The state events of this run, from the evaluations so far: cords slack and taut, a stop touched."""
-        from ..numerics.kernels.variational import SLACK, STOP, TAUT
+        return self._cord_events(names) + self._stop_events()
+
+    def _cord_events(self, names) -> tuple[str, ...]:
+        from ..numerics.kernels.variational import SLACK, TAUT
 
         flags = self.buffers.flags
-        out = [f"cord {name} went slack and taut" for name, f in zip(names, flags[:-1]) if f & TAUT and f & SLACK]
-        if flags[-1] & STOP:
-            out.append("a bone stop was touched")
-        return tuple(out)
+        return tuple(f"cord {name} went slack and taut" for name, f in zip(names, flags[:-1]) if f & TAUT and f & SLACK)
+
+    def _stop_events(self) -> tuple[str, ...]:
+        from ..numerics.kernels.variational import STOP
+
+        return ("a bone stop was touched",) if self.buffers.flags[-1] & STOP else ()
 
     def unhandled(self, names) -> tuple[str, ...]:
         """The events S's jumps do not carry (module docstring), from the evaluations so far.
@@ -276,11 +282,10 @@ class VariationalRightHandSide:
         changed back within one step (no jump seen: the step control keeps such steps short,
         and none was seen on the motions tried).
         """
-        events = self.events(names)
-        if self.nx != 2 * self.nv:
-            return events
+        if not self.jumps_carried:
+            return self.events(names)
         within = tuple(f"cord {names[j]} went slack and taut within one step" for j in sorted(self._within))
-        return tuple(e for e in events if not e.startswith("cord ")) + within
+        return self._stop_events() + within
 
 
 def start_sensitivity(arm: Arm, space, theta, motion: Motion, q0: np.ndarray, directions, shape) -> np.ndarray:
