@@ -104,7 +104,7 @@ class _Buffers:
     dlam_rate: np.ndarray  # (m, r) [rad/s]
     A: np.ndarray  # (nv, nx) scratch
     flags: np.ndarray  # (m + 1,) event bits
-    branches: tuple  # (base (3, m): stretch [m], rate [m/s], tension [N] at the state; J, G scratch)
+    branches: tuple  # (base (2, m): stretch [m] and tension [N] at the state; J, G scratch)
 
 
 def _point_segments(layer) -> tuple[np.ndarray, np.ndarray]:
@@ -147,7 +147,7 @@ class VariationalRightHandSide:
         n_points = len(layer.point_joint)
         self.buffers = _Buffers(
             np.zeros((nv + ms, nx)), np.zeros((m, r)), np.zeros((nv, r)), np.zeros((m, r)), np.zeros((nv, nx)),
-            np.zeros(m + 1, dtype=np.int64), (np.zeros((3, m)), np.zeros((n_points, 3, nv)), np.zeros((m, nv))),
+            np.zeros(m + 1, dtype=np.int64), (np.zeros((2, m)), np.zeros((n_points, 3, nv)), np.zeros((m, nv))),
         )  # fmt: skip
         ends, muscle_of = _point_segments(layer)
         scratch = (np.zeros((n_points, 3, nv)), np.zeros((n_points, nv + 2, 3)), np.zeros((m, nv)), np.zeros((m, r)),

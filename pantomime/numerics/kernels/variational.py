@@ -80,8 +80,8 @@ def state_jacobian(time, segment_time, q, y, k, layout, steps, work, out_F, bran
     [rad, rad/s, rad]: central differences in dq and lambda, forward in v (module docstring)
     from the state's own forces, which the caller has just evaluated (``k.out_tau``, and
     its horn rates in ``work[3]``). ``work`` = (q (nq,), y (y size,), ydot (y size,), horn
-    rates (m,), delta (nv,), tau (nv,)) scratch. ``branches`` = (base (3, m): stretch [m],
-    its rate [m/s], tension [N] at the state, then J (P, 3, nv), G (m, nv) scratch): for
+    rates (m,), delta (nv,), tau (nv,)) scratch. ``branches`` = (base (2, m): stretch [m]
+    and tension [N] at the state, then J (P, 3, nv), G (m, nv) scratch): for
     ideal servos each cord stays on its branch of the law (:func:`hold_cord_branches`).
     Leaves ``k.out_tau`` as it found it, the kernel's other outputs at the last perturbed state.
     """
@@ -113,7 +113,7 @@ def state_jacobian(time, segment_time, q, y, k, layout, steps, work, out_F, bran
                 y_work[c - nv] += sign * h
             arm_forces(time, segment_time, q_work, y_work, ydot_work, k)
             if ms == 0:  # (the servo model's horn rates follow the tension too: its events go to differences)
-                hold_cord_branches(k, base[2], J, G, tau)
+                hold_cord_branches(k, base[1], J, G, tau)
             scale = sign / h if forward else sign / (2.0 * h)
             for r in range(nv):
                 out_F[r, c] += scale * tau[r]
@@ -131,7 +131,7 @@ def variational_forces(time, segment_time, q, y, ydot, k, jacobian_args, directi
         time, segment_time, q, y: as :func:`.arm_pass.arm_forces` (``y`` the state's own extra variables).
         ydot: (y size,) filled from nv on (ABA gives the first nv), ``k.out_tau`` and ``k.out_g`` too.
         jacobian_args: (layout, steps, work, out_F, branches) of :func:`state_jacobian`; its
-            ``branches[0]`` (3, m) is filled here: stretch [m], rate [m/s], tension [N] of every cord.
+            ``branches[0]`` (2, m) is filled here: stretch [m] and tension [N] of every cord.
         direction_args: (directions, point_segments, scratch) of :func:`.cord_directions.cord_directions`.
         outputs: (out_dtension, out_dtau, out_dlam_rate) of it.
         flags: (m + 1,) int64 event bits, or-ed: per cord :data:`TAUT` or :data:`SLACK`, last :data:`STOP`.
@@ -139,9 +139,9 @@ def variational_forces(time, segment_time, q, y, ydot, k, jacobian_args, directi
     arm_forces(time, segment_time, q, y, ydot, k)
     layout, steps, work, out_F, branches = jacobian_args
     base = branches[0]
-    for row in range(3):
-        for j in range(base.shape[1]):
-            base[row, j] = k.out_muscle[2 + row, j]
+    for j in range(base.shape[1]):
+        base[0, j] = k.out_muscle[2, j]  # stretch: the jumps' (pantomime.sensitivity.analytic)
+        base[1, j] = k.out_muscle[4, j]  # tension: the branches held in state_jacobian
     directions, point_segments, scratch = direction_args
     out_dtension, out_dtau, out_dlam_rate = outputs
     # first, while the kernel's scratch holds this state's kinematics
