@@ -198,6 +198,8 @@ def test_compiled_forces_and_python_derivative_take_the_same_steps(arm, gravity)
             )
         )
     (_, q_fast, y_fast, s_fast), (_, q_py, y_py, s_py) = results
+    # ABA ran on the dynamics' own model: the shared arm's keeps its gravity (it once kept the run's last)
+    np.testing.assert_array_equal(arm.model.gravity.linear, [-9.81, 0.0, 0.0])
     assert (s_fast.evaluations, s_fast.accepted, s_fast.rejected) == (s_py.evaluations, s_py.accepted, s_py.rejected)
     np.testing.assert_allclose(q_fast, q_py, rtol=0, atol=ROUNDING)
     np.testing.assert_allclose(y_fast, y_py, rtol=0, atol=ROUNDING * 10)  # energies reach ~10 J

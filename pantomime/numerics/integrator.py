@@ -54,7 +54,8 @@ class CompiledForces:
     Attributes:
         kernel: the :class:`~pantomime.numerics.kernels.ArmKernelData` (its ``arm_forces`` fills
             ``tau`` [N m], ``gravity`` [m/s^2] and the non-velocity rates of y).
-        data: the Pinocchio data ABA works in.
+        model, data: the Pinocchio model ABA runs on (the dynamics' own copy: the gravity of
+            each instant is set on it) and its data.
         tau, gravity: numpy views of the kernel's output buffers.
         constant_gravity: gravity is set on the model once, not at every evaluation.
         check: ``check(t, q, y) -> message`` for a state the compiled check rejected
@@ -62,6 +63,7 @@ class CompiledForces:
     """
 
     kernel: object
+    model: pin.Model
     data: pin.Data
     tau: np.ndarray
     gravity: np.ndarray
@@ -123,7 +125,8 @@ def integrate(
     """Integrate ``(q_dot, y_dot) = rhs(t, q, y, segment_time)`` and report samples.
 
     Args:
-        model: Pinocchio model (defines the manifold of q: vector and spherical joints).
+        model: Pinocchio model (defines the manifold of q: vector and spherical joints). With
+            :class:`CompiledForces`, ABA runs on the forces' own model of the same joints.
         rhs: returns (v, y_dot); v in the tangent space (size nv). Or :class:`CompiledForces`.
         q0, y0: initial configuration and extra state at ``t_eval[0]``.
         t_eval: increasing output times [s]; integration runs from the first to the last.
@@ -283,12 +286,18 @@ def _drive(model: pin.Model, rhs: Callable | CompiledForces, run: _Run, check, j
             "with CompiledForces the state check is compiled (kernels.state_check): "
             "pass check=None or the right-hand side's own check"
         )
-    return _drive_compiled(model, rhs, run)
+    if rhs.model.nq != model.nq or rhs.model.nv != model.nv:
+        raise ValueError(f"the forces' model has nq, nv = {rhs.model.nq}, {rhs.model.nv}, not {model.nq}, {model.nv}")
+    return _drive_compiled(rhs, run)
 
 
-def _drive_compiled(model: pin.Model, rhs: CompiledForces, run: _Run) -> int:
-    """The arm's fast path: the method and the forces compiled, ``pin.aba`` here; returns the final status."""
-    state, kernel, data, tau, gravity = run.state, rhs.kernel, rhs.data, rhs.tau, rhs.gravity
+def _drive_compiled(rhs: CompiledForces, run: _Run) -> int:
+    """The arm's fast path: the method and the forces compiled, ``pin.aba`` here; returns the final status.
+
+    ABA runs on the forces' own model (never the caller's, which may be shared: the gravity
+    of each instant is set on it).
+    """
+    state, kernel, model, data, tau, gravity = run.state, rhs.kernel, rhs.model, rhs.data, rhs.tau, rhs.gravity
     acceleration = np.zeros(run.nv)  # (ignored but for ADVANCE)
     step = _entry(dopri5.step_arm, state, kernel, acceleration, dopri5.START)
     q_req, v_req = run.q_req, run.z_req[run.nv : 2 * run.nv]

@@ -201,7 +201,9 @@ class ArmDynamics:
         """The fast path as the integrator's right-hand side; None on the reference path."""
         if self.reference:
             return None
-        return CompiledForces(self._packed, self.data, self._tau, self._g, self.gravity.is_constant, self.check)
+        return CompiledForces(
+            self._packed, self.model, self.data, self._tau, self._g, self.gravity.is_constant, self.check
+        )
 
     @property
     def last_stretch(self) -> np.ndarray:
@@ -345,7 +347,6 @@ class ArmDynamics:
         model, data = self.model, self.data
         v = y[: self.nv]
         g = self.gravity(t)
-        model.gravity.linear = g
         muscle, lam, lam_rate, tau, stop_out = self._forces(t, q, v, y, None)
         pin.updateFramePlacements(model, data)
         hand = data.oMf[self.arm.hand_frame].translation.copy()
