@@ -16,6 +16,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from ..numerics.model_gravity import model_gravity
 from ..physics.dynamics import joint_damping
 
 if TYPE_CHECKING:
@@ -37,14 +38,11 @@ def muscle_torques(arm: Arm, t: np.ndarray, q: np.ndarray, v: np.ndarray, a: np.
     shoulder, elbow = joint_damping(arm)
     damping = np.full(model.nv, shoulder)
     damping[-1] = elbow
-    saved = model.gravity.linear.copy()
     tau = np.empty((len(t), model.nv))
-    try:
+    with model_gravity(model):  # set instant by instant below
         for k, time in enumerate(np.asarray(t, dtype=float)):
             model.gravity.linear = gravity(time)
             tau[k] = pin.rnea(model, data, q[k], v[k], a[k]) + damping * v[k]
-    finally:
-        model.gravity.linear = saved
     return tau
 
 

@@ -26,6 +26,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from ..numerics.model_gravity import model_gravity
 from ..physics.statics import STIFFNESS_STEP, moment_arms
 
 if TYPE_CHECKING:
@@ -68,9 +69,7 @@ def stiffness_terms(arm: Arm, q: np.ndarray, gravity_vector: np.ndarray) -> Stif
     model = arm.model
     nv = model.nv
     data = model.createData()
-    saved = model.gravity.linear.copy()
-    model.gravity.linear = np.asarray(gravity_vector, dtype=float)
-    try:
+    with model_gravity(model, gravity_vector):
         dA = np.empty((nv, nv, len(arm.muscle_names)))  # [:, k, :] = dA/dq_k
         dg = np.empty((nv, nv))
         for k in range(nv):
@@ -81,8 +80,6 @@ def stiffness_terms(arm: Arm, q: np.ndarray, gravity_vector: np.ndarray) -> Stif
             dg[:, k] = (
                 pin.computeGeneralizedGravity(model, data, plus) - pin.computeGeneralizedGravity(model, data, minus)
             ) / (2 * STIFFNESS_STEP)
-    finally:
-        model.gravity.linear = saved
     geometric = -_sym(np.transpose(dA, (2, 0, 1)))  # (m, nv, nv): -sym(dA_j/dq)
     return StiffnessTerms(moment_arms(arm, q), _sym(dg), geometric)
 

@@ -17,6 +17,7 @@ import pinocchio as pin
 from scipy.optimize import linprog, minimize
 
 from ..errors import StaticsError
+from ..numerics.model_gravity import model_gravity
 from .gravity import as_gravity
 
 if TYPE_CHECKING:
@@ -80,13 +81,8 @@ class Holding:
 
 def gravity_torque(arm: Arm, q: np.ndarray, gravity) -> np.ndarray:
     """Generalised gravity torque g(q) [N m] (tau needed to hold q) for a gravity setting."""
-    g = as_gravity(gravity)(0.0)
-    saved = arm.model.gravity.linear.copy()
-    arm.model.gravity.linear = g
-    try:
+    with model_gravity(arm.model, as_gravity(gravity)(0.0)):
         return pin.computeGeneralizedGravity(arm.model, arm.data, q).copy()
-    finally:
-        arm.model.gravity.linear = saved
 
 
 DEFAULT_PRETENSION = 2.0  # [N] keeps cords taut; pretension adds a destabilising geometric stiffness
