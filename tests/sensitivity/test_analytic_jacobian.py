@@ -149,3 +149,22 @@ def test_jacobians_fall_back_to_finite_differences_where_the_jumps_do_not_hold(a
     )
     assert "cord DELT1 went slack and taut" in slack.events
     assert np.array_equal(slack.jacobian, fd.jacobian)
+
+
+def test_a_cord_slack_and_taut_again_within_one_step_is_reported_not_jumped(arm):
+    """At a loose tolerance a short dip of DELT1's command (0.06 rad for 50 ms) lets other cords go
+    slack and taut again inside one step: no jump is seen, so the run reports the event and the
+    motion's Jacobian names it (analytic.jacobians then takes finite differences for it)."""
+    from pantomime.sensitivity.analytic import integrate_sensitivity
+
+    prior = default_prior(arm, ParameterSpace.of(arm))
+    space, theta, D = prior.space, prior.mean, prior.factor()[:, :2]
+    reach = InstructionSet.from_csv(set_path("reach", ""))
+    values = np.tile(reach(0.0), (5, 1))
+    values[2, reach.names.index("DELT1")] -= 0.06  # [rad]
+    dip = InstructionSet(np.array([0.0, 0.3, 0.325, 0.35, 1.0]), reach.names, values, "pchip")
+    motion = Motion(dip, 9.81, np.arange(0.0, 1.0, 0.01), tol=0.03, start=arm.rest_q(), label="dip")
+    run = integrate_sensitivity(arm, space, theta, motion, D)
+    within = [event for event in run.unhandled if event.endswith("went slack and taut within one step")]
+    assert within and "a bone stop was touched" not in run.events, run.unhandled
+    assert motion_jacobian(arm, space, theta, motion, D).events == run.unhandled
