@@ -219,6 +219,19 @@ def test_compiled_forces_refuse_a_check_they_would_not_run(arm):
         )
 
 
+def test_compiled_forces_refuse_a_model_of_other_joints(arm, euler_arm):
+    # ABA runs on the forces' own model: a manifold of other joints would integrate another arm's q
+    dynamics = ArmDynamics(arm, InstructionSet.from_csv(data_file("wave_keypose_blend.csv")), 9.81)
+    with pytest.raises(ValueError, match="nq, nv = 4, 4 and the forces' 5, 4: pass the model of the same arm"):
+        integrate(
+            euler_arm.model,
+            dynamics.compiled_forces(),
+            euler_arm.rest_q(),
+            dynamics.initial_y(np.zeros(arm.nv), None),
+            np.linspace(0, 1, 11),
+            tol=1e-7,
+        )
+
 def test_a_check_message_stops_the_run_after_its_samples(euler_arm):
     def check(t, q, y):
         return f"t = {t:.3f} s: stop here" if t > 0.3 else None

@@ -287,7 +287,10 @@ def _drive(model: pin.Model, rhs: Callable | CompiledForces, run: _Run, check, j
             "pass check=None or the right-hand side's own check"
         )
     if rhs.model.nq != model.nq or rhs.model.nv != model.nv:
-        raise ValueError(f"the forces' model has nq, nv = {rhs.model.nq}, {rhs.model.nv}, not {model.nq}, {model.nv}")
+        raise ValueError(
+            f"the model given has nq, nv = {model.nq}, {model.nv} and the forces' {rhs.model.nq}, {rhs.model.nv}: "
+            "pass the model of the same arm (the dynamics' own, ArmDynamics.model)"
+        )
     return _drive_compiled(rhs, run)
 
 
