@@ -232,6 +232,7 @@ def test_compiled_forces_refuse_a_model_of_other_joints(arm, euler_arm):
             tol=1e-7,
         )
 
+
 def test_a_check_message_stops_the_run_after_its_samples(euler_arm):
     def check(t, q, y):
         return f"t = {t:.3f} s: stop here" if t > 0.3 else None
