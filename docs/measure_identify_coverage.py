@@ -59,10 +59,12 @@ KINDS = (
 MEMBERS = 16  # posterior draws per arm
 
 
-def one_arm(seed: int, members: int, rml_draws: bool, excitation: bool) -> str:
-    """The line of one seeded true arm (module docstring)."""
-    times = {}
-    started = time.perf_counter()
+def lab_chain(seed: int, excitation: bool):
+    """(true arm, geometry-fit arm, its prior, the 0 g reach designed on it, the lab's data) of one seed.
+
+    The geometry fit, the plan for the 0 g reach, its runs on the true arm seen by the
+    camera model (module docstring); without ``excitation`` only the holds are kept.
+    """
     truth = true_arm(load_arm(), seed)
     folder = Path(tempfile.mkdtemp(prefix=f"coverage{seed}-"))
     step = calibrate_geometry(truth, folder, seed=seed)
@@ -74,6 +76,14 @@ def one_arm(seed: int, members: int, rml_draws: bool, excitation: bool) -> str:
     data = read_lab(read_manifest(run_lab(manifest, truth, seed=seed).manifest), arm)
     if not excitation:
         data = dataclasses.replace(data, motions=())  # holds only
+    return truth, arm, prior, flight, data
+
+
+def one_arm(seed: int, members: int, rml_draws: bool, excitation: bool) -> str:
+    """The line of one seeded true arm (module docstring)."""
+    times = {}
+    started = time.perf_counter()
+    truth, arm, prior, flight, data = lab_chain(seed, excitation)
     times["chain"] = time.perf_counter() - started
     started = time.perf_counter()
     result = identify(arm, prior, data, workers=1)
