@@ -205,31 +205,27 @@ def test_compiled_forces_and_python_derivative_take_the_same_steps(arm, gravity)
     np.testing.assert_allclose(y_fast, y_py, rtol=0, atol=ROUNDING * 10)  # energies reach ~10 J
 
 
-def test_compiled_forces_refuse_a_check_they_would_not_run(arm):
+@pytest.mark.parametrize(
+    ("other_joints", "check", "refusal"),
+    [
+        (False, lambda t, q, y: None, "state check is compiled"),
+        # ABA runs on the forces' own model: a manifold of other joints would integrate another arm's q
+        (True, None, "nq, nv = 4, 4 and the forces' 5, 4: pass the model of the same arm"),
+    ],
+    ids=["a check they would not run", "a model of other joints"],
+)
+def test_compiled_forces_refuse_what_they_would_not_run(arm, euler_arm, other_joints, check, refusal):
     dynamics = ArmDynamics(arm, InstructionSet.from_csv(data_file("wave_keypose_blend.csv")), 9.81)
-    with pytest.raises(ValueError, match="state check is compiled"):
+    given = euler_arm if other_joints else arm
+    with pytest.raises(ValueError, match=refusal):
         integrate(
-            arm.model,
+            given.model,
             dynamics.compiled_forces(),
-            arm.rest_q(),
+            given.rest_q(),
             dynamics.initial_y(np.zeros(arm.nv), None),
             np.linspace(0, 1, 11),
             tol=1e-7,
-            check=lambda t, q, y: None,
-        )
-
-
-def test_compiled_forces_refuse_a_model_of_other_joints(arm, euler_arm):
-    # ABA runs on the forces' own model: a manifold of other joints would integrate another arm's q
-    dynamics = ArmDynamics(arm, InstructionSet.from_csv(data_file("wave_keypose_blend.csv")), 9.81)
-    with pytest.raises(ValueError, match="nq, nv = 4, 4 and the forces' 5, 4: pass the model of the same arm"):
-        integrate(
-            euler_arm.model,
-            dynamics.compiled_forces(),
-            euler_arm.rest_q(),
-            dynamics.initial_y(np.zeros(arm.nv), None),
-            np.linspace(0, 1, 11),
-            tol=1e-7,
+            check=check,
         )
 
 
