@@ -208,13 +208,8 @@ class VariationalRightHandSide:
         v = own[:nv]
         aba = pin.computeABADerivatives(model, data, q, v, forces.tau)
         self._aba = aba
-        stretch = self.buffers.branches[0][0]
-        if self._accepted is None or t == self._accepted[0]:
-            # the run's first state, or a step's start evaluated again (after a breakpoint, a jump): a
-            # command that steps at a breakpoint moves the stretch at a fixed time, no event of theta
-            self._accepted = (float(t), stretch.copy())
-        else:
-            self._stages.append((float(t), stretch > 0.0))
+        if self.jumps_carried:  # what jump() reads (the servo model's cord events go to differences)
+            self._track_branches(float(t))
         ydot[:nv] = data.ddq
         if self._pi_xi.shape[0]:
             regressor = pin.computeJointTorqueRegressor(model, self._regressor_data, q, v, ydot[:nv])
@@ -226,6 +221,16 @@ class VariationalRightHandSide:
                     self.buffers.A, ydot[n:].reshape(self.nx, self.r))  # fmt: skip
         return v, ydot
 
+    def _track_branches(self, t: float) -> None:
+        """Keep the stretches of the step's start and each cord's branch at the stages since (:meth:`jump`)."""
+        stretch = self.buffers.branches[0][0]
+        if self._accepted is None or t == self._accepted[0]:
+            # the run's first state, or a step's start evaluated again (after a breakpoint, a jump): a
+            # command that steps at a breakpoint moves the stretch at a fixed time, no event of theta
+            self._accepted = (t, stretch.copy())
+        else:
+            self._stages.append((t, stretch > 0.0))
+
     def jump(self, t: float, q: np.ndarray, y: np.ndarray) -> bool:
         """After an accepted step to time t [s]: S's jump where a cord went taut in it (module docstring).
 
@@ -233,14 +238,14 @@ class VariationalRightHandSide:
         last evaluation was at this state, so the buffers hold its stretches, moment arms G,
         fixed-state stretch derivatives and M^-1. Changes S in ``y`` in place; True if it did.
         """
+        if not self.jumps_carried:
+            return False
         assert self._accepted is not None  # (the first evaluation set it)
         t_before, before = self._accepted
         now = self.buffers.branches[0][0]
         self._accepted = (float(t), now.copy())
         inside = [taut for ts, taut in self._stages if t_before < ts < t]  # (a rejected try's stages too)
         self._stages.clear()
-        if not self.jumps_carried:
-            return False
         ends = now > 0.0
         for taut in inside:  # a stage on the other branch than both ends: a crossing and back, no jump seen
             self._within.update(np.flatnonzero((ends == (before > 0.0)) & (taut != ends)).tolist())
