@@ -114,7 +114,7 @@ def fit(arm, prior, plan, truth, seed: int, workers: int, *, excitation: bool, l
         started = time.perf_counter()
         result = identify(arm, prior, data, workers=workers, exact_jacobian=exact)
     wall = time.perf_counter() - started
-    true = np.array([truth.theta[truth.space.index(n)] for n in prior.space.names])
+    true = truth.theta_of(prior.space.names)
     z = (result.posterior.mean - true) / result.posterior.sigma
     rms = float(np.sqrt(np.mean(result.residual**2)))
     print(f"identify, {label} ({prior.space.size} parameters, {len(data.holds)} holds and "

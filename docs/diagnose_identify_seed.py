@@ -33,7 +33,7 @@ NUISANCE_EVALUATIONS = 50  # least-squares evaluations for the truth's nuisances
 def truth_coordinates(problem: Problem, result, truth) -> np.ndarray:
     """The truth's x: its theta whitened by the prior, the nuisances fitted to the data with theta held."""
     names = result.prior.space.names
-    theta = np.array([truth.theta[truth.space.index(n)] for n in names])
+    theta = truth.theta_of(names)
     x = result.x.copy()
     x[: problem.r] = np.linalg.lstsq(problem.L, theta - result.prior.mean, rcond=None)[0]
 
@@ -85,7 +85,7 @@ def main() -> None:
                   f"0 g reach {deviation:.2f} mm from the MAP's", flush=True)  # fmt: skip
     post = result.posterior
     names = np.array(post.space.names)
-    theta = np.array([truth.theta[truth.space.index(n)] for n in names])
+    theta = truth.theta_of(names)
     z = (theta - post.mean) / post.sigma
     for i in np.argsort(-np.abs(z))[:8]:
         print(f"  {names[i]}: truth - MAP {theta[i] - post.mean[i]:+.2e}, {z[i]:+.1f} posterior sigma "

@@ -53,7 +53,7 @@ def row(label: str, arm, truth) -> str:
 
 def z_scores(belief, truth) -> np.ndarray:
     """(mean - truth) / sigma of each of ``belief``'s parameters."""
-    true = np.array([truth.theta[truth.space.index(n)] for n in belief.space.names])
+    true = truth.theta_of(belief.space.names)
     return (belief.mean - true) / belief.sigma
 
 

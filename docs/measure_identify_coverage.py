@@ -110,7 +110,7 @@ def one_arm(seed: int, members: int, rml_draws: bool, excitation: bool) -> str:
 def _determined_line(result, truth) -> str:
     """How many of the parameters the report calls determined lie within 3 posterior sigma of the truth."""
     post = result.posterior
-    true = np.array([truth.theta[truth.space.index(n)] for n in post.space.names])
+    true = truth.theta_of(post.space.names)
     z = np.abs(post.mean - true) / post.sigma
     det = determined(result)
     worst = f", worst {z[det].max():.1f}" if det.any() else ""
@@ -121,7 +121,7 @@ def _prior_only_error(arm, post, truth, flight, true: np.ndarray) -> str:
     """The 0 g error left with the inertias and damping (which the holds do not inform) set to the truth's."""
     theta = post.mean.copy()
     known = np.isin(post.space.kinds, ("inertia", "damping"))
-    theta[known] = [truth.theta[truth.space.index(n)] for n in np.asarray(post.space.names)[known]]
+    theta[known] = truth.theta_of(np.asarray(post.space.names)[known])
     hand = simulate(post.space.apply(arm, theta), flight, 0.0, check_start=False).hand
     n = min(hand.shape[0], true.shape[0])
     rms = 1e3 * np.sqrt(np.mean(np.sum((true[:n] - hand[:n]) ** 2, axis=1)))

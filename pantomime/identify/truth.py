@@ -49,6 +49,10 @@ class TrueArm:
     space: ParameterSpace
     seed: int
 
+    def theta_of(self, names) -> np.ndarray:
+        """The true values of the parameters ``names`` (another space's, e.g. an identification's), SI."""
+        return np.array([self.theta[self.space.index(n)] for n in names])
+
 
 def _fixed_length(muscle) -> float:
     """Summed length [m] of the segments joining points of one link (constant in the pose)."""

@@ -69,7 +69,7 @@ def _one_arm(lab, seed):
     true = simulate(truth.arm, reach, 0.0, check_start=False).hand
     n = min(centre.shape[0], true.shape[0], ensemble.hand.shape[1])
     covered = np.abs(true[:n] - centre[:n]) <= BAND_SIGMAS * ensemble.hand_sigma()[:n]
-    theta_true = np.array([truth.theta[truth.space.index(name)] for name in post.space.names])
+    theta_true = truth.theta_of(post.space.names)
     z = ((post.mean - theta_true) / post.sigma)[determined(result)]
     return covered.mean(), result.chi2 / result.dof, result.birge, z
 

@@ -47,7 +47,7 @@ def identified(arm, tmp_path_factory):
 def test_the_holds_determine_the_cords_within_their_posterior_sigmas(identified):
     prior, truth, data, result = identified
     names = prior.space.names
-    true = np.array([truth.theta[truth.space.index(n)] for n in names])
+    true = truth.theta_of(names)
     z = (result.posterior.mean - true) / result.posterior.sigma
     assert len(data.holds) >= HOLDS // 2
     assert np.all(np.abs(z) < Z_LIMIT), dict(zip(names, np.round(z, 2)))

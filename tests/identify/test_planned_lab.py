@@ -74,7 +74,7 @@ def test_the_plan_takes_at_most_15_minutes_and_its_excitation_is_fitted_unless_i
 def test_the_parameters_the_report_calls_determined_are_within_3_sigma_of_the_truth(chain):
     _, truth, _, result, seed = chain
     post = result.posterior
-    true = np.array([truth.theta[truth.space.index(n)] for n in post.space.names])
+    true = truth.theta_of(post.space.names)
     z = np.abs(post.mean - true) / post.sigma
     det = determined(result)
     if EXCITATION_FITTED[seed]:

@@ -65,7 +65,7 @@ def world(tmp_path_factory):
 
 def _within(belief, truth) -> float:
     """Share of ``belief``'s parameters within 3 of its sigmas of the truth."""
-    true = np.array([truth.theta[truth.space.index(n)] for n in belief.space.names])
+    true = truth.theta_of(belief.space.names)
     return float(np.mean(np.abs(belief.mean - true) < 3.0 * belief.sigma))
 
 
