@@ -129,6 +129,18 @@ class Problem:
         """Theta of ``x`` (positive kinds clipped)."""
         return self.space.clip(self.prior.mean + self.L @ x[: self.r])
 
+    def directions(self, x: np.ndarray) -> np.ndarray:
+        """Theta's derivative in xi at ``x``, (n_theta, r): L, with the rows of parameters clipped there zero.
+
+        A positive parameter below its floor (:meth:`~pantomime.parameters.space.ParameterSpace.clip`)
+        is held at the floor, so the model does not move with it: a Jacobian along L there
+        promised the data a change they never saw, and the fit's trust region shrank until
+        it stopped (seeded arm 1: TRIlat's damping at 1.3 prior sigma below its floor, its
+        draws stopped by ``xtol`` after 14-36 evaluations with a gradient of 11-27 left).
+        """
+        clipped = self.theta(x) > self.prior.mean + self.L @ x[: self.r]
+        return np.where(clipped[:, None], 0.0, self.L)
+
     def nuisance(self, x: np.ndarray) -> tuple[dict, np.ndarray]:
         """({set-up: (omega [rad], tau [m])}, motions' dt [s]) of ``x``."""
         regs = {}
@@ -223,7 +235,7 @@ class Problem:
         if self.tangent is None or not self.tangent.at(x[: self.r]):
             theta, steps = self.theta(x), np.full(self.r, STEP_SIGMAS)
             compute = analytic.jacobians if self.motion_jacobian == "analytic" else jacobians
-            MJ = compute(self.batch, self.space, theta, self.motions, steps, directions=self.L)
+            MJ = compute(self.batch, self.space, theta, self.motions, steps, directions=self.directions(x))
             self.tangent = MotionTangent(x[: self.r], [mj.markers for mj in MJ], [mj.jacobian for mj in MJ])
             self._predicted = (x[: self.r].tobytes(), [mj.markers for mj in MJ])
             self.jacobians += 1
@@ -312,17 +324,17 @@ class Problem:
 
     def jacobian(self, x: np.ndarray) -> np.ndarray:
         """d(residual)/dx, (data size + n, n)."""
-        theta = self.theta(x)
+        theta, L = self.theta(x), self.directions(x)
         regs, dt = self.nuisance(x)
         blocks = []
         if self.holds and self.one_step:
             seen = np.array([h.q_start for h in self.data.holds])
-            HJ = one_step_jacobians(self.arm, self.space, theta, self.holds, seen, self.L, np.ones(self.r),
+            HJ = one_step_jacobians(self.arm, self.space, theta, self.holds, seen, L, np.ones(self.r),
                                     stiffness_theta=self.stiffness_theta)  # fmt: skip
             for i, h in enumerate(self.data.holds):
                 blocks.append(self._rows(HJ.markers[i], HJ.jacobian[i], h.registration, regs, None))
         elif self.holds:
-            HJ = hold_jacobians(self.arm, self.space, theta, self.holds, self.L, np.ones(self.r), skip_failed=True)
+            HJ = hold_jacobians(self.arm, self.space, theta, self.holds, L, np.ones(self.r), skip_failed=True)
             for i, h in enumerate(self.data.holds):
                 blocks.append(self._rows(HJ.markers[i], HJ.jacobian[i], h.registration, regs, None))
                 self.holds[i] = Hold(h.lam, h.gravity, HJ.q[i], h.label)
@@ -330,8 +342,9 @@ class Problem:
             tangent = self._linearized() if self.linear else self._tangent_at(x)
             markers = tangent.predict(x[: self.r]) if self.linear else tangent.markers
             for j, (d, m, dm) in enumerate(zip(self.data.motions, markers, tangent.jacobian)):
-                rate = np.gradient(m, d.t, axis=0)
-                blocks.append(self._rows(m, dm, d.registration, regs, (j, rate)))
+                rate = np.gradient(m, d.t, axis=0)  # the residual's markers are m + dt rate, rate m's gradient:
+                late = dm + dt[j] * np.gradient(dm, d.t, axis=0)  # so are their slopes (both linear in m)
+                blocks.append(self._rows(m + dt[j] * rate, late, d.registration, regs, (j, rate)))
         J = np.concatenate([b.reshape(-1, self.n) for b in blocks])[self.seen]
         J = J / (self.noise_scale * self._sigma[:, None])
         return np.vstack([np.nan_to_num(J), np.eye(self.n)])
@@ -348,5 +361,5 @@ class Problem:
         if motion is not None:
             j, rate = motion
             m = self.data.motions[j]
-            rows[..., self.r + 6 * len(self.registrations) + j] = m.offset_sigma * rate
+            rows[..., self.r + 6 * len(self.registrations) + j] = m.offset_sigma * (rate + np.cross(omega, rate))
         return rows
