@@ -124,9 +124,14 @@ def _run_fit(args) -> int:
     arm = load_arm(args.urdf, args.muscles)
     manifest = read_manifest(args.manifest)
     data = read_lab(manifest, arm)
-    result = identify(arm, from_records(arm, args.records), data, motion_jacobian=args.motion_jacobian)
+    result = identify(arm, from_records(arm, args.records), data, motion_jacobian=args.motion_jacobian,
+                      starts=args.starts)  # fmt: skip
     print(f"identified in {result.wall_time:.1f} s ({result.evaluations} evaluations): chi2/dof "
           f"{result.chi2:.0f}/{result.dof:.0f}, Birge {result.birge:.2f}")  # fmt: skip
+    if result.start_costs:
+        print(f"  holds fitted from {len(result.start_costs)} starts, robust costs "
+              f"{', '.join(f'{c:.1f}' for c in result.start_costs)}: kept "
+              f"{'the statics' if result.start_kept == 0 else f'prior draw {result.start_kept}'}")  # fmt: skip
     fitted = {m.label for m in result.data.motions}
     gone = {m.label for m in data.of_role("fit").motions} - fitted
     for why in (d for d in result.dropped if any(d.startswith(f"{label} (") for label in gone)):
@@ -166,6 +171,8 @@ def _run_fit(args) -> int:
 
 #: posterior draws at most (each a short fit)
 MAX_DRAWS = 200
+MAX_STARTS = 32  # fits of the holds at most (each as long as the statics' own)
+FIT_STARTS = 4  # fit.STARTS, stated without importing it (--help stays light)
 
 
 def _with_draws(arm, result, members: int, seed: int, motion_jacobian: str):
@@ -278,6 +285,14 @@ def _fit_parser(sub) -> None:
         "planned holds, far more with motions (default %(default)s: the Gaussian)",
     )
     f.add_argument("--seed", type=seed, default=0, help="seed of the posterior draws, >= 0 (default %(default)s)")
+    f.add_argument(
+        "--starts",
+        type=number(0, MAX_STARTS, integer=True),
+        default=FIT_STARTS,
+        help=f"fits of the holds, 1 to {MAX_STARTS}: the statics' own and the rest from seeded prior draws, the "
+        "lowest robust cost kept (a local fit does not leave the basin it starts in; docs/identify.md, With the "
+        "excitation). 1: the statics' only (default %(default)s)",
+    )
     f.add_argument(
         "--motion-jacobian",
         choices=("analytic", "finite-differences"),

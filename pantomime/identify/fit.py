@@ -29,6 +29,7 @@ is kept for the identifiability report.
 from __future__ import annotations
 
 import dataclasses
+import os
 import time
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, cast
@@ -82,6 +83,17 @@ TANGENT_MISFIT = 0.1
 KINK_TOLERANCE = 0.05
 KINK_STEPS = (0.02, 0.005)  # [prior sigma] the whitened steps of the two central differences
 KINK_DIRECTIONS = 4
+#: fits of the holds' rest poses: the statics' own (from the prior's mean) and STARTS - 1 from seeded draws of
+#: the prior, on the holds the first kept; the lowest robust cost kept (:func:`_searched`). Seeded
+#: arm 1's statics stopped in a basin 174 in chi^2 above the one a fit from the truth finds (PECM1's cord
+#: 18.8 mm off), and each of 6 fits from prior draws found the deeper one (docs/identify.md, "With the excitation")
+STARTS = 4
+START_SEED = 0  # the draws' seed: an identification is deterministic
+#: a draw's basin replaces the statics' own when its robust cost is lower by more than this (half a chi^2:
+#: a likelihood ratio of e^2): less is the same valley's floor, where fits stopped by their evaluations
+#: differ (seeded arm 3's 14 holds: 19.6 against 20.1), and a switch only moved the estimate along it;
+#: seeded arm 1's deeper basin is 98.6 lower
+DEEPER_BY = 2.0
 TANGENT_ROUNDS = 4  # [-] at most this many re-linearized reruns of the last stage
 TANGENT_ITERATIONS = 40  # least-squares evaluations of a stage on the motions' tangent (each costs a hold fit's)
 
@@ -106,6 +118,9 @@ class Identification:
         motion_jacobians: Jacobians of the motions computed (analytical or finite differences: ``motion_jacobian``).
         tangent_misfit: norm [sigma] over the motions' values of their predicted markers at the optimum against
             the tangent the last stage fitted them by (:mod:`.tangent`); 0 without motions or ``exact_jacobian``.
+        start_costs: the holds' robust cost where the fit of their rest poses from each start ended (the prior's
+            mean first, then the seeded draws; nan: no rest pose at that start, or stalled); () without holds or
+            when every start stalled (the one-step path). start_kept: the index of the one the fit went on from.
     """
 
     prior: Gaussian
@@ -127,6 +142,8 @@ class Identification:
     data: object = None
     motion_jacobians: int = 0
     tangent_misfit: float = 0.0
+    start_costs: tuple[float, ...] = ()
+    start_kept: int = 0
 
     @property
     def converged(self) -> bool:
@@ -151,7 +168,7 @@ def _robust_loss(n_data: int, scale: float):
 
 
 def identify(arm: Arm, prior: Gaussian, data, *, workers: int | None = None, robust: bool = True, progress=None,
-             motion_jacobian: str = "analytic", exact_jacobian: bool = False):  # fmt: skip
+             motion_jacobian: str = "analytic", exact_jacobian: bool = False, starts: int = STARTS):  # fmt: skip
     """Fit ``data`` (:class:`~.observations.LabData`, the runs to fit) on ``arm`` with ``prior``.
 
     The fit's linear algebra runs on one BLAS thread (``threadpoolctl``): its matrices are
@@ -169,18 +186,22 @@ def identify(arm: Arm, prior: Gaussian, data, *, workers: int | None = None, rob
         exact_jacobian: the motions' exact Jacobian (``motion_jacobian``) at every iteration instead of their
             tangent a stage (:func:`_solve`): the reference the tangent is tested against (30-70 x slower
             with finite differences).
+        starts: fits of the holds' rest poses: the statics' own and ``starts - 1`` from seeded prior draws;
+            the lowest robust cost is kept (:data:`STARTS`). 1: the statics' own only.
 
     Raises:
         IdentifyError: no data, or the solver could not evaluate the model at the prior's mean.
+        ValueError: ``starts`` below 1.
     """
     from threadpoolctl import threadpool_limits
 
+    if starts < 1:
+        raise ValueError(f"starts must be at least 1 (the prior's mean), not {starts}")
     with threadpool_limits(limits=1, user_api="blas"):
-        return _identify(arm, prior, data, workers, robust, progress, motion_jacobian, not exact_jacobian)
+        return _identify(arm, prior, data, workers, robust, progress, (motion_jacobian, not exact_jacobian, starts))
 
 
-def _identify(arm: Arm, prior: Gaussian, data, workers, robust: bool, progress, motion_jacobian,
-              tangent: bool) -> Identification:  # fmt: skip
+def _identify(arm: Arm, prior: Gaussian, data, workers, robust: bool, progress, how) -> Identification:
     """:func:`identify`'s body: the statics, then every run; a motion with a kink at the optimum is dropped.
 
     A motion whose cords go slack and taut (or that touches a stop) where the fit ends can bend
@@ -191,14 +212,16 @@ def _identify(arm: Arm, prior: Gaussian, data, workers, robust: bool, progress, 
     stalled after 15 evaluations, their band covering 28 % of the truth). Such a motion
     (:func:`_kinked_motions`, KINK_TOLERANCE) is dropped, named in ``dropped``, and the rest fitted
     again, as a hold near slack is (:func:`_statics`); a motion that goes slack smoothly is kept.
+    ``how``: (motion_jacobian, tangent, starts).
     """
+    motion_jacobian, tangent, starts = how
     data = data.of_role("fit")
     started = time.perf_counter()
     x = np.zeros(prior.factor().shape[1] + 6 * len(data.registrations))
     dropped: tuple[str, ...] = ()
-    statics_result, rests = None, None
+    statics_result, rests, searched = None, None, {}
     if data.holds:  # statics first: cheap, and they pin the cords, points and curves the motions need
-        x, data, dropped, statics_result, rests = _statics(arm, prior, data, x, workers, progress)
+        x, data, dropped, statics_result, rests, searched = _statics(arm, prior, data, x, workers, progress, starts)
     evaluations = jacobians = 0  # over every round
     while True:
         found, kinked = _fit_runs(arm, prior, data, x, rests, statics_result, robust, progress,
@@ -206,7 +229,7 @@ def _identify(arm: Arm, prior: Gaussian, data, workers, robust: bool, progress, 
         evaluations, jacobians = evaluations + found.evaluations, jacobians + found.motion_jacobians
         if not kinked:
             return dataclasses.replace(found, dropped=dropped, data=data, wall_time=time.perf_counter() - started,
-                                       evaluations=evaluations, motion_jacobians=jacobians)  # fmt: skip
+                                       evaluations=evaluations, motion_jacobians=jacobians, **searched)  # fmt: skip
         data = dataclasses.replace(data, motions=tuple(m for m in data.motions if m.label not in kinked))
         dropped += tuple(f"{label} ({why} at the fit's optimum: a kink the posterior cannot describe)"
                          for label, why in kinked.items())  # fmt: skip
@@ -278,14 +301,17 @@ def _kinked_motions(problem: Problem, x: np.ndarray) -> dict[str, str]:
             for j in kinked if gap[j] > KINK_TOLERANCE}  # fmt: skip
 
 
-def _statics(arm: Arm, prior: Gaussian, data, x: np.ndarray, workers, progress):
+def _statics(arm: Arm, prior: Gaussian, data, x: np.ndarray, workers, progress, starts: int):
     """The holds alone: their rest poses (robust loss) from ``x``, after the one-step rounds if that stalls.
 
-    Returns (x, data, dropped, result, rests), ``rests`` the rest poses found of the holds
-    kept. A hold with no rest pose near the one seen at the statics' optimum (the true arm
-    rests elsewhere: past a stop, or it swung) is dropped from ``data`` and named in
-    ``dropped``; ``result`` is None when one was dropped (the problem changed: the caller
-    fits again).
+    Then, with ``starts`` > 1, a search over starts on the holds kept (:func:`_searched`),
+    and every hold seen screened again at the deepest basin found. Returns (x, data, dropped,
+    result, rests, searched), ``rests`` the rest poses found of the holds kept, ``searched``
+    the starts' fields of :class:`Identification`. A hold with no rest pose near the one
+    seen at the statics' optimum (the true arm rests elsewhere: past a stop, or it swung), or
+    with a cord near slack there, is dropped from ``data`` and named in ``dropped``
+    (:func:`_screened`); ``result`` is None when it was not fitted on the holds kept (the
+    caller fits again).
     """
     statics = dataclasses.replace(data, motions=())
     result, held, found = _rest_poses(arm, prior, statics, x, workers, progress, direct=True)
@@ -293,6 +319,22 @@ def _statics(arm: Arm, prior: Gaussian, data, x: np.ndarray, workers, progress):
         with Problem(arm, prior, statics, workers, one_step=True) as problem:  # defined far from the truth
             x = _one_step_rounds(problem, x, progress)
         result, held, found = _rest_poses(arm, prior, statics, x, workers, progress, direct=False)
+    kept, dropped, rests = _screened(arm, prior, data, result, held, found)
+    if starts == 1:
+        return result.x, kept, dropped, None if dropped else result, rests, {}
+    result, searched = _searched(arm, prior, kept, (result.x, rests), workers, progress, starts)
+    if searched["start_kept"] == 0:  # the statics' basin, fitted on the holds kept (as _fit_runs would)
+        return result.x, kept, dropped, result, rests, searched
+    with Problem(arm, prior, statics, workers) as problem:  # every hold seen, at the draw's deeper basin
+        held, _ = problem.predict(result.x)
+        found = [h.q_start for h in problem.holds]
+    screened, dropped, rests = _screened(arm, prior, data, result, held, found)
+    fitted = [h.label for h in screened.holds] == [h.label for h in kept.holds]
+    return result.x, screened, dropped, result if fitted else None, rests, searched
+
+
+def _screened(arm: Arm, prior: Gaussian, data, result, held, found):
+    """(data with the holds kept, why each other was dropped, the rest poses of those kept) at ``result.x``."""
     L = prior.factor()
     at = cast("Arm", prior.space.apply(arm, prior.space.clip(prior.mean + L @ result.x[: L.shape[1]])))
     far = [m is not None and bool(np.nanmax(np.abs(m - h.markers)) > FAR_REST) for h, m in zip(data.holds, held)]
@@ -304,10 +346,54 @@ def _statics(arm: Arm, prior: Gaussian, data, x: np.ndarray, workers, progress):
         for h, m, f, gone in zip(data.holds, held, far, lost) if gone
     )  # fmt: skip
     rests = [q for q, gone in zip(found, lost) if not gone]
-    if dropped:
-        kept = tuple(h for h, gone in zip(data.holds, lost) if not gone)
-        return result.x, dataclasses.replace(data, holds=kept), dropped, None, rests
-    return result.x, data, dropped, result, rests
+    kept = tuple(h for h, gone in zip(data.holds, lost) if not gone)
+    return (dataclasses.replace(data, holds=kept) if dropped else data), dropped, rests
+
+
+def _searched(arm: Arm, prior: Gaussian, data, first, workers, progress, starts: int):
+    """The holds fitted from the statics' optimum and from ``starts - 1`` seeded prior draws: the deepest.
+
+    ``first``: (x, the holds' rest poses there). Each start is fitted as :func:`_fit_runs`
+    fits holds (plain least squares, then the robust loss; a far start's robust stage alone
+    crawled: seeded arm 1, data RMS 5.8-17 sigma after its evaluations, where the same starts
+    end at 0.77); a draw replaces theta's whitened part of x by N(0, I), the nuisances kept.
+    The starts are jobs of a :class:`~pantomime.batch.Batch` of ``workers`` (one fit each).
+    Returns (the result of the lowest robust cost, the statics' own unless a draw's is lower
+    by more than DEEPER_BY; {start_costs, start_kept} for :class:`Identification`).
+    """
+    from ..batch import Batch
+
+    x, rests = first
+    draws = np.random.default_rng(START_SEED).standard_normal((starts - 1, prior.factor().shape[1]))
+    items = [(x, rests)] + [(np.concatenate([draw, x[draw.size :]]), None) for draw in draws]
+
+    def done(count: int, total: int) -> None:
+        if progress is not None:
+            progress(f"holds fitted from {count} of {total} starts")
+
+    statics = dataclasses.replace(data, motions=())
+    with Batch(arm, min(workers or os.cpu_count() or 1, starts), context=(prior, statics)) as batch:
+        ended = batch.map(_start_fit, items, done)
+    costs = [float(result.cost) for result in ended]
+    kept = int(np.argmin(costs)) if costs[0] - min(costs) > DEEPER_BY else 0
+    return ended[kept], {"start_costs": tuple(costs), "start_kept": kept}
+
+
+def _start_fit(arm: Arm, context, item):
+    """A :class:`~pantomime.batch.Batch` job of :func:`_searched`: the holds' fit from one start ``item``.
+
+    ``context``: (prior, the holds' data); ``item``: (x, rest poses to start Newton from, or
+    None: from the poses seen).
+    """
+    from threadpoolctl import threadpool_limits
+
+    prior, statics = context
+    x, rests = item
+    with threadpool_limits(limits=1, user_api="blas"), Problem(arm, prior, statics, 1) as problem:
+        if rests is not None:  # Newton from the rest poses the statics found, not from the poses seen
+            problem.holds = [Hold(h.lam, h.gravity, q, h.label) for h, q in zip(problem.holds, rests)]
+        loss = _robust_loss(problem.data_size, ROBUST_SCALE)
+        return _solve(problem, x, [("linear", "linear"), ("robust", loss)], None)
 
 
 def _near_kink(arm: Arm, hold, q) -> bool:

@@ -80,6 +80,9 @@ def report(arm: Arm, identification, data) -> dict:
         "held_out": held_out(arm, identification, data),
         "holds_fitted": len(identification.data.holds) if identification.data is not None else None,
         "dropped": list(identification.dropped),  # runs the fit left out, each with why
+        "starts": {  # the holds' fits from each start (the statics' own first), the lowest kept
+            "robust_costs": list(identification.start_costs), "kept": identification.start_kept,
+        },
         "band": identification.posterior.label,  # the Laplace Gaussian, or its randomize-then-optimize draws
         "posterior_draws": identification.posterior.sample_count,
         "notes": list(data.notes),

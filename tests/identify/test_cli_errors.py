@@ -32,6 +32,14 @@ def test_the_plans_budget_bound_is_the_planners():
     assert PLAN_BUDGET_S == BUDGET
 
 
+def test_the_fits_starts_are_identifys():
+    """The command line's default number of starts is identify's own, stated without importing it."""
+    from pantomime.identify.cli import FIT_STARTS
+    from pantomime.identify.fit import STARTS
+
+    assert FIT_STARTS == STARTS
+
+
 @pytest.mark.parametrize(
     "argv",
     [
@@ -39,6 +47,7 @@ def test_the_plans_budget_bound_is_the_planners():
         ["identify", "plan", "reach", "--gravity", "5", "--out", "p"],
         ["identify", "lab", "runs.toml", "--seed", "-1"],
         ["identify", "lab", "runs.toml", "--noise", "-1"],
+        ["identify", "fit", "runs.toml", "--out", "fit", "--starts", "0"],
         ["correct", "reach", "--lab", "0", "--gravity", "parabola"],
     ],
 )
