@@ -141,6 +141,38 @@ class Problem:
         clipped = self.theta(x) > self.prior.mean + self.L @ x[: self.r]
         return np.where(clipped[:, None], 0.0, self.L)
 
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """(lower, upper) bounds on x (n,) that keep the positive parameters of one coordinate above their floor.
+
+        A positive parameter whose row of L has one entry (each damping and each segment's inertia
+        scale, which no record correlates; the first of a correlated block) is at its floor at a
+        bound on that coordinate. Below it the model holds still and the prior pulls back, so the
+        optimum with the bound is the optimum without; but a solver without it stops at the kink
+        the floor makes: seeded arm 1's posterior draws (TRIlat's damping at its floor) stopped
+        with a gradient of 24 left, and with the bound with 0.6, 3.9 whitened units from the MAP
+        instead of 1.4. :mod:`.posterior_draws` takes the bounds; the MAP fit keeps the clip
+        alone (with bounds trust-region reflective scales the bounded coordinates by their
+        distance to the bound, so every fit's path, and where a stopped one ends, would move).
+        A parameter of several coordinates (a curve fitted with the cords and points) keeps the
+        clip (:meth:`directions`). Unbounded: +-inf.
+        """
+        from ..parameters.space import MIN_FACTOR, POSITIVE_KINDS
+
+        lower, upper = np.full(self.n, -np.inf), np.full(self.n, np.inf)
+        nominal = self.space.nominal
+        positive = np.isin(self.space.kinds, POSITIVE_KINDS) & (nominal > 0)
+        for i in np.flatnonzero(positive):
+            (columns,) = np.nonzero(self.L[i])
+            if columns.size != 1:
+                continue
+            c = columns[0]
+            at = (MIN_FACTOR * nominal[i] - self.prior.mean[i]) / self.L[i, c]
+            if self.L[i, c] > 0:
+                lower[c] = max(lower[c], at)
+            else:
+                upper[c] = min(upper[c], at)
+        return lower, upper
+
     def nuisance(self, x: np.ndarray) -> tuple[dict, np.ndarray]:
         """({set-up: (omega [rad], tau [m])}, motions' dt [s]) of ``x``."""
         regs = {}

@@ -73,3 +73,19 @@ def test_the_jacobian_agrees_with_central_differences_along_everything_else_the_
     fd = central_difference(problem, x, d)
     slope = problem.jacobian(x) @ d
     assert np.linalg.norm(slope - fd) <= RELATIVE * np.linalg.norm(fd), np.linalg.norm(slope - fd) / np.linalg.norm(fd)
+
+
+def test_the_fits_bounds_put_each_damping_at_its_floor(problem_below_floor):
+    """The posterior draws take the floors of the parameters that depend on one coordinate as bounds
+    (Problem.bounds): there the cost has no kink to stop at. The lean prior's dampings are independent,
+    one bound each; each colour's first curve parameter (the first row of its block of L) has one too."""
+    problem, _, damping = problem_below_floor
+    lower, upper = problem.bounds()
+    assert np.isposinf(upper).all() and not np.isfinite(lower[problem.r :]).any()
+    sole = {int(np.flatnonzero(row)[0]) for row in problem.L if np.count_nonzero(row) == 1}
+    assert set(np.flatnonzero(np.isfinite(lower))) <= sole
+    columns = [int(np.flatnonzero(problem.L[i])[0]) for i in np.flatnonzero(damping)]
+    assert np.isfinite(lower[columns]).all()
+    x = np.where(np.isfinite(lower), lower, 0.0)
+    floor = MIN_FACTOR * problem.space.nominal[damping]
+    assert np.allclose(problem.prior.mean[damping] + (problem.L @ x[: problem.r])[damping], floor, rtol=1e-12, atol=0)
