@@ -8,7 +8,9 @@
   the planned runs driven on the true arm and recorded by the camera model (1 mm, 100 Hz);
   then the fit. Printed: the plan's time and runs, the fit's wall time and evaluations,
   the data RMS, the share of parameters within 3 posterior sigma of the truth. The fit is
-  of the planned holds; ``--excitation`` fits the planned 1 g excitation too and prints
+  of the planned holds, first from the statics alone (``starts=1``, the baseline in this
+  process) and then with the search over ``fit.STARTS`` starts, their ratio printed;
+  ``--excitation`` fits the planned 1 g excitation too and prints
   that time with its finite-difference Jacobians of the motion (each a Batch of a
   prediction along every direction: one a stage, on the motion's tangent,
   ``pantomime.identify.tangent``) and the tangent's misfit at the optimum.
@@ -87,7 +89,11 @@ def chain_identification(seed: int, workers: int, excitation: bool, exact: bool 
         print(f"seed {seed}: geometry fit {geometry:.1f} s; plan {time.perf_counter() - started:.1f} s "
               f"(targets designed on the calibrated arm): {holds} holds, {len(plan.chosen) - holds} excitation(s), "
               f"{plan.lab_time / 60:.1f} min of lab time; {load()}")  # fmt: skip
-        fit(arm, prior, plan, truth, seed, workers, excitation=False, label="planned holds")
+        one = fit(arm, prior, plan, truth, seed, workers, excitation=False, label="planned holds, 1 start", starts=1)
+        searched = fit(arm, prior, plan, truth, seed, workers, excitation=False, label="planned holds")
+        print(f"  the search over {len(searched.start_costs)} starts: {searched.wall_time / one.wall_time:.2f} x the "
+              f"fit from the statics alone; robust costs {np.round(searched.start_costs, 2).tolist()}, kept start "
+              f"{searched.start_kept}")  # fmt: skip
         if excitation:
             tangent = fit(arm, prior, plan, truth, seed, workers, excitation=True, label="planned holds + excitation")
         if excitation and exact:
@@ -96,8 +102,12 @@ def chain_identification(seed: int, workers: int, excitation: bool, exact: bool 
             agreement(tangent, reference)
 
 
-def fit(arm, prior, plan, truth, seed: int, workers: int, *, excitation: bool, label: str, exact: bool = False):
-    """Drive ``plan`` on ``truth``, record it, identify: prints the fit's wall time against the goal; the fit."""
+def fit(arm, prior, plan, truth, seed: int, workers: int, *, excitation: bool, label: str, exact: bool = False,
+        starts: int | None = None):  # fmt: skip
+    """Drive ``plan`` on ``truth``, record it, identify: prints the fit's wall time against the goal; the fit.
+
+    ``starts``: the fit's (``identify(..., starts=)``; default its own, ``fit.STARTS``).
+    """
     import dataclasses
 
     from pantomime.identify.fit import identify
@@ -112,7 +122,8 @@ def fit(arm, prior, plan, truth, seed: int, workers: int, *, excitation: bool, l
         if not excitation:
             data = dataclasses.replace(data, motions=())
         started = time.perf_counter()
-        result = identify(arm, prior, data, workers=workers, exact_jacobian=exact)
+        how = {} if starts is None else {"starts": starts}
+        result = identify(arm, prior, data, workers=workers, exact_jacobian=exact, **how)
     wall = time.perf_counter() - started
     true = truth.theta_of(prior.space.names)
     z = (result.posterior.mean - true) / result.posterior.sigma

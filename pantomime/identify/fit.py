@@ -7,7 +7,10 @@ geometry fit's record puts it near the truth); if that stalls, their one-step
 (equation-error) model, defined far from the truth, with a continuation on the data's
 weight and then rounds with the stiffness held fixed (:func:`_one_step_rounds`), and the
 rest poses again from there; a hold that has no rest pose near the one seen, or whose cord
-rests at the slack kink, is dropped (:func:`_statics`). Then everything (the motions too):
+rests at the slack kink, is dropped (:func:`_statics`). A local fit does not leave the basin
+it starts in, so the holds kept are fitted again from ``STARTS - 1`` seeded draws of the
+prior (:func:`_searched`), and a basin deeper by more than ``DEEPER_BY`` replaces the
+statics' own (every hold seen screened again there). Then everything (the motions too):
 plain least squares (Gauss-Newton steps in a trust region), then a robust loss on the data
 rows (``soft_l1`` of scale ``ROBUST_SCALE`` sigma: an outlier frame or a hold that slipped
 counts like an absolute, not a squared, error); in these stages the motions enter by their
