@@ -289,9 +289,9 @@ def _fit_parser(sub) -> None:
         "--starts",
         type=number(0, MAX_STARTS, integer=True),
         default=FIT_STARTS,
-        help=f"fits of the holds, 1 to {MAX_STARTS}: the statics' own and the rest from seeded prior draws, the "
-        "lowest robust cost kept (a local fit does not leave the basin it starts in; docs/identify.md, With the "
-        "excitation). 1: the statics' only (default %(default)s)",
+        help=f"fits of the holds, 1 to {MAX_STARTS}: the statics' own and the rest from seeded prior draws, a "
+        "draw's kept when its robust cost is lower by more than 2 (a local fit does not leave the basin it starts "
+        "in; docs/identify.md, After the search). 1: the statics' only (default %(default)s)",
     )
     f.add_argument(
         "--motion-jacobian",

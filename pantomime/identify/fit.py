@@ -87,7 +87,7 @@ KINK_TOLERANCE = 0.05
 KINK_STEPS = (0.02, 0.005)  # [prior sigma] the whitened steps of the two central differences
 KINK_DIRECTIONS = 4
 #: fits of the holds' rest poses: the statics' own (from the prior's mean) and STARTS - 1 from seeded draws of
-#: the prior, on the holds the first kept; the lowest robust cost kept (:func:`_searched`). Seeded
+#: the prior, on the holds the first kept; the deepest kept (DEEPER_BY; :func:`_searched`). Seeded
 #: arm 1's statics stopped in a basin 174 in chi^2 above the one a fit from the truth finds (PECM1's cord
 #: 18.8 mm off), and each of 6 fits from prior draws found the deeper one (docs/identify.md, "With the excitation")
 STARTS = 4
@@ -121,9 +121,9 @@ class Identification:
         motion_jacobians: Jacobians of the motions computed (analytical or finite differences: ``motion_jacobian``).
         tangent_misfit: norm [sigma] over the motions' values of their predicted markers at the optimum against
             the tangent the last stage fitted them by (:mod:`.tangent`); 0 without motions or ``exact_jacobian``.
-        start_costs: the holds' robust cost where the fit of their rest poses from each start ended (the prior's
-            mean first, then the seeded draws; nan: no rest pose at that start, or stalled); () without holds or
-            when every start stalled (the one-step path). start_kept: the index of the one the fit went on from.
+        start_costs: the holds' robust cost where their fit from each start ended (the statics' optimum first,
+            then the seeded prior draws; :func:`_searched`); () without holds or with ``starts=1``. start_kept:
+            the index of the one the fit went on from (0 unless a draw's is lower by more than DEEPER_BY).
     """
 
     prior: Gaussian
@@ -190,7 +190,8 @@ def identify(arm: Arm, prior: Gaussian, data, *, workers: int | None = None, rob
             tangent a stage (:func:`_solve`): the reference the tangent is tested against (30-70 x slower
             with finite differences).
         starts: fits of the holds' rest poses: the statics' own and ``starts - 1`` from seeded prior draws;
-            the lowest robust cost is kept (:data:`STARTS`). 1: the statics' own only.
+            a draw's is kept when its robust cost is lower by more than DEEPER_BY (:data:`STARTS`). 1: the
+            statics' own only.
 
     Raises:
         IdentifyError: no data, or the solver could not evaluate the model at the prior's mean.
@@ -199,7 +200,7 @@ def identify(arm: Arm, prior: Gaussian, data, *, workers: int | None = None, rob
     from threadpoolctl import threadpool_limits
 
     if starts < 1:
-        raise ValueError(f"starts must be at least 1 (the prior's mean), not {starts}")
+        raise ValueError(f"starts must be at least 1 (the statics' own fit), not {starts}")
     with threadpool_limits(limits=1, user_api="blas"):
         return _identify(arm, prior, data, workers, robust, progress, (motion_jacobian, not exact_jacobian, starts))
 
@@ -229,7 +230,8 @@ def _identify(arm: Arm, prior: Gaussian, data, workers, robust: bool, progress, 
     while True:
         found, kinked = _fit_runs(arm, prior, data, x, rests, statics_result, robust, progress,
                                   (workers, motion_jacobian, tangent))  # fmt: skip
-        evaluations, jacobians = evaluations + found.evaluations, jacobians + found.motion_jacobians
+        evaluations += found.evaluations + searched.pop("evaluations", 0)  # the search's once
+        jacobians += found.motion_jacobians
         if not kinked:
             return dataclasses.replace(found, dropped=dropped, data=data, wall_time=time.perf_counter() - started,
                                        evaluations=evaluations, motion_jacobians=jacobians, **searched)  # fmt: skip
@@ -362,7 +364,8 @@ def _searched(arm: Arm, prior: Gaussian, data, first, workers, progress, starts:
     end at 0.77); a draw replaces theta's whitened part of x by N(0, I), the nuisances kept.
     The starts are jobs of a :class:`~pantomime.batch.Batch` of ``workers`` (one fit each).
     Returns (the result of the lowest robust cost, the statics' own unless a draw's is lower
-    by more than DEEPER_BY; {start_costs, start_kept} for :class:`Identification`).
+    by more than DEEPER_BY; {start_costs, start_kept} for :class:`Identification`, with
+    the search's least-squares evaluations).
     """
     from ..batch import Batch
 
@@ -379,7 +382,8 @@ def _searched(arm: Arm, prior: Gaussian, data, first, workers, progress, starts:
         ended = batch.map(_start_fit, items, done)
     costs = [float(result.cost) for result in ended]
     kept = int(np.argmin(costs)) if costs[0] - min(costs) > DEEPER_BY else 0
-    return ended[kept], {"start_costs": tuple(costs), "start_kept": kept}
+    evaluations = sum(int(result.nfev) for result in ended)
+    return ended[kept], {"start_costs": tuple(costs), "start_kept": kept, "evaluations": evaluations}
 
 
 def _start_fit(arm: Arm, context, item):

@@ -114,7 +114,7 @@ def _draw(problem: Problem, x0: np.ndarray, e: np.ndarray, xi: np.ndarray) -> np
         return np.concatenate([r[:nd] - e, r[nd:] - xi])
 
     # the perturbations are constants: the Jacobian is the fit's own
-    bounds = problem.bounds()  # as the fit's: a floor is a bound, not a kink
+    bounds = problem.bounds()  # a floor is a bound here, not a kink to stop at (the optimum is the same)
     result = least_squares(fun, np.clip(x0, *bounds), jac=problem.jacobian, bounds=bounds, method="trf", x_scale=1.0,
                            ftol=TOLERANCE, xtol=TOLERANCE, gtol=TOLERANCE, max_nfev=MAX_EVALUATIONS)  # fmt: skip
     return None if problem.unpredicted(result.x) else result.x

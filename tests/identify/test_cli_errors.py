@@ -35,9 +35,10 @@ def test_the_plans_budget_bound_is_the_planners():
 def test_the_fits_starts_are_identifys():
     """The command line's default number of starts is identify's own, stated without importing it."""
     from pantomime.identify.cli import FIT_STARTS
-    from pantomime.identify.fit import STARTS
+    from pantomime.identify.fit import DEEPER_BY, STARTS
 
     assert FIT_STARTS == STARTS
+    assert DEEPER_BY == 2.0  # --starts' help states it
 
 
 @pytest.mark.parametrize(
