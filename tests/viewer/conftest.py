@@ -25,6 +25,10 @@ CHROMIUM_FLAGS = (
     "--disable-background-networking",
     "--disable-component-update",
     "--disable-sync",
+    # the screenshot waits this much of the page's virtual time [ms] (skipped while it idles), not
+    # only for the load event: meshcat decodes and draws the scene after it. Once (2026-12-25, a
+    # fresh clone) a render of the same page differed from the other by 24 394 pixels
+    "--virtual-time-budget=5000",
 )
 INSTALL_HINT = "install it with: apt-get update && apt-get install -y chromium"
 
