@@ -18,23 +18,13 @@ band over twelve arms. 34 s (seed 3) and about 70 s (seed 0) at load 3: slow.
 import numpy as np
 import pytest
 
-from pantomime import load_arm
-from pantomime.design.designer import design
-from pantomime.design.gestures import gesture
 from pantomime.identify.fit import identify
-from pantomime.identify.lab import reach_tracking, run_lab
-from pantomime.identify.lab_geometry import calibrate_geometry
-from pantomime.identify.manifest import read_manifest
-from pantomime.identify.observations import read_lab
-from pantomime.identify.plan import Target, plan_runs
-from pantomime.identify.plan_files import write_plan
+from pantomime.identify.lab import reach_tracking
 from pantomime.identify.report import determined
-from pantomime.identify.truth import true_arm
-from pantomime.parameters import ParameterSpace, from_records
+from tests.identify.planned_chain import planned_chain
 
 pytestmark = pytest.mark.slow
 
-KINDS = ("cord", "point", "curve", "inertia", "damping")  # every kind, as identify fit takes them
 #: seed: whether its planned excitation is fitted (else dropped for its kink: fit.KINK_TOLERANCE)
 EXCITATION_FITTED = {3: True, 0: False}
 LAB_TIME = 15 * 60  # [s] the most lab time for the planned runs
@@ -48,14 +38,7 @@ WITHIN = 0.95
 @pytest.fixture(scope="module", params=sorted(EXCITATION_FITTED), ids=lambda seed: f"seed{seed}")
 def chain(request, tmp_path_factory):
     seed = request.param
-    truth = true_arm(load_arm(), seed)
-    step = calibrate_geometry(truth, tmp_path_factory.mktemp("geometry"), seed=seed)
-    arm = step.arm
-    prior = from_records(arm, step.records, ParameterSpace.of(arm, KINDS))
-    flight, lab = (design(arm, gesture(arm, "reach"), g).instructions for g in (0.0, 9.81))
-    plan, _ = plan_runs(arm, prior, [Target("reach", flight, 0.0, lab)])
-    manifest = write_plan(tmp_path_factory.mktemp("lab"), arm, plan, "test")
-    data = read_lab(read_manifest(run_lab(manifest, truth, seed=seed).manifest), arm)
+    truth, arm, prior, plan, data = planned_chain(seed, tmp_path_factory)
     return arm, truth, plan, identify(arm, prior, data, workers=1), seed
 
 

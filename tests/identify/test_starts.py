@@ -15,24 +15,13 @@ import dataclasses
 import numpy as np
 import pytest
 
-from pantomime import load_arm
-from pantomime.design.designer import design
-from pantomime.design.gestures import gesture
 from pantomime.identify.fit import STARTS, identify
-from pantomime.identify.lab import run_lab
-from pantomime.identify.lab_geometry import calibrate_geometry
-from pantomime.identify.manifest import read_manifest
-from pantomime.identify.observations import read_lab
-from pantomime.identify.plan import Target, plan_runs
-from pantomime.identify.plan_files import write_plan
 from pantomime.identify.report import determined
-from pantomime.identify.truth import true_arm
-from pantomime.parameters import ParameterSpace, from_records
+from tests.identify.planned_chain import planned_chain
 
 pytestmark = pytest.mark.slow
 
 SEED = 1
-KINDS = ("cord", "point", "curve", "inertia", "damping")  # every kind, as identify fit takes them
 #: [-] the robust cost the deeper basin saves at least: measured 98.6 (212.7 against 114.0), the
 #: Laplace posterior's whole spread is about the number of coordinates (131) in chi^2, half of it in cost
 DEEPER = 50.0
@@ -42,14 +31,7 @@ WITHIN = 0.95  # share of the determined parameters within 3 posterior sigma of 
 
 @pytest.fixture(scope="module")
 def searched(tmp_path_factory):
-    truth = true_arm(load_arm(), SEED)
-    step = calibrate_geometry(truth, tmp_path_factory.mktemp("geometry"), seed=SEED)
-    arm = step.arm
-    prior = from_records(arm, step.records, ParameterSpace.of(arm, KINDS))
-    flight, lab = (design(arm, gesture(arm, "reach"), g).instructions for g in (0.0, 9.81))
-    plan, _ = plan_runs(arm, prior, [Target("reach", flight, 0.0, lab)])
-    manifest = write_plan(tmp_path_factory.mktemp("lab"), arm, plan, "test")
-    data = read_lab(read_manifest(run_lab(manifest, truth, seed=SEED).manifest), arm)
+    truth, arm, prior, _, data = planned_chain(SEED, tmp_path_factory)
     holds = dataclasses.replace(data, motions=())
     return truth, holds, identify(arm, prior, holds, workers=1)
 

@@ -1,0 +1,37 @@
+"""The lab's chain up to the observations, shared by the tests that fit what ``identify plan`` proposes.
+
+A seeded true arm drawn from the default uncertainties (path points 3 mm per coordinate); the
+force-sensor geometry fit of it, applied; the prior from its record over every kind ``identify
+fit`` takes; the reach designed on that arm for 0 g (the flight) and its 1 g version; ``identify
+plan`` for the flight; every planned run driven on the true arm and seen by the camera model (1 mm
+per axis, 100 Hz). Used by tests/identify/test_planned_lab.py and test_starts.py.
+"""
+
+from __future__ import annotations
+
+from pantomime import load_arm
+from pantomime.design.designer import design
+from pantomime.design.gestures import gesture
+from pantomime.identify.lab import run_lab
+from pantomime.identify.lab_geometry import calibrate_geometry
+from pantomime.identify.manifest import read_manifest
+from pantomime.identify.observations import read_lab
+from pantomime.identify.plan import Target, plan_runs
+from pantomime.identify.plan_files import write_plan
+from pantomime.identify.truth import true_arm
+from pantomime.parameters import ParameterSpace, from_records
+
+KINDS = ("cord", "point", "curve", "inertia", "damping")  # every kind, as identify fit takes them
+
+
+def planned_chain(seed: int, tmp_path_factory):
+    """(true arm, geometry-fit arm, its prior, the plan, the lab's data) of seeded true arm ``seed``."""
+    truth = true_arm(load_arm(), seed)
+    step = calibrate_geometry(truth, tmp_path_factory.mktemp("geometry"), seed=seed)
+    arm = step.arm
+    prior = from_records(arm, step.records, ParameterSpace.of(arm, KINDS))
+    flight, lab = (design(arm, gesture(arm, "reach"), g).instructions for g in (0.0, 9.81))
+    plan, _ = plan_runs(arm, prior, [Target("reach", flight, 0.0, lab)])
+    manifest = write_plan(tmp_path_factory.mktemp("lab"), arm, plan, "test")
+    data = read_lab(read_manifest(run_lab(manifest, truth, seed=seed).manifest), arm)
+    return truth, arm, prior, plan, data
