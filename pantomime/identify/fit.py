@@ -253,8 +253,8 @@ def _fit_runs(arm: Arm, prior: Gaussian, data, x, rests, statics_result, robust:
     started = time.perf_counter()
     x = np.concatenate([x[: prior.factor().shape[1] + 6 * len(data.registrations)], np.zeros(len(data.motions))])
     with Problem(arm, prior, data, workers, motion_jacobian=motion_jacobian) as problem:
-        if rests is not None:  # Newton from the rest poses the statics found, not from the poses seen
-            problem.holds = [Hold(h.lam, h.gravity, q, h.label) for h, q in zip(problem.holds, rests)]
+        if rests is not None:
+            _start_holds_at(problem, rests)
         if problem.data_size == 0:
             raise IdentifyError("no observed values to fit (every run empty or lost)")
         lost = problem.unpredicted(x)
@@ -397,10 +397,15 @@ def _start_fit(arm: Arm, context, item):
     prior, statics = context
     x, rests = item
     with threadpool_limits(limits=1, user_api="blas"), Problem(arm, prior, statics, 1) as problem:
-        if rests is not None:  # Newton from the rest poses the statics found, not from the poses seen
-            problem.holds = [Hold(h.lam, h.gravity, q, h.label) for h, q in zip(problem.holds, rests)]
+        if rests is not None:
+            _start_holds_at(problem, rests)
         loss = _robust_loss(problem.data_size, ROBUST_SCALE)
         return _solve(problem, x, [("linear", "linear"), ("robust", loss)], None)
+
+
+def _start_holds_at(problem: Problem, rests) -> None:
+    """Each hold's Newton from the rest pose the statics found (``rests``), not from the pose seen."""
+    problem.holds = [Hold(h.lam, h.gravity, q, h.label) for h, q in zip(problem.holds, rests)]
 
 
 def _near_kink(arm: Arm, hold, q) -> bool:
