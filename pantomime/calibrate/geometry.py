@@ -161,7 +161,7 @@ def fit_geometry(
     """
     from ..physics.arm import load_arm
 
-    table = _read(path)
+    table = read_geometry_table(path)
     arm = load_arm(urdf, muscles, shoulder="euler")
     by_name = {m.name: m for m in arm.muscle_file.muscles}
     names = _muscles_to_fit(table, by_name, arm.muscles_path, only)
@@ -232,8 +232,8 @@ def _fit_groups(table: Table, kin: PoseKinematics, muscle_file, names: list[str]
 
 
 # ---------------------------------------------------------------------- parse and validate
-def _read(path) -> Table:
-    """The geometry CSV, angles, tensions and their sigmas checked against plausible ranges."""
+def read_geometry_table(path) -> Table:
+    """The geometry CSV (:data:`COLUMNS`), angles, tensions and their sigmas checked against plausible ranges."""
     table = read_table(path, COLUMNS, min_rows=1)
     for col in ("phi", "theta1", "psi", "theta2", "lambda"):
         table.check_range(col, *limits.ANGLE, limits.DEG_HINT, low_inclusive=True)

@@ -171,7 +171,8 @@ def _robust_loss(n_data: int, scale: float):
 
 
 def identify(arm: Arm, prior: Gaussian, data, *, workers: int | None = None, robust: bool = True, progress=None,
-             motion_jacobian: str = "analytic", exact_jacobian: bool = False, starts: int = STARTS):  # fmt: skip
+             motion_jacobian: str = "analytic", exact_jacobian: bool = False, starts: int = STARTS,
+             start: np.ndarray | None = None):  # fmt: skip
     """Fit ``data`` (:class:`~.observations.LabData`, the runs to fit) on ``arm`` with ``prior``.
 
     The fit's linear algebra runs on one BLAS thread (``threadpoolctl``): its matrices are
@@ -192,6 +193,9 @@ def identify(arm: Arm, prior: Gaussian, data, *, workers: int | None = None, rob
         starts: fits of the holds' rest poses: the statics' own and ``starts - 1`` from seeded prior draws;
             a draw's is kept when its robust cost is lower by more than DEEPER_BY (:data:`STARTS`). 1: the
             statics' own only.
+        start: theta [SI] the statics start from (default the prior's mean): a model that is better than the
+            prior's mean but not its source, e.g. the geometry fit's when the force sensors' rows are fitted
+            as data (``data.forces``, :mod:`.force_rows`) under the documented defaults.
 
     Raises:
         IdentifyError: no data, or the solver could not evaluate the model at the prior's mean.
@@ -202,7 +206,8 @@ def identify(arm: Arm, prior: Gaussian, data, *, workers: int | None = None, rob
     if starts < 1:
         raise ValueError(f"starts must be at least 1 (the statics' own fit), not {starts}")
     with threadpool_limits(limits=1, user_api="blas"):
-        return _identify(arm, prior, data, workers, robust, progress, (motion_jacobian, not exact_jacobian, starts))
+        how = (motion_jacobian, not exact_jacobian, starts, start)
+        return _identify(arm, prior, data, workers, robust, progress, how)
 
 
 def _identify(arm: Arm, prior: Gaussian, data, workers, robust: bool, progress, how) -> Identification:
@@ -216,12 +221,15 @@ def _identify(arm: Arm, prior: Gaussian, data, workers, robust: bool, progress, 
     stalled after 15 evaluations, their band covering 28 % of the truth). Such a motion
     (:func:`_kinked_motions`, KINK_TOLERANCE) is dropped, named in ``dropped``, and the rest fitted
     again, as a hold near slack is (:func:`_statics`); a motion that goes slack smoothly is kept.
-    ``how``: (motion_jacobian, tangent, starts).
+    ``how``: (motion_jacobian, tangent, starts, start theta or None).
     """
-    motion_jacobian, tangent, starts = how
+    motion_jacobian, tangent, starts, start = how
     data = data.of_role("fit")
     started = time.perf_counter()
-    x = np.zeros(prior.factor().shape[1] + 6 * len(data.registrations))
+    L = prior.factor()
+    x = np.zeros(L.shape[1] + 6 * len(data.registrations))
+    if start is not None:  # its whitened coordinates (least squares: the prior may not span every direction)
+        x[: L.shape[1]] = np.linalg.lstsq(L, np.asarray(start, dtype=float) - prior.mean, rcond=None)[0]
     dropped: tuple[str, ...] = ()
     statics_result, rests, searched = None, None, {}
     if data.holds:  # statics first: cheap, and they pin the cords, points and curves the motions need
@@ -553,6 +561,16 @@ def _relinearized(problem: Problem, result, rerun, loss):
     return result
 
 
+def _identified_from(data) -> str:
+    """The posterior's source line: the runs fitted, their manifest, the force sensors' rows."""
+    runs = f"{len(data.holds)} holds, {len(data.motions)} motions"
+    if data.manifest is not None:
+        runs += f" of {data.manifest.path.name}"
+    if data.forces is not None:
+        runs += f", {data.forces.size} force-sensor rows of {data.forces.path.name}"
+    return f"identified: {runs}"
+
+
 def _exact_cost(problem: Problem, x: np.ndarray, loss) -> float:
     """The stage's cost at ``x`` with the motions predicted, not their tangent."""
     r = problem.residual(x)
@@ -576,8 +594,7 @@ def _posterior(problem: Problem, prior: Gaussian, x, result, robust: bool, start
     L = problem.L
     cov = L @ P[: problem.r, : problem.r] @ L.T
     theta = problem.theta(x)
-    sources = (*prior.sources, f"identified: {len(problem.data.holds)} holds, {len(problem.data.motions)} motions of "
-               f"{problem.data.manifest.path.name}")  # fmt: skip
+    sources = (*prior.sources, _identified_from(problem.data))
     posterior = Gaussian(prior.space, theta, 0.5 * (cov + cov.T), sources, "posterior of identify")
     return Identification(
         prior, posterior, x, P, information / birge**2, r, w, chi2, dof, birge, problem.nuisance(x),

@@ -33,6 +33,7 @@ from .registration import registration_prior
 
 if TYPE_CHECKING:  # the types only; the module stays light
     from ..physics.arm import Arm
+    from .force_rows import ForceRows
 
 DEFAULT_NOISE = 1e-3  # [m] per axis per frame when neither the manifest nor the frames say [E]
 MIN_FRAMES = 5  # frames a hold's window needs (of each marker)
@@ -93,13 +94,18 @@ class MotionData:
 
 @dataclass(frozen=True)
 class LabData:
-    """Everything the manifest's runs gave: holds, motions and the registrations."""
+    """Everything the manifest's runs gave: holds, motions and the registrations.
+
+    ``forces``: the force sensors' taut rows (:class:`~.force_rows.ForceRows`), fitted with
+    the runs (``dataclasses.replace(data, forces=ForceRows.read(csv, arm))``), or None.
+    """
 
     holds: tuple[HoldData, ...]
     motions: tuple[MotionData, ...]
     registrations: dict
     manifest: Manifest
     notes: tuple[str, ...] = ()
+    forces: ForceRows | None = None
 
     def of_role(self, role: str) -> LabData:
         """The holds and motions of one role ('fit' or 'validate')."""
@@ -109,6 +115,7 @@ class LabData:
             self.registrations,
             self.manifest,
             self.notes,
+            self.forces,
         )
 
 

@@ -9,6 +9,8 @@ Residuals, each over its 1-sigma:
 - a hold: ``m(q*(theta)) + omega x m + tau - observed``, hand and elbow (6), q* the rest pose
   (:func:`pantomime.sensitivity.holds.equilibrium`);
 - a motion: the same at every frame, the markers predicted at the frame's time plus dt;
+- a force sensor's row (``data.forces``, :mod:`.force_rows`): the model tension minus the one
+  read, after the markers';
 - the priors: ``x`` itself.
 
 Jacobians: holds by the implicit function theorem (:func:`~pantomime.sensitivity.holds.hold_jacobians`),
@@ -18,11 +20,11 @@ faster than finite differences on the 6 s 1 g reach and free of their truncation
 ``benchmarks/bench_sensitivity.py``) or by finite differences of whole predictions in it
 (:mod:`pantomime.sensitivity.finite_differences`, ``motion_jacobian="finite-differences"``;
 a motion that touches a stop always is, and under the servo model one whose cords go slack and
-taut), the
-nuisances analytically (-[m]x, I, dm/dt). With ``linear`` set, the motions' markers are
-instead their tangent at the point :meth:`Problem.linearize` was given (:mod:`.tangent`),
-residual and Jacobian alike; the Jacobian of the last point is reused when the exact
-Jacobian is asked there again.
+taut), the nuisances analytically (-[m]x, I, dm/dt), the force rows by forward differences in
+theta (:meth:`~.force_rows.ForceRows.jacobian`: static tensions, 129 columns in ~0.5 s). With
+``linear`` set, the motions' markers are instead their tangent at the point
+:meth:`Problem.linearize` was given (:mod:`.tangent`), residual and Jacobian alike; the
+Jacobian of the last point is reused when the exact Jacobian is asked there again.
 """
 
 from __future__ import annotations
@@ -110,6 +112,7 @@ class Problem:
         self.misfit = 0.0  # [sigma] the last tangent_misfit
         self._predicted: tuple[bytes, list] | None = None  # (xi, motions' markers) of the last prediction
         self._observed, self._sigma = self._stack_observations()
+        self.forces = data.forces  # the force sensors' rows (after the markers' among the data rows), or None
         self.evaluations = 0
 
     def __enter__(self) -> Problem:
@@ -199,8 +202,8 @@ class Problem:
 
     @property
     def data_size(self) -> int:
-        """Number of data residuals (values seen)."""
-        return int(self.seen.sum())
+        """Number of data residuals (marker values seen, then the force sensors' rows)."""
+        return int(self.seen.sum()) + (self.forces.size if self.forces is not None else 0)
 
     # ------------------------------------------------------------------ model
     def predict(self, x: np.ndarray) -> tuple[list, list]:
@@ -347,6 +350,9 @@ class Problem:
         model = flat[self.seen]
         r = (model - self._observed) / (self.noise_scale * self._sigma)
         r = np.where(np.isfinite(r), r, FAILED_RESIDUAL)
+        if self.forces is not None:
+            forces = self.forces.residual(self.space.apply(self.arm, self.theta(x))) / self.noise_scale
+            r = np.concatenate([r, forces])
         return np.concatenate([r, x])
 
     @staticmethod
@@ -377,9 +383,13 @@ class Problem:
                 rate = np.gradient(m, d.t, axis=0)  # the residual's markers are m + dt rate, rate m's gradient:
                 late = dm + dt[j] * np.gradient(dm, d.t, axis=0)  # so are their slopes (both linear in m)
                 blocks.append(self._rows(m + dt[j] * rate, late, d.registration, regs, (j, rate)))
-        J = np.concatenate([b.reshape(-1, self.n) for b in blocks])[self.seen]
-        J = J / (self.noise_scale * self._sigma[:, None])
-        return np.vstack([np.nan_to_num(J), np.eye(self.n)])
+        J = np.concatenate([b.reshape(-1, self.n) for b in blocks])[self.seen] if blocks else np.zeros((0, self.n))
+        J = np.nan_to_num(J / (self.noise_scale * self._sigma[:, None]))
+        if self.forces is not None:
+            forces = np.zeros((self.forces.size, self.n))
+            forces[:, : self.r] = self.forces.jacobian(self.space, self.arm, theta) @ L / self.noise_scale
+            J = np.vstack([J, forces])
+        return np.vstack([J, np.eye(self.n)])
 
     def _rows(self, markers, dm_dxi, registration, regs, motion) -> np.ndarray:
         """(..., 3, n) rows of one hold or motion: xi columns, its set-up's columns, its dt column."""

@@ -121,4 +121,6 @@ def _run_sizes(data) -> list[tuple[str, int]]:
         sizes[run] = sizes.get(run, 0) + int(np.isfinite(h.markers).sum())
     for m in data.motions:
         sizes[m.label] = int(np.isfinite(m.markers).sum())
+    if data.forces is not None:  # the force sensors' rows come after the markers'
+        sizes[f"force sensors ({data.forces.path.name})"] = data.forces.size
     return list(sizes.items())
