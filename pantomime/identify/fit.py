@@ -335,7 +335,8 @@ def _statics(arm: Arm, prior: Gaussian, data, x: np.ndarray, workers, progress, 
     kept, dropped, rests = _screened(arm, prior, data, result, held, found)
     if starts == 1:
         return result.x, kept, dropped, None if dropped else result, rests, {}
-    result, searched = _searched(arm, prior, kept, (result.x, rests), workers, progress, starts)
+    spread = _search_spread(result, data)
+    result, searched = _searched(arm, prior, kept, (result.x, rests, spread), workers, progress, starts)
     if searched["start_kept"] == 0:  # the statics' basin, fitted on the holds kept (as _fit_runs would)
         return result.x, kept, dropped, result, rests, searched
     with Problem(arm, prior, statics, workers) as problem:  # every hold seen, at the draw's deeper basin
@@ -366,7 +367,8 @@ def _screened(arm: Arm, prior: Gaussian, data, result, held, found):
 def _searched(arm: Arm, prior: Gaussian, data, first, workers, progress, starts: int):
     """The holds fitted from the statics' optimum and from ``starts - 1`` seeded prior draws: the deepest.
 
-    ``first``: (x, the holds' rest poses there). Each start is fitted as :func:`_fit_runs`
+    ``first``: (x, the holds' rest poses there, the draws' factor of :func:`_search_spread` or None: the
+    prior's). Each start is fitted as :func:`_fit_runs`
     fits holds (plain least squares, then the robust loss; a far start's robust stage alone
     crawled: seeded arm 1, data RMS 5.8-17 sigma after its evaluations, where the same starts
     end at 0.77); a draw replaces theta's whitened part of x by N(0, I), the nuisances kept.
@@ -377,9 +379,13 @@ def _searched(arm: Arm, prior: Gaussian, data, first, workers, progress, starts:
     """
     from ..batch import Batch
 
-    x, rests = first
-    draws = np.random.default_rng(START_SEED).standard_normal((starts - 1, prior.factor().shape[1]))
-    items = [(x, rests)] + [(np.concatenate([draw, x[draw.size :]]), None) for draw in draws]
+    x, rests, spread = first
+    rng = np.random.default_rng(START_SEED)
+    if spread is None:  # draws of the prior: theta's whitened part replaced, the nuisances kept
+        draws = rng.standard_normal((starts - 1, prior.factor().shape[1]))
+        items = [(x, rests)] + [(np.concatenate([draw, x[draw.size :]]), None) for draw in draws]
+    else:  # draws of the statics' Laplace Gaussian about their optimum
+        items = [(x, rests)] + [(x + spread @ rng.standard_normal(x.size), None) for _ in range(starts - 1)]
 
     def done(count: int, total: int) -> None:
         if progress is not None:
@@ -392,6 +398,20 @@ def _searched(arm: Arm, prior: Gaussian, data, first, workers, progress, starts:
     kept = int(np.argmin(costs)) if costs[0] - min(costs) > DEEPER_BY else 0
     evaluations = sum(int(result.nfev) for result in ended)
     return ended[kept], {"start_costs": tuple(costs), "start_kept": kept, "evaluations": evaluations}
+
+
+def _search_spread(result, data) -> np.ndarray | None:
+    """The factor of the search's draws about the statics' optimum, or None: the prior's own draws.
+
+    With the force sensors' rows as data (``data.forces``) the prior is the documented defaults,
+    whose draws are 3 mm per point off the lengths the rows pin: on seeded arm 9 every fit from
+    one ended at a robust cost of 36 700-45 200 against the statics' 410. The draws are then the
+    statics' Laplace Gaussian, (J^T J)^-1 at their optimum (the robust loss's Jacobian): wide
+    where only the prior holds, as the geometry record's draws were, and narrow along the lengths.
+    """
+    if data.forces is None:
+        return None
+    return np.linalg.cholesky(np.linalg.inv(result.jac.T @ result.jac))
 
 
 def _start_fit(arm: Arm, context, item):
