@@ -18,8 +18,12 @@ inertias and damping). Also printed: the share of the parameters the report call
 determined (:func:`pantomime.identify.report.determined`) within 3 posterior sigma of the
 truth, and the bundled reach designed on the identified arm and driven on the true arm
 from its rest, hand against the designed target, RMS (max) [mm] in 1 g and 0 g.
+``--forces``: the force sensors' rows are fitted as data (:mod:`pantomime.identify.force_rows`)
+under the documented defaults on the nominal arm, from the geometry fit's values
+(``identify(..., start=)``), in place of the geometry record as the prior (the plan and the
+designed sets are the same: made before the identification, on the geometry-fit arm).
 
-    python docs/measure_identify_coverage.py 0 1 2 3 4 5 6 7 8 9 --rml [--excitation]
+    python docs/measure_identify_coverage.py 0 1 2 3 4 5 6 7 8 9 --rml [--excitation] [--forces]
 """
 
 from __future__ import annotations
@@ -38,6 +42,7 @@ from pantomime.design.designer import design
 from pantomime.design.gestures import gesture
 from pantomime.errors import PantomimeError
 from pantomime.identify.fit import identify
+from pantomime.identify.force_rows import ForceRows
 from pantomime.identify.lab import run_lab
 from pantomime.identify.lab_geometry import calibrate_geometry
 from pantomime.identify.manifest import read_manifest
@@ -48,6 +53,7 @@ from pantomime.identify.report import determined
 from pantomime.identify.truth import true_arm
 from pantomime.parameters import ParameterSpace, from_records
 from pantomime.parameters.ensemble import BAND_SIGMAS, run_ensemble
+from pantomime.parameters.prior import default_prior
 
 KINDS = (
     "cord",
@@ -59,11 +65,22 @@ KINDS = (
 MEMBERS = 16  # posterior draws per arm
 
 
+@dataclasses.dataclass(frozen=True)
+class Fitting:
+    """What the identification of one arm starts from: its base arm, prior and data, and its start theta."""
+
+    arm: object
+    prior: object
+    data: object
+    start: np.ndarray | None = None
+
+
 def lab_chain(seed: int, excitation: bool):
-    """(true arm, geometry-fit arm, its prior, the 0 g reach designed on it, the lab's data) of one seed.
+    """(true arm, geometry-fit arm, its prior, the 0 g reach designed on it, the lab's data, folder) of one seed.
 
     The geometry fit, the plan for the 0 g reach, its runs on the true arm seen by the
     camera model (module docstring); without ``excitation`` only the holds are kept.
+    ``folder`` holds the geometry fit's files (its force-sensor ``geometry.csv``).
     """
     truth = true_arm(load_arm(), seed)
     folder = Path(tempfile.mkdtemp(prefix=f"coverage{seed}-"))
@@ -76,17 +93,30 @@ def lab_chain(seed: int, excitation: bool):
     data = read_lab(read_manifest(run_lab(manifest, truth, seed=seed).manifest), arm)
     if not excitation:
         data = dataclasses.replace(data, motions=())  # holds only
-    return truth, arm, prior, flight, data
+    return truth, arm, prior, flight, data, folder
 
 
-def one_arm(seed: int, members: int, rml_draws: bool, excitation: bool) -> str:
+def fitting(seed: int, excitation: bool, forces: bool):
+    """(true arm, the 0 g reach, :class:`Fitting`) of one seed: the record as the prior, or the sensors as data."""
+    truth, arm, prior, flight, data, folder = lab_chain(seed, excitation)
+    if not forces:
+        return truth, flight, Fitting(arm, prior, data)
+    nominal = load_arm()
+    space = ParameterSpace.of(nominal, KINDS)
+    rows = ForceRows.read(folder / "geometry.csv", nominal)
+    start = ParameterSpace.of(arm, KINDS).nominal  # the geometry fit's values
+    return truth, flight, Fitting(nominal, default_prior(nominal, space), dataclasses.replace(data, forces=rows), start)
+
+
+def one_arm(seed: int, members: int, rml_draws: bool, excitation: bool, forces: bool = False) -> str:
     """The line of one seeded true arm (module docstring)."""
     times = {}
     started = time.perf_counter()
-    truth, arm, prior, flight, data = lab_chain(seed, excitation)
+    truth, flight, given = fitting(seed, excitation, forces)
+    arm, data = given.arm, given.data
     times["chain"] = time.perf_counter() - started
     started = time.perf_counter()
-    result = identify(arm, prior, data, workers=1)
+    result = identify(arm, given.prior, data, workers=1, start=given.start)
     times["fit"] = time.perf_counter() - started
     post = result.posterior
     centre = simulate(post.space.apply(arm, post.mean), flight, 0.0, check_start=False).hand
@@ -158,10 +188,11 @@ def main() -> None:
     p.add_argument("--members", type=int, default=MEMBERS)
     p.add_argument("--rml", action="store_true", help="also the band of randomize-then-optimize draws")
     p.add_argument("--excitation", action="store_true", help="fit the plan's 1 g excitation too (every planned run)")
+    p.add_argument("--forces", action="store_true", help="the force sensors' rows as data, not the geometry record")
     args = p.parse_args()
     for seed in args.seeds:
         try:
-            print(one_arm(seed, args.members, args.rml, args.excitation), flush=True)
+            print(one_arm(seed, args.members, args.rml, args.excitation, args.forces), flush=True)
         except PantomimeError as error:
             print(f"seed {seed}: {error}", flush=True)
 
