@@ -48,7 +48,6 @@ class ForceRows:
         rotation, translation: (rows, joints, 3, 3) and (rows, joints, 3): each row's joint placements
             in the inertial frame (pose read as the seed's angles phi, theta1, psi, theta2 [rad]).
         lam: (rows,) horn angle [rad]. tension, sigma: (rows,) [N].
-        lines: (rows,) the file's line of each row (for messages).
         notes: rows left out (slack) and why.
     """
 
@@ -59,7 +58,6 @@ class ForceRows:
     lam: np.ndarray
     tension: np.ndarray
     sigma: np.ndarray
-    lines: np.ndarray
     notes: tuple[str, ...] = ()
 
     @property
@@ -100,8 +98,8 @@ class ForceRows:
         slack = int(np.sum(~taut))
         notes = (f"{path}: {slack} slack rows left out (tension < {SLACK_SIGMAS:g} sigma)",) if slack else ()
         muscle = np.array([names.index(n) for n in cols["muscle"][taut]])
-        return cls(Path(path), muscle, R, t, cols["lambda"][taut], cols["tension"][taut],
-                   cols["tension_sigma"][taut], np.asarray(table.lines)[taut], notes)  # fmt: skip
+        return cls(Path(path), muscle, R, t, cols["lambda"][taut], cols["tension"][taut], cols["tension_sigma"][taut],
+                   notes)  # fmt: skip
 
     def tensions(self, arm: Arm) -> np.ndarray:
         """Each row's model tension [N] on ``arm`` (the same kinematics, its muscles)."""
