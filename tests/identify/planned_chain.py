@@ -4,10 +4,13 @@ A seeded true arm drawn from the default uncertainties (path points 3 mm per coo
 force-sensor geometry fit of it, applied; the prior from its record over every kind ``identify
 fit`` takes; the reach designed on that arm for 0 g (the flight) and its 1 g version; ``identify
 plan`` for the flight; every planned run driven on the true arm and seen by the camera model (1 mm
-per axis, 100 Hz). Used by tests/identify/test_planned_lab.py and test_starts.py.
+per axis, 100 Hz). Used by tests/identify/test_planned_lab.py, test_starts.py and
+test_force_rows_lab.py, with :func:`determined_z` for their check of the posterior against the truth.
 """
 
 from __future__ import annotations
+
+import numpy as np
 
 from pantomime import load_arm
 from pantomime.design.designer import design
@@ -18,6 +21,7 @@ from pantomime.identify.manifest import read_manifest
 from pantomime.identify.observations import read_lab
 from pantomime.identify.plan import Target, plan_runs
 from pantomime.identify.plan_files import write_plan
+from pantomime.identify.report import determined
 from pantomime.identify.truth import true_arm
 from pantomime.parameters import ParameterSpace, from_records
 
@@ -35,3 +39,9 @@ def planned_chain(seed: int, tmp_path_factory):
     manifest = write_plan(tmp_path_factory.mktemp("lab"), arm, plan, "test")
     data = read_lab(read_manifest(run_lab(manifest, truth, seed=seed).manifest), arm)
     return truth, arm, prior, plan, data
+
+
+def determined_z(result, truth):
+    """(|posterior mean - truth| / posterior sigma of each parameter, those the report calls determined)."""
+    post = result.posterior
+    return np.abs(post.mean - truth.theta_of(post.space.names)) / post.sigma, determined(result)

@@ -20,9 +20,8 @@ from pantomime import load_arm
 from pantomime.identify.fit import identify
 from pantomime.identify.force_rows import ForceRows
 from pantomime.identify.lab_geometry import geometry_tensions
-from pantomime.identify.report import determined
 from pantomime.parameters import ParameterSpace, default_prior
-from tests.identify.planned_chain import KINDS, planned_chain
+from tests.identify.planned_chain import KINDS, determined_z, planned_chain
 
 pytestmark = pytest.mark.slow
 
@@ -60,8 +59,6 @@ def test_the_holds_rest_near_where_they_were_seen(sensed):
 
 def test_the_determined_parameters_are_within_3_sigma_of_the_truth(sensed):
     truth, _, result = sensed
-    post = result.posterior
-    z = np.abs(post.mean - truth.theta_of(post.space.names)) / post.sigma
-    det = determined(result)
+    z, det = determined_z(result, truth)
     assert np.mean(z[det] < 3.0) >= WITHIN, (int(np.sum(z[det] < 3.0)), int(det.sum()), z[det].max())
-    assert post.sources[-1].endswith(f"{result.data.forces.size} force-sensor rows of geometry.csv")
+    assert result.posterior.sources[-1].endswith(f"{result.data.forces.size} force-sensor rows of geometry.csv")

@@ -20,8 +20,7 @@ import pytest
 
 from pantomime.identify.fit import identify
 from pantomime.identify.lab import reach_tracking
-from pantomime.identify.report import determined
-from tests.identify.planned_chain import planned_chain
+from tests.identify.planned_chain import determined_z, planned_chain
 
 pytestmark = pytest.mark.slow
 
@@ -56,12 +55,10 @@ def test_the_plan_takes_at_most_15_minutes_and_its_excitation_is_fitted_unless_i
 
 def test_the_parameters_the_report_calls_determined_are_within_3_sigma_of_the_truth(chain):
     _, truth, _, result, seed = chain
-    post = result.posterior
-    true = truth.theta_of(post.space.names)
-    z = np.abs(post.mean - true) / post.sigma
-    det = determined(result)
+    z, det = determined_z(result, truth)
     if EXCITATION_FITTED[seed]:
-        assert det[np.isin(post.space.kinds, ("inertia", "damping"))].any()  # what only the excitation informs
+        only_excitation = np.isin(result.posterior.space.kinds, ("inertia", "damping"))  # what only it informs
+        assert det[only_excitation].any()
     assert np.mean(z[det] < 3.0) >= WITHIN, (np.mean(z[det] < 3.0), z[det].max())
 
 

@@ -16,8 +16,7 @@ import numpy as np
 import pytest
 
 from pantomime.identify.fit import STARTS, identify
-from pantomime.identify.report import determined
-from tests.identify.planned_chain import planned_chain
+from tests.identify.planned_chain import determined_z, planned_chain
 
 pytestmark = pytest.mark.slow
 
@@ -51,7 +50,5 @@ def test_at_the_deeper_basin_the_holds_have_their_rest_poses_again(searched):
 
 def test_the_parameters_determined_there_are_within_3_sigma_of_the_truth(searched):
     truth, _, result = searched
-    post = result.posterior
-    z = np.abs(post.mean - truth.theta_of(post.space.names)) / post.sigma
-    det = determined(result)
+    z, det = determined_z(result, truth)
     assert np.mean(z[det] < 3.0) >= WITHIN, (int(np.sum(z[det] < 3.0)), int(det.sum()), z[det].max())
