@@ -190,7 +190,8 @@ def identify(arm: Arm, prior: Gaussian, data, *, workers: int | None = None, rob
         exact_jacobian: the motions' exact Jacobian (``motion_jacobian``) at every iteration instead of their
             tangent a stage (:func:`_solve`): the reference the tangent is tested against (30-70 x slower
             with finite differences).
-        starts: fits of the holds' rest poses: the statics' own and ``starts - 1`` from seeded prior draws;
+        starts: fits of the holds' rest poses: the statics' own and ``starts - 1`` from seeded draws (of the
+            prior; of the statics' Laplace Gaussian when ``data.forces`` are fitted, :func:`_search_spread`);
             a draw's is kept when its robust cost is lower by more than DEEPER_BY (:data:`STARTS`). 1: the
             statics' own only.
         start: theta [SI] the statics start from (default the prior's mean): a model that is better than the
@@ -365,13 +366,14 @@ def _screened(arm: Arm, prior: Gaussian, data, result, held, found):
 
 
 def _searched(arm: Arm, prior: Gaussian, data, first, workers, progress, starts: int):
-    """The holds fitted from the statics' optimum and from ``starts - 1`` seeded prior draws: the deepest.
+    """The holds fitted from the statics' optimum and from ``starts - 1`` seeded draws: the deepest.
 
     ``first``: (x, the holds' rest poses there, the draws' factor of :func:`_search_spread` or None: the
     prior's). Each start is fitted as :func:`_fit_runs`
     fits holds (plain least squares, then the robust loss; a far start's robust stage alone
     crawled: seeded arm 1, data RMS 5.8-17 sigma after its evaluations, where the same starts
-    end at 0.77); a draw replaces theta's whitened part of x by N(0, I), the nuisances kept.
+    end at 0.77); a draw of the prior replaces theta's whitened part of x by N(0, I), the nuisances
+    kept; with ``spread`` (the force sensors' rows as data) a draw is x + spread N(0, I), everything moved.
     The starts are jobs of a :class:`~pantomime.batch.Batch` of ``workers`` (one fit each).
     Returns (the result of the lowest robust cost, the statics' own unless a draw's is lower
     by more than DEEPER_BY; {start_costs, start_kept} for :class:`Identification`, with
