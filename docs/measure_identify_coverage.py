@@ -19,9 +19,10 @@ determined (:func:`pantomime.identify.report.determined`) within 3 posterior sig
 truth, and the bundled reach designed on the identified arm and driven on the true arm
 from its rest, hand against the designed target, RMS (max) [mm] in 1 g and 0 g.
 ``--forces``: the force sensors' rows are fitted as data (:mod:`pantomime.identify.force_rows`)
-under the documented defaults on the nominal arm, from the geometry fit's values
-(``identify(..., start=)``), in place of the geometry record as the prior (the plan and the
-designed sets are the same: made before the identification, on the geometry-fit arm).
+as ``identify fit --forces`` fits them (:mod:`pantomime.identify.force_prior`): the geometry
+record left out of the prior, which is then the documented defaults on the bundled files,
+and the fit started from the geometry fit's values (the plan and the designed sets are the
+same: made before the identification, on the geometry-fit arm).
 
     python docs/measure_identify_coverage.py 0 1 2 3 4 5 6 7 8 9 --rml [--excitation] [--forces]
 """
@@ -42,6 +43,7 @@ from pantomime.design.designer import design
 from pantomime.design.gestures import gesture
 from pantomime.errors import PantomimeError
 from pantomime.identify.fit import identify
+from pantomime.identify.force_prior import force_prior
 from pantomime.identify.force_rows import ForceRows
 from pantomime.identify.lab import run_lab
 from pantomime.identify.lab_geometry import calibrate_geometry
@@ -53,7 +55,6 @@ from pantomime.identify.report import determined
 from pantomime.identify.truth import true_arm
 from pantomime.parameters import ParameterSpace, from_records
 from pantomime.parameters.ensemble import BAND_SIGMAS, run_ensemble
-from pantomime.parameters.prior import default_prior
 
 KINDS = (
     "cord",
@@ -101,11 +102,10 @@ def fitting(seed: int, excitation: bool, forces: bool):
     truth, arm, prior, flight, data, folder = lab_chain(seed, excitation)
     if not forces:
         return truth, flight, Fitting(arm, prior, data)
-    nominal = load_arm()
-    space = ParameterSpace.of(nominal, KINDS)
-    rows = ForceRows.read(folder / "geometry.csv", nominal)
-    start = ParameterSpace.of(arm, KINDS).nominal  # the geometry fit's values
-    return truth, flight, Fitting(nominal, default_prior(nominal, space), dataclasses.replace(data, forces=rows), start)
+    csv = folder / "geometry.csv"  # as identify fit --forces takes it: the record left out, the backup the centre
+    given = force_prior(arm, folder / "records", csv, ParameterSpace.of(arm, KINDS))
+    rows = ForceRows.read(csv, given.arm)
+    return truth, flight, Fitting(given.arm, given.prior, dataclasses.replace(data, forces=rows), given.start)
 
 
 def one_arm(seed: int, members: int, rml_draws: bool, excitation: bool, forces: bool = False) -> str:

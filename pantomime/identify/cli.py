@@ -108,24 +108,46 @@ def _run_lab(args) -> int:
     return 0
 
 
-def _run_fit(args) -> int:
+def fit_inputs(args, manifest):
+    """(arm, prior, data, start theta or None) of ``identify fit``: the records' prior, or with ``--forces`` the rows.
+
+    With ``--forces CSV`` the sensors' rows are data and the prior leaves their geometry fit's
+    records out (:mod:`pantomime.identify.force_prior`); the arm is the one the prior is
+    centred on, and the fit starts from the model files' values.
+    """
+    import dataclasses
+
     from ..parameters.prior import from_records
     from ..physics.arm import load_arm
+    from .force_prior import force_prior
+    from .force_rows import ForceRows
+    from .observations import read_lab
+
+    arm = load_arm(args.urdf, args.muscles)
+    data = read_lab(manifest, arm)
+    if not args.forces:
+        return arm, from_records(arm, args.records), data, None
+    given = force_prior(arm, args.records, args.forces)
+    rows = ForceRows.read(args.forces, given.arm)
+    print(f"force sensors: {len(rows.tension)} taut rows of {args.forces} fitted as data; {given.line()}")
+    for note in rows.notes:
+        print(f"  {note}")
+    return given.arm, given.prior, dataclasses.replace(data, forces=rows), given.start
+
+
+def _run_fit(args) -> int:
     from ..table import write_text_atomic
     from .camera_registration import registration_record
     from .fit import identify
     from .manifest import read_manifest
-    from .observations import read_lab
     from .report import report, residual_plot
     from .result import identification_result, write_result
 
     out = Path(args.out)
     target = out / FIT_FILES[0]  # refused before any work if it exists, unless --overwrite (cli.outputs)
-    arm = load_arm(args.urdf, args.muscles)
     manifest = read_manifest(args.manifest)
-    data = read_lab(manifest, arm)
-    result = identify(arm, from_records(arm, args.records), data, motion_jacobian=args.motion_jacobian,
-                      starts=args.starts)  # fmt: skip
+    arm, prior, data, start = fit_inputs(args, manifest)
+    result = identify(arm, prior, data, motion_jacobian=args.motion_jacobian, starts=args.starts, start=start)
     print(f"identified in {result.wall_time:.1f} s ({result.evaluations} evaluations): chi2/dof "
           f"{result.chi2:.0f}/{result.dof:.0f}, Birge {result.birge:.2f}")  # fmt: skip
     if result.start_costs:
@@ -275,6 +297,14 @@ def _fit_parser(sub) -> None:
     f.add_argument("manifest", help="runs.toml with observed files and syncs filled in")
     f.add_argument("--records", default=DEFAULT_RECORDS, help="calibration records: the prior (default %(default)s)")
     f.add_argument("--apply", action="store_true", help="write the result into --urdf/--muscles (calibrate apply)")
+    f.add_argument(
+        "--forces",
+        metavar="CSV",
+        help="the force sensors' geometry CSV (calibrate geometry's input): its taut rows [N] are fitted as data, "
+        "and its geometry fit's record is left out of the prior, which is centred on the muscle file before that "
+        "fit (the apply's backup); the fit starts from the files' values. Narrows the band where the record's "
+        "Gaussian misses the rows' curved valley (docs/identify.md, The geometry record's tangent)",
+    )
     f.add_argument(
         "--draws",
         type=ensemble_size(MAX_DRAWS),

@@ -150,7 +150,8 @@ def _source_lines(space: ParameterSpace, sources: dict) -> tuple[str, ...]:
     return tuple(line for kind, line in sources.items() if kind in kinds)
 
 
-def _records(records_dir) -> list[tuple[Path, dict]]:
+def read_records(records_dir) -> list[tuple[Path, dict]]:
+    """(path, record) of each ``calibrate apply`` record in ``records_dir``, oldest first (unreadable ones skipped)."""
     if not records_dir or not Path(records_dir).is_dir():
         return []
     out = []
@@ -186,25 +187,25 @@ class _Assembly:
             self.cov = replace_block(self.cov, i, np.array([[float(sigma) ** 2]]))
             self._note(kind, record)
 
-    def change(self, change: dict, arm: Arm, record: Path) -> None:
-        """One value an apply changed, with its sigma (old-style records: no correlations)."""
+    def change(self, change: dict, files: tuple[Path, Path], record: Path) -> None:
+        """One value an apply changed, with its sigma (old-style records: no correlations).
+
+        ``files``: the (URDF, muscle file) of the arm; a change to other files is not its.
+        """
+        urdf, muscles = files
         sigma, target, field = change.get("sigma"), str(change.get("target", "")), str(change.get("field"))
         if change.get("new") is None or (sigma is None and field != "tubing_curve"):
             return
-        if (
-            field == "tubing_curve"
-            and target.startswith("colour ")
-            and _same_file(change.get("file"), arm.muscles_path)
-        ):
+        if field == "tubing_curve" and target.startswith("colour ") and _same_file(change.get("file"), muscles):
             # a Hooke fit applied: the file holds that curve's covariance now, newer than any older block
             idx = np.array([self.where[n] for n in self.where if n.startswith(f"curve.{target[7:]}.")])
             if idx.size:
                 self.cov = replace_block(self.cov, idx, self.defaults[np.ix_(idx, idx)])
                 self._note("curve", record, "Hooke fit")
             return
-        if target.startswith("link ") and _same_file(change.get("file"), arm.urdf_path) and field in MOMENTS:
+        if target.startswith("link ") and _same_file(change.get("file"), urdf) and field in MOMENTS:
             self.diagonal(f"{target[5:]}.{field}", float(sigma or 0.0), "inertia", record)
-        elif target.startswith("muscle ") and _same_file(change.get("file"), arm.muscles_path):
+        elif target.startswith("muscle ") and _same_file(change.get("file"), muscles):
             name, match = target[7:], _PATH.match(field)
             if match:
                 for axis, s in zip("xyz", np.broadcast_to(np.asarray(sigma, dtype=float), 3)):
@@ -290,20 +291,30 @@ def _samples(posterior: dict, record: Path) -> np.ndarray:
     return samples
 
 
-def from_records(arm: Arm, records_dir="calibration/records", space: ParameterSpace | None = None) -> Gaussian:
+def from_records(arm: Arm, records_dir="calibration/records", space: ParameterSpace | None = None, *,
+                 leave_out=(), files: tuple[Path, Path] | None = None) -> Gaussian:  # fmt: skip
     """The belief about ``arm``'s theta: the defaults, replaced by what the records measured.
 
     Returns the prior (or, after ``pantomime identify``, the posterior) centred on the
     model files' values, with its sources per kind.
+
+    ``leave_out``: records (paths) not to read, e.g. a geometry fit whose force-sensor rows
+    the identification takes as data (:mod:`pantomime.identify.force_prior`). ``files``:
+    the (URDF, muscle file) the records name for this arm, when ``arm`` was loaded from a
+    backup of them (default: the arm's own files).
     """
     space = space or ParameterSpace.of(arm)
     cov, defaults = _defaults(arm, space)
     state = _Assembly(space, cov)
-    for path, record in _records(records_dir):
-        mine_urdf = _same_file(record.get("urdf"), arm.urdf_path)
-        mine_muscles = _same_file(record.get("muscles"), arm.muscles_path)
+    urdf, muscles = files or (arm.urdf_path, arm.muscles_path)
+    skipped = {Path(p).resolve() for p in leave_out}
+    for path, record in read_records(records_dir):
+        if path.resolve() in skipped:
+            continue
+        mine_urdf = _same_file(record.get("urdf"), urdf)
+        mine_muscles = _same_file(record.get("muscles"), muscles)
         for change in record.get("changes", []):
-            state.change(change, arm, path)
+            state.change(change, (urdf, muscles), path)
         if mine_urdf and mine_muscles:
             for block in record.get("covariances", []):
                 state.block(block, path)
