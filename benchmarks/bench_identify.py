@@ -1,4 +1,4 @@
-"""Identification (issue 24): ``python benchmarks/bench_identify.py [--seed N] [--excitation] [--reduced]``.
+"""Identification (issue 24): ``python benchmarks/bench_identify.py [--seed N] [--excitation] [--forces] [--reduced]``.
 
 - **identification time for the planned runs** (the issue's goal: <= 60 s on 2 cores), in
   the lab's order on seeded true arm ``--seed`` (default 3; SYNTHETIC, docs/identify.md):
@@ -17,6 +17,9 @@
   ``--exact-jacobian`` (with ``--excitation``; minutes) fits it again with a Jacobian at
   every iteration, as before the tangent, and prints how the two agree: the exact cost
   at each optimum, max |difference of the means| / sigma, the ratio of the sigmas.
+  ``--forces``: the same runs fitted again with the force sensors' rows as data
+  (``identify fit --forces``: the geometry record left out of the prior), its time
+  against the fit with the record in this process.
   ``--reduced``: the cords and curves of ``tests/identify/test_loop.py`` (27 parameters,
   16 holds, the nominal arm's prior) instead.
 - **Jacobian**: the 6 s 1 g reach's hand and elbow (100 Hz) along every whitened direction
@@ -67,7 +70,7 @@ def reduced_identification(workers: int) -> None:
     fit(arm, prior, plan, true_arm(arm, 3, kinds), 3, workers, excitation=False, label="reduced")
 
 
-def chain_identification(seed: int, workers: int, excitation: bool, exact: bool = False) -> None:
+def chain_identification(seed: int, workers: int, excitation: bool, exact: bool = False, forces: bool = False) -> None:
     """The lab's order on true arm ``seed`` (module docstring): plan and fit times."""
     from pantomime.identify.cli import target_set
     from pantomime.identify.lab_geometry import calibrate_geometry
@@ -96,17 +99,34 @@ def chain_identification(seed: int, workers: int, excitation: bool, exact: bool 
               f"{searched.start_kept}")  # fmt: skip
         if excitation:
             tangent = fit(arm, prior, plan, truth, seed, workers, excitation=True, label="planned holds + excitation")
+        if forces:
+            forces_fit(step, plan, truth, seed, workers, excitation, tangent if excitation else searched)
         if excitation and exact:
             reference = fit(arm, prior, plan, truth, seed, workers, excitation=True, exact=True,
                             label="planned holds + excitation, a Jacobian an iteration")  # fmt: skip
             agreement(tangent, reference)
 
 
+def forces_fit(step, plan, truth, seed: int, workers: int, excitation: bool, baseline) -> None:
+    """The same runs fitted with the force sensors' rows as data (``identify fit --forces``); time / ``baseline``'s."""
+    from pantomime.identify.force_prior import force_prior
+    from pantomime.identify.force_rows import ForceRows
+
+    csv = step.records.parent / "geometry.csv"
+    given = force_prior(step.arm, step.records, csv, ParameterSpace.of(step.arm, ("cord", "point", "curve")))
+    rows = ForceRows.read(csv, given.arm)
+    label = f"planned holds{' + excitation' if excitation else ''} + {len(rows.tension)} force rows (--forces)"
+    result = fit(given.arm, given.prior, plan, truth, seed, workers, excitation=excitation, label=label,
+                 forces=rows, start=given.start)  # fmt: skip
+    print(f"  with the rows: {result.wall_time / baseline.wall_time:.2f} x the fit with the geometry record")
+
+
 def fit(arm, prior, plan, truth, seed: int, workers: int, *, excitation: bool, label: str, exact: bool = False,
-        starts: int | None = None):  # fmt: skip
+        starts: int | None = None, forces=None, start=None):  # fmt: skip
     """Drive ``plan`` on ``truth``, record it, identify: prints the fit's wall time against the goal; the fit.
 
     ``starts``: the fit's (``identify(..., starts=)``; default its own, ``fit.STARTS``).
+    ``forces``, ``start``: the force sensors' rows as data and the theta the fit starts from.
     """
     import dataclasses
 
@@ -121,9 +141,10 @@ def fit(arm, prior, plan, truth, seed: int, workers: int, *, excitation: bool, l
         data = read_lab(read_manifest(run_lab(manifest, truth, seed=seed).manifest), arm)
         if not excitation:
             data = dataclasses.replace(data, motions=())
+        data = dataclasses.replace(data, forces=forces)
         started = time.perf_counter()
         how = {} if starts is None else {"starts": starts}
-        result = identify(arm, prior, data, workers=workers, exact_jacobian=exact, **how)
+        result = identify(arm, prior, data, workers=workers, exact_jacobian=exact, start=start, **how)
     wall = time.perf_counter() - started
     true = truth.theta_of(prior.space.names)
     z = (result.posterior.mean - true) / result.posterior.sigma
@@ -189,6 +210,8 @@ def main() -> None:
         help="with --excitation: fit it again with a Jacobian every iteration and compare (5-15 min)",
     )
     p.add_argument("--reduced", action="store_true", help="test_loop's cords-and-curves problem instead")
+    p.add_argument("--forces", action="store_true", help="also fit the force sensors' rows as data (identify fit "
+                   "--forces), its time against the fit with the geometry record")  # fmt: skip
     p.add_argument("--workers", type=int, default=2, help="processes for the Batch (default 2)")
     p.add_argument("--skip-identify", action="store_true", help="only the Jacobian figures")
     args = p.parse_args()
@@ -198,7 +221,7 @@ def main() -> None:
     if args.reduced:
         reduced_identification(args.workers)
     else:
-        chain_identification(args.seed, args.workers, args.excitation, args.exact_jacobian)
+        chain_identification(args.seed, args.workers, args.excitation, args.exact_jacobian, args.forces)
 
 
 if __name__ == "__main__":
