@@ -36,6 +36,7 @@ if TYPE_CHECKING:  # the types only; the module stays light
 #: [-] relative forward-difference step of a parameter in the rows' Jacobian (their law is smooth
 #: on taut rows: a row at 3 sigma of tension is 1 mm of stretch from slack, the step 1e-6 of a cord)
 STEP = 1e-6
+STATIC_FREE = ("inertia", "damping")  # kinds a static tension does not depend on
 
 
 @dataclass(frozen=True)
@@ -119,10 +120,15 @@ class ForceRows:
         return (self.tensions(arm) - self.tension) / self.sigma
 
     def jacobian(self, space: ParameterSpace, arm: Arm, theta: np.ndarray) -> np.ndarray:
-        """d(residual)/d(theta), (rows, theta's size), by forward differences of STEP (relative)."""
+        """d(residual)/d(theta), (rows, theta's size), by forward differences of STEP (relative).
+
+        The inertias' and damping's columns are zero, not differenced: a static tension is the
+        tubing's elastic force alone (:meth:`tensions`).
+        """
         base = self.residual(cast("Arm", space.apply(arm, theta)))
         J = np.zeros((self.size, theta.size))
-        for i, value in enumerate(theta):
+        for i in np.flatnonzero(~np.isin(space.kinds, STATIC_FREE)):
+            value = theta[i]
             moved = theta.copy()
             moved[i] = value + STEP * max(abs(value), 1e-3)
             J[:, i] = (self.residual(cast("Arm", space.apply(arm, moved))) - base) / (moved[i] - value)

@@ -15,7 +15,7 @@ from pantomime import load_arm
 from pantomime.calibrate.errors import CalibrationDataError
 from pantomime.identify.errors import IdentifyError
 from pantomime.identify.fit import identify
-from pantomime.identify.force_rows import ForceRows
+from pantomime.identify.force_rows import STATIC_FREE, ForceRows
 from pantomime.identify.lab_geometry import geometry_tensions
 from pantomime.identify.observations import LabData
 from pantomime.identify.problem import Problem
@@ -121,3 +121,15 @@ def test_an_unknown_muscle_or_a_malformed_row_is_refused_with_its_file(lab, tmp_
     broken.write_text("\n".join(lines) + "\n", encoding="utf-8")
     with pytest.raises(CalibrationDataError, match="broken.csv"):
         ForceRows.read(broken, arm)
+
+
+def test_the_inertias_and_damping_leave_the_rows_alone(lab):
+    # why their Jacobian columns are zero without differencing (ForceRows.jacobian)
+    arm, _, _, rows = lab
+    space = ParameterSpace.of(arm)
+    moved = space.nominal.copy()
+    free = np.isin(space.kinds, STATIC_FREE)
+    moved[free] *= 1.3
+    assert free.sum() > 0
+    np.testing.assert_array_equal(rows.residual(space.apply(arm, moved)), rows.residual(arm))
+    assert not np.any(rows.jacobian(space, arm, space.nominal)[:, free])
