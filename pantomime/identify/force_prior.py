@@ -77,6 +77,8 @@ def force_prior(arm: Arm, records_dir, csv, space=None) -> ForcePrior:
     from ..parameters.space import ParameterSpace
     from ..physics.arm import load_arm
 
+    if not Path(csv).is_file():
+        raise IdentifyError(f"--forces {csv}: no such file; give the force sensors' CSV that calibrate geometry read")
     space = space or ParameterSpace.of(arm)
     mine = [(p, r) for p, r in read_records(records_dir) if _same(r.get("muscles"), arm.muscles_path)]
     for path, record in mine:

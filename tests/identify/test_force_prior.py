@@ -143,3 +143,9 @@ def test_fit_refuses_rows_its_record_was_not_fitted_to_before_any_work(applied, 
     err = capsys.readouterr().err
     assert "not of these rows" in err and str(other) in err
     assert not out.exists()
+
+
+def test_a_missing_csv_is_named(applied, tmp_path):
+    step, _, _ = applied
+    with pytest.raises(IdentifyError, match="no such file"):
+        force_prior(step.arm, step.records, tmp_path / "geometry.csv")
