@@ -1,4 +1,4 @@
-"""Why a draws' band misses the truth on one seeded arm (docs/identify.md, "Twelve arms with the rows as data").
+"""Why a draws' band misses the truth on one seeded arm (docs/identify.md, "The geometry record's tangent").
 
 SYNTHETIC. The chain of ``measure_identify_coverage.py SEED --excitation --forces`` (every
 planned run and the force sensors' rows fitted, as ``identify fit --forces``), the MAP,
