@@ -73,16 +73,16 @@ def force_prior(arm: Arm, records_dir, csv, space=None) -> ForcePrior:
     Raises:
         IdentifyError: a case the module docstring refuses, naming the record and the fix.
     """
-    from ..parameters.prior import from_records, read_records
+    from ..parameters.prior import from_records, read_records, same_file
     from ..parameters.space import ParameterSpace
     from ..physics.arm import load_arm
 
     if not Path(csv).is_file():
         raise IdentifyError(f"--forces {csv}: no such file; give the force sensors' CSV that calibrate geometry read")
     space = space or ParameterSpace.of(arm)
-    mine = [(p, r) for p, r in read_records(records_dir) if _same(r.get("muscles"), arm.muscles_path)]
+    mine = [(p, r) for p, r in read_records(records_dir) if same_file(r.get("muscles"), arm.muscles_path)]
     for path, record in mine:
-        if record.get("posterior") and _same(record.get("urdf"), arm.urdf_path):
+        if record.get("posterior") and same_file(record.get("urdf"), arm.urdf_path):
             raise IdentifyError(
                 f"--forces: {path} is an identification's posterior for {arm.muscles_path}: it holds what the force "
                 "sensors said already (their geometry record or their rows). Fit without --forces, or give --records "
@@ -95,7 +95,7 @@ def force_prior(arm: Arm, records_dir, csv, space=None) -> ForcePrior:
     for path, record in mine[first:]:
         kinds = _kinds(record)
         if GEOMETRY not in kinds:
-            if any(_same(c.get("file"), arm.muscles_path) for c in record.get("changes", [])):
+            if any(same_file(c.get("file"), arm.muscles_path) for c in record.get("changes", [])):
                 raise IdentifyError(
                     f"--forces: {path} changed {arm.muscles_path} after the geometry fit {mine[first][0].name}; the "
                     "prior is the muscle file before that fit (its backup), which would undo it. Apply that result "
@@ -108,7 +108,7 @@ def force_prior(arm: Arm, records_dir, csv, space=None) -> ForcePrior:
                 "cannot be told apart in the backup. Restore its backup and apply the geometry result by itself"
             )
         data = {c.get("data_file") for c in record.get("changes", []) if c.get("kind") == GEOMETRY}
-        if not all(_same(d, csv) for d in data):
+        if not all(same_file(d, csv) for d in data):
             raise IdentifyError(
                 f"--forces {csv}: {path} is a geometry fit of {', '.join(sorted(map(str, data)))}, not of these rows; "
                 "give --forces that file (the rows the model files were fitted to)"
@@ -146,10 +146,3 @@ def _backup_of(entry: tuple[Path, dict], muscles: Path) -> Path:
         f"--forces: the backup of {muscles} made by {path} is missing (listed: {record.get('backups', [])}): the "
         "muscle file before the geometry fit is the prior's centre. Restore the backup folder, or fit without --forces"
     )
-
-
-def _same(a, b) -> bool:
-    try:
-        return a is not None and Path(a).resolve() == Path(b).resolve()
-    except (OSError, TypeError):
-        return False

@@ -59,7 +59,8 @@ HEADS = {
 }
 
 
-def _same_file(a, b) -> bool:
+def same_file(a, b) -> bool:
+    """Whether paths ``a`` and ``b`` name the same file (False for None or an unreadable path)."""
     try:
         return Path(a).resolve() == Path(b).resolve()
     except (OSError, TypeError):
@@ -196,16 +197,16 @@ class _Assembly:
         sigma, target, field = change.get("sigma"), str(change.get("target", "")), str(change.get("field"))
         if change.get("new") is None or (sigma is None and field != "tubing_curve"):
             return
-        if field == "tubing_curve" and target.startswith("colour ") and _same_file(change.get("file"), muscles):
+        if field == "tubing_curve" and target.startswith("colour ") and same_file(change.get("file"), muscles):
             # a Hooke fit applied: the file holds that curve's covariance now, newer than any older block
             idx = np.array([self.where[n] for n in self.where if n.startswith(f"curve.{target[7:]}.")])
             if idx.size:
                 self.cov = replace_block(self.cov, idx, self.defaults[np.ix_(idx, idx)])
                 self._note("curve", record, "Hooke fit")
             return
-        if target.startswith("link ") and _same_file(change.get("file"), urdf) and field in MOMENTS:
+        if target.startswith("link ") and same_file(change.get("file"), urdf) and field in MOMENTS:
             self.diagonal(f"{target[5:]}.{field}", float(sigma or 0.0), "inertia", record)
-        elif target.startswith("muscle ") and _same_file(change.get("file"), muscles):
+        elif target.startswith("muscle ") and same_file(change.get("file"), muscles):
             name, match = target[7:], _PATH.match(field)
             if match:
                 for axis, s in zip("xyz", np.broadcast_to(np.asarray(sigma, dtype=float), 3)):
@@ -311,8 +312,8 @@ def from_records(arm: Arm, records_dir="calibration/records", space: ParameterSp
     for path, record in read_records(records_dir):
         if path.resolve() in skipped:
             continue
-        mine_urdf = _same_file(record.get("urdf"), urdf)
-        mine_muscles = _same_file(record.get("muscles"), muscles)
+        mine_urdf = same_file(record.get("urdf"), urdf)
+        mine_muscles = same_file(record.get("muscles"), muscles)
         for change in record.get("changes", []):
             state.change(change, (urdf, muscles), path)
         if mine_urdf and mine_muscles:
