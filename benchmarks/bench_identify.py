@@ -110,14 +110,12 @@ def chain_identification(seed: int, workers: int, excitation: bool, exact: bool 
 def forces_fit(step, plan, truth, seed: int, workers: int, excitation: bool, baseline) -> None:
     """The same runs fitted with the force sensors' rows as data (``identify fit --forces``); time / ``baseline``'s."""
     from pantomime.identify.force_prior import force_prior
-    from pantomime.identify.force_rows import ForceRows
 
     csv = step.records.parent / "geometry.csv"
     given = force_prior(step.arm, step.records, csv, ParameterSpace.of(step.arm, ("cord", "point", "curve")))
-    rows = ForceRows.read(csv, given.arm)
-    label = f"planned holds{' + excitation' if excitation else ''} + {len(rows.tension)} force rows (--forces)"
+    label = f"planned holds{' + excitation' if excitation else ''} + {given.rows.size} force rows (--forces)"
     result = fit(given.arm, given.prior, plan, truth, seed, workers, excitation=excitation, label=label,
-                 forces=rows, start=given.start)  # fmt: skip
+                 forces=given.rows, start=given.start)  # fmt: skip
     print(f"  with the rows: {result.wall_time / baseline.wall_time:.2f} x the fit with the geometry record")
 
 

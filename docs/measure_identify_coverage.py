@@ -44,7 +44,6 @@ from pantomime.design.gestures import gesture
 from pantomime.errors import PantomimeError
 from pantomime.identify.fit import identify
 from pantomime.identify.force_prior import force_prior
-from pantomime.identify.force_rows import ForceRows
 from pantomime.identify.lab import run_lab
 from pantomime.identify.lab_geometry import calibrate_geometry
 from pantomime.identify.manifest import read_manifest
@@ -104,8 +103,7 @@ def fitting(seed: int, excitation: bool, forces: bool):
         return truth, flight, Fitting(arm, prior, data)
     csv = folder / "geometry.csv"  # as identify fit --forces takes it: the record left out, the backup the centre
     given = force_prior(arm, folder / "records", csv, ParameterSpace.of(arm, KINDS))
-    rows = ForceRows.read(csv, given.arm)
-    return truth, flight, Fitting(given.arm, given.prior, dataclasses.replace(data, forces=rows), given.start)
+    return truth, flight, Fitting(given.arm, given.prior, dataclasses.replace(data, forces=given.rows), given.start)
 
 
 def one_arm(seed: int, members: int, rml_draws: bool, excitation: bool, forces: bool = False) -> str:

@@ -120,7 +120,6 @@ def fit_inputs(args, manifest):
     from ..parameters.prior import from_records
     from ..physics.arm import load_arm
     from .force_prior import force_prior
-    from .force_rows import ForceRows
     from .observations import read_lab
 
     arm = load_arm(args.urdf, args.muscles)
@@ -128,11 +127,10 @@ def fit_inputs(args, manifest):
     if not args.forces:
         return arm, from_records(arm, args.records), data, None
     given = force_prior(arm, args.records, args.forces)
-    rows = ForceRows.read(args.forces, given.arm)
-    print(f"force sensors: {len(rows.tension)} taut rows of {args.forces} fitted as data; {given.line()}")
-    for note in rows.notes:
+    print(f"force sensors: {given.rows.size} taut rows of {args.forces} fitted as data; {given.line()}")
+    for note in given.rows.notes:
         print(f"  {note}")
-    return given.arm, given.prior, dataclasses.replace(data, forces=rows), given.start
+    return given.arm, given.prior, dataclasses.replace(data, forces=given.rows), given.start
 
 
 def _run_fit(args) -> int:

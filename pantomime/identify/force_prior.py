@@ -35,6 +35,7 @@ if TYPE_CHECKING:  # the types only; the module stays light
 
     from ..parameters.gaussian import Gaussian
     from ..physics.arm import Arm
+    from .force_rows import ForceRows
 
 GEOMETRY = "geometry"  # the kind calibrate geometry's results carry into the apply records
 
@@ -49,12 +50,14 @@ class ForcePrior:
         prior: the records' belief about it, the geometry records left out; centred on ``arm``'s values.
         start: theta [SI] the fit starts from: the model files' values in use (None: the prior's mean).
         left_out: the geometry records left out (their rows are the data now).
+        rows: the CSV's taut rows on ``arm``, for :attr:`.observations.LabData.forces`.
     """
 
     arm: Arm
     prior: Gaussian
     start: np.ndarray | None
     left_out: tuple[Path, ...]
+    rows: ForceRows
 
     def line(self) -> str:
         """What the prior is, for the command's output."""
@@ -76,6 +79,7 @@ def force_prior(arm: Arm, records_dir, csv, space=None) -> ForcePrior:
     from ..parameters.prior import from_records, read_records, same_file
     from ..parameters.space import ParameterSpace
     from ..physics.arm import load_arm
+    from .force_rows import ForceRows
 
     if not Path(csv).is_file():
         raise IdentifyError(f"--forces {csv}: no such file; give the force sensors' CSV that calibrate geometry read")
@@ -90,7 +94,7 @@ def force_prior(arm: Arm, records_dir, csv, space=None) -> ForcePrior:
             )
     first = next((k for k, (_, r) in enumerate(mine) if GEOMETRY in _kinds(r)), None)
     if first is None:
-        return ForcePrior(arm, from_records(arm, records_dir, space), None, ())
+        return ForcePrior(arm, from_records(arm, records_dir, space), None, (), ForceRows.read(csv, arm))
     left_out = []
     for path, record in mine[first:]:
         kinds = _kinds(record)
@@ -125,7 +129,7 @@ def force_prior(arm: Arm, records_dir, csv, space=None) -> ForcePrior:
         )
     prior = from_records(before, records_dir, before_space, leave_out=left_out,
                          files=(arm.urdf_path, arm.muscles_path))  # fmt: skip
-    return ForcePrior(before, prior, space.nominal, tuple(left_out))
+    return ForcePrior(before, prior, space.nominal, tuple(left_out), ForceRows.read(csv, before))
 
 
 def _kinds(record: dict) -> set[str]:
