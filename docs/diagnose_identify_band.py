@@ -27,6 +27,7 @@ from __future__ import annotations
 import argparse
 
 import numpy as np
+from diagnose_identify_seed import truth_coordinates  # beside this script: the truth's x, its nuisances fitted
 from measure_identify_coverage import fitting  # beside this script: the chain with the rows as data
 from scipy.optimize import least_squares
 
@@ -39,7 +40,6 @@ from pantomime.parameters.ensemble import BAND_SIGMAS, run_ensemble
 PENALTY = 0.01  # [-] the profile's penalty row: the projection held to this fraction of the truth's
 PROFILE_EVALUATIONS = 30  # least-squares evaluations per profile point (each a Jacobian of the problem)
 DIFFERENCE = 1e-3  # [whitened units] central-difference step of the projection's gradient
-NUISANCE_EVALUATIONS = 50  # the truth's nuisances (registration, sync) fitted with its theta held
 RANK = 1e-12  # [-] a component below this share of the first's is the members' round-off, not a direction
 
 
@@ -104,7 +104,8 @@ def profile_lines(arm, result, truth, flight, fractions) -> list[str]:
         mm = 1e3 / np.sqrt(n)  # a projection in mm RMS over the samples
         lines.append(f"profile along the truth's 0 g deviation ({np.linalg.norm(delta) * mm:.2f} mm RMS); "
                      f"at the MAP: {split(result.x)}")  # fmt: skip
-        x_true = _truth_x(problem, result, truth, residual)
+        problem.holds = list(holds)
+        x_true = truth_coordinates(problem, result, truth)
         lines.append(f"  the truth: objective +{float(residual(x_true) @ residual(x_true)) - base:.1f} over "
                      f"{problem.r} parameters; {split(x_true)}")  # fmt: skip
         x = result.x.copy()
@@ -131,16 +132,6 @@ def profile_lines(arm, result, truth, flight, fractions) -> list[str]:
                          f"(s / sd)^2), s {s(x) * mm:.2f} mm; {split(x)}; moved most: "
                          f"{', '.join(f'{post.space.names[i]} {moved[i]:+.1f}' for i in top)} sigma")  # fmt: skip
     return lines
-
-
-def _truth_x(problem: Problem, result, truth, residual) -> np.ndarray:
-    """The truth's x: its theta whitened by the prior, the nuisances fitted with theta held."""
-    x = result.x.copy()
-    theta = truth.theta_of(result.prior.space.names)
-    x[: problem.r] = np.linalg.lstsq(problem.L, theta - result.prior.mean, rcond=None)[0]
-    x[problem.r :] = least_squares(lambda v: residual(np.concatenate([x[: problem.r], v])), result.x[problem.r :],
-                                   max_nfev=NUISANCE_EVALUATIONS).x  # fmt: skip
-    return x
 
 
 def main() -> None:
