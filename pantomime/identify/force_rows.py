@@ -23,7 +23,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, cast
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -104,16 +104,7 @@ class ForceRows:
 
     def tensions(self, arm: Arm) -> np.ndarray:
         """Each row's model tension [N] on ``arm`` (the same kinematics, its muscles)."""
-        layer = arm.muscles
-        jid = layer.point_joint
-        world = np.einsum("rpij,pj->rpi", self.rotation[:, jid], layer.point_local) + self.translation[:, jid]
-        seg = np.linalg.norm(world[:, layer.seg_b] - world[:, layer.seg_a], axis=2)  # (rows, segments)
-        length = np.add.reduceat(seg, layer.seg_start, axis=1)  # (rows, muscles)
-        rows = np.arange(self.size)
-        k = self.muscle
-        stretch = np.zeros((self.size, len(layer.names)))  # each row's own muscle; the others slack (no force)
-        stretch[rows, k] = length[rows, k] - layer.slack_length[k] + layer.horn_radius[k] * self.lam
-        return layer.elastic_force(stretch)[rows, k]
+        return self._tensions(arm.static_inputs, range(len(arm.muscles.names)))
 
     def residual(self, arm: Arm) -> np.ndarray:
         """Normalized residuals (model - measured) / sigma of every row on ``arm``."""
@@ -122,14 +113,57 @@ class ForceRows:
     def jacobian(self, space: ParameterSpace, arm: Arm, theta: np.ndarray) -> np.ndarray:
         """d(residual)/d(theta), (rows, theta's size), by forward differences of STEP (relative).
 
-        The inertias' and damping's columns are zero, not differenced: a static tension is the
+        ``arm``: the nominal arm ``space`` was made of. Each column moves the static inputs of
+        one parameter (:class:`~pantomime.parameters.static_inputs.StaticInputs`, equal to
+        ``space.apply``'s) and recomputes the rows of the muscles it changed only. The
+        inertias' and damping's columns are zero, not differenced: a static tension is the
         tubing's elastic force alone (:meth:`tensions`).
         """
-        base = self.residual(cast("Arm", space.apply(arm, theta)))
+        from ..parameters.static_inputs import PARAMS, PATHS, StaticInputs
+
+        inputs = StaticInputs(space, arm)
+        base = inputs(theta)
+        muscles = len(arm.muscles.names)
+        point_muscle = np.zeros(len(base[PATHS][0]), dtype=int)  # each path point's muscle
+        point_muscle[base[PATHS][2]] = base[PATHS][4]
+        point_muscle[base[PATHS][3]] = base[PATHS][4]
+        tension = self._tensions(base, range(muscles))
         J = np.zeros((self.size, theta.size))
         for i in np.flatnonzero(~np.isin(space.kinds, STATIC_FREE)):
-            value = theta[i]
             moved = theta.copy()
-            moved[i] = value + STEP * max(abs(value), 1e-3)
-            J[:, i] = (self.residual(cast("Arm", space.apply(arm, moved))) - base) / (moved[i] - value)
-        return J
+            moved[i] = theta[i] + STEP * max(abs(theta[i]), 1e-3)
+            step = inputs(moved)
+            changed = np.zeros(muscles, dtype=bool)
+            for now, was in zip(step[PARAMS], base[PARAMS]):
+                changed |= now != was
+            changed[point_muscle[np.any(step[PATHS][0] != base[PATHS][0], axis=1)]] = True
+            rows = np.isin(self.muscle, np.flatnonzero(changed))
+            J[rows, i] = (self._tensions(step, np.flatnonzero(changed))[rows] - tension[rows]) / (moved[i] - theta[i])
+        return J / self.sigma[:, None]
+
+    def _tensions(self, inputs: tuple, muscles) -> np.ndarray:
+        """The rows' tensions [N] from an arm's static inputs (:attr:`Arm.static_inputs`), the rows of ``muscles``.
+
+        Rows of other muscles are left 0. Per muscle: the points of its segments placed by each
+        row's joint placements, its length, the stretch of its slack length and horn angle, and
+        its tubing law's force (:func:`pantomime.numerics.kernels.cords.elastic_force`; 0 slack).
+        """
+        from ..parameters.static_inputs import PARAMS, PATHS
+
+        local, joint, seg_a, seg_b, seg_muscle = inputs[PATHS]
+        slack, horn, stiffness, toe_force, inv_toe = inputs[PARAMS]
+        out = np.zeros(self.size)
+        for m in muscles:
+            rows = np.flatnonzero(self.muscle == m)
+            if not rows.size:
+                continue
+            segments = np.flatnonzero(seg_muscle == m)
+            ends = []
+            for points in (seg_a[segments], seg_b[segments]):
+                R, t = self.rotation[rows][:, joint[points]], self.translation[rows][:, joint[points]]
+                ends.append(np.einsum("rsij,sj->rsi", R, local[points]) + t)
+            length = np.linalg.norm(ends[1] - ends[0], axis=2).sum(axis=1)
+            stretch = length - slack[m] + horn[m] * self.lam[rows]
+            force = stiffness[m] * stretch + toe_force[m] * -np.expm1(-stretch * inv_toe[m])
+            out[rows] = np.where(stretch > 0.0, force, 0.0)
+        return out

@@ -15,7 +15,7 @@ from pantomime import load_arm
 from pantomime.calibrate.errors import CalibrationDataError
 from pantomime.identify.errors import IdentifyError
 from pantomime.identify.fit import identify
-from pantomime.identify.force_rows import STATIC_FREE, ForceRows
+from pantomime.identify.force_rows import STATIC_FREE, STEP, ForceRows
 from pantomime.identify.lab_geometry import geometry_tensions
 from pantomime.identify.observations import LabData
 from pantomime.identify.problem import Problem
@@ -32,6 +32,10 @@ AGREE = 1e-9
 #: forward truncation at STEP (1e-6 relative) on curvatures of ~1/(1 mm) of stretch; measured ~1e-5
 JACOBIAN = 1e-3
 TENSION = 0.2  # [N RMS] the identified arm's tensions at the rows against the truth's (test below)
+#: [-] each Jacobian column (static inputs, the changed muscles' rows recomputed) against the forward
+#: difference of the residuals through ``space.apply`` (the arm rebuilt), per entry over the largest entry:
+#: the same step, so only round-off differs (d10f190 measured 5e-5 on entries up to 3.7e3 at the nominal arm)
+COLUMN = 1e-6
 WITHIN = 0.95  # share of the parameters within 3 posterior sigma of the truth (a Gaussian gives 99.7 %)
 
 
@@ -78,6 +82,20 @@ def test_the_jacobian_is_the_residuals_slope(lab):
     d = rng.standard_normal(theta.size) * default_prior(arm, space).sigma * 1e-3
     central = (rows.residual(space.apply(arm, theta + d)) - rows.residual(space.apply(arm, theta - d))) / 2
     assert np.linalg.norm(J @ d - central) / np.linalg.norm(central) < JACOBIAN
+
+
+def test_each_column_is_the_forward_difference_through_the_rebuilt_arm(lab):
+    arm, _, _, rows = lab
+    space = ParameterSpace.of(arm, KINDS)
+    prior = default_prior(arm, space)
+    theta = space.clip(prior.mean + prior.sigma * np.random.default_rng(1).standard_normal(prior.sigma.size))
+    J = rows.jacobian(space, arm, theta)
+    base = rows.residual(space.apply(arm, theta))
+    for i in range(theta.size):  # off the nominal arm, where every muscle's inputs differ from the files'
+        moved = theta.copy()
+        moved[i] += STEP * max(abs(theta[i]), 1e-3)
+        column = (rows.residual(space.apply(arm, moved)) - base) / (moved[i] - theta[i])
+        assert np.max(np.abs(J[:, i] - column)) <= COLUMN * np.max(np.abs(J)), space.names[i]
 
 
 def test_the_problem_carries_the_rows_after_the_markers(lab):
