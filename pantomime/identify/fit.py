@@ -89,7 +89,9 @@ KINK_DIRECTIONS = 4
 #: fits of the holds' rest poses: the statics' own (from the prior's mean) and STARTS - 1 from seeded draws of
 #: the prior, on the holds the first kept; the deepest kept (DEEPER_BY; :func:`_searched`). Seeded
 #: arm 1's statics stopped in a basin 174 in chi^2 above the one a fit from the truth finds (PECM1's cord
-#: 18.8 mm off), and each of 6 fits from prior draws found the deeper one (docs/identify.md, "With the excitation")
+#: 18.8 mm off), and each of 6 fits from prior draws found the deeper one (docs/identify.md, "With the excitation").
+#: Not enough everywhere: on another machine's chain of seeded arm 0 the 3 draws end 20 above the truth's
+#: basin, and 15 end 2.6 above it ("Where the search misses the truth's basin")
 STARTS = 4
 START_SEED = 0  # the draws' seed: an identification is deterministic
 #: a draw's basin replaces the statics' own when its robust cost is lower by more than this (half a chi^2:

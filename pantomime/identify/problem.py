@@ -21,7 +21,7 @@ faster than finite differences on the 6 s 1 g reach and free of their truncation
 (:mod:`pantomime.sensitivity.finite_differences`, ``motion_jacobian="finite-differences"``;
 a motion that touches a stop always is, and under the servo model one whose cords go slack and
 taut), the nuisances analytically (-[m]x, I, dm/dt), the force rows by forward differences in
-theta (:meth:`~.force_rows.ForceRows.jacobian`: static tensions, 129 columns in ~0.5 s). With
+theta (:meth:`~.force_rows.ForceRows.jacobian`: static tensions, 129 columns in ~30 ms). With
 ``linear`` set, the motions' markers are instead their tangent at the point
 :meth:`Problem.linearize` was given (:mod:`.tangent`), residual and Jacobian alike; the
 Jacobian of the last point is reused when the exact Jacobian is asked there again.
