@@ -90,10 +90,13 @@ KINK_DIRECTIONS = 4
 #: the prior, on the holds the first kept; the deepest kept (DEEPER_BY; :func:`_searched`). Seeded
 #: arm 1's statics stopped in a basin 174 in chi^2 above the one a fit from the truth finds (PECM1's cord
 #: 18.8 mm off), and each of 6 fits from prior draws found the deeper one (docs/identify.md, "With the excitation").
-#: Not enough everywhere: on another machine's chain of seeded arm 0 the 3 draws end 20 above the truth's
-#: basin, and 15 end 2.6 above it ("Where the search misses the truth's basin")
 STARTS = 4
 START_SEED = 0  # the draws' seed: an identification is deterministic
+#: [prior sigma] the spread of the search's prior draws (whitened theta ~ DRAW_SPREAD N(0, I)). At 1, the
+#: prior's own, another machine's chain of seeded arm 0 (67 holds) had its 3 draws end 20 above the truth's
+#: basin (refitted on the same holds) and 8 of 15 above 700; at 0.5 two of 3 end at 80.8-83.2, 1.3 above
+#: the truth's refit, and seeds 1 and 3 end where they did (docs/identify.md, "Where the search misses")
+DRAW_SPREAD = 0.5
 #: a draw's basin replaces the statics' own when its robust cost is lower by more than this (half a chi^2:
 #: a likelihood ratio of e^2): less is the same valley's floor, where fits stopped by their evaluations
 #: differ (seeded arm 3's 14 holds: 19.6 against 20.1), and a switch only moved the estimate along it;
@@ -374,8 +377,8 @@ def _searched(arm: Arm, prior: Gaussian, data, first, workers, progress, starts:
     prior's). Each start is fitted as :func:`_fit_runs`
     fits holds (plain least squares, then the robust loss; a far start's robust stage alone
     crawled: seeded arm 1, data RMS 5.8-17 sigma after its evaluations, where the same starts
-    end at 0.77); a draw of the prior replaces theta's whitened part of x by N(0, I), the nuisances
-    kept; with ``spread`` (the force sensors' rows as data) a draw is x + spread N(0, I), everything moved.
+    end at 0.77); a draw of the prior replaces theta's whitened part of x by DRAW_SPREAD N(0, I), the
+    nuisances kept; with ``spread`` (the force sensors' rows as data) a draw is x + spread N(0, I), everything moved.
     The starts are jobs of a :class:`~pantomime.batch.Batch` of ``workers`` (one fit each).
     Returns (the result of the lowest robust cost, the statics' own unless a draw's is lower
     by more than DEEPER_BY; {start_costs, start_kept} for :class:`Identification`, with
@@ -385,8 +388,8 @@ def _searched(arm: Arm, prior: Gaussian, data, first, workers, progress, starts:
 
     x, rests, spread = first
     rng = np.random.default_rng(START_SEED)
-    if spread is None:  # draws of the prior: theta's whitened part replaced, the nuisances kept
-        draws = rng.standard_normal((starts - 1, prior.factor().shape[1]))
+    if spread is None:  # draws of the prior, narrowed: theta's whitened part replaced, the nuisances kept
+        draws = DRAW_SPREAD * rng.standard_normal((starts - 1, prior.factor().shape[1]))
         items = [(x, rests)] + [(np.concatenate([draw, x[draw.size :]]), None) for draw in draws]
     else:  # draws of the statics' Laplace Gaussian about their optimum
         items = [(x, rests)] + [(x + spread @ rng.standard_normal(x.size), None) for _ in range(starts - 1)]

@@ -5,11 +5,10 @@ whose excitation is fitted, and seed 0, whose excitation's cords BRA and LAT2 go
 on the fitted arm. Seed 0's chain depends on round-off (the geometry fit's, through the planner's
 choices): on the machine it was first measured on, the excitation's markers kinked there and the
 fit dropped it, saying why; on an AMD EPYC (67 holds planned) its slopes agree within
-KINK_TOLERANCE and it is fitted, but the search's three prior draws end in a basin 20 above the
-truth's in the holds' robust cost (147.9 against 127.7, refitted from each on the same holds),
-with BIClong's points 1 and 2 about 2 mm off on posterior sigmas of 0.03 mm (up to 70 sigma): 89
-of 96 determined parameters within 3 sigma. That arm's figure is asserted as reached
-(docs/identify.md, "Where the search misses the truth's basin").
+KINK_TOLERANCE and it is fitted. There the search's draws at the prior's own spread ended 20
+above the truth's basin, with BIClong's points 2 mm off on posterior sigmas of 0.03 mm (89 of
+96 determined parameters within 3 sigma); at fit.DRAW_SPREAD a draw reaches it (93 of 97,
+docs/identify.md, "Where the search misses the truth's basin").
 The lab's order (docs/identify.md): the force-sensor geometry fit of the true arm, applied;
 the prior from its record over every kind ``identify fit`` takes (cords, points, curves,
 inertias, damping); the reach designed on that arm for 0 g (the flight) and its 1 g version;
@@ -36,10 +35,9 @@ EXCITATION_FITTED = {3: True, 0: False}
 LAB_TIME = 15 * 60  # [s] the issue's most lab time for the planned runs
 #: [m] the issue's figures: RMS and max in 1 g, RMS in 0 g (measured on seed 3: see docs/identify.md, "Coverage")
 RMS_1G, MAX_1G, RMS_0G = 5e-3, 10e-3, 10e-3
-#: seed: share of the parameters the report calls determined within 3 posterior sigma of the truth. A Gaussian
-#: puts 99.7 % there, so of ~100 determined ones a calibrated posterior misses about one in three runs: 0.95.
-#: Seed 0 on an AMD EPYC: 89 of 96 (92.7 %), its search in the wrong basin (module docstring): the figure reached
-WITHIN = {3: 0.95, 0: 0.90}
+#: share of the parameters the report calls determined within 3 posterior sigma of the truth: a Gaussian
+#: puts 99.7 % there, so of ~100 determined ones a calibrated posterior misses about one in three runs
+WITHIN = 0.95
 
 
 @pytest.fixture(scope="module", params=sorted(EXCITATION_FITTED), ids=lambda seed: f"seed{seed}")
@@ -68,7 +66,7 @@ def test_the_parameters_the_report_calls_determined_are_within_3_sigma_of_the_tr
     if EXCITATION_FITTED[seed]:
         only_excitation = np.isin(result.posterior.space.kinds, ("inertia", "damping"))  # what only it informs
         assert det[only_excitation].any()
-    assert np.mean(z[det] < 3.0) >= WITHIN[seed], (np.mean(z[det] < 3.0), z[det].max())
+    assert np.mean(z[det] < 3.0) >= WITHIN, (np.mean(z[det] < 3.0), z[det].max())
 
 
 def test_the_sets_designed_on_the_identified_arm_track_on_the_true_arm(chain):
