@@ -5,12 +5,13 @@ over every kind, ``identify plan``'s holds for the 0 g reach, seen by the camera
 statics end depends on round-off: on the machine this was first measured on (66 holds planned),
 the statics from the prior's mean stopped in a basin where 26 holds had no rest pose near the one
 seen and the fit of the other 40 ended 174 in chi^2 above the truth's basin (PECM1's cord 18.8 mm
-off; docs/identify.md, "With the excitation"), and a prior draw of the search (``fit.STARTS``) found
-the deeper one; on an AMD EPYC with OpenBLAS 0.3.31 the geometry fit's round-off leads the planner
-to 64 holds, and the statics and every draw end at the same cost (182.5). So the test asserts the
-end, whichever start reached it: the kept fit is the deepest of the starts, and the holds refitted
-from the truth find no basin deeper than it (:func:`basin_costs`). Holds only (the excitation is
-the slow part of this chain; tests/identify/test_planned_lab.py fits it): about 100 s, slow.
+off; docs/identify.md, "With the excitation"), and a prior draw of the search (``fit.STARTS``)
+found the deeper one; on an AMD EPYC with OpenBLAS 0.3.31 the geometry fit's round-off leads the
+planner to 64 holds, and the statics and every draw end within 1 of each other (182.5-183.3). So
+the test asserts the end, whichever start reached it: the kept fit is the deepest of the starts,
+and the holds refitted from the truth find no basin deeper than it (:func:`basin_costs`). Holds
+only (the excitation is the slow part of this chain; tests/identify/test_planned_lab.py fits it):
+about 100 s, slow.
 """
 
 import dataclasses
@@ -42,7 +43,7 @@ def test_the_search_keeps_the_deepest_start_and_no_deeper_basin_holds_the_truth(
     _, _, result, (own, true) = searched
     costs = result.start_costs
     assert len(costs) == STARTS and costs[result.start_kept] <= min(costs) + DEEPER_BY, costs
-    assert own <= true + DEEPER_BY, (own, true, costs)  # measured 182.5 against 183.3
+    assert own <= true + DEEPER_BY, (own, true, costs)  # measured 183.25 against 183.26
     assert result.converged, result.chi2 / result.dof
 
 
