@@ -146,8 +146,9 @@ class ForceRows:
 
         Rows of other muscles are left 0. Per muscle: the points of its segments placed by each
         row's joint placements, its length, the stretch of its slack length and horn angle, and
-        its tubing law's force (:func:`pantomime.numerics.kernels.cords.elastic_force`; 0 slack).
+        its tubing law's force (:func:`pantomime.model.tubing.laws_force`; 0 slack).
         """
+        from ..model.tubing import laws_force
         from ..parameters.static_inputs import PARAMS, PATHS
 
         local, joint, seg_a, seg_b, seg_muscle = inputs[PATHS]
@@ -164,6 +165,5 @@ class ForceRows:
                 ends.append(np.einsum("rsij,sj->rsi", R, local[points]) + t)
             length = np.linalg.norm(ends[1] - ends[0], axis=2).sum(axis=1)
             stretch = length - slack[m] + horn[m] * self.lam[rows]
-            force = stiffness[m] * stretch + toe_force[m] * -np.expm1(-stretch * inv_toe[m])
-            out[rows] = np.where(stretch > 0.0, force, 0.0)
+            out[rows] = laws_force(stretch, stiffness[m], toe_force[m], inv_toe[m])
         return out
