@@ -22,6 +22,8 @@
   against the fit with the record in this process.
   ``--reduced``: the cords and curves of ``tests/identify/test_loop.py`` (27 parameters,
   16 holds, the nominal arm's prior) instead.
+- **rest poses**: the candidate holds' on the true arm, all at once (``sensitivity.holds.equilibria``,
+  what a fit's evaluation takes) against one at a time, in this process.
 - **Jacobian**: the 6 s 1 g reach's hand and elbow (100 Hz) along every whitened direction
   of the default prior, by finite differences in a :class:`~pantomime.batch.Batch` (one
   prediction per column) and analytically (its variational equations beside one
@@ -198,6 +200,42 @@ def jacobian(workers: int) -> None:
           f"{analytic:.2f} s ({fd / analytic:.1f} x faster); {load()}")  # fmt: skip
 
 
+def rest_poses(seed: int, repeats: int = 7) -> None:
+    """The rest poses of the candidate holds on true arm ``seed``: all at once against one at a time.
+
+    ``equilibria`` over every hold (what a fit's evaluation takes) against ``equilibrium`` called
+    once a hold, interleaved in this process, best of ``repeats``; from the poses the holds were
+    made for (a fit's first evaluation) and from their rest poses (every later one).
+    """
+    from pantomime.identify.candidates import candidate_holds
+    from pantomime.sensitivity.holds import Hold, equilibria, equilibrium
+
+    truth = true_arm(load_arm(), seed).arm
+    holds = [Hold(h.lam, np.array([-9.81, 0.0, 0.0]), h.q, h.label) for h in candidate_holds(truth, poses=24)]
+    found = equilibria(truth, holds)
+    rested = [Hold(h.lam, h.gravity, f[0], h.label) for h, f in zip(holds, found) if isinstance(f, tuple)]
+
+    def one_at_a_time(holds):
+        for h in holds:
+            try:
+                equilibrium(truth, h)
+            except Exception:  # noqa: BLE001 (a hold without a rest pose costs its Newton all the same)
+                pass
+
+    for label, batch in (("from the poses planned", holds), ("from their rest poses", rested)):
+        together, alone = [], []
+        for _ in range(repeats):
+            started = time.perf_counter()
+            equilibria(truth, batch)
+            together.append(time.perf_counter() - started)
+            started = time.perf_counter()
+            one_at_a_time(batch)
+            alone.append(time.perf_counter() - started)
+        fast, slow = min(together), min(alone)
+        print(f"rest poses of {len(batch)} holds on true arm {seed}, {label}: all at once {fast * 1e3:.1f} ms, "
+              f"one at a time {slow * 1e3:.1f} ms ({slow / fast:.1f} x); {load()}")  # fmt: skip
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--seed", type=int, default=3, help="the seeded true arm (default 3)")
@@ -214,6 +252,7 @@ def main() -> None:
     p.add_argument("--skip-identify", action="store_true", help="only the Jacobian figures")
     args = p.parse_args()
     jacobian(args.workers)
+    rest_poses(args.seed)
     if args.skip_identify:
         return
     if args.reduced:

@@ -16,7 +16,7 @@ import pytest
 
 from pantomime import InstructionSet
 from pantomime.numerics.kernels import body_observables, joint_kinematics, kinematic_tree
-from pantomime.numerics.manifold_chart import chart_layout, chart_point, chart_rate
+from pantomime.numerics.manifold_chart import chart_layout, chart_point, chart_points, chart_rate
 from pantomime.physics.dynamics import ArmDynamics
 from pantomime.sets import set_path
 from pantomime.simulation import build_trajectory, simulate
@@ -200,6 +200,11 @@ def test_compiled_chart_equals_pinocchio(arm_fixture, request):
         ref_rates.append(np.linalg.solve(J, v))
     assert_equal_scaled(points, ref_points, "chart point")
     assert_equal_scaled(rates, ref_rates, "chart rate")
+    bases = np.array([arm.q_from_euler(rng.uniform(-3.0, 3.0, 4)) for _ in range(N_STATES)])
+    deltas = rng.normal(0.0, 0.5, (N_STATES, arm.nv))
+    many = np.empty_like(bases)
+    chart_points(bases, deltas, layout, many)  # the rows at once, as the statics' Newton takes them
+    assert_equal_scaled(many, [pin.integrate(model, q, d) for q, d in zip(bases, deltas)], "chart points")
 
 
 def test_build_trajectory_fast_equals_reference(arm):

@@ -36,7 +36,7 @@ import numpy as np
 from ..errors import PantomimeError
 from ..sensitivity import analytic
 from ..sensitivity.finite_differences import STEP_SIGMAS, jacobians, open_batch
-from ..sensitivity.holds import Hold, equilibrium, hold_jacobians, one_step_jacobians
+from ..sensitivity.holds import Hold, equilibria, equilibrium, hold_jacobians, one_step_jacobians
 from ..sensitivity.markers import marker_positions
 from ..sensitivity.motion import Motion
 from .tangent import MotionTangent
@@ -215,16 +215,19 @@ class Problem:
             HJ = one_step_jacobians(self.arm, self.space, self.theta(x), self.holds, seen, self.L[:, :0], np.ones(0),
                                     stiffness_theta=self.stiffness_theta)  # fmt: skip
             holds = list(HJ.markers)
-        for i, hold in enumerate(self.holds if not self.one_step else ()):
-            try:
-                q, _ = equilibrium(at, hold)
-                self.holds[i] = Hold(hold.lam, hold.gravity, q, hold.label)  # the next start: here
-                markers = marker_positions(at, q[None])[0]
-                if np.nanmax(np.abs(markers - self.data.holds[i].markers)) > OTHER_REST:
-                    markers = self._nearer_rest(at, i, markers)
-                holds.append(markers)
-            except PantomimeError:
+        found = equilibria(at, self.holds) if not self.one_step else []
+        rested = [i for i, f in enumerate(found) if not isinstance(f, PantomimeError)]
+        poses = np.array([found[i][0] for i in rested]).reshape(-1, at.nq)
+        rest_markers = dict(zip(rested, marker_positions(at, poses)))
+        for i, (hold, f) in enumerate(zip(list(self.holds), found)):
+            if i not in rest_markers:
                 holds.append(self._restart(at, i))
+                continue
+            self.holds[i] = Hold(hold.lam, hold.gravity, f[0], hold.label)  # the next start: here
+            markers = rest_markers[i]
+            if np.nanmax(np.abs(markers - self.data.holds[i].markers)) > OTHER_REST:
+                markers = self._nearer_rest(at, i, markers)
+            holds.append(markers)
         if self.linear:
             return holds, self._linearized().predict(x[: self.r])
         return holds, self.predict_motions(x)

@@ -68,6 +68,13 @@ def chart_point(q_base, delta, layout, out):
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
+def chart_points(q_base, delta, layout, out):
+    """:func:`chart_point` of each row: ``q_base`` (N, nq), ``delta`` (N, nv), ``out`` (N, nq)."""
+    for i in range(q_base.shape[0]):
+        chart_point(q_base[i], delta[i], layout, out[i])
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
 def chart_rate(delta, v, layout, out):
     """Out = d(delta)/dt = Jr(delta)^-1 v per quaternion joint, v for vector joints."""
     for i in range(v.shape[0]):  # (no ``out[:] = v``: see dopri5's note on compile time)

@@ -29,7 +29,7 @@ if TYPE_CHECKING:  # the arm's type only; the module stays light
     from ..physics.arm import Arm
 
 PATHS, PARAMS = 6, 7  # positions of the paths and the muscle parameters in Arm.static_inputs
-SLACK, STIFFNESS, TOE_FORCE, INV_TOE = 0, 2, 3, 4  # rows of the muscle parameters
+SLACK, HORN, STIFFNESS, TOE_FORCE, INV_TOE = 0, 1, 2, 3, 4  # rows of the muscle parameters
 
 
 class StaticInputs:
@@ -72,19 +72,40 @@ class StaticInputs:
 
     def __call__(self, theta: np.ndarray) -> tuple:
         """The inputs of ``theta`` (the layout of :attr:`Arm.static_inputs`); the nominal ones shared, the rest new."""
-        theta = np.asarray(theta, dtype=float)
-        paths, params = list(self.base[PATHS]), [a.copy() for a in self.base[PARAMS]]
-        params[SLACK][self.cord_muscle] = theta[self.cord_index] + self.rest[self.cord_muscle]
+        return self.many(np.asarray(theta, dtype=float)[None])[0]
+
+    def many(self, thetas: np.ndarray) -> list[tuple]:
+        """:meth:`__call__` of each row of ``thetas`` (C, n), written for all rows at once (a Jacobian's columns).
+
+        Raises:
+            ModelFileError: a row's tubing curve parameters are unphysical.
+        """
+        thetas = np.asarray(thetas, dtype=float).reshape(-1, self.space.size)
+        rows = len(thetas)
+        base_paths, base_params = self.base[PATHS], self.base[PARAMS]
+        params = [np.repeat(a[None], rows, axis=0) if i != HORN else a for i, a in enumerate(base_params)]
+        params[SLACK][:, self.cord_muscle] = thetas[:, self.cord_index] + self.rest[self.cord_muscle]
+        points = None
         if self.point.size:
-            local = np.where(self.point_index >= 0, theta[np.maximum(self.point_index, 0)], self.point_xyz)
-            paths[0] = paths[0].copy()
-            paths[0][self.point] = np.einsum("pij,pj->pi", self.point_R, local) + self.point_t
+            local = np.where(self.point_index >= 0, thetas[:, np.maximum(self.point_index, 0)], self.point_xyz)
+            points = np.repeat(base_paths[0][None], rows, axis=0)
+            points[:, self.point] = np.einsum("pij,cpj->cpi", self.point_R, local) + self.point_t
         for muscles, index, nominal in self.curves:
-            k, toe, strain = np.where(index >= 0, theta[np.maximum(index, 0)], nominal)
-            if not (k > 0 and toe >= 0 and (toe == 0 or strain > 0)):
-                raise ModelFileError(f"tubing curve parameters {[k, toe, strain]} are unphysical (k > 0, toe >= 0)")
+            k, toe, strain = np.where(index >= 0, thetas[:, np.maximum(index, 0)], nominal).T
+            bad = ~((k > 0) & (toe >= 0) & ((toe == 0) | (strain > 0)))
+            if bad.any():
+                at = int(np.argmax(bad))
+                raise ModelFileError(f"tubing curve parameters {[k[at], toe[at], strain[at]]} are unphysical "
+                                     "(k > 0, toe >= 0)")  # fmt: skip
             rest = self.rest[muscles]
-            params[STIFFNESS][muscles] = k / rest
-            params[TOE_FORCE][muscles] = toe
-            params[INV_TOE][muscles] = 1.0 / (strain * rest) if toe > 0 else 0.0
-        return (*self.base[:PATHS], tuple(paths), tuple(params))
+            params[STIFFNESS][:, muscles] = k[:, None] / rest
+            params[TOE_FORCE][:, muscles] = toe[:, None]
+            with np.errstate(divide="ignore"):
+                inverse = np.where(toe[:, None] > 0, 1.0 / (strain[:, None] * rest), 0.0)
+            params[INV_TOE][:, muscles] = inverse
+        out = []
+        for c in range(rows):
+            paths = base_paths if points is None else (points[c], *base_paths[1:])
+            row = tuple(a if i == HORN else a[c] for i, a in enumerate(params))
+            out.append((*self.base[:PATHS], tuple(paths), row))
+        return out

@@ -58,78 +58,131 @@ def _force(arm: Arm, q, lam, g) -> np.ndarray:
     return restoring_force(arm, q, lam, g)
 
 
-def stiffness(arm: Arm, q, lam, g) -> np.ndarray:
-    """K = -dQ/dq [N m/rad] (not symmetrised: Newton's Jacobian), by central differences."""
-    import pinocchio as pin
+def stiffnesses(arm: Arm, q: np.ndarray, lam: np.ndarray, gravity: np.ndarray) -> np.ndarray:
+    """K = -dQ/dq [N m/rad] of many holds (not symmetrised: Newton's Jacobian), by central differences.
 
-    K = np.empty((arm.nv, arm.nv))
-    for k in range(arm.nv):
-        dq = np.zeros(arm.nv)
-        dq[k] = STIFFNESS_STEP
-        plus = _force(arm, pin.integrate(arm.model, q, dq), lam, g)
-        minus = _force(arm, pin.integrate(arm.model, q, -dq), lam, g)
-        K[:, k] = -(plus - minus) / (2 * STIFFNESS_STEP)
-    return K
+    ``q`` (H, nq) poses, ``lam`` (H, m) horn angles [rad], ``gravity`` (H, 3) [m/s^2] inertial
+    frame; (H, nv, nv). One compiled call (:func:`~pantomime.numerics.kernels.statics.static_stiffnesses`):
+    steps of ``STIFFNESS_STEP`` in the configuration's tangent space, as ``pin.integrate`` takes them.
+    """
+    from ..numerics.kernels.statics import static_stiffnesses
+    from ..numerics.manifold_chart import chart_layout
+
+    c = np.ascontiguousarray
+    q = c(q, dtype=float).reshape(-1, arm.nq)
+    out = np.empty((len(q), arm.nv, arm.nv))
+    if len(q):
+        lam = c(lam, dtype=float).reshape(len(q), -1)
+        g = c(gravity, dtype=float).reshape(len(q), 3)
+        static_stiffnesses(q, lam, g, chart_layout(arm.model), STIFFNESS_STEP, *arm.static_inputs, out)
+    return out
+
+
+def stiffness(arm: Arm, q, lam, g) -> np.ndarray:
+    """K = -dQ/dq [N m/rad] of one hold: :func:`stiffnesses`."""
+    return stiffnesses(arm, np.asarray(q)[None], np.asarray(lam)[None], np.asarray(g)[None])[0]
 
 
 def equilibrium(arm: Arm, hold: Hold) -> tuple[np.ndarray, np.ndarray]:
-    """(q*, K): the pose where ``hold`` rests on ``arm`` and its stiffness there.
+    """(q*, K): the pose where ``hold`` rests on ``arm`` and its stiffness there (:func:`equilibria`).
 
     Raises:
         StaticsError: Newton's method does not converge from ``hold.q_start`` (no rest
             pose near it), the pose found is unstable (K not positive definite), or it lies
             past a bone stop.
     """
+    found = equilibria(arm, [hold])[0]
+    if isinstance(found, StaticsError):
+        raise found
+    return found
+
+
+def equilibria(arm: Arm, holds) -> list:
+    """Per hold, (q*, K) where it rests on ``arm`` and its stiffness there, or the :class:`StaticsError` why not.
+
+    Each hold's Newton's method with Levenberg's damping from its ``q_start``, all holds a
+    step at a time: their forces and stiffnesses in one compiled call each (a fit takes
+    the rest poses of every hold at every evaluation). A hold fails when Newton does not
+    converge from its start (no rest pose near it), the pose found is unstable (K not
+    positive definite) or lies past a bone stop; the others are not affected.
+    """
+    from ..numerics.manifold_chart import chart_layout, chart_points
+    from ..physics.statics import restoring_forces
+
+    n = len(holds)
+    if n == 0:
+        return []
+    q = np.array([h.q_start for h in holds], dtype=float).reshape(n, arm.nq)
+    lam = np.array([h.lam for h in holds], dtype=float).reshape(n, -1)
+    g = np.array([h.gravity for h in holds], dtype=float).reshape(n, 3)
+    layout = chart_layout(arm.model)
+    Q = restoring_forces(arm, q, lam, g)
+    mu = np.zeros(n)  # Levenberg's damping [N m/rad]: 0 is Newton; large is a small step downhill (Q = -dV/dq)
+    going = np.ones(n, dtype=bool)  # still stepping
+    eye = np.eye(arm.nv)
+    for _ in range(NEWTON_ITERATIONS):
+        going &= np.max(np.abs(Q), axis=1) >= NEWTON_TOLERANCE
+        at = np.flatnonzero(going)
+        if at.size == 0:
+            break
+        K = stiffnesses(arm, q[at], lam[at], g[at])
+        Ks = 0.5 * (K + np.swapaxes(K, 1, 2))
+        scale = np.maximum(np.abs(np.diagonal(Ks, axis1=1, axis2=2)).max(axis=1), 1e-6)
+        trying = np.arange(at.size)  # positions in ``at`` whose trial step has not lowered |Q| yet
+        for _ in range(30):  # raise mu until the residual falls
+            h = at[trying]
+            damped = mu[h] > 0  # Levenberg's symmetric system; Newton's own as least squares (K may be singular)
+            step = np.einsum("hij,hj->hi", np.linalg.pinv(K[trying]), Q[h])
+            if damped.any():
+                A = Ks[trying[damped]] + mu[h[damped], None, None] * eye
+                step[damped] = np.linalg.solve(A, Q[h[damped], :, None])[..., 0]
+            trial = np.empty((h.size, arm.nq))
+            chart_points(q[h], step, layout, trial)
+            Q_trial = restoring_forces(arm, trial, lam[h], g[h])
+            lower = np.linalg.norm(Q_trial, axis=1) < np.linalg.norm(Q[h], axis=1)
+            s = scale[trying]
+            mu[h] = np.where(lower, np.where(mu[h] > 1e-6 * s, mu[h] / 10.0, 0.0), np.maximum(10.0 * mu[h], 1e-3 * s))
+            q[h[lower]], Q[h[lower]] = trial[lower], Q_trial[lower]
+            trying = trying[~lower]
+            if trying.size == 0:
+                break
+        going[at[trying]] = False  # no step lowered |Q| in 30 tries: Newton has stalled there
+    out: list = [None] * n
+    rested = np.flatnonzero(np.max(np.abs(Q), axis=1) < 1e2 * NEWTON_TOLERANCE)
+    for i in np.setdiff1d(np.arange(n), rested):
+        left = f"generalised force left {Q[i]}"
+        out[i] = StaticsError(f"hold {holds[i].label}: no rest pose found near the start ({left})")
+    K = stiffnesses(arm, q[rested], lam[rested], g[rested])
+    stable = np.linalg.eigvalsh(0.5 * (K + np.swapaxes(K, 1, 2))).min(axis=1) > 0
+    past = _stops_passed(arm, q[rested], [holds[i].label for i in rested])
+    for i, Ki, ok, stop in zip(rested, K, stable, past):
+        if not ok:
+            out[i] = StaticsError(f"hold {holds[i].label}: the rest pose is unstable (stiffness not positive definite)")
+        else:
+            out[i] = stop if stop is not None else (q[i].copy(), Ki)
+    return out
+
+
+def _stops_passed(arm: Arm, q: np.ndarray, labels) -> list:
+    """Per pose of ``q`` (H, nq), the :class:`StaticsError` naming the bone stop it lies past, or None."""
     import pinocchio as pin
 
-    q = np.array(hold.q_start, dtype=float)
-    g = np.asarray(hold.gravity, dtype=float)
-    Q = _force(arm, q, hold.lam, g)
-    mu = 0.0  # Levenberg's damping [N m/rad]: 0 is Newton; large is a small step downhill (Q = -dV/dq)
-    for _ in range(NEWTON_ITERATIONS):
-        if np.max(np.abs(Q)) < NEWTON_TOLERANCE:
-            break
-        K = stiffness(arm, q, hold.lam, g)
-        Ks = 0.5 * (K + K.T)
-        scale = max(float(np.abs(np.diag(Ks)).max()), 1e-6)
-        for _ in range(30):  # raise mu until the residual falls
-            step = np.linalg.solve(Ks + mu * np.eye(arm.nv), Q) if mu else np.linalg.lstsq(K, Q, rcond=None)[0]
-            trial = pin.integrate(arm.model, q, step)
-            Q_trial = _force(arm, trial, hold.lam, g)
-            if np.linalg.norm(Q_trial) < np.linalg.norm(Q):
-                mu = mu / 10.0 if mu > 1e-6 * scale else 0.0
-                break
-            mu = max(10.0 * mu, 1e-3 * scale)
-        else:
-            break
-        q, Q = trial, Q_trial
-    if np.max(np.abs(Q)) >= 1e2 * NEWTON_TOLERANCE:
-        raise StaticsError(f"hold {hold.label}: no rest pose found near the start (generalised force left {Q})")
-    K = stiffness(arm, q, hold.lam, g)
-    if np.linalg.eigvalsh(0.5 * (K + K.T)).min() <= 0:
-        raise StaticsError(f"hold {hold.label}: the rest pose is unstable (stiffness not positive definite)")
-    _check_stops(arm, q, hold.label)
-    return q, K
-
-
-def _check_stops(arm: Arm, q, label: str) -> None:
     from ..physics.bone_stops import STOP_NAMES, Stops
 
-    R_i_u = arm.upper_arm_rotation(_data_at(arm, q))
-    clearance = Stops(arm).clearance(R_i_u[None], np.array([q[-1]]))[0]
-    if clearance.min() < 0:
-        stop = STOP_NAMES[int(np.argmin(clearance))]
-        raise StaticsError(
-            f"hold {label}: the rest pose lies {np.degrees(-clearance.min()):.1f} deg past the {stop} stop"
-        )
-
-
-def _data_at(arm: Arm, q):
-    import pinocchio as pin
-
+    if len(q) == 0:
+        return []
     data = arm.model.createData()
-    pin.forwardKinematics(arm.model, data, q)
-    return data
+    R_i_u = []
+    for qk in q:
+        pin.forwardKinematics(arm.model, data, qk)
+        R_i_u.append(arm.upper_arm_rotation(data))
+    clearance = Stops(arm).clearance(np.array(R_i_u), q[:, -1])
+    out = []
+    for label, c in zip(labels, clearance):
+        stop = STOP_NAMES[int(np.argmin(c))]
+        past = f"hold {label}: the rest pose lies {np.degrees(-c.min()):.1f} deg past the {stop} stop"
+        out.append(StaticsError(past) if c.min() < 0 else None)
+    return out
 
 
 def marker_jacobian_at(arm: Arm, q: np.ndarray) -> np.ndarray:
@@ -173,11 +226,12 @@ def force_derivatives(
     dQ = np.zeros((len(holds), arm.nv, D.shape[1]))
     lam = np.array([hold.lam for hold in holds], dtype=float).reshape(len(holds), -1)
     g = np.array([hold.gravity for hold in holds], dtype=float).reshape(len(holds), 3)
-    inputs = StaticInputs(space, arm)  # Q's inputs of each theta, without building its arm
+    h = STATIC_STEP * np.asarray(steps, dtype=float)[: D.shape[1]]
+    moves = h[:, None] * D.T  # (r, n): each column's step in theta
+    inputs = StaticInputs(space, arm).many(np.concatenate([theta + moves, theta - moves]))  # Q's, no arms built
     for c in range(D.shape[1]):
-        h = STATIC_STEP * steps[c]
-        plus, minus = inputs(theta + h * D[:, c]), inputs(theta - h * D[:, c])
-        dQ[:, :, c] = (restoring_forces(arm, q, lam, g, plus) - restoring_forces(arm, q, lam, g, minus)) / (2 * h)
+        plus, minus = inputs[c], inputs[D.shape[1] + c]
+        dQ[:, :, c] = (restoring_forces(arm, q, lam, g, plus) - restoring_forces(arm, q, lam, g, minus)) / (2 * h[c])
     return dQ
 
 
@@ -199,13 +253,12 @@ def hold_jacobians(arm: Arm, space, theta, holds, directions: np.ndarray, steps:
     """
     at = space.apply(arm, theta)
     poses: list[tuple[np.ndarray, np.ndarray | None]] = []
-    for h in holds:
-        try:
-            poses.append(equilibrium(at, h))
-        except StaticsError:
+    for h, found in zip(holds, equilibria(at, holds)):
+        if isinstance(found, StaticsError):
             if not skip_failed:
-                raise
-            poses.append((np.asarray(h.q_start, dtype=float), None))
+                raise found
+            found = (np.asarray(h.q_start, dtype=float), None)
+        poses.append(found)
     q = np.array([p[0] for p in poses])
     dQ = force_derivatives(arm, space, theta, holds, q, directions, steps)
     J = np.full((len(holds), 2, 3, dQ.shape[2]), np.nan)

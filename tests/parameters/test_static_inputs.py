@@ -26,12 +26,14 @@ def test_static_inputs_equal_the_arm_of_theta(fixture, request):
     prior = default_prior(arm, space)
     inputs = StaticInputs(space, arm)
     rng = np.random.default_rng(2)
-    for _ in range(5):
-        theta = space.clip(prior.mean + prior.factor() @ rng.normal(size=prior.factor().shape[1]))
+    thetas = [space.clip(prior.mean + prior.factor() @ rng.normal(size=prior.factor().shape[1])) for _ in range(5)]
+    together = inputs.many(np.array(thetas))  # the rows at once, as a Jacobian's columns are written
+    for theta, row in zip(thetas, together, strict=True):
         built = flat(space.apply(arm, theta).static_inputs)
         written = flat(inputs(theta))
         scale = np.maximum(1.0, np.abs(built))
         assert np.max(np.abs(written - built) / scale) <= SAME
+        assert np.max(np.abs(flat(row) - written) / scale) <= SAME
         assert not np.array_equal(written, flat(arm.static_inputs))  # theta did change them
     assert np.array_equal(flat(inputs(space.nominal)), flat(arm.static_inputs))
 

@@ -14,6 +14,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from ..manifold_chart import chart_point
 from .cords import add_force_at, muscle_forces
 from .jit_options import ENTRY
 from .kinematics import add_generalized_force, joint_kinematics
@@ -60,3 +61,29 @@ def static_forces(q, lam, gravity, tree, axes, lp_R, lp_p, mass, com, paths, mus
     """
     for i in range(q.shape[0]):
         static_force(q[i], lam[i], gravity[i], tree, axes, lp_R, lp_p, mass, com, paths, muscle_params, out_tau[i])
+
+
+@njit(**ENTRY)
+def static_stiffnesses(q, lam, gravity, layout, step, tree, axes, lp_R, lp_p, mass, com, paths, muscle_params, out_K):
+    """The stiffness ``K = -dQ/dq`` [N m/rad] of many holds by central differences of :func:`static_force`.
+
+    ``out_K`` (H, nv, nv): column k is ``-(Q(q (+) step e_k) - Q(q (-) step e_k)) / (2 step)``, the
+    poses moved in the configuration's tangent space (``layout``:
+    :func:`~pantomime.numerics.manifold_chart.chart_layout`; ``step`` [rad]); the other
+    arguments as :func:`static_forces`.
+    """
+    nv = out_K.shape[1]
+    delta = np.zeros(nv)
+    moved = np.empty(q.shape[1])
+    plus, minus = np.empty(nv), np.empty(nv)
+    for i in range(q.shape[0]):
+        for k in range(nv):
+            delta[k] = step
+            chart_point(q[i], delta, layout, moved)
+            static_force(moved, lam[i], gravity[i], tree, axes, lp_R, lp_p, mass, com, paths, muscle_params, plus)
+            delta[k] = -step
+            chart_point(q[i], delta, layout, moved)
+            static_force(moved, lam[i], gravity[i], tree, axes, lp_R, lp_p, mass, com, paths, muscle_params, minus)
+            delta[k] = 0.0
+            for r in range(nv):
+                out_K[i, r, k] = -(plus[r] - minus[r]) / (2.0 * step)
