@@ -50,6 +50,11 @@ if TYPE_CHECKING:  # the arm's type only; the module stays light
 
 ROBUST_SCALE = 3.0  # [sigma] soft_l1 scale: residuals beyond count like an absolute error
 MAX_ITERATIONS = 40  # least-squares evaluations per stage (each one a Jacobian of every run)
+#: least-squares evaluations per stage of a fit of holds alone (the statics, the one-step rounds, the search's
+#: starts): the first one sets which holds are screened out and where the search starts. Stopped at 40 it
+#: ended where rounding led it (seeded arm 0 on an AMD EPYC: robust cost 156.2 or 604.6 as the rest poses'
+#: solver changed in the last digits, 15 or 26 holds dropped)
+STATICS_ITERATIONS = 100
 TOLERANCE = 1e-8  # relative change of the cost / of x at which a stage stops
 ONE_STEP_ROUNDS = 6  # re-linearisations of the one-step statics (the stiffness moved to the new theta)
 CONTINUATION = (100.0, 30.0, 10.0, 3.0)  # [-] data-sigma inflations of the one-step stage, in order
@@ -503,8 +508,10 @@ def _solve(problem: Problem, x: np.ndarray, stages, progress, tangent: bool = Tr
     ``TANGENT_MISFIT`` the stage runs again from a tangent there
     (:func:`_relinearized`). The posterior then takes the exact Jacobian at the optimum
     (:func:`_posterior`). Without ``tangent``: the exact Jacobian at every iteration.
+    Each stage takes at most MAX_ITERATIONS evaluations, STATICS_ITERATIONS without motions.
     """
     cache: dict = {}
+    evaluations = MAX_ITERATIONS if problem.motions else STATICS_ITERATIONS
 
     def fun(x):
         key = x.tobytes()
@@ -523,7 +530,7 @@ def _solve(problem: Problem, x: np.ndarray, stages, progress, tangent: bool = Tr
         cache.clear()  # the model may have changed
         return least_squares(
             fun, x, jac=problem.jacobian, method="trf", loss=loss, x_scale=1.0, ftol=TOLERANCE, xtol=TOLERANCE,
-            gtol=TOLERANCE, max_nfev=TANGENT_ITERATIONS if problem.linear else MAX_ITERATIONS,
+            gtol=TOLERANCE, max_nfev=TANGENT_ITERATIONS if problem.linear else evaluations,
         )  # fmt: skip
 
     result = None
