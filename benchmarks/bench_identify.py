@@ -207,6 +207,7 @@ def rest_poses(seed: int, repeats: int = 7) -> None:
     once a hold, interleaved in this process, best of ``repeats``; from the poses the holds were
     made for (a fit's first evaluation) and from their rest poses (every later one).
     """
+    from pantomime.errors import StaticsError
     from pantomime.identify.candidates import candidate_holds
     from pantomime.sensitivity.holds import Hold, equilibria, equilibrium
 
@@ -219,7 +220,7 @@ def rest_poses(seed: int, repeats: int = 7) -> None:
         for h in holds:
             try:
                 equilibrium(truth, h)
-            except Exception:  # noqa: BLE001 (a hold without a rest pose costs its Newton all the same)
+            except StaticsError:  # a hold without a rest pose costs its Newton all the same
                 pass
 
     for label, batch in (("from the poses planned", holds), ("from their rest poses", rested)):

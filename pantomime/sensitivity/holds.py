@@ -132,7 +132,10 @@ def equilibria(arm: Arm, holds) -> list:
         for _ in range(30):  # raise mu until the residual falls
             h = at[trying]
             damped = mu[h] > 0  # Levenberg's symmetric system; Newton's own as least squares (K may be singular)
-            step = np.einsum("hij,hj->hi", np.linalg.pinv(K[trying]), Q[h])
+            step = np.empty((h.size, arm.nv))
+            if not damped.all():
+                newton = ~damped
+                step[newton] = np.einsum("hij,hj->hi", np.linalg.pinv(K[trying[newton]]), Q[h[newton]])
             if damped.any():
                 A = Ks[trying[damped]] + mu[h[damped], None, None] * eye
                 step[damped] = np.linalg.solve(A, Q[h[damped], :, None])[..., 0]
@@ -177,11 +180,13 @@ def _stops_passed(arm: Arm, q: np.ndarray, labels) -> list:
         pin.forwardKinematics(arm.model, data, qk)
         R_i_u.append(arm.upper_arm_rotation(data))
     clearance = Stops(arm).clearance(np.array(R_i_u), q[:, -1])
-    out = []
+    out: list[StaticsError | None] = []
     for label, c in zip(labels, clearance):
-        stop = STOP_NAMES[int(np.argmin(c))]
-        past = f"hold {label}: the rest pose lies {np.degrees(-c.min()):.1f} deg past the {stop} stop"
-        out.append(StaticsError(past) if c.min() < 0 else None)
+        if c.min() >= 0:
+            out.append(None)
+            continue
+        stop, past = STOP_NAMES[int(np.argmin(c))], np.degrees(-c.min())
+        out.append(StaticsError(f"hold {label}: the rest pose lies {past:.1f} deg past the {stop} stop"))
     return out
 
 
