@@ -80,6 +80,35 @@ class StaticInputs:
         Raises:
             ModelFileError: a row's tubing curve parameters are unphysical.
         """
+        points, params = self._written(thetas)
+        base_paths = self.base[PATHS]
+        out = []
+        for c in range(len(params[SLACK])):
+            paths = base_paths if points is None else (points[c], *base_paths[1:])
+            row = tuple(a if i == HORN else a[c] for i, a in enumerate(params))
+            out.append((*self.base[:PATHS], tuple(paths), row))
+        return out
+
+    def stacked(self, thetas: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The inputs of the rows of ``thetas`` (C, n) that theta moves, stacked for one compiled call.
+
+        Returns:
+            (points, params): (C, P, 3) the path points in their joint's frame [m], and (C, 4, m)
+            each muscle's slack [m], stiffness [N/m], toe force [N] and inverse toe stretch [1/m]
+            (:func:`~pantomime.numerics.kernels.statics.static_force_differences`); the horn
+            radii are the arm's.
+
+        Raises:
+            ModelFileError: a row's tubing curve parameters are unphysical.
+        """
+        points, params = self._written(thetas)
+        rows = len(params[SLACK])
+        if points is None:
+            points = np.repeat(self.base[PATHS][0][None], rows, axis=0)
+        return points, np.stack([params[i] for i in (SLACK, STIFFNESS, TOE_FORCE, INV_TOE)], axis=1)
+
+    def _written(self, thetas: np.ndarray) -> tuple[np.ndarray | None, list[np.ndarray]]:
+        """(points (C, P, 3) or None when theta moves none, muscle parameters each (C, m) but the horn's (m,))."""
         thetas = np.asarray(thetas, dtype=float).reshape(-1, self.space.size)
         rows = len(thetas)
         base_paths, base_params = self.base[PATHS], self.base[PARAMS]
@@ -103,9 +132,4 @@ class StaticInputs:
             with np.errstate(divide="ignore"):
                 inverse = np.where(toe[:, None] > 0, 1.0 / (strain[:, None] * rest), 0.0)
             params[INV_TOE][:, muscles] = inverse
-        out = []
-        for c in range(rows):
-            paths = base_paths if points is None else (points[c], *base_paths[1:])
-            row = tuple(a if i == HORN else a[c] for i, a in enumerate(params))
-            out.append((*self.base[:PATHS], tuple(paths), row))
-        return out
+        return points, params

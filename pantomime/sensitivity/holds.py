@@ -10,7 +10,8 @@ with respect to theta follow from the implicit function theorem without any pred
     dq/dtheta = K^-1 dQ/dtheta,   K = -dQ/dq   (the stiffness, positive at a stable hold)
 
 with dQ/dtheta by central differences of Q at the held pose (no integrator in it, so steps
-of ``STATIC_STEP`` of a parameter's scale are exact to rounding). The bone stops are not
+of ``STATIC_STEP`` of a parameter's scale are exact to rounding), of the muscles each direction
+moves only (the rest cancel). The bone stops are not
 part of Q: a planned hold keeps clear of them, and :func:`equilibrium` refuses a pose past one.
 """
 
@@ -50,12 +51,6 @@ class Hold:
     gravity: np.ndarray
     q_start: np.ndarray
     label: str = ""
-
-
-def _force(arm: Arm, q, lam, g) -> np.ndarray:
-    from ..physics.statics import restoring_force
-
-    return restoring_force(arm, q, lam, g)
 
 
 def stiffnesses(arm: Arm, q: np.ndarray, lam: np.ndarray, gravity: np.ndarray) -> np.ndarray:
@@ -222,21 +217,33 @@ def force_derivatives(
 
     Central differences along ``directions`` (n, r) of ``STATIC_STEP x steps``: the compiled
     force's inputs of each column's theta (:class:`~pantomime.parameters.static_inputs.StaticInputs`),
-    evaluated at every hold's pose in one call.
+    every hold and column in one call that evaluates only the muscles whose inputs the column
+    moves (:func:`~pantomime.numerics.kernels.statics.static_force_differences`; the others
+    cancel exactly, and a column of inertias or damping is 0).
     """
+    from ..numerics.kernels.statics import static_force_differences
     from ..parameters.static_inputs import StaticInputs
-    from ..physics.statics import restoring_forces
 
     D = np.asarray(directions, dtype=float)
-    dQ = np.zeros((len(holds), arm.nv, D.shape[1]))
-    lam = np.array([hold.lam for hold in holds], dtype=float).reshape(len(holds), -1)
-    g = np.array([hold.gravity for hold in holds], dtype=float).reshape(len(holds), 3)
-    h = STATIC_STEP * np.asarray(steps, dtype=float)[: D.shape[1]]
+    r = D.shape[1]
+    lam = np.ascontiguousarray([hold.lam for hold in holds], dtype=float).reshape(len(holds), -1)
+    h = STATIC_STEP * np.asarray(steps, dtype=float)[:r]
     moves = h[:, None] * D.T  # (r, n): each column's step in theta
-    inputs = StaticInputs(space, arm).many(np.concatenate([theta + moves, theta - moves]))  # Q's, no arms built
-    for c in range(D.shape[1]):
-        plus, minus = inputs[c], inputs[D.shape[1] + c]
-        dQ[:, :, c] = (restoring_forces(arm, q, lam, g, plus) - restoring_forces(arm, q, lam, g, minus)) / (2 * h[c])
+    points, params = StaticInputs(space, arm).stacked(np.concatenate([theta + moves, theta - moves]))
+    layer = arm.muscles
+    point_muscle = np.empty(len(layer.point_local), dtype=int)
+    point_muscle[layer.seg_a], point_muscle[layer.seg_b] = layer.seg_muscle, layer.seg_muscle
+    moved_points = np.any(points[:r] != points[r:], axis=2)  # (r, P)
+    changed = np.any(params[:r] != params[r:], axis=1)  # (r, m)
+    changed |= moved_points.astype(int) @ (point_muscle[:, None] == np.arange(changed.shape[1])) > 0
+    tree, axes, lp_R, lp_p, _, _, paths, muscle_params = arm.static_inputs
+    seg_start = np.append(layer.seg_start, len(layer.seg_a)).astype(np.int64)
+    dQ = np.empty((len(holds), arm.nv, r))
+    c = np.ascontiguousarray
+    static_force_differences(
+        c(q, dtype=float).reshape(len(holds), arm.nq), lam, tree, axes, lp_R, lp_p, paths, muscle_params[1], seg_start,
+        c(points[:r]), c(params[:r]), c(points[r:]), c(params[r:]), changed, 1.0 / (2.0 * h), dQ,
+    )  # fmt: skip
     return dQ
 
 
@@ -293,16 +300,19 @@ def one_step_jacobians(
     (with K at theta the derivative would miss ``dK^-1/dtheta Q``, large far from the
     truth, and a trust-region solver stalls on the inconsistent Jacobian).
     """
+    from ..physics.statics import restoring_forces
+
     at = space.apply(arm, theta)
     stiff_at = at if stiffness_theta is None else space.apply(arm, stiffness_theta)
     dQ = force_derivatives(arm, space, theta, holds, q_seen, directions, steps)
-    markers = np.zeros((len(holds), 2, 3))
+    lam = np.array([hold.lam for hold in holds], dtype=float).reshape(len(holds), -1)
+    g = np.array([hold.gravity for hold in holds], dtype=float).reshape(len(holds), 3)
+    K = stiffnesses(stiff_at, q_seen, lam, g)
+    Q = restoring_forces(at, q_seen, lam, g)
+    markers = marker_positions(at, q_seen)
     J = np.zeros((len(holds), 2, 3, dQ.shape[2]))
-    for i, hold in enumerate(holds):
-        g = np.asarray(hold.gravity, dtype=float)
-        K = stiffness(stiff_at, q_seen[i], hold.lam, g)
+    for i in range(len(holds)):
         M = marker_jacobian_at(at, q_seen[i])
-        dq = np.linalg.lstsq(K, _force(at, q_seen[i], hold.lam, g), rcond=None)[0]
-        markers[i] = marker_positions(at, q_seen[i][None])[0] + M @ dq
-        J[i] = np.einsum("mav,vr->mar", M, np.linalg.lstsq(K, dQ[i], rcond=None)[0])
+        markers[i] += M @ np.linalg.lstsq(K[i], Q[i], rcond=None)[0]
+        J[i] = np.einsum("mav,vr->mar", M, np.linalg.lstsq(K[i], dQ[i], rcond=None)[0])
     return HoldJacobian(q_seen, markers, J)

@@ -36,6 +36,10 @@ def test_static_inputs_equal_the_arm_of_theta(fixture, request):
         assert np.max(np.abs(flat(row) - written) / scale) <= SAME
         assert not np.array_equal(written, flat(arm.static_inputs))  # theta did change them
     assert np.array_equal(flat(inputs(space.nominal)), flat(arm.static_inputs))
+    points, params = inputs.stacked(np.array(thetas))  # the same numbers, stacked for one compiled call
+    for c, row in enumerate(together):
+        assert np.array_equal(points[c], row[6][0])
+        assert np.array_equal(params[c], np.array(row[7])[[0, 2, 3, 4]])  # all but the horn radius
 
 
 def test_static_inputs_refuse_an_unphysical_curve(arm):

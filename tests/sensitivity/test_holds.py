@@ -5,8 +5,10 @@ at a time for all holds, their forces and stiffnesses in one compiled call each.
 each rest pose has no generalised force left by the numpy and Pinocchio path
 (``restoring_force_reference``); its stiffness is the analytical one of
 ``physics.statics.stiffness_matrix`` (the tubing's slope, and differences at fixed tensions);
-the compiled stiffness equals differences through ``pin.integrate``; and a hold in a batch
-comes out as it does alone, the ones without a rest pose, past a stop or far away included.
+the compiled stiffness equals differences through ``pin.integrate``; a hold in a batch
+comes out as it does alone, the ones without a rest pose, past a stop or far away included;
+and the force's derivatives in theta, which evaluate only the muscles a direction moves, equal
+differences of the reference path on the arms ``space.apply`` builds.
 """
 
 import numpy as np
@@ -15,13 +17,16 @@ import pytest
 
 from pantomime.errors import StaticsError
 from pantomime.identify.candidates import candidate_holds
+from pantomime.parameters import ParameterSpace, default_prior
 from pantomime.physics.statics import holding_angles, restoring_force_reference, stiffness_matrix
 from pantomime.sensitivity.holds import (
     NEWTON_TOLERANCE,
+    STATIC_STEP,
     STIFFNESS_STEP,
     Hold,
     equilibria,
     equilibrium,
+    force_derivatives,
     stiffnesses,
 )
 
@@ -34,6 +39,9 @@ LEFT = 1e2 * NEWTON_TOLERANCE
 #: forces of ~10 N m over 2e-6 rad ~1e-9) against the analytical tubing term
 STIFFNESS_AGREE = 1e-6
 ALONE = 1e-12  # [rad] a hold solved in a batch against alone: the same arithmetic, up to BLAS's blocking
+#: [N m per unit] the force's differences in theta against the reference path's with the same steps: the
+#: same truncation, so only rounding (~1e-15 of forces of ~10 N m, over steps of 2e-4 units: 5e-11)
+DIFFERENCES_AGREE = 1e-9
 
 
 @pytest.fixture(scope="module")
@@ -106,3 +114,25 @@ def test_the_failures_say_which_hold_and_why(solved, holds):
     assert why["past the elbow stop"] == "hold past the elbow stop: the rest pose lies 2.9 deg past the elbow stop"
     assert why["horns at zero"].startswith("hold horns at zero: ")
     assert equilibria(None, []) == []
+
+
+def test_the_forces_derivatives_in_theta_are_the_reference_paths_differences_on_the_arms_built(arm, holds):
+    space = ParameterSpace.of(arm)  # every kind: inertias and damping leave the statics alone
+    prior = default_prior(arm, space)
+    rng = np.random.default_rng(5)
+    L = prior.factor()
+    directions = np.hstack([L, L @ rng.normal(size=(L.shape[1], 4))])  # each its own, and mixed ones
+    steps = rng.uniform(0.5, 2.0, directions.shape[1])
+    q = np.array([h.q_start for h in holds])  # any pose: past the stop, and with cords slack, too
+    dQ = force_derivatives(arm, space, prior.mean, holds, q, directions, steps)
+    for c, d in enumerate(directions.T):
+        h = STATIC_STEP * steps[c]
+        plus, minus = (space.apply(arm, prior.mean + s * h * d) for s in (1.0, -1.0))
+        ref = np.array([restoring_force_reference(plus, qi, hold.lam, GRAVITY)
+                        - restoring_force_reference(minus, qi, hold.lam, GRAVITY)
+                        for qi, hold in zip(q, holds)]) / (2 * h)  # fmt: skip
+        assert np.max(np.abs(dQ[:, :, c] - ref)) < DIFFERENCES_AGREE, c
+    dynamics_only = np.isin(space.kinds, ("inertia", "damping"))
+    moves_dynamics_only = ~np.abs(L[~dynamics_only]).any(axis=0)  # of L's own columns
+    assert moves_dynamics_only.any() and not dQ[:, :, : L.shape[1]][:, :, moves_dynamics_only].any()  # exactly 0
+    assert np.abs(dQ).max() > 1e3 * DIFFERENCES_AGREE  # the derivatives are not all ~0
