@@ -237,6 +237,51 @@ def rest_poses(seed: int, repeats: int = 7) -> None:
               f"one at a time {slow * 1e3:.1f} ms ({slow / fast:.1f} x); {load()}")  # fmt: skip
 
 
+def force_differences(seed: int, repeats: int = 7) -> None:
+    """A holds Jacobian's dQ/dtheta on true arm ``seed``: the muscles each direction moves against whole forces.
+
+    ``force_derivatives`` (one compiled call evaluating only the muscles a column moves) against
+    the whole restoring force of every hold on both sides of every column (one call each, as
+    before 2026-12-25), along the default prior's factor at the holds' rest poses, interleaved
+    in this process, best of ``repeats``; and their largest difference.
+    """
+    from pantomime.identify.candidates import candidate_holds
+    from pantomime.parameters import ParameterSpace, default_prior
+    from pantomime.parameters.static_inputs import StaticInputs
+    from pantomime.physics.statics import restoring_forces
+    from pantomime.sensitivity.holds import STATIC_STEP, Hold, equilibria, force_derivatives
+
+    truth = true_arm(load_arm(), seed).arm
+    holds = [Hold(h.lam, np.array([-9.81, 0.0, 0.0]), h.q, h.label) for h in candidate_holds(truth, poses=24)]
+    found = [(h, f[0]) for h, f in zip(holds, equilibria(truth, holds)) if isinstance(f, tuple)]
+    holds, q = [h for h, _ in found], np.array([x for _, x in found])
+    space = ParameterSpace.of(truth)
+    prior = default_prior(truth, space)
+    L, theta = prior.factor(), prior.mean
+    lam, g = np.array([h.lam for h in holds]), np.array([h.gravity for h in holds])
+
+    def whole_forces():
+        moves = STATIC_STEP * L.T
+        inputs = StaticInputs(space, truth).many(np.concatenate([theta + moves, theta - moves]))
+        r = L.shape[1]
+        sides = [restoring_forces(truth, q, lam, g, one) for one in inputs]
+        return np.stack([(sides[c] - sides[r + c]) / (2 * STATIC_STEP) for c in range(r)], axis=2)
+
+    ones = np.ones(L.shape[1])
+    muscles, whole = [], []
+    for _ in range(repeats):
+        started = time.perf_counter()
+        moved = force_derivatives(truth, space, theta, holds, q, L, ones)
+        muscles.append(time.perf_counter() - started)
+        started = time.perf_counter()
+        reference = whole_forces()
+        whole.append(time.perf_counter() - started)
+    fast, slow = min(muscles), min(whole)
+    print(f"force differences of {len(holds)} holds x {L.shape[1]} directions on true arm {seed}: the muscles moved "
+          f"{fast * 1e3:.1f} ms, whole forces {slow * 1e3:.1f} ms ({slow / fast:.1f} x), largest difference "
+          f"{np.abs(moved - reference).max():.1e} N m of {np.abs(reference).max():.2f}; {load()}")  # fmt: skip
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--seed", type=int, default=3, help="the seeded true arm (default 3)")
@@ -254,6 +299,7 @@ def main() -> None:
     args = p.parse_args()
     jacobian(args.workers)
     rest_poses(args.seed)
+    force_differences(args.seed)
     if args.skip_identify:
         return
     if args.reduced:
