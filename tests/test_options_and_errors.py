@@ -4,7 +4,6 @@ Each case here is one the issue reports as a hang, a traceback or a silent chang
 """
 
 import re
-import signal
 import subprocess
 import sys
 from pathlib import Path
@@ -238,52 +237,3 @@ def test_ctrl_c_during_start_up_is_one_line_not_a_traceback():
     done = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True, text=True, timeout=60)
     assert done.returncode == 130 and "Traceback" not in done.stderr, done.stderr
     assert done.stderr.strip() == "pantomime simulate: interrupted"
-
-
-@pytest.mark.parametrize("name", ["SIGTERM", "SIGHUP"])
-def test_a_command_stopped_by_sigterm_or_sighup_cleans_up_as_after_ctrl_c(tmp_path, name):
-    # before, their default ended the process on the spot: an output directory made and left empty stayed
-    out = tmp_path / "new" / "out"
-    code = (
-        "import os, signal, sys, time\n"
-        "import pantomime.cli as cli\n"
-        "from pantomime.cli import predict\n"
-        "def stopped(args):\n"
-        f"    os.kill(os.getpid(), signal.{name})\n"
-        "    time.sleep(30)\n"  # the signal is handled first
-        "    return 0\n"
-        "predict.run_simulate = stopped\n"
-        f"sys.exit(cli.main(['simulate', {SET!r}, '--out', {str(out)!r}]))\n"
-    )
-    done = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True, text=True, timeout=60)
-    assert done.returncode == 128 + signal.Signals[name].value, done.stderr
-    assert done.stderr.strip() == f"pantomime simulate: stopped by {name}"
-    assert not (tmp_path / "new").exists()  # the directories the command made, empty, are gone
-
-
-def test_a_process_forked_by_a_command_still_ends_by_sigterms_default(tmp_path):
-    # terminated at once, as a pool's workers are: a signal the child gets before its Python runs is
-    # dropped by Python, so the handler it inherited would never end it (the fork hooks block and reset it)
-    code = (
-        "import multiprocessing, sys, time\n"
-        "import pantomime.cli as cli\n"
-        "from pantomime.cli import predict\n"
-        "def forks(args):\n"
-        "    child = multiprocessing.get_context('fork').Process(target=time.sleep, args=(30,))\n"
-        "    child.start()\n"
-        "    child.terminate()\n"  # SIGTERM, as a pool's workers get it
-        "    child.join(20)\n"
-        "    print(child.exitcode)\n"
-        "    return 0\n"
-        "predict.run_simulate = forks\n"
-        f"sys.exit(cli.main(['simulate', {SET!r}, '--out', sys.argv[1]]))\n"
-    )
-    done = subprocess.run([sys.executable, "-c", code, str(tmp_path / "out")], cwd=REPO, capture_output=True,
-                          text=True, timeout=60)  # fmt: skip
-    assert done.returncode == 0 and done.stdout.strip() == "-15", done.stderr
-
-
-def test_the_commands_stop_signal_handlers_are_gone_when_it_returns():
-    before = signal.getsignal(signal.SIGTERM), signal.getsignal(signal.SIGHUP)
-    assert main(["simulate", "no-such-set.csv"]) == 1
-    assert (signal.getsignal(signal.SIGTERM), signal.getsignal(signal.SIGHUP)) == before

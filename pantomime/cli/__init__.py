@@ -12,23 +12,19 @@ What a user sees: results on stdout, the library's log messages (``logging``, lo
 warnings only, ``-v``: debugging detail), and any bad input (an option out of range, an
 unwritable output path, a malformed file) as one line ``pantomime COMMAND: error: ...``
 with exit code 1, before any work starts. Exit codes: 0 done, 1 bad input or a refused
-run, 2 no command given, 130 Ctrl-C (143 SIGTERM, 129 SIGHUP: a command stopped by them
-cleans up as after Ctrl-C), :data:`EXIT_BUG` an internal error: its traceback is shown,
-flagged as a bug to report. ``pantomime drive`` adds its own (``docs/driver.md``).
+run, 2 no command given, 130 Ctrl-C, :data:`EXIT_BUG` an internal error: its traceback
+is shown, flagged as a bug to report. ``pantomime drive`` adds its own (``docs/driver.md``).
 """
 
 from __future__ import annotations
 
 import argparse
 import atexit
-import contextlib
 import importlib
 import logging
 import os
-import signal
 import sys
-import threading
-from collections.abc import Iterator, Sequence
+from collections.abc import Sequence
 from pathlib import Path
 
 from ..errors import LINE_BREAKS, PantomimeError, one_line
@@ -176,79 +172,9 @@ def _leave(code: list[int | None]) -> None:
     os._exit(code[0])
 
 
-#: the stop signals a command handles as Ctrl-C while it runs (:func:`_terminations_stop_the_command`)
-TERMINATIONS = tuple(s for s in (signal.SIGTERM, getattr(signal, "SIGHUP", None)) if s is not None)
-_handled: list[int] = []  # the TERMINATIONS a running command handles (empty outside a command)
-
-
-def _block_before_fork() -> None:
-    if _handled:
-        signal.pthread_sigmask(signal.SIG_BLOCK, _handled)
-
-
-def _unblock_in_parent() -> None:
-    if _handled:
-        signal.pthread_sigmask(signal.SIG_UNBLOCK, _handled)
-
-
-def _default_in_child() -> None:
-    """A forked child ends by the signals' default: set before they are unblocked, so none is lost.
-
-    (Python drops a signal its handler had not run yet when the child starts: one sent right
-    after the fork, as a pool's ``terminate`` does, would be ignored by the handler inherited.)
-    """
-    if _handled:
-        for signum in _handled:
-            signal.signal(signum, signal.SIG_DFL)
-        signal.pthread_sigmask(signal.SIG_UNBLOCK, _handled)
-        _handled.clear()
-
-
-if hasattr(os, "register_at_fork"):
-    os.register_at_fork(before=_block_before_fork, after_in_parent=_unblock_in_parent,
-                        after_in_child=_default_in_child)  # fmt: skip
-
-
-@contextlib.contextmanager
-def _terminations_stop_the_command() -> Iterator[None]:
-    """SIGTERM and SIGHUP stop a command as Ctrl-C does, raising :class:`~pantomime.driver.signals.StopSignal`.
-
-    So a command stopped by ``kill`` or a closed terminal cleans up as after Ctrl-C: its atomic
-    writes leave no half-written file and an output directory it made and left empty is removed
-    (their default ends the process on the spot). A handler someone else installed is kept; a
-    process forked from this one (a :class:`~pantomime.batch.Batch` worker) ends by the default,
-    as before (:func:`_default_in_child`); the previous handlers are back when the command returns.
-    """
-    from ..driver.signals import StopSignal
-
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-
-    def stop(signum, frame):
-        raise StopSignal(signum)
-
-    previous = {}
-    for signum in TERMINATIONS:
-        if signal.getsignal(signum) is signal.SIG_DFL:
-            previous[signum] = signal.signal(signum, stop)
-    _handled[:] = list(previous)
-    try:
-        yield
-    finally:
-        _handled.clear()
-        for signum, handler in previous.items():
-            signal.signal(signum, handler)
-
-
 def main(argv: list[str] | None = None) -> int:
     """Entry point; returns the process exit code."""
-    with _terminations_stop_the_command():
-        return _main(sys.argv[1:] if argv is None else argv)
-
-
-def _main(argv: list[str]) -> int:
-    """:func:`main` with the stop signals handled."""
+    argv = sys.argv[1:] if argv is None else argv
     command = _command_in(argv) or "pantomime"
     handler, created = None, []
     code = EXIT_BUG
@@ -275,10 +201,9 @@ def _main(argv: list[str]) -> int:
     except PantomimeError as e:
         print(f"pantomime {command}: error: {_shown(str(e), argv=argv)}", file=sys.stderr)
         return 1
-    except KeyboardInterrupt as e:
-        name = getattr(e, "name", None)  # a StopSignal's, or Ctrl-C's plain KeyboardInterrupt
-        print(f"pantomime {command}: {'stopped by ' + name if name else 'interrupted'}", file=sys.stderr)
-        return int(getattr(e, "exit_code", 130))
+    except KeyboardInterrupt:
+        print(f"pantomime {command}: interrupted", file=sys.stderr)
+        return 130
     except OSError as e:  # the environment (a full disk, a vanished directory), not the input or a bug
         where = f" ({e.filename})" if e.filename else ""
         print(f"pantomime {command}: error: {_shown(f'{e.strerror or e}{where}', newlines=False)}", file=sys.stderr)
