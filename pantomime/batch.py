@@ -162,13 +162,17 @@ class Batch:
     def __enter__(self) -> Batch:
         return self
 
-    def __exit__(self, *exc) -> None:
-        self.close()
+    def __exit__(self, kind, value, traceback) -> None:
+        self.close(cancel=kind is not None)
 
-    def close(self) -> None:
-        """Stop the workers."""
+    def close(self, cancel: bool = False) -> None:
+        """Stop the workers; ``cancel``: drop the jobs not started (a ``with`` block left by an exception).
+
+        Without it an error in one job (or Ctrl-C in this process) would wait for every queued
+        job before it is reported; the chunks already running still finish.
+        """
         if self._pool is not None:
-            self._pool.shutdown()
+            self._pool.shutdown(cancel_futures=cancel)
             self._pool = None
 
     def predict(
