@@ -219,7 +219,7 @@ class Problem:
         rested = [i for i, f in enumerate(found) if not isinstance(f, PantomimeError)]
         poses = np.array([found[i][0] for i in rested]).reshape(-1, at.nq)
         rest_markers = dict(zip(rested, marker_positions(at, poses)))
-        for i, (hold, f) in enumerate(zip(list(self.holds), found)):
+        for i, (hold, f) in enumerate(zip(self.holds, found)):  # (an item replaced, none added)
             if i not in rest_markers:
                 holds.append(self._restart(at, i))
                 continue

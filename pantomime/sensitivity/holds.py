@@ -53,6 +53,13 @@ class Hold:
     label: str = ""
 
 
+def _settings(holds) -> tuple[np.ndarray, np.ndarray]:
+    """The holds' horn angles [rad] (H, m) and gravities [m/s^2] (H, 3), stacked for the compiled calls."""
+    n = len(holds)
+    lam = np.array([h.lam for h in holds], dtype=float).reshape(n, -1)
+    return lam, np.array([h.gravity for h in holds], dtype=float).reshape(n, 3)
+
+
 def stiffnesses(arm: Arm, q: np.ndarray, lam: np.ndarray, gravity: np.ndarray) -> np.ndarray:
     """K = -dQ/dq [N m/rad] of many holds (not symmetrised: Newton's Jacobian), by central differences.
 
@@ -108,8 +115,7 @@ def equilibria(arm: Arm, holds) -> list:
     if n == 0:
         return []
     q = np.array([h.q_start for h in holds], dtype=float).reshape(n, arm.nq)
-    lam = np.array([h.lam for h in holds], dtype=float).reshape(n, -1)
-    g = np.array([h.gravity for h in holds], dtype=float).reshape(n, 3)
+    lam, g = _settings(holds)
     layout = chart_layout(arm.model)
     Q = restoring_forces(arm, q, lam, g)
     mu = np.zeros(n)  # Levenberg's damping [N m/rad]: 0 is Newton; large is a small step downhill (Q = -dV/dq)
@@ -226,7 +232,7 @@ def force_derivatives(
 
     D = np.asarray(directions, dtype=float)
     r = D.shape[1]
-    lam = np.ascontiguousarray([hold.lam for hold in holds], dtype=float).reshape(len(holds), -1)
+    lam, _ = _settings(holds)
     h = STATIC_STEP * np.asarray(steps, dtype=float)[:r]
     moves = h[:, None] * D.T  # (r, n): each column's step in theta
     points, params = StaticInputs(space, arm).stacked(np.concatenate([theta + moves, theta - moves]))
@@ -305,8 +311,7 @@ def one_step_jacobians(
     at = space.apply(arm, theta)
     stiff_at = at if stiffness_theta is None else space.apply(arm, stiffness_theta)
     dQ = force_derivatives(arm, space, theta, holds, q_seen, directions, steps)
-    lam = np.array([hold.lam for hold in holds], dtype=float).reshape(len(holds), -1)
-    g = np.array([hold.gravity for hold in holds], dtype=float).reshape(len(holds), 3)
+    lam, g = _settings(holds)
     K = stiffnesses(stiff_at, q_seen, lam, g)
     Q = restoring_forces(at, q_seen, lam, g)
     markers = marker_positions(at, q_seen)
